@@ -1,0 +1,21 @@
+"""Errors raised by `reach`: every one is a `ValueError` subclass that names the offending value."""
+
+
+class ReachError(ValueError):
+    """Bad input to a `reach` function (a shape, a value or a setting that cannot be used)."""
+
+
+class GridError(ReachError):
+    """A grid definition or a position that does not fit a grid."""
+
+
+class SettingsError(ReachError):
+    """An unknown scheme, integrator, mode or direction, or a CFL number outside (0, 1]."""
+
+
+class OccupancyError(ReachError):
+    """An occupancy queried outside its time range, or built from inconsistent data."""
+
+
+class ModelError(ReachError):
+    """A human model, belief or threshold that cannot be used (negative speed, belief not summing to one, ...)."""

@@ -1,0 +1,228 @@
+"""Time-indexed occupancy sets: the hand-over from a predictor to a planner.
+
+An `Occupancy` holds increasing times (seconds, world clock) and one shapely geometry per time
+(Polygon or MultiPolygon, holes allowed, possibly empty), in metres in the world frame.
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import shapely
+from contourpy import FillType, contour_generator
+from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .errors import OccupancyError
+
+_TIME_TOL = 1e-9
+
+
+def _as_polygonal(geom: BaseGeometry) -> BaseGeometry:
+    """Keep only the areal part of a geometry (a union may return collections)."""
+    if geom.is_empty:
+        return Polygon()
+    if isinstance(geom, (Polygon, MultiPolygon)):
+        return geom
+    parts = [g for g in getattr(geom, "geoms", []) if isinstance(g, (Polygon, MultiPolygon)) and not g.is_empty]
+    if not parts:
+        return Polygon()
+    return shapely.union_all(parts)
+
+
+class Occupancy:
+    """Sets occupied at given times: `times` (T,) increasing seconds, `sets` a list of T shapely geometries.
+
+    `at(t)` returns the set at an output time, and between two output times the union of the two
+    neighbouring sets (conservative for sets that move or grow continuously between them).
+    """
+
+    def __init__(self, times, sets):
+        times = np.asarray(times, dtype=float).reshape(-1)
+        sets = list(sets)
+        if len(times) != len(sets):
+            raise OccupancyError(f"{len(times)} times but {len(sets)} sets")
+        if len(times) == 0:
+            raise OccupancyError("an occupancy needs at least one time")
+        if not np.all(np.isfinite(times)):
+            raise OccupancyError(f"times must be finite, got {times}")
+        if np.any(np.diff(times) <= 0):
+            raise OccupancyError(f"times must be strictly increasing, got {times}")
+        for i, g in enumerate(sets):
+            if not isinstance(g, BaseGeometry):
+                raise OccupancyError(f"set {i} is a {type(g).__name__}, not a shapely geometry")
+        self.times = times
+        self.sets = [_as_polygonal(shapely.make_valid(g)) if not g.is_valid else _as_polygonal(g) for g in sets]
+        self._between = lru_cache(maxsize=256)(self._union_pair)
+
+    # -- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_values(cls, grid, times, values, dims=(0, 1), level: float = 0.0, margin: float = 0.0,
+                    simplify: float = 0.0) -> "Occupancy":
+        """Sets {z : V(t, z) <= level} projected onto grid axes `dims` (a minimum over the others).
+
+        `values` has shape (T, *grid.shape); `margin` (metres) buffers every set outward;
+        `simplify` (metres) simplifies the polygons with that tolerance *after* buffering by it, so the result
+        still contains the unsimplified set.
+        """
+        values = np.asarray(values)
+        times = np.asarray(times, dtype=float).reshape(-1)
+        if values.shape != (len(times),) + tuple(grid.shape):
+            raise OccupancyError(f"values of shape {values.shape} do not match {len(times)} times on a grid "
+                                 f"of shape {grid.shape}")
+        dims = tuple(int(d) for d in dims)
+        if len(dims) != 2 or len(set(dims)) != 2 or any(d < 0 or d >= grid.ndim for d in dims):
+            raise OccupancyError(f"dims must name two distinct axes of a {grid.ndim}-D grid, got {dims}")
+        others = tuple(d + 1 for d in range(grid.ndim) if d not in dims)
+        proj = values.min(axis=others) if others else values
+        if dims[0] > dims[1]:
+            proj = np.swapaxes(proj, 1, 2)
+        x, y = grid.axes[min(dims)], grid.axes[max(dims)]
+        if dims[0] > dims[1]:
+            x, y = y, x
+        sets = [contour_set(x, y, proj[k], level=level) for k in range(len(times))]
+        if margin > 0 or simplify > 0:
+            sets = [_grow(g, margin + simplify, simplify) for g in sets]
+        return cls(times, sets)
+
+    @classmethod
+    def from_disks(cls, times, centers, radii) -> "Occupancy":
+        """Disks of radius radii[k] (metres) around centers[k] (shape (T, 2)): a synthetic occupancy."""
+        times = np.asarray(times, dtype=float).reshape(-1)
+        centers = np.asarray(centers, dtype=float).reshape(len(times), 2)
+        radii = np.broadcast_to(np.asarray(radii, dtype=float), times.shape)
+        if np.any(radii < 0) or not np.all(np.isfinite(radii)):
+            raise OccupancyError(f"disk radii must be finite and non-negative, got {radii}")
+        sets = [Point(c).buffer(r, quad_segs=32) if r > 0 else Polygon() for c, r in zip(centers, radii)]
+        return cls(times, sets)
+
+    @classmethod
+    def static(cls, geometry: BaseGeometry, t0: float = 0.0, t1: float = 1e9) -> "Occupancy":
+        """The same geometry over [t0, t1]."""
+        return cls([t0, t1], [geometry, geometry])
+
+    # -- queries ------------------------------------------------------------------------------
+    @property
+    def t_start(self) -> float:
+        return float(self.times[0])
+
+    @property
+    def t_end(self) -> float:
+        return float(self.times[-1])
+
+    def covers(self, t: float) -> bool:
+        """Whether t lies in [times[0], times[-1]]."""
+        return self.times[0] - _TIME_TOL <= t <= self.times[-1] + _TIME_TOL
+
+    def _union_pair(self, i: int) -> BaseGeometry:
+        return _as_polygonal(shapely.union(self.sets[i], self.sets[i + 1]))
+
+    def at(self, t: float) -> BaseGeometry:
+        """The occupied set at time t (seconds): exact at output times, the union of the neighbours between."""
+        t = float(t)
+        if not self.covers(t):
+            raise OccupancyError(f"time {t} is outside the occupancy's range [{self.t_start}, {self.t_end}]")
+        i = int(np.searchsorted(self.times, t))
+        if i < len(self.times) and abs(self.times[i] - t) <= _TIME_TOL:
+            return self.sets[i]
+        if i > 0 and abs(self.times[i - 1] - t) <= _TIME_TOL:
+            return self.sets[i - 1]
+        i = min(max(i, 1), len(self.times) - 1)
+        return self._between(i - 1)
+
+    def contains(self, points, t: float) -> np.ndarray:
+        """Whether each point (shape (N, 2), metres) lies in the set at time t (boundary counts as inside)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        g = self.at(t)
+        if g.is_empty:
+            return np.zeros(len(pts), dtype=bool)
+        return shapely.intersects_xy(g, pts[:, 0], pts[:, 1])
+
+    def distance(self, points, t: float) -> np.ndarray:
+        """Euclidean distance (metres) from each point to the set at time t; 0 inside; inf when empty."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        g = self.at(t)
+        if g.is_empty:
+            return np.full(len(pts), np.inf)
+        return shapely.distance(g, shapely.points(pts))
+
+    def areas(self) -> np.ndarray:
+        """Area (m^2) of each set, shape (T,)."""
+        return np.array([g.area for g in self.sets])
+
+    def buffer(self, distance: float) -> "Occupancy":
+        """Every set grown by `distance` metres (a robot radius, a safety margin)."""
+        return Occupancy(self.times, [g.buffer(distance) if not g.is_empty else g for g in self.sets])
+
+    def shifted_time(self, dt: float) -> "Occupancy":
+        return Occupancy(self.times + dt, self.sets)
+
+    def union(self, other: "Occupancy") -> "Occupancy":
+        """Pointwise union with another occupancy on the same times."""
+        if len(other.times) != len(self.times) or not np.allclose(other.times, self.times):
+            raise OccupancyError("union needs occupancies on the same times")
+        return Occupancy(self.times, [_as_polygonal(shapely.union(a, b)) for a, b in zip(self.sets, other.sets)])
+
+    def bounds(self) -> tuple:
+        """(xmin, ymin, xmax, ymax) over all times."""
+        b = np.array([g.bounds for g in self.sets if not g.is_empty])
+        if len(b) == 0:
+            return (np.nan,) * 4
+        return (b[:, 0].min(), b[:, 1].min(), b[:, 2].max(), b[:, 3].max())
+
+    def __len__(self):
+        return len(self.times)
+
+    def __repr__(self):
+        return f"Occupancy({len(self.times)} times in [{self.t_start:g}, {self.t_end:g}] s)"
+
+    # -- serialisation (no pickle) --------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """A JSON-ready dict: times and WKT strings."""
+        return {"times": self.times.tolist(), "wkt": [g.wkt for g in self.sets]}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Occupancy":
+        return cls(d["times"], [shapely.from_wkt(w) for w in d["wkt"]])
+
+
+def _grow(g: BaseGeometry, distance: float, simplify: float) -> BaseGeometry:
+    if g.is_empty:
+        return g
+    out = g.buffer(distance, quad_segs=8) if distance > 0 else g
+    if simplify > 0:
+        out = _as_polygonal(shapely.make_valid(out.simplify(simplify, preserve_topology=True)))
+    return out
+
+
+def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
+    """The region {z <= level} of a 2-D field z (shape (len(x), len(y)), 'ij' indexing) as shapely geometry.
+
+    Extracted with contourpy's filled contours (linear interpolation along cell edges); holes and
+    several parts are kept.
+    """
+    z = np.asarray(z, dtype=float)
+    if not np.any(z <= level):
+        return Polygon()
+    zt = np.ascontiguousarray(z.T)  # contourpy wants z[y, x]
+    lower = float(min(zt.min(), level) - 1.0)
+    gen = contour_generator(np.asarray(x, float), np.asarray(y, float), zt, fill_type=FillType.OuterOffset,
+                            name="serial")
+    points, offsets = gen.filled(lower, level)
+    polys = []
+    for pts, offs in zip(points, offsets):
+        rings = [pts[offs[j]:offs[j + 1]] for j in range(len(offs) - 1)]
+        rings = [r for r in rings if len(r) >= 4]
+        if not rings:
+            continue
+        p = Polygon(rings[0], rings[1:])
+        if not p.is_valid:
+            p = shapely.make_valid(p)
+        polys.append(p)
+    if not polys:
+        # the set is thinner than a cell: keep the grid points themselves as tiny squares
+        ix, iy = np.nonzero(z <= level)
+        dx = (x[1] - x[0]) / 2 if len(x) > 1 else 1e-3
+        dy = (y[1] - y[0]) / 2 if len(y) > 1 else 1e-3
+        polys = [shapely.box(x[i] - dx, y[j] - dy, x[i] + dx, y[j] + dy) for i, j in zip(ix, iy)]
+    return _as_polygonal(shapely.union_all(polys))
