@@ -8,3 +8,7 @@ from .occupancy import Occupancy, contour_set
 
 __all__ = ["Grid", "Occupancy", "contour_set", "ReachError", "GridError", "SettingsError", "OccupancyError",
            "ModelError"]
+from .solver import Settings, Solution, solve, default_margin
+from .systems import ConstantSpeedHuman, DubinsCar, System
+
+__all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCar"]

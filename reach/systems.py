@@ -1,0 +1,120 @@
+"""Systems for the level-set solver: dynamics z' = f(z, u) with their Hamiltonian and dissipation bounds.
+
+A system is a small class with
+- `ndim_min`: the smallest grid dimension it accepts (extra axes are inert: f = 0 along them);
+- `dissipation(grid) -> (ndim, *shape)` array (or broadcastable to it): per cell and axis, a bound on
+  |dH/dp_i| = max_u |f_i(z, u)|, used for the Lax-Friedrichs dissipation and the CFL step;
+- `hamiltonian(grid, box, t, p) -> H`: H(z, p) = max_u p . f(z, u) (or min_u with `control="min"`) for the
+  cells of `box` (a tuple of slices into the grid), p of shape (ndim, *box_shape);
+- where it has one, `optimal_control(z, p)`.
+Adding a system never means editing the solver.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ReachError
+
+
+class System:
+    """Base class: see the module docstring for the interface."""
+
+    ndim_min = 1
+    control = "max"
+
+    def _check_control(self, control):
+        if control not in ("max", "min"):
+            raise ReachError(f"control must be 'max' (reach with some control) or 'min' (with every control), "
+                             f"got {control!r}")
+        return control
+
+    def check_grid(self, grid):
+        if grid.ndim < self.ndim_min:
+            raise ReachError(f"{type(self).__name__} needs a grid of at least {self.ndim_min} dimensions, "
+                             f"got {grid.ndim}")
+
+    def dissipation(self, grid):  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def hamiltonian(self, grid, box, t, p):  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+def _positive(name, value):
+    value = float(value)
+    if not np.isfinite(value) or value <= 0:
+        raise ReachError(f"{name} must be a positive number, got {value}")
+    return value
+
+
+class ConstantSpeedHuman(System):
+    """A planar point moving at `speed` (m/s) in any heading: x' = speed (cos u, sin u), u free.
+
+    Axes 0 and 1 of the grid are the position (metres); further axes are inert.
+    H(z, p) = speed |(p_0, p_1)| for `control="max"`, and -speed |(p_0, p_1)| for "min".
+    """
+
+    ndim_min = 2
+
+    def __init__(self, speed: float, control: str = "max"):
+        self.speed = _positive("speed", speed)
+        self.control = self._check_control(control)
+
+    def dissipation(self, grid):
+        a = np.zeros((grid.ndim,) + (1,) * grid.ndim)
+        a[0] = a[1] = self.speed
+        return a
+
+    def hamiltonian(self, grid, box, t, p):
+        h = self.speed * np.hypot(p[0], p[1])
+        return h if self.control == "max" else -h
+
+    def optimal_control(self, z, p):
+        """Heading (rad) of the extremal control for costate p (shape (..., >= 2))."""
+        p = np.asarray(p, float)
+        u = np.arctan2(p[..., 1], p[..., 0])
+        return u if self.control == "max" else u + np.pi
+
+    def __repr__(self):
+        return f"ConstantSpeedHuman(speed={self.speed})"
+
+
+class DubinsCar(System):
+    """A Dubins car: x' = v cos th, y' = v sin th, th' = w with |w| <= omega_max (rad/s), v fixed (m/s).
+
+    Axes (x, y, heading); the heading axis should be periodic (lo=-pi, hi=pi). Further axes are inert.
+    H(z, p) = v (p_x cos th + p_y sin th) + omega_max |p_th| (control "max").
+    """
+
+    ndim_min = 3
+
+    def __init__(self, speed: float, omega_max: float, control: str = "max"):
+        self.speed = _positive("speed", speed)
+        self.omega_max = _positive("omega_max", omega_max)
+        self.control = self._check_control(control)
+
+    def _theta(self, grid, box):
+        th = grid.axes[2][box[2]]
+        return th.reshape((1, 1, -1) + (1,) * (grid.ndim - 3))
+
+    def dissipation(self, grid):
+        th = grid.axes[2].reshape((1, 1, -1) + (1,) * (grid.ndim - 3))
+        a = np.zeros((grid.ndim,) + (1, 1, grid.shape[2]) + (1,) * (grid.ndim - 3))
+        a[0] = self.speed * np.abs(np.cos(th))
+        a[1] = self.speed * np.abs(np.sin(th))
+        a[2] = self.omega_max
+        return a
+
+    def hamiltonian(self, grid, box, t, p):
+        th = self._theta(grid, box)
+        drift = self.speed * (p[0] * np.cos(th) + p[1] * np.sin(th))
+        turn = self.omega_max * np.abs(p[2])
+        return drift + turn if self.control == "max" else drift - turn
+
+    def optimal_control(self, z, p):
+        """Turn rate (rad/s) of the extremal control for costate p (shape (..., >= 3))."""
+        s = np.sign(np.asarray(p, float)[..., 2])
+        return self.omega_max * (s if self.control == "max" else -s)
+
+    def __repr__(self):
+        return f"DubinsCar(speed={self.speed}, omega_max={self.omega_max})"
