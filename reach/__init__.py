@@ -12,3 +12,18 @@ from .solver import Settings, Solution, solve, default_margin
 from .systems import ConstantSpeedHuman, DubinsCar, System
 
 __all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCar"]
+from .bafrs import BAFRSPredictor, BAFRSSystem
+from .frs import FullFRSPredictor
+
+__all__ += ["BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor"]
+from .models import GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
+from .beliefs import (BeliefTracker, IntrinsicChange, MixingToward, bayes_update, belief_flow, belief_rate,
+                      observation_flow, posterior_table, validate_belief)
+from .controls import ArcSet, allowed_arcs, allowed_arcs_many, allowed_mask
+from .montecarlo import sample_delta_likely_paths, sample_trajectories
+from .bayes import BayesPredictor, mass_threshold
+
+__all__ += ["HumanModel", "GoalDirectedHuman", "RationalIrrationalHuman", "wrap_angle", "wrapped_normal_pdf",
+            "BeliefTracker", "IntrinsicChange", "MixingToward", "bayes_update", "belief_flow", "belief_rate",
+            "observation_flow", "posterior_table", "validate_belief", "ArcSet", "allowed_arcs", "allowed_arcs_many",
+            "allowed_mask", "sample_delta_likely_paths", "sample_trajectories", "BayesPredictor", "mass_threshold"]

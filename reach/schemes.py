@@ -1,120 +1,293 @@
-"""Upwind one-sided derivatives along one axis: first order, ENO2 and WENO5.
+"""Upwind one-sided derivatives (first order, ENO2, WENO5) and the fused Numba kernels of the solver.
 
-Each kernel is written once for one axis of an array viewed as (A, N + 6, B): A the product of the
-axes before, N the axis (with three ghost cells on each side), B the product of the axes after. So
-the same compiled kernel serves every axis of a grid of any dimension.
-Outputs `left` and `right` have shape (A, N, B): the derivatives from below (D-) and above (D+).
+Each scheme is written once, for one axis, as a function of the seven values around a cell
+(`_first`, `_eno2`, `_weno5`: D- and D+ from v[-3..3]). The kernels below apply it along every
+axis of a padded value array of any dimension: the array is handled as a flat vector with one
+stride per axis, and the cells of the active box are visited row by row (a row runs along the last,
+contiguous axis). So one compiled kernel serves 2-, 3- and 4-D grids, every axis and every box, and
+no new grid, parameter value or number of output times ever compiles anything.
+
+Kernels (all `cache=True`; the heavy ones `parallel=True` over rows):
+- `lf_terms`: for every cell of the box, p = sign (D- + D+) / 2 per axis and the Lax-Friedrichs
+  dissipation 1/2 sum_i alpha_i (D+_i - D-_i), in one pass;
+- `rk_update`: the TVD Runge-Kutta combination V <- a u0 + (1 - a) (V + dt (diss - H)) in place, with the
+  tube-mode minimum;
+- `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field.
 """
 import numpy as np
 from numba import njit, prange
 
 GHOST = 3  # ghost cells per side (the WENO5 stencil)
 
-
-@njit(cache=True, parallel=True)
-def upwind_first(phi, dx, left, right):
-    """First-order one-sided differences D- = (phi_i - phi_{i-1}) / dx and D+ = (phi_{i+1} - phi_i) / dx."""
-    A, Np, B = phi.shape
-    N = Np - 6
-    inv = 1.0 / dx
-    for k in prange(A * N):
-        a = k // N
-        i = k - a * N + 3
-        for b in range(B):
-            c = phi[a, i, b]
-            left[a, i - 3, b] = (c - phi[a, i - 1, b]) * inv
-            right[a, i - 3, b] = (phi[a, i + 1, b] - c) * inv
-
-
-@njit(cache=True, parallel=True)
-def upwind_eno2(phi, dx, left, right):
-    """Second-order ENO one-sided derivatives (the smaller second difference chooses the stencil)."""
-    A, Np, B = phi.shape
-    N = Np - 6
-    inv = 1.0 / dx
-    for k in prange(A * N):
-        a = k // N
-        i = k - a * N + 3
-        for b in range(B):
-            pm2 = phi[a, i - 2, b]
-            pm1 = phi[a, i - 1, b]
-            p0 = phi[a, i, b]
-            pp1 = phi[a, i + 1, b]
-            pp2 = phi[a, i + 2, b]
-            d2m = pm2 - 2.0 * pm1 + p0   # second differences (times dx^2) centred at i-1, i, i+1
-            d20 = pm1 - 2.0 * p0 + pp1
-            d2p = p0 - 2.0 * pp1 + pp2
-            cl = d2m if abs(d2m) < abs(d20) else d20
-            cr = d20 if abs(d20) < abs(d2p) else d2p
-            left[a, i - 3, b] = (p0 - pm1 + 0.5 * cl) * inv
-            right[a, i - 3, b] = (pp1 - p0 - 0.5 * cr) * inv
-
-
-@njit(cache=True, inline="always")
-def _weno5(v1, v2, v3, v4, v5):
-    """Jiang-Peng WENO5 combination of five consecutive first differences (Osher-Fedkiw epsilon)."""
-    s1 = 13.0 / 12.0 * (v1 - 2.0 * v2 + v3) ** 2 + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3) ** 2
-    s2 = 13.0 / 12.0 * (v2 - 2.0 * v3 + v4) ** 2 + 0.25 * (v2 - v4) ** 2
-    s3 = 13.0 / 12.0 * (v3 - 2.0 * v4 + v5) ** 2 + 0.25 * (3.0 * v3 - 4.0 * v4 + v5) ** 2
-    m = max(v1 * v1, v2 * v2, v3 * v3, v4 * v4, v5 * v5)
-    eps = 1e-6 * m + 1e-99
-    a1 = 0.1 / (s1 + eps) ** 2
-    a2 = 0.6 / (s2 + eps) ** 2
-    a3 = 0.3 / (s3 + eps) ** 2
-    p1 = v1 / 3.0 - 7.0 / 6.0 * v2 + 11.0 / 6.0 * v3
-    p2 = -v2 / 6.0 + 5.0 / 6.0 * v3 + v4 / 3.0
-    p3 = v3 / 3.0 + 5.0 / 6.0 * v4 - v5 / 6.0
-    return (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
-
-
-@njit(cache=True, parallel=True)
-def upwind_weno5(phi, dx, left, right):
-    """Fifth-order WENO one-sided derivatives (Jiang and Peng 2000), three ghost cells each side."""
-    A, Np, B = phi.shape
-    N = Np - 6
-    inv = 1.0 / dx
-    for k in prange(A * N):
-        a = k // N
-        i = k - a * N + 3
-        for b in range(B):
-            d0 = (phi[a, i - 2, b] - phi[a, i - 3, b]) * inv
-            d1 = (phi[a, i - 1, b] - phi[a, i - 2, b]) * inv
-            d2 = (phi[a, i, b] - phi[a, i - 1, b]) * inv
-            d3 = (phi[a, i + 1, b] - phi[a, i, b]) * inv
-            d4 = (phi[a, i + 2, b] - phi[a, i + 1, b]) * inv
-            d5 = (phi[a, i + 3, b] - phi[a, i + 2, b]) * inv
-            left[a, i - 3, b] = _weno5(d0, d1, d2, d3, d4)
-            right[a, i - 3, b] = _weno5(d5, d4, d3, d2, d1)
-
-
-SCHEMES = {"first": upwind_first, "eno2": upwind_eno2, "weno5": upwind_weno5}
+SCHEMES = {"first": 0, "eno2": 1, "weno5": 2}
 ORDER = {"first": 1, "eno2": 2, "weno5": 5}
 
 
-def fill_ghosts(padded: np.ndarray, periodic) -> None:
-    """Refresh the three ghost layers on every side of `padded` (grid shape + 6 per axis), in place.
+# -- the one-axis stencils --------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _first(m2, m1, c, p1, p2, inv):
+    """First-order one-sided differences D- = (v_i - v_{i-1}) / dx and D+ = (v_{i+1} - v_i) / dx."""
+    return (c - m1) * inv, (p1 - c) * inv
 
-    Periodic axes wrap; the others extrapolate linearly away from the zero level (as ToolboxLS does),
-    so no spurious zero crossing appears at the boundary.
+
+@njit(cache=True, inline="always")
+def _eno2(m2, m1, c, p1, p2, inv):
+    """Second-order ENO one-sided derivatives (the smaller second difference chooses the stencil)."""
+    d2m = m2 - 2.0 * m1 + c  # second differences (times dx^2) centred at i-1, i, i+1
+    d20 = m1 - 2.0 * c + p1
+    d2p = c - 2.0 * p1 + p2
+    cl = d2m if abs(d2m) < abs(d20) else d20
+    cr = d20 if abs(d20) < abs(d2p) else d2p
+    return (c - m1 + 0.5 * cl) * inv, (p1 - c - 0.5 * cr) * inv
+
+
+@njit(cache=True, inline="always")
+def _weno5_combine(v1, v2, v3, v4, v5):
+    """Jiang-Peng WENO5 combination of five consecutive first differences (Osher-Fedkiw epsilon).
+
+    The smoothness indicators are scaled by 1 / max(v^2) (the weights do not change: epsilon scales with the
+    same factor), so that the weights a_k = c_k / (s_k + eps)^2 can be normalised with one division
+    (multiplied through by the product of the three denominators) without overflow for any magnitude.
+    """
+    s1 = (13.0 / 12.0) * (v1 - 2.0 * v2 + v3) * (v1 - 2.0 * v2 + v3) \
+        + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3) * (v1 - 4.0 * v2 + 3.0 * v3)
+    s2 = (13.0 / 12.0) * (v2 - 2.0 * v3 + v4) * (v2 - 2.0 * v3 + v4) + 0.25 * (v2 - v4) * (v2 - v4)
+    s3 = (13.0 / 12.0) * (v3 - 2.0 * v4 + v5) * (v3 - 2.0 * v4 + v5) \
+        + 0.25 * (3.0 * v3 - 4.0 * v4 + v5) * (3.0 * v3 - 4.0 * v4 + v5)
+    m = max(v1 * v1, v2 * v2, v3 * v3, v4 * v4, v5 * v5)
+    sc = 1.0 / (m + 1e-300)  # s_k * sc <= 30
+    q1 = (s1 * sc + 1e-6) * (s1 * sc + 1e-6)
+    q2 = (s2 * sc + 1e-6) * (s2 * sc + 1e-6)
+    q3 = (s3 * sc + 1e-6) * (s3 * sc + 1e-6)
+    a1 = 0.1 * q2 * q3  # = 0.1 / q1 times q1 q2 q3
+    a2 = 0.6 * q1 * q3
+    a3 = 0.3 * q1 * q2
+    p1 = (1.0 / 3.0) * v1 - (7.0 / 6.0) * v2 + (11.0 / 6.0) * v3
+    p2 = (-1.0 / 6.0) * v2 + (5.0 / 6.0) * v3 + (1.0 / 3.0) * v4
+    p3 = (1.0 / 3.0) * v3 + (5.0 / 6.0) * v4 - (1.0 / 6.0) * v5
+    return (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
+
+
+@njit(cache=True, inline="always")
+def _weno5(m3, m2, m1, c, p1, p2, p3, inv):
+    """Fifth-order WENO one-sided derivatives (Jiang and Peng 2000) from v[-3..3]."""
+    d0 = (m2 - m3) * inv
+    d1 = (m1 - m2) * inv
+    d2 = (c - m1) * inv
+    d3 = (p1 - c) * inv
+    d4 = (p2 - p1) * inv
+    d5 = (p3 - p2) * inv
+    return _weno5_combine(d0, d1, d2, d3, d4), _weno5_combine(d5, d4, d3, d2, d1)
+
+
+# -- box addressing ---------------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _row_base(r, strides, lo, bshape):
+    """Flat index (into the padded array) of the first cell of row r of the box."""
+    nd = bshape.shape[0]
+    rem = r + 0
+    base = lo[nd - 1] + GHOST
+    for d in range(nd - 2, -1, -1):
+        i = rem % bshape[d]
+        rem = rem // bshape[d]
+        base += (lo[d] + GHOST + i) * strides[d]
+    return base
+
+
+@njit(cache=True, inline="always")
+def _n_rows(bshape):
+    n = 1
+    for d in range(bshape.shape[0] - 1):
+        n *= bshape[d]
+    return n
+
+
+# -- the kernels --------------------------------------------------------------------------------------
+@njit(cache=True, parallel=True)
+def lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+    """Costates and Lax-Friedrichs dissipation on the box, in one pass over the padded values.
+
+    V: padded values, flat; strides (ndim,) in elements; lo, bshape (ndim,): the box (unpadded indices);
+    inv_dx (ndim,); scheme 0/1/2 (first, eno2, weno5); sign +1 forward, -1 backward (p is sign times the
+    average of D- and D+); active (ndim,) bool: axes not differentiated (p_i = 0) where False;
+    alpha_c (ndim, >= bshape[-1]) rows of constant bounds, or per-cell ones in alpha_f[alpha_row[i]]
+    (flat, padded layout) where alpha_row[i] >= 0.
+    Out: p (ndim, nbox), diss (nbox,) = 1/2 sum_i alpha_i (D+_i - D-_i).
+    The inner loops run over slices along the contiguous axis, so that LLVM vectorises them.
+    """
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    for r in prange(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        o = r * nin
+        ds = diss[o:o + nin]
+        for j in range(nin):
+            ds[j] = 0.0
+        for d in range(nd):
+            pd = p[d, o:o + nin]
+            if not active[d]:
+                for j in range(nin):
+                    pd[j] = 0.0
+                continue
+            s = strides[d]
+            inv = inv_dx[d]
+            ar = alpha_row[d]
+            al = alpha_c[d, 0:nin] if ar < 0 else alpha_f[ar, base:base + nin]
+            b = base - 3 * s
+            vm3 = V[b:b + nin]
+            vm2 = V[b + s:b + s + nin]
+            vm1 = V[b + 2 * s:b + 2 * s + nin]
+            v0 = V[base:base + nin]
+            vp1 = V[base + s:base + s + nin]
+            vp2 = V[base + 2 * s:base + 2 * s + nin]
+            vp3 = V[base + 3 * s:base + 3 * s + nin]
+            if scheme == 2:
+                for j in range(nin):
+                    dl, dr = _weno5(vm3[j], vm2[j], vm1[j], v0[j], vp1[j], vp2[j], vp3[j], inv)
+                    pd[j] = sign * 0.5 * (dl + dr)
+                    ds[j] += 0.5 * al[j] * (dr - dl)
+            elif scheme == 1:
+                for j in range(nin):
+                    dl, dr = _eno2(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
+                    pd[j] = sign * 0.5 * (dl + dr)
+                    ds[j] += 0.5 * al[j] * (dr - dl)
+            else:
+                for j in range(nin):
+                    dl, dr = _first(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
+                    pd[j] = sign * 0.5 * (dl + dr)
+                    ds[j] += 0.5 * al[j] * (dr - dl)
+
+
+@njit(cache=True, parallel=True)
+def rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
+    """V <- a u0 + (1 - a) (V + dt (diss - h)) on the box (in place); with `tube`, then V <- min(V, u0)."""
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    b = 1.0 - a
+    for r in prange(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        o = r * nin
+        v = V[base:base + nin]
+        u = u0[o:o + nin]
+        hh = h[o:o + nin]
+        ds = diss[o:o + nin]
+        if tube:
+            for j in range(nin):
+                v[j] = min(a * u[j] + b * (v[j] + dt * (ds[j] - hh[j])), u[j])
+        else:
+            for j in range(nin):
+                v[j] = a * u[j] + b * (v[j] + dt * (ds[j] - hh[j]))
+
+
+@njit(cache=True, parallel=True)
+def box_gather(V, strides, lo, bshape, out):
+    """out (nbox,) <- the box of the padded values V."""
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    for r in prange(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        o = r * nin
+        out[o:o + nin] = V[base:base + nin]
+
+
+@njit(cache=True)
+def box_max(F, strides, lo, bshape):
+    """Max of a field F (flat, padded layout) over the box."""
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    m = -np.inf
+    for r in range(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        for j in range(nin):
+            if F[base + j] > m:
+                m = F[base + j]
+    return m
+
+
+@njit(cache=True, parallel=True)
+def box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
+    """Index range (unpadded, per axis) of the cells of the box with V <= 0: ext_lo, ext_hi inclusive.
+
+    Returns False (and leaves ext_* untouched) when there is no such cell.
+    """
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    nr = _n_rows(bshape)
+    first = np.empty(nr, dtype=np.int64)
+    last = np.empty(nr, dtype=np.int64)
+    for r in prange(nr):
+        base = _row_base(r, strides, lo, bshape)
+        f = -1
+        g = -1
+        for j in range(nin):
+            if V[base + j] <= 0.0:
+                if f < 0:
+                    f = j
+                g = j
+        first[r] = f
+        last[r] = g
+    found = False
+    for d in range(nd):
+        ext_lo[d] = bshape[d]
+        ext_hi[d] = -1
+    for r in range(nr):
+        if first[r] < 0:
+            continue
+        found = True
+        rem = r + 0
+        for d in range(nd - 2, -1, -1):
+            i = rem % bshape[d]
+            rem = rem // bshape[d]
+            if i < ext_lo[d]:
+                ext_lo[d] = i
+            if i > ext_hi[d]:
+                ext_hi[d] = i
+        if first[r] < ext_lo[nd - 1]:
+            ext_lo[nd - 1] = first[r]
+        if last[r] > ext_hi[nd - 1]:
+            ext_hi[nd - 1] = last[r]
+    if found:
+        for d in range(nd):
+            ext_lo[d] += lo[d]
+            ext_hi[d] += lo[d]
+    return found
+
+
+def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) -> None:
+    """Refresh the three ghost layers on both sides of `axis` of `padded` (grid shape + 6 per axis), in place.
+
+    Only the cells inside `box` (a tuple of slices, unpadded indices) along the other axes are refreshed:
+    they are all a kernel on that box reads. Periodic axes wrap; the others extrapolate linearly away from
+    the zero level (as ToolboxLS does), so no spurious zero crossing appears at the boundary.
     """
     nd = padded.ndim
-    for d in range(nd):
-        n = padded.shape[d] - 2 * GHOST
+    if box is not None:
+        view = padded[tuple(slice(None) if i == axis else slice(b.start + GHOST, b.stop + GHOST)
+                            for i, b in enumerate(box))]
+    else:
+        view = padded
+    n = padded.shape[axis] - 2 * GHOST
 
-        def sl(i, j=None):
-            s = [slice(None)] * nd
-            s[d] = slice(i, j) if j is not None else i
-            return tuple(s)
+    def sl(i, j=None):
+        s = [slice(None)] * nd
+        s[axis] = slice(i, j) if j is not None else i
+        return tuple(s)
 
-        if periodic[d]:
-            padded[sl(0, GHOST)] = padded[sl(n, n + GHOST)]
-            padded[sl(n + GHOST, n + 2 * GHOST)] = padded[sl(GHOST, 2 * GHOST)]
-        else:
-            e, f = padded[sl(GHOST)], padded[sl(GHOST + 1)]
-            slope = np.copysign(np.abs(e - f), e)
-            for k in range(1, GHOST + 1):
-                padded[sl(GHOST - k)] = e + k * slope
-            e, f = padded[sl(n + GHOST - 1)], padded[sl(n + GHOST - 2)]
-            slope = np.copysign(np.abs(e - f), e)
-            for k in range(1, GHOST + 1):
-                padded[sl(n + GHOST - 1 + k)] = e + k * slope
+    if periodic:
+        view[sl(0, GHOST)] = view[sl(n, n + GHOST)]
+        view[sl(n + GHOST, n + 2 * GHOST)] = view[sl(GHOST, 2 * GHOST)]
+    else:
+        e, f = view[sl(GHOST)], view[sl(GHOST + 1)]
+        slope = np.copysign(np.abs(e - f), e)
+        for k in range(1, GHOST + 1):
+            view[sl(GHOST - k)] = e + k * slope
+        e, f = view[sl(n + GHOST - 1)], view[sl(n + GHOST - 2)]
+        slope = np.copysign(np.abs(e - f), e)
+        for k in range(1, GHOST + 1):
+            view[sl(n + GHOST - 1 + k)] = e + k * slope
+
+
+def fill_ghosts(padded: np.ndarray, periodic) -> None:
+    """Refresh the ghost layers of every axis of `padded` over the whole grid, in place."""
+    for d in range(padded.ndim):
+        fill_ghosts_axis(padded, d, periodic[d])

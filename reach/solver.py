@@ -10,14 +10,26 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from .errors import ReachError, SettingsError
 from .grid import Grid
 from .occupancy import Occupancy
-from .schemes import GHOST, ORDER, SCHEMES, fill_ghosts
+from .schemes import (GHOST, SCHEMES, box_extent, box_gather, box_max, fill_ghosts_axis, lf_terms,
+                      rk_update)
+
+# Boxes smaller than this run the kernels on one thread: on a busy machine (a process pool, other jobs)
+# every parallel region waits for a time slice of each of its threads, which made small solves 10-15x slower
+# in our measurements, for a gain of at most 2x on an idle 2-core machine. Larger boxes use
+# numba.get_num_threads() threads (set NUMBA_NUM_THREADS=1 to keep a solve on one core).
+PARALLEL_MIN_CELLS = 100_000
 
 _INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3, "euler": 1}
+# TVD Runge-Kutta (Shu-Osher) as stages V <- a u0 + (1 - a) (V + dt L(V)), L evaluated at t + c dt
+_STAGES = {"rk1": ((0.0, 0.0),), "euler": ((0.0, 0.0),),
+           "rk2": ((0.0, 0.0), (0.5, 1.0)),
+           "rk3": ((0.0, 0.0), (0.75, 1.0), (1.0 / 3.0, 0.5))}
 
 
 @dataclass(frozen=True)
@@ -71,12 +83,13 @@ class Solution:
     def occupancy(self, dims=(0, 1), margin: float | None = None, level: float = 0.0) -> Occupancy:
         """The sets {V <= level} projected onto `dims` (min over the other axes) as a `reach.Occupancy`.
 
-        `margin` (units of the chosen axes) buffers every set outward; by default half the largest
-        spacing of the two axes, which keeps the occupancy a superset of the exact set in the analytic
-        tests (the schemes shrink a front by a fraction of a cell; contour chords cut the rest).
+        `margin` (units of the chosen axes) buffers every set outward; by default `default_margin`: one
+        cell of the two axes in set mode, half a cell in tube mode, which keeps the occupancy a superset of
+        the exact set in the analytic tests (the schemes shrink a front by a fraction of a cell; contour
+        chords cut the rest). `margin=0` gives the raw zero level set.
         """
         if margin is None:
-            margin = default_margin(self.grid, dims)
+            margin = default_margin(self.grid, dims, self.settings.mode)
         return Occupancy.from_values(self.grid, self.times, self.values, dims=dims, level=level, margin=margin)
 
     def at(self, t: float) -> np.ndarray:
@@ -87,9 +100,18 @@ class Solution:
         return self.values[i]
 
 
-def default_margin(grid: Grid, dims=(0, 1)) -> float:
-    """The outward buffer (same units as the axes) that `Solution.occupancy` applies by default."""
-    return 0.5 * float(max(grid.spacing[d] for d in dims))
+def default_margin(grid: Grid, dims=(0, 1), mode: str = "set") -> float:
+    """The outward buffer (same units as the axes) that `Solution.occupancy` applies by default.
+
+    One grid cell (the largest spacing of the two axes) for `mode="set"`, half a cell for `mode="tube"`.
+    Measured on the growing disk (r0 = 0.1, to t = 2 s, WENO5 + RK3): the raw zero level set lags the exact
+    front by at most 0.59 cells (set) / 0.34 cells (tube) at 101^2 and 0.23 / 0.15 cells at 201^2, so these
+    margins contain the exact set on both grids and exceed it by at most one cell (see docs/solver.md).
+    Coarser grids, where the initial set spans less than a cell, can lag by more (1.4 / 0.6 cells at 51^2).
+    """
+    if mode not in ("set", "tube"):
+        raise SettingsError(f"unknown mode {mode!r}; choose 'set' or 'tube'")
+    return (1.0 if mode == "set" else 0.5) * float(max(grid.spacing[d] for d in dims))
 
 
 def _check_inputs(system, grid, initial_values, times):
@@ -112,98 +134,128 @@ def _check_inputs(system, grid, initial_values, times):
 
 
 class _Stepper:
-    """One solve's working state: the padded value array, dissipation bounds and the active box."""
+    """One solve's working state: the padded value array, dissipation bounds and the active box.
+
+    The heavy lifting is in the fused kernels of `reach.schemes`; this class only keeps the box, calls the
+    system's Hamiltonian once per Runge-Kutta stage and does the bookkeeping.
+    """
 
     def __init__(self, system, grid, settings, l0):
         self.system, self.grid, self.s = system, grid, settings
-        self.nd = grid.ndim
+        self.nd = nd = grid.ndim
         self.shape = grid.shape
         self.dx = grid.spacing
+        self.inv_dx = 1.0 / np.asarray(self.dx, dtype=float)
         self.sign = 1.0 if settings.direction == "forward" else -1.0
-        self.kernel = SCHEMES[settings.scheme]
-        self.V = np.zeros(tuple(n + 2 * GHOST for n in self.shape))
+        self.scheme = SCHEMES[settings.scheme]
+        self.pshape = tuple(n + 2 * GHOST for n in self.shape)
+        self.V = np.zeros(self.pshape)
+        self.Vf = self.V.reshape(-1)
+        self.strides = np.array([s // self.V.itemsize for s in self.V.strides], dtype=np.int64)
         self.inner = tuple(slice(GHOST, GHOST + n) for n in self.shape)
         self.V[self.inner] = l0
         alpha = np.asarray(system.dissipation(grid), dtype=float)
-        if alpha.shape[0] != self.nd:
-            raise ReachError(f"{type(system).__name__}.dissipation gave {alpha.shape[0]} axes for a "
-                             f"{self.nd}-D grid")
-        self.alpha = np.broadcast_to(alpha, (self.nd,) + self.shape)
-        self.alpha_global = self.alpha.reshape(self.nd, -1).max(axis=1)
+        if alpha.ndim == 0 or alpha.shape[0] != nd:
+            raise ReachError(f"{type(system).__name__}.dissipation gave {alpha.shape[:1]} axes for a {nd}-D grid")
+        try:
+            alpha = np.broadcast_to(alpha, (nd,) + self.shape)
+        except ValueError:
+            raise ReachError(f"{type(system).__name__}.dissipation gave shape {alpha.shape}, which does not "
+                             f"broadcast to {(nd,) + self.shape}") from None
+        if not np.all(np.isfinite(alpha)) or np.any(alpha < 0):
+            raise ReachError(f"{type(system).__name__}.dissipation gave negative or non-finite bounds")
+        self._setup_alpha(alpha, settings.dissipation == "global")
         self.box = tuple(slice(0, n) for n in self.shape)
+        self.max_threads = self.threads = numba.get_num_threads()
         self.stats = {"steps": 0, "stages": 0, "cells_updated": 0, "t_derivatives": 0.0, "t_hamiltonian": 0.0,
                       "t_other": 0.0}
+
+    def _setup_alpha(self, alpha, use_global):
+        """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
+        nd = self.nd
+        amax = alpha.reshape(nd, -1).max(axis=1)
+        self.alpha_c = np.repeat(amax[:, None], self.shape[-1], axis=1)  # one row per axis (see lf_terms)
+        self.alpha_row = np.full(nd, -1, dtype=np.int64)
+        # an axis whose bound is zero everywhere is one the Hamiltonian does not depend on: skip its derivatives
+        self.active = amax > 0
+        full = [] if use_global else [d for d in range(nd) if amax[d] > 0
+                                      and not np.all(alpha[d] == alpha[d].flat[0])]
+        if full:
+            self.alpha_f = np.zeros((len(full),) + self.pshape)
+            for r, d in enumerate(full):
+                self.alpha_f[(r,) + self.inner] = alpha[d]
+                self.alpha_row[d] = r
+            self.alpha_f = self.alpha_f.reshape(len(full), -1)
+            rate = np.zeros(self.pshape)
+            for d in range(nd):
+                rate[self.inner] += alpha[d] * self.inv_dx[d]
+            self.rate_f = rate.reshape(-1)
+            self.rate_c = None
+        else:
+            self.alpha_f = np.zeros((1, 1))
+            self.rate_f = None
+            self.rate_c = float(np.sum(amax * self.inv_dx))
+
+    def _box_arrays(self):
+        lo = np.array([b.start for b in self.box], dtype=np.int64)
+        bshape = np.array([b.stop - b.start for b in self.box], dtype=np.int64)
+        return lo, bshape
 
     # -- the active box -----------------------------------------------------------------------------
     def update_box(self):
         if not self.s.active_box:
             self.box = tuple(slice(0, n) for n in self.shape)
             return
-        region = tuple(slice(b.start + GHOST, b.stop + GHOST) for b in self.box)
-        inside = self.V[region] <= 0.0
+        lo, bshape = self._box_arrays()
+        ext_lo = np.empty(self.nd, dtype=np.int64)
+        ext_hi = np.empty(self.nd, dtype=np.int64)
+        if not box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
+            self.box = None
+            return
         m = self.s.box_margin
-        new = []
-        for d in range(self.nd):
-            n = self.shape[d]
-            if self.grid.periodic[d]:
-                new.append(slice(0, n))
-                continue
-            other = tuple(i for i in range(self.nd) if i != d)
-            hit = np.flatnonzero(inside.any(axis=other)) if other else np.flatnonzero(inside)
-            if len(hit) == 0:
-                self.box = None
-                return
-            lo = self.box[d].start + hit[0] - m
-            hi = self.box[d].start + hit[-1] + m + 1
-            new.append(slice(max(lo, 0), min(hi, n)))
-        self.box = tuple(new)
-
-    # -- the right-hand side -dH on the box ----------------------------------------------------------
-    def rhs(self, t):
-        s, box, nd = self.s, self.box, self.nd
-        t0 = _time.perf_counter()
-        edges = [d for d in range(nd) if box[d].start == 0 or box[d].stop == self.shape[d]]
-        if edges:
-            fill_ghosts(self.V, self.grid.periodic)
-        bshape = tuple(b.stop - b.start for b in box)
-        pl = np.empty((nd,) + bshape)
-        pr = np.empty((nd,) + bshape)
-        for d in range(nd):
-            sl = tuple(slice(b.start, b.stop + 2 * GHOST) if i == d else slice(b.start + GHOST, b.stop + GHOST)
-                       for i, b in enumerate(box))
-            ext = np.ascontiguousarray(self.V[sl])
-            A = int(np.prod(bshape[:d]))
-            B = int(np.prod(bshape[d + 1:]))
-            self.kernel(ext.reshape(A, bshape[d] + 2 * GHOST, B), float(self.dx[d]),
-                        pl[d].reshape(A, bshape[d], B), pr[d].reshape(A, bshape[d], B))
-        t1 = _time.perf_counter()
-        p = 0.5 * (pl + pr)
-        if self.sign < 0:
-            p = -p
-        h = np.asarray(self.system.hamiltonian(self.grid, box, t, p), dtype=float)
-        t2 = _time.perf_counter()
-        if s.dissipation == "local":
-            alpha = self.alpha[(slice(None),) + box]
-        else:
-            alpha = self.alpha_global.reshape((nd,) + (1,) * nd)
-        diss = np.sum(alpha * (pr - pl), axis=0)
-        out = 0.5 * diss - h
-        self.stats["t_derivatives"] += t1 - t0
-        self.stats["t_hamiltonian"] += t2 - t1
-        self.stats["t_other"] += _time.perf_counter() - t2
-        self.stats["stages"] += 1
-        self.stats["cells_updated"] += int(np.prod(bshape))
-        return np.broadcast_to(out, bshape)
+        self.box = tuple(slice(0, n) if self.grid.periodic[d] else
+                         slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
+                         for d, n in enumerate(self.shape))
 
     def max_rate(self):
         """max over the box of sum_i alpha_i / dx_i (1/s): the CFL step is cfl / this."""
-        if self.s.dissipation == "global":
-            return float(np.sum(self.alpha_global / self.dx))
-        a = self.alpha[(slice(None),) + self.box]
-        r = np.zeros(a.shape[1:])
+        if self.rate_c is not None:
+            return self.rate_c
+        lo, bshape = self._box_arrays()
+        return float(box_max(self.rate_f, self.strides, lo, bshape))
+
+    # -- one Runge-Kutta stage: V <- a u0 + (1 - a) (V + dt L(V)) on the box ---------------------------
+    def stage(self, t, dt, a, u0, lo, bshape, p, diss, last):
+        t0 = _time.perf_counter()
+        box = self.box
+        threads = self.max_threads if u0.shape[0] >= PARALLEL_MIN_CELLS else 1
+        if threads != self.threads:
+            numba.set_num_threads(threads)
+            self.threads = threads
         for d in range(self.nd):
-            r = r + a[d] / self.dx[d]
-        return float(r.max())
+            if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
+                fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
+        lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,
+                 self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
+        t1 = _time.perf_counter()
+        bsh = tuple(int(n) for n in bshape)
+        h = self.system.hamiltonian(self.grid, box, t, p.reshape((self.nd,) + bsh))
+        h = np.asarray(h, dtype=float)
+        if h.shape != bsh or not h.flags.c_contiguous or not h.flags.writeable:
+            try:
+                h = np.array(np.broadcast_to(h, bsh), order="C")  # a fresh writeable array: no new kernel type
+            except ValueError:
+                raise ReachError(f"{type(self.system).__name__}.hamiltonian returned shape {h.shape} for a box "
+                                 f"of shape {bsh}") from None
+        t2 = _time.perf_counter()
+        rk_update(self.Vf, self.strides, lo, bshape, u0, h.reshape(-1), diss, dt, a,
+                  last and self.s.mode == "tube")
+        st = self.stats
+        st["t_derivatives"] += t1 - t0
+        st["t_hamiltonian"] += t2 - t1
+        st["t_other"] += _time.perf_counter() - t2
+        st["stages"] += 1
+        st["cells_updated"] += int(u0.shape[0])
 
     def step(self, t, t_stop):
         """One TVD Runge-Kutta step from t, no further than t_stop; returns the new time."""
@@ -214,24 +266,15 @@ class _Stepper:
         dt = t_stop - t if rate <= 0 else min(self.s.cfl / rate, t_stop - t)
         if t + dt > t_stop - 1e-12 * max(1.0, abs(t_stop)):
             dt = t_stop - t
-        region = (slice(None),) * 0 + tuple(slice(b.start + GHOST, b.stop + GHOST) for b in self.box)
-        u0 = self.V[region].copy()
-        order = _INTEGRATORS[self.s.integrator]
-        V = self.V
-        if order == 1:
-            V[region] = u0 + dt * self.rhs(t)
-        elif order == 2:
-            u1 = u0 + dt * self.rhs(t)
-            V[region] = u1
-            V[region] = 0.5 * u0 + 0.5 * (u1 + dt * self.rhs(t + dt))
-        else:
-            u1 = u0 + dt * self.rhs(t)
-            V[region] = u1
-            u2 = 0.75 * u0 + 0.25 * (u1 + dt * self.rhs(t + dt))
-            V[region] = u2
-            V[region] = u0 / 3.0 + 2.0 / 3.0 * (u2 + dt * self.rhs(t + 0.5 * dt))
-        if self.s.mode == "tube":
-            np.minimum(V[region], u0, out=V[region])
+        lo, bshape = self._box_arrays()
+        n = int(np.prod(bshape))
+        u0 = np.empty(n)
+        box_gather(self.Vf, self.strides, lo, bshape, u0)
+        p = np.empty((self.nd, n))
+        diss = np.empty(n)
+        stages = _STAGES[self.s.integrator]
+        for i, (a, c) in enumerate(stages):
+            self.stage(t + c * dt, dt, a, u0, lo, bshape, p, diss, i == len(stages) - 1)
         self.stats["steps"] += 1
         return t + dt
 
@@ -253,10 +296,17 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     out = np.empty((len(times),) + grid.shape)
     out[0] = l0
     t = times[0]
-    for k in range(1, len(times)):
-        while t < times[k]:
-            t = st.step(t, times[k])
-        t = times[k]
-        out[k] = st.V[st.inner]
+    try:
+        for k in range(1, len(times)):
+            while t < times[k]:
+                t = st.step(t, times[k])
+            t = times[k]
+            out[k] = st.V[st.inner]
+            if not np.isfinite(out[k]).all():
+                raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
+                                 f"{type(system).__name__}.hamiltonian and .dissipation")
+    finally:
+        if st.threads != st.max_threads:
+            numba.set_num_threads(st.max_threads)
     st.stats["wall"] = _time.perf_counter() - wall
     return Solution(grid=grid, times=times, values=out, settings=settings, stats=st.stats)

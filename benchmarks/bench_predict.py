@@ -1,0 +1,72 @@
+"""Benchmark of the BA-FRS and full-FRS predictors on the paper's setting (issue 3).
+
+Two goals (2, 2), (2, -2), sigma pi/4, speed 0.6 m/s, prior (0.5, 0.5), delta 0.1, horizon 1.5 s,
+16 output times; on the paper's grid 81 x 81 x 41 over [-4, 4]^2 x [0, 1] and on the default window
+that follows the person. Reports the median time per prediction with its split (setup, derivatives,
+Hamiltonian, other solver work, contouring), the solver's step count and the peak memory of a fresh process.
+
+    python benchmarks/bench_predict.py [--json] [--repeats 5]
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+from _common import emit, median_time, parser  # noqa: E402
+
+import reach  # noqa: E402
+from reach.models import GoalDirectedHuman  # noqa: E402
+
+TIMES = np.linspace(0.0, 1.5, 16)
+PAPER_GRID = dict(lo=(-4.0, -4.0, 0.0), hi=(4.0, 4.0, 1.0), shape=(81, 81, 41))
+
+
+def make(case: str):
+    human = GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
+    if case == "bafrs-paper-grid":
+        return reach.BAFRSPredictor(human, delta=0.1, grid=reach.Grid(**PAPER_GRID))
+    if case == "bafrs-window":
+        return reach.BAFRSPredictor(human, delta=0.1)
+    if case == "frs-window":
+        return reach.FullFRSPredictor(speed=0.6)
+    raise ValueError(case)
+
+
+def peak_memory_mb(case: str) -> float:
+    """Peak resident memory (MB) of a fresh process that makes one prediction."""
+    code = (f"import sys, resource; sys.path.insert(0, {os.path.dirname(__file__)!r}); import bench_predict as b; "
+            f"import numpy as np; p = b.make({case!r}); p.predict((0.0, 0.0), (0.5, 0.5), b.TIMES); "
+            f"print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    args = parser(__doc__.splitlines()[0]).parse_args(argv)
+    rows = []
+    for case in ("bafrs-paper-grid", "bafrs-window", "frs-window"):
+        pred = make(case)
+        med, _, occ = median_time(lambda: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES), args.repeats)
+        tm = pred.last_timing
+        rows.append({
+            "case": case,
+            "median_s": med,
+            "derivatives_s": tm.get("t_derivatives", float("nan")),
+            "hamiltonian_s": tm.get("t_hamiltonian", float("nan")),
+            "other_s": tm.get("t_other", float("nan")),
+            "contour_s": tm.get("contour", float("nan")),
+            "steps": tm.get("steps", 0),
+            "cells_updated_M": tm.get("cells_updated", 0) / 1e6,
+            "area_T_m2": float(occ.sets[-1].area),
+            "peak_MB": peak_memory_mb(case),
+        })
+    emit("BA-FRS prediction (paper setting)", rows, args.json,
+         meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "cpus": os.cpu_count()})
+
+
+if __name__ == "__main__":
+    main()

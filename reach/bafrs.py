@@ -1,0 +1,369 @@
+"""The belief-augmented forward reachable set (BA-FRS) of a person, and its predictor.
+
+Joint state z = (h_x, h_y, P_1, ..., P_{K-1}) (metres, probabilities; P_K = 1 - sum). The person may take
+any heading that is at least δ-likely under the belief at z, u in U(z) = {u : sum_k P_k P(u | x; λ_k) >= δ},
+and the belief moves with the observations: dP_k/dt = gamma (P+_k(u) - P_k) + rate (ref_k - P_k).
+The Hamiltonian H(z, p) = max over U(z) of [v p_x cos u + v p_y sin u + sum_k p_{P_k} dP_k/dt].
+
+Headings are discretised at n_headings samples u_j; sample j is allowed when the mixture's maximum over
+[u_{j-1}, u_{j+1}] reaches δ (exact for unimodal likelihoods: the peak is used where it falls in the
+window), so the discrete set contains the true one dilated by a full sample spacing. The speed is inflated by
+(1 + Δ²/2), which bounds the second-order error of the sampled maximum in the position part.
+"""
+from __future__ import annotations
+
+import math
+import time as _time
+
+import numpy as np
+from numba import njit, prange
+
+from .errors import GridError, ModelError
+from .grid import Grid
+from .occupancy import Occupancy
+from .solver import Settings, default_margin, solve
+from .systems import System
+
+
+@njit(cache=True, inline="always")
+def _cell(c, shape, start, gshape, baxes, K, P):
+    """Decompose box cell c: fill P (K,) with its projected belief; return (xy flat index, grid flat index)."""
+    nd = shape.shape[0]
+    rem = c + 0
+    s = 0.0
+    g = 0
+    mult = 1
+    ix = 0
+    iy = 0
+    for d in range(nd - 1, -1, -1):
+        i = rem % shape[d] + start[d]
+        rem = rem // shape[d]
+        g += i * mult
+        mult *= gshape[d]
+        if d >= 2:
+            v = min(max(baxes[d - 2, i], 0.0), 1.0)
+            P[d - 2] = v
+            s += v
+        elif d == 1:
+            iy = i
+        else:
+            ix = i
+    if s > 1.0:
+        for k in range(K - 1):
+            P[k] /= s
+        s = 1.0
+    P[K - 1] = 1.0 - s
+    return ix * gshape[1] + iy, g
+
+
+_CHUNK = 64
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
+    """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,).
+
+    Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
+    ev (2, nh) = v_eff (cos u_j, sin u_j), all float32 (eight headings per SIMD lane group).
+    H = drift + the maximum over allowed headings j of v_eff p_xy . e_j + sum_k p_Pk gamma P+_k(u_j).
+    """
+    ncell = out.shape[0]
+    nh = ev.shape[1]
+    K = Lc.shape[1]
+    nchunk = (ncell + _CHUNK - 1) // _CHUNK
+    d32 = np.float32(delta)
+    for ch in prange(nchunk):
+        P = np.empty(K)
+        m = np.empty(nh, dtype=np.float32)
+        mm = np.empty(nh, dtype=np.float32)
+        val = np.empty(nh, dtype=np.float32)
+        for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
+            q, g = _cell(c, shape, start, gshape, baxes, K, P)
+            px = np.float32(p[0, c])
+            py = np.float32(p[1, c])
+            p0 = np.float32(P[0])
+            for j in range(nh):
+                m[j] = p0 * Lc[q, 0, j]
+                mm[j] = p0 * Lm[q, 0, j]
+                val[j] = px * ev[0, j] + py * ev[1, j]
+            for k in range(1, K):
+                pk = np.float32(P[k])
+                for j in range(nh):
+                    m[j] += pk * Lc[q, k, j]
+                    mm[j] += pk * Lm[q, k, j]
+            for j in range(nh):
+                m[j] = np.float32(1.0) / (m[j] + np.float32(1e-30))
+            drift = 0.0
+            for k in range(K - 1):
+                pb = p[2 + k, c]
+                drift += pb * (mix_rate * (mix_ref[k] - P[k]) - gamma * P[k])
+                w = np.float32(pb * gamma * P[k])
+                for j in range(nh):
+                    val[j] += w * Lc[q, k, j] * m[j]
+            best = np.float32(-3e38)
+            for j in range(nh):
+                v = val[j] if mm[j] >= d32 else np.float32(-3e38)
+                best = max(best, v)
+            out[c] = drift + best if best > -3e38 else 0.0
+
+
+@njit(cache=True, parallel=True)
+def bafrs_dissipation(gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
+    """Per-cell bounds max over U(z) of |f_i(z, u)| on the whole grid: out (ndim, ncells)."""
+    ncell = out.shape[1]
+    nh = ev.shape[1]
+    K = Lc.shape[1]
+    nd = gshape.shape[0]
+    start = np.zeros(nd, dtype=np.int64)
+    nchunk = (ncell + _CHUNK - 1) // _CHUNK
+    for ch in prange(nchunk):
+        P = np.empty(K)
+        ab = np.empty(max(K - 1, 1))
+        for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
+            q, g = _cell(c, gshape, start, gshape, baxes, K, P)
+            ax = 0.0
+            ay = 0.0
+            ab[:] = 0.0
+            for j in range(nh):
+                mmax = 0.0
+                m = 0.0
+                for k in range(K):
+                    mmax += P[k] * Lm[q, k, j]
+                    m += P[k] * Lc[q, k, j]
+                if mmax < delta:
+                    continue
+                ax = max(ax, abs(ev[0, j]))
+                ay = max(ay, abs(ev[1, j]))
+                if m > 1e-300:
+                    for k in range(K - 1):
+                        ab[k] = max(ab[k], abs(gamma * (P[k] * Lc[q, k, j] / m - P[k])))
+            out[0, c] = ax
+            out[1, c] = ay
+            for k in range(K - 1):
+                out[2 + k, c] = ab[k] + abs(mix_rate * (mix_ref[k] - P[k]))
+
+
+def _window_max(model, headings, positions, L):
+    """Max of each λ's likelihood over [u_{j-1}, u_{j+1}]: (M, nh, K), exact for unimodal likelihoods.
+
+    The window maximum of a unimodal density is at a window end unless the mode lies inside it, where
+    it is the modal density; a model without a single mode (nan mean) uses the sampled ends only.
+    """
+    Lm = np.maximum(L, np.maximum(np.roll(L, 1, axis=1), np.roll(L, -1, axis=1)))
+    mu = np.asarray(model.mean_headings(positions), dtype=float)  # (M, K)
+    dh = headings[1] - headings[0]
+    for k in range(L.shape[2]):
+        ok = np.flatnonzero(np.isfinite(mu[:, k]))
+        if len(ok) == 0:
+            continue
+        d = np.angle(np.exp(1j * (headings[None, :] - mu[ok, k][:, None])))
+        inside = np.abs(d) <= dh * (1 + 1e-9)
+        peak = np.asarray(model.likelihood_at(mu[ok, k], positions[ok]), dtype=float)[:, k]
+        sub = Lm[ok, :, k]
+        Lm[ok, :, k] = np.where(inside, np.maximum(sub, peak[:, None]), sub)
+    return Lm
+
+
+class BAFRSSystem(System):
+    """The joint (position, belief) dynamics of a person under δ-likely headings, on a given grid.
+
+    grid axes: (h_x, h_y, P_1, ..., P_{K-1}); per-cell likelihoods are computed once here, so a new
+    belief, δ or grid never recompiles the kernels.
+    """
+
+    def __init__(self, human, grid: Grid, delta: float, gamma: float = 1.0, n_headings: int = 72,
+                 intrinsic=None):
+        K = int(human.n_lambda)
+        if grid.ndim != 2 + (K - 1):
+            raise GridError(f"a BA-FRS over {K} hypotheses needs a {K + 1}-D grid (x, y and {K - 1} belief axes), "
+                            f"got {grid.ndim}-D")
+        if not (np.isfinite(delta) and delta >= 0):
+            raise ModelError(f"delta must be a non-negative density threshold (1/rad), got {delta}")
+        if not (np.isfinite(gamma) and gamma >= 0):
+            raise ModelError(f"gamma must be a non-negative observation rate (1/s), got {gamma}")
+        if int(n_headings) < 8:
+            raise ModelError(f"n_headings must be at least 8, got {n_headings}")
+        nb = grid.shape[2:]
+        if len(set(nb)) > 1:
+            raise GridError(f"all belief axes must have the same number of cells, got {nb}")
+        self.human, self.grid, self.K = human, grid, K
+        self.delta, self.gamma = float(delta), float(gamma)
+        self.ndim_min = grid.ndim
+        nh = int(n_headings)
+        self.headings = -np.pi + 2 * np.pi * np.arange(nh) / nh
+        dh = 2 * np.pi / nh
+        v_eff = float(human.speed) * (1.0 + dh * dh / 2.0)
+        self.ev = np.ascontiguousarray(np.stack([v_eff * np.cos(self.headings), v_eff * np.sin(self.headings)], 0))
+        X, Y = np.meshgrid(grid.axes[0], grid.axes[1], indexing="ij")
+        pos = np.stack([X.ravel(), Y.ravel()], axis=1)
+        L = np.asarray(human.likelihood(self.headings, pos), dtype=float)
+        self.Lc = np.ascontiguousarray(np.transpose(L, (0, 2, 1)))
+        self.Lm = np.ascontiguousarray(np.transpose(_window_max(human, self.headings, pos, L), (0, 2, 1)))
+        self.baxes = np.ascontiguousarray(np.stack(grid.axes[2:], 0)) if K > 1 else np.zeros((1, 1))
+        if intrinsic is not None:
+            self.mix_rate = float(intrinsic.rate)
+            self.mix_ref = np.ascontiguousarray(np.asarray(intrinsic.reference, dtype=float)[:K])
+        else:
+            self.mix_rate, self.mix_ref = 0.0, np.zeros(K)
+        self.shape_arr = np.array(grid.shape, dtype=np.int64)
+        self.Lc32, self.Lm32, self.ev32 = (a.astype(np.float32) for a in (self.Lc, self.Lm, self.ev))
+        self._alpha = None
+
+    def check_grid(self, grid):
+        if grid is not self.grid and (grid.shape != self.grid.shape or grid.lo != self.grid.lo):
+            raise GridError("a BAFRSSystem must be solved on the grid it was built for")
+
+    def dissipation(self, grid):
+        if self._alpha is None:
+            out = np.empty((grid.ndim, grid.size))
+            bafrs_dissipation(self.shape_arr, self.baxes, self.Lc, self.Lm, self.ev, self.delta,
+                              self.gamma, self.mix_rate, self.mix_ref, out)
+            self._alpha = out
+        return self._alpha.reshape((grid.ndim,) + grid.shape)
+
+    def hamiltonian(self, grid, box, t, p):
+        bshape = p.shape[1:]
+        pf = np.ascontiguousarray(p.reshape(grid.ndim, -1))
+        out = np.empty(pf.shape[1])
+        bafrs_hamiltonian(pf, np.array(bshape, dtype=np.int64), np.array([b.start for b in box], dtype=np.int64),
+                          self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
+        return out.reshape(bshape)
+
+
+def _check_belief(belief, K):
+    b = np.asarray(belief, dtype=float).reshape(-1)
+    if b.shape != (K,) or not np.all(np.isfinite(b)) or np.any(b < -1e-12) or abs(b.sum() - 1) > 1e-6:
+        raise ModelError(f"belief {belief} must be {K} non-negative probabilities summing to one")
+    return np.clip(b, 0, 1)
+
+
+def _check_times(times):
+    t = np.asarray(times, dtype=float).reshape(-1)
+    if len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ModelError(f"prediction times must be at least two strictly increasing numbers, got {times}")
+    return t
+
+
+def _check_position(position):
+    x = np.asarray(position, dtype=float).reshape(-1)
+    if x.shape != (2,) or not np.all(np.isfinite(x)):
+        raise ModelError(f"position must be two finite coordinates (metres), got {position}")
+    return x
+
+
+def window_axis(center: float, half_width: float, cell: float):
+    """A grid axis of spacing `cell` covering [center - half_width, center + half_width], snapped to the
+    world lattice (multiples of cell) so that predictions at nearby positions share grid points."""
+    lo = math.floor((center - half_width) / cell) * cell
+    hi = math.ceil((center + half_width) / cell) * cell
+    n = int(round((hi - lo) / cell)) + 1
+    return lo, hi, n
+
+
+class BAFRSPredictor:
+    """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
+
+    human: a `reach.HumanModel` (K hypotheses); delta: density threshold in 1/rad (δ = 0 gives the full FRS);
+    gamma: observation rate (1/s). The grid: by default a window of spacing `cell` (m) centred on the
+    person, of half-width r0 + speed * horizon + `pad` (m), times `belief_cells` points per belief axis over
+    [0, 1]; or pass `grid` (x, y, P_1..P_{K-1}) in world coordinates. The initial set is the disk of radius
+    r0 (m) around the measured position times the belief box of half-width `belief_halfwidth` around the
+    current belief; belief offsets are scaled to metres by `belief_scale` (m per unit of probability,
+    default: one belief cell to one position cell). The occupancy is projected onto (x, y) by a minimum
+    over the belief axes and buffered outward by `margin` (m; default half a cell).
+    """
+
+    def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
+                 pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
+                 n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
+                 belief_scale: float | None = None, margin: float | None = None):
+        if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
+            raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
+        if not (np.isfinite(delta) and delta >= 0):
+            raise ModelError(f"delta must be a non-negative density threshold (1/rad), got {delta}")
+        if not (np.isfinite(gamma) and gamma >= 0):
+            raise ModelError(f"gamma must be a non-negative observation rate (1/s), got {gamma}")
+        for name, val in (("cell", cell), ("r0", r0), ("belief_halfwidth", belief_halfwidth)):
+            if not (np.isfinite(val) and val > 0):
+                raise ModelError(f"{name} must be positive, got {val}")
+        if int(belief_cells) < 5:
+            raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
+        self.human, self.delta, self.gamma = human, float(delta), float(gamma)
+        self.K = int(human.n_lambda)
+        self.grid, self.cell, self.pad = grid, float(cell), float(pad)
+        self.belief_cells, self.r0 = int(belief_cells), float(r0)
+        self.belief_halfwidth = float(belief_halfwidth)
+        self.n_headings, self.intrinsic = int(n_headings), intrinsic
+        self.settings = settings or Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local",
+                                             box_margin=8)
+        self.belief_scale, self.margin = belief_scale, margin
+        self.last_solution = None
+        self.last_timing = {}
+        self._system_cache = {}
+
+    def grid_for(self, position, horizon: float) -> Grid:
+        """The (x, y, belief...) grid used for a prediction from `position` over `horizon` seconds."""
+        if self.grid is not None:
+            if not self.grid.contains_point(position, dims=(0, 1)):
+                raise GridError(f"position {tuple(position)} is outside the predictor's grid "
+                                f"x in [{self.grid.lo[0]}, {self.grid.hi[0]}], y in [{self.grid.lo[1]}, {self.grid.hi[1]}]")
+            return self.grid
+        hw = self.r0 + float(self.human.speed) * horizon + self.pad
+        xs = window_axis(position[0], hw, self.cell)
+        ys = window_axis(position[1], hw, self.cell)
+        nb = self.belief_cells
+        return Grid((xs[0], ys[0]) + (0.0,) * (self.K - 1), (xs[1], ys[1]) + (1.0,) * (self.K - 1),
+                    (xs[2], ys[2]) + (nb,) * (self.K - 1))
+
+    def system_for(self, grid: Grid) -> BAFRSSystem:
+        key = (grid.lo, grid.hi, grid.shape)
+        sys_ = self._system_cache.get(key)
+        if sys_ is None:
+            sys_ = BAFRSSystem(self.human, grid, self.delta, self.gamma, self.n_headings, self.intrinsic)
+            if len(self._system_cache) > 8:
+                self._system_cache.clear()
+            self._system_cache[key] = sys_
+        return sys_
+
+    def initial_values(self, grid: Grid, position, belief) -> np.ndarray:
+        """max(disk signed distance (m), scaled belief-box signed distance): negative inside the initial set."""
+        disk = grid.ball(position, self.r0, dims=(0, 1))
+        if self.K == 1:
+            return disk
+        scale = self.belief_scale
+        if scale is None:
+            scale = float(min(grid.spacing[:2]) / grid.spacing[2])
+        lo = np.clip(belief[:-1] - self.belief_halfwidth, 0.0, 1.0)
+        hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0)
+        # keep at least two belief cells inside the box
+        hi = np.maximum(hi, lo + grid.spacing[2] * 1.0001)
+        box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
+        return np.maximum(disk, box)
+
+    def solve(self, position, belief, times):
+        """The joint-space solution (reach.Solution over (x, y, P...)) on relative times."""
+        x = _check_position(position)
+        b = _check_belief(belief, self.K)
+        t = _check_times(times)
+        t0 = _time.perf_counter()
+        grid = self.grid_for(x, t[-1] - t[0])
+        system = self.system_for(grid)
+        t1 = _time.perf_counter()
+        sol = solve(system, grid, self.initial_values(grid, x, b), t - t[0], self.settings)
+        t2 = _time.perf_counter()
+        self.last_timing = {"setup": t1 - t0, "solve": t2 - t1, **{k: v for k, v in sol.stats.items()}}
+        self.last_solution = sol
+        return sol
+
+    def predict(self, position, belief, times) -> Occupancy:
+        """Occupancy over (x, y) at the absolute `times` (s) of a person measured at `position` at times[0]."""
+        sol = self.solve(position, belief, times)
+        t = np.asarray(times, dtype=float)
+        t2 = _time.perf_counter()
+        margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
+        occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
+        self.last_timing["contour"] = _time.perf_counter() - t2
+        return occ
+
+    def __repr__(self):
+        return f"BAFRSPredictor({self.human!r}, delta={self.delta}, gamma={self.gamma})"

@@ -1,0 +1,395 @@
+"""Stochastic heading policies of a walking person: P(u | x; λ), a density over headings u in 1/rad.
+
+A person is a planar point x = (h_x, h_y) in metres moving as x' = v (cos u, sin u). A model says how the
+heading u is drawn at x for each hypothesis λ in {0, ..., K - 1}; the belief P(λ) (see `reach.beliefs`)
+weighs the hypotheses. Every density here is wrapped on the circle (it integrates to one over any interval
+of length 2 pi). Angles are radians; headings are measured from +x, counter-clockwise.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .errors import ModelError
+
+TWO_PI = 2.0 * math.pi
+UNIFORM_DENSITY = 1.0 / TWO_PI
+# Positions closer than this (metres) to a goal count as "at the goal" (heading to the goal undefined).
+AT_GOAL_TOLERANCE = 1e-9
+
+
+def wrap_angle(angle):
+    """Angle(s) wrapped to [-pi, pi) (radians), same shape as the input."""
+    return np.mod(np.asarray(angle, dtype=float) + math.pi, TWO_PI) - math.pi
+
+
+def wraps_needed(sigma: float) -> int:
+    """Number W of 2 pi shifts on each side so sum_{k=-W..W} N(d + 2 pi k; 0, sigma^2) is exact to ~1e-17.
+
+    The first omitted term is at least exp(-((2W + 1) pi)^2 / (2 sigma^2)), which we keep below e^-40.
+    """
+    sigma = float(sigma)
+    return max(0, int(math.ceil((math.sqrt(80.0) * sigma / math.pi - 1.0) / 2.0)))
+
+
+@njit(cache=True)
+def _wrap_scalar(x):
+    """x wrapped to [-pi, pi) (a few subtractions for the usual small offsets, modulo otherwise)."""
+    two_pi = 2.0 * math.pi
+    if x >= math.pi or x < -math.pi:
+        if abs(x) < 8.0 * math.pi:
+            while x >= math.pi:
+                x -= two_pi
+            while x < -math.pi:
+                x += two_pi
+        else:
+            x = (x + math.pi) % two_pi - math.pi
+    return x
+
+
+@njit(cache=True)
+def _wn_value(d, inv_two_var, norm, shift_factors, k, n_wraps):
+    """WN density at an offset d already wrapped to [-pi, pi): exp(-(d + 2 pi j)^2 / (2 sigma^2)) summed over
+    |j| <= n_wraps, written as e0 (1 + sum_j (r^j + r^-j) q_j) with r = exp(-4 pi d / (2 sigma^2)) and
+    q_j = exp(-(2 pi j)^2 / (2 sigma^2)) = shift_factors[k, j] (two exponentials per value; wraps are used only
+    for sigma > 0.35, where r cannot overflow)."""
+    e0 = math.exp(-d * d * inv_two_var)
+    if n_wraps == 0:
+        return e0 * norm
+    r = math.exp(-4.0 * math.pi * d * inv_two_var)
+    r_inv = 1.0 / r
+    total = 1.0
+    rj = 1.0
+    rj_inv = 1.0
+    for j in range(1, n_wraps + 1):
+        rj *= r
+        rj_inv *= r_inv
+        total += (rj + rj_inv) * shift_factors[k, j]
+    return e0 * total * norm
+
+
+@njit(cache=True)
+def _shift_factors(inv, n_wraps):
+    q = np.empty((inv.shape[0], n_wraps.max() + 1))
+    for k in range(inv.shape[0]):
+        for w in range(n_wraps.max() + 1):
+            q[k, w] = math.exp(-(2.0 * math.pi * w) ** 2 * inv[k])
+    return q
+
+
+@njit(cache=True)
+def _wn_table(headings, mu, sigma, n_wraps, out):
+    """out[m, h, k] = WN(headings[h] - mu[m, k]; sigma[k]) (1/rad): the likelihood table of a Gaussian policy.
+
+    n_wraps (K,) int64: the 2 pi shifts summed on each side for each sigma (see `wraps_needed`)."""
+    n_m, n_k = mu.shape
+    inv = 0.5 / (sigma * sigma)
+    norm = 1.0 / (math.sqrt(2.0 * math.pi) * sigma)
+    q = _shift_factors(inv, n_wraps)
+    for m in range(n_m):
+        for k in range(n_k):
+            c = mu[m, k]
+            for h in range(headings.shape[0]):
+                d = _wrap_scalar(headings[h] - c)
+                out[m, h, k] = _wn_value(d, inv[k], norm[k], q, k, n_wraps[k])
+
+
+@njit(cache=True)
+def _wn_pairs(headings, mu, sigma, n_wraps, out):
+    """out[n, k] = WN(headings[n] - mu[n, k]; sigma[k]) (1/rad)."""
+    n_n, n_k = mu.shape
+    inv = 0.5 / (sigma * sigma)
+    norm = 1.0 / (math.sqrt(2.0 * math.pi) * sigma)
+    q = _shift_factors(inv, n_wraps)
+    for n in range(n_n):
+        for k in range(n_k):
+            d = _wrap_scalar(headings[n] - mu[n, k])
+            out[n, k] = _wn_value(d, inv[k], norm[k], q, k, n_wraps[k])
+
+
+def wrapped_normal_pdf(diff, sigma, n_wraps: int | None = None) -> np.ndarray:
+    """Density (1/rad) of the wrapped normal WN(0, sigma^2) at angular offsets `diff` (radians).
+
+    `sigma` broadcasts against `diff` (a per-goal sigma on the last axis, say). The sum over 2 pi shifts uses
+    `wraps_needed(max sigma)` terms on each side unless `n_wraps` is given. (Plain numpy; the models use the
+    equivalent compiled kernels.)
+    """
+    d = wrap_angle(diff)
+    sigma = np.asarray(sigma, dtype=float)
+    if n_wraps is None:
+        n_wraps = wraps_needed(float(np.max(sigma)))
+    inv_two_var = 0.5 / (sigma * sigma)
+    total = np.exp(-(d * d) * inv_two_var)
+    for k in range(1, n_wraps + 1):
+        shift = TWO_PI * k
+        total = total + np.exp(-((d + shift) ** 2) * inv_two_var) + np.exp(-((d - shift) ** 2) * inv_two_var)
+    return total / (math.sqrt(TWO_PI) * sigma)
+
+
+def wrapped_normal_curvature_bound(sigma: float) -> float:
+    """An upper bound of |d^2/du^2 WN(u; 0, sigma^2)| over all u (1/rad^3), from the Fourier series
+
+    WN(u) = (1/2 pi) (1 + 2 sum_n exp(-n^2 sigma^2 / 2) cos(n u)), so |WN''| <= (1/pi) sum_n n^2 exp(-n^2 sigma^2 / 2).
+    """
+    sigma = float(sigma)
+    n = np.arange(1, int(math.ceil(12.0 / sigma)) + 10, dtype=float)
+    return float(np.sum(n * n * np.exp(-0.5 * (n * sigma) ** 2)) / math.pi) * (1.0 + 1e-9)
+
+
+def _check_positive(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.size == 0 or not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise ModelError(f"{name} must be finite and positive, got {value!r}")
+    return arr
+
+
+def as_positions(positions, name: str = "positions") -> np.ndarray:
+    """Positions as a float64 array of shape (M, 2) (a single (2,) point becomes (1, 2)); NaN -> ModelError."""
+    pos = np.asarray(positions, dtype=float)
+    if pos.ndim == 1:
+        pos = pos.reshape(1, -1)
+    if pos.ndim != 2 or pos.shape[1] != 2:
+        raise ModelError(f"{name} must have shape (M, 2) or (2,), got shape {np.shape(positions)}")
+    if not np.all(np.isfinite(pos)):
+        raise ModelError(f"{name} must be finite, got {positions!r}")
+    return pos
+
+
+def as_headings(headings, name: str = "headings") -> np.ndarray:
+    """Headings as a float64 1-D array (radians); NaN -> ModelError."""
+    h = np.asarray(headings, dtype=float).reshape(-1)
+    if not np.all(np.isfinite(h)):
+        raise ModelError(f"{name} must be finite, got {headings!r}")
+    return h
+
+
+class HumanModel:
+    """Base class of a heading policy with K hypotheses λ (the interface the predictors rely on).
+
+    Attributes: `n_lambda` (K), `speed` (m/s), `labels` (one name per λ) and `min_angular_scale` (radians, the
+    narrowest feature of any heading density, used to choose heading resolutions; None if unknown).
+    Subclasses implement `likelihood_at`, `likelihood`, `mean_headings` and `sample_headings`.
+    """
+
+    n_lambda: int
+    speed: float
+    labels: tuple = ()
+    min_angular_scale: float | None = None
+
+    def likelihood(self, headings, positions) -> np.ndarray:
+        """P(u | x; λ) in 1/rad for every heading and position: headings (H,), positions (M, 2) -> (M, H, K)."""
+        h = as_headings(headings)
+        pos = as_positions(positions)
+        out = np.empty((len(pos), len(h), self.n_lambda))
+        for m in range(len(pos)):
+            out[m] = self.likelihood_at(h, np.broadcast_to(pos[m], (len(h), 2)))
+        return out
+
+    def likelihood_at(self, headings, positions) -> np.ndarray:
+        """P(u_n | x_n; λ) for paired headings (N,) and positions (N, 2) -> (N, K), 1/rad."""
+        raise NotImplementedError
+
+    def mean_headings(self, positions) -> np.ndarray:
+        """The mode heading of each λ at each position, (M, 2) -> (M, K) radians (nan where there is none)."""
+        raise NotImplementedError
+
+    def sample_headings(self, positions, lams, rng) -> np.ndarray:
+        """One heading drawn from P(. | x_n; λ_n) for each path: positions (N, 2), lams (N,) ints -> (N,) radians."""
+        raise NotImplementedError
+
+    def sample_heading(self, position, lam, rng) -> float:
+        """One heading (radians, in [-pi, pi)) drawn from P(. | position; λ = lam)."""
+        lam = self._check_lambda(lam)
+        return float(self.sample_headings(as_positions(position), np.array([lam]), rng)[0])
+
+    def curvature_bounds(self):
+        """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x (1/rad^3), shape (K,); None if unknown.
+
+        `reach.controls` uses it to find every allowed arc narrower than its heading samples.
+        """
+        return None
+
+    def mixture_density(self, headings, positions, belief) -> np.ndarray:
+        """sum_λ P(λ) P(u | x; λ) in 1/rad: headings (H,), positions (M, 2), belief (K,) or (M, K) -> (M, H)."""
+        lik = self.likelihood(headings, positions)
+        b = np.asarray(belief, dtype=float)
+        if b.ndim == 1:
+            return lik @ b
+        return np.einsum("mhk,mk->mh", lik, b)
+
+    def _check_lambda(self, lam) -> int:
+        if isinstance(lam, (bool, np.bool_)) or not isinstance(lam, (int, np.integer)):
+            raise ModelError(f"λ must be an integer index in [0, {self.n_lambda}), got {lam!r}")
+        if not 0 <= int(lam) < self.n_lambda:
+            raise ModelError(f"λ = {lam} is out of range [0, {self.n_lambda})")
+        return int(lam)
+
+    def _check_lambdas(self, lams, n: int) -> np.ndarray:
+        lam = np.asarray(lams)
+        if lam.ndim == 0:
+            lam = np.full(n, int(lam))
+        if lam.shape != (n,) or not np.issubdtype(lam.dtype, np.integer):
+            raise ModelError(f"lams must be {n} integers, got {lams!r}")
+        if np.any((lam < 0) | (lam >= self.n_lambda)):
+            raise ModelError(f"λ values {np.unique(lam)} out of range [0, {self.n_lambda})")
+        return lam.astype(np.int64)
+
+
+class GoalDirectedHuman(HumanModel):
+    """λ is one of K >= 2 goals; the heading is drawn from WN(mu_i(x), sigma_i^2), mu_i = atan2(g_i - x).
+
+    goals (K, 2) metres; speed (m/s); sigma (radians) a scalar or one value per goal. At a position on a goal
+    (closer than 1e-9 m) the direction to it is undefined and that goal's heading density is uniform, 1/(2 pi)
+    (the person has arrived and may turn any way); `mean_headings` gives nan there.
+    """
+
+    def __init__(self, goals, speed: float = 0.6, sigma=math.pi / 4):
+        goals_arr = np.asarray(goals, dtype=float)
+        if goals_arr.ndim != 2 or goals_arr.shape[1] != 2:
+            raise ModelError(f"goals must have shape (K, 2), got shape {np.shape(goals)}")
+        if len(goals_arr) < 2:
+            raise ModelError(f"a goal-directed model needs at least two goals, got {len(goals_arr)}")
+        if not np.all(np.isfinite(goals_arr)):
+            raise ModelError(f"goals must be finite, got {goals!r}")
+        self.goals = goals_arr
+        self.speed = float(_check_positive("speed", speed))
+        sig = _check_positive("sigma", sigma)
+        if sig.ndim > 1 or (sig.ndim == 1 and sig.shape[0] not in (1, len(goals_arr))):
+            raise ModelError(f"sigma must be a scalar or one value per goal ({len(goals_arr)}), got {sigma!r}")
+        self.sigma = np.broadcast_to(sig.reshape(-1), (len(goals_arr),)).copy()
+        self.n_lambda = len(goals_arr)
+        self.labels = tuple(f"goal ({g[0]:g}, {g[1]:g})" for g in goals_arr)
+        self.min_angular_scale = float(self.sigma.min())
+        self._n_wraps = np.array([wraps_needed(v) for v in self.sigma], dtype=np.int64)
+
+    def __repr__(self):
+        return f"GoalDirectedHuman(goals={self.goals.tolist()}, speed={self.speed:g}, sigma={self.sigma.tolist()})"
+
+    def _means(self, pos: np.ndarray):
+        """Direction to each goal (M, K) and a mask (M, K) of positions sitting on a goal."""
+        dx = self.goals[None, :, 0] - pos[:, 0:1]
+        dy = self.goals[None, :, 1] - pos[:, 1:2]
+        at_goal = np.hypot(dx, dy) <= AT_GOAL_TOLERANCE
+        return np.arctan2(dy, dx), at_goal
+
+    def likelihood(self, headings, positions) -> np.ndarray:
+        h = as_headings(headings)
+        pos = as_positions(positions)
+        mu, at_goal = self._means(pos)
+        dens = np.empty((len(pos), len(h), self.n_lambda))
+        _wn_table(h, mu, self.sigma, self._n_wraps, dens)
+        if at_goal.any():
+            dens = np.where(at_goal[:, None, :], UNIFORM_DENSITY, dens)
+        return dens
+
+    def likelihood_at(self, headings, positions) -> np.ndarray:
+        h = as_headings(headings)
+        pos = as_positions(positions)
+        if len(pos) != len(h):
+            raise ModelError(f"likelihood_at needs as many positions as headings, got {len(pos)} and {len(h)}")
+        mu, at_goal = self._means(pos)
+        dens = np.empty((len(h), self.n_lambda))
+        _wn_pairs(h, mu, self.sigma, self._n_wraps, dens)
+        if at_goal.any():
+            dens = np.where(at_goal, UNIFORM_DENSITY, dens)
+        return dens
+
+    def curvature_bounds(self):
+        return np.array([wrapped_normal_curvature_bound(s) for s in self.sigma])
+
+    def mean_headings(self, positions) -> np.ndarray:
+        mu, at_goal = self._means(as_positions(positions))
+        return np.where(at_goal, np.nan, mu)
+
+    def sample_headings(self, positions, lams, rng) -> np.ndarray:
+        pos = as_positions(positions)
+        lam = self._check_lambdas(lams, len(pos))
+        mu, at_goal = self._means(pos)
+        rows = np.arange(len(pos))
+        u = mu[rows, lam] + self.sigma[lam] * rng.standard_normal(len(pos))
+        arrived = at_goal[rows, lam]
+        if arrived.any():
+            u = np.where(arrived, rng.uniform(-math.pi, math.pi, len(pos)), u)
+        return wrap_angle(u)
+
+
+class RationalIrrationalHuman(HumanModel):
+    """λ = 0 "rational": heading ~ WN(u*, sigma^2); λ = 1 "irrational": heading uniform, 1/(2 pi).
+
+    The nominal heading u* is a fixed angle (`nominal_heading`, radians) or, if `goal` = (gx, gy) is given,
+    the direction from x toward that goal (uniform at the goal itself). Belief order: (P(λ=0), P(λ=1)).
+    """
+
+    def __init__(self, sigma: float = 0.1, speed: float = 0.6, nominal_heading: float = 0.0, goal=None):
+        if np.ndim(sigma) != 0:
+            raise ModelError(f"sigma must be a scalar, got {sigma!r}")
+        self.sigma = float(_check_positive("sigma", sigma))
+        self.speed = float(_check_positive("speed", speed))
+        if goal is not None:
+            g = np.asarray(goal, dtype=float)
+            if g.shape != (2,) or not np.all(np.isfinite(g)):
+                raise ModelError(f"goal must be a finite (gx, gy), got {goal!r}")
+            self.goal = g
+            self.nominal_heading = None
+        else:
+            if np.ndim(nominal_heading) != 0 or not np.isfinite(nominal_heading):
+                raise ModelError(f"nominal_heading must be a finite angle, got {nominal_heading!r}")
+            self.goal = None
+            self.nominal_heading = float(nominal_heading)
+        self.n_lambda = 2
+        self.labels = ("rational", "irrational")
+        self.min_angular_scale = self.sigma
+        self._n_wraps = np.array([wraps_needed(self.sigma)], dtype=np.int64)
+
+    def __repr__(self):
+        where = f"goal={self.goal.tolist()}" if self.goal is not None else f"nominal_heading={self.nominal_heading:g}"
+        return f"RationalIrrationalHuman(sigma={self.sigma:g}, speed={self.speed:g}, {where})"
+
+    def _nominal(self, pos: np.ndarray):
+        """Nominal heading (M,) and a mask (M,) of positions where it is undefined (on the goal)."""
+        if self.goal is None:
+            return np.full(len(pos), self.nominal_heading), np.zeros(len(pos), dtype=bool)
+        dx = self.goal[0] - pos[:, 0]
+        dy = self.goal[1] - pos[:, 1]
+        return np.arctan2(dy, dx), np.hypot(dx, dy) <= AT_GOAL_TOLERANCE
+
+    def likelihood(self, headings, positions) -> np.ndarray:
+        h = as_headings(headings)
+        pos = as_positions(positions)
+        mu, undefined = self._nominal(pos)
+        out = np.empty((len(pos), len(h), 2))
+        rational = np.empty((len(pos), len(h), 1))
+        _wn_table(h, mu.reshape(-1, 1), np.array([self.sigma]), self._n_wraps, rational)
+        out[..., 0] = np.where(undefined[:, None], UNIFORM_DENSITY, rational[..., 0])
+        out[..., 1] = UNIFORM_DENSITY
+        return out
+
+    def likelihood_at(self, headings, positions) -> np.ndarray:
+        h = as_headings(headings)
+        pos = as_positions(positions)
+        if len(pos) != len(h):
+            raise ModelError(f"likelihood_at needs as many positions as headings, got {len(pos)} and {len(h)}")
+        mu, undefined = self._nominal(pos)
+        out = np.empty((len(h), 2))
+        rational = np.empty((len(h), 1))
+        _wn_pairs(h, mu.reshape(-1, 1), np.array([self.sigma]), self._n_wraps, rational)
+        out[:, 0] = np.where(undefined, UNIFORM_DENSITY, rational[:, 0])
+        out[:, 1] = UNIFORM_DENSITY
+        return out
+
+    def curvature_bounds(self):
+        return np.array([wrapped_normal_curvature_bound(self.sigma), 0.0])
+
+    def mean_headings(self, positions) -> np.ndarray:
+        mu, undefined = self._nominal(as_positions(positions))
+        return np.stack([np.where(undefined, np.nan, mu), np.full(len(mu), np.nan)], axis=1)
+
+    def sample_headings(self, positions, lams, rng) -> np.ndarray:
+        pos = as_positions(positions)
+        lam = self._check_lambdas(lams, len(pos))
+        mu, undefined = self._nominal(pos)
+        rational = mu + self.sigma * rng.standard_normal(len(pos))
+        uniform = rng.uniform(-math.pi, math.pi, len(pos))
+        return wrap_angle(np.where((lam == 0) & ~undefined, rational, uniform))

@@ -1,0 +1,219 @@
+"""The full log of one closed-loop episode, saved and loaded as JSON or NPZ (never pickle).
+
+`Episode` holds
+- the scenario it ran (`scenario`, the dict of `Scenario.to_dict()`, enough to run it again), the predictor and
+  planner kinds and the seed;
+- the robot: `times` (M,) s, `states` (M, 4) = (x, y, heading, speed), `controls` (M-1, 2) = (v, omega) held
+  over [times[j], times[j+1]] (the exact Dubins arcs between the logged states);
+- the people: `human_names`, `human_radii` (H,), `human_times` (K,) s and `human_positions` (H, K, 2) m (their
+  true paths, linear between these knots, logged beyond the episode's end by the prediction horizon so the
+  predictions can be scored), `human_active` (H, K) whether each is present;
+- one `Step` per replan: the robot state, per person what the robot observed, its belief, the predicted
+  `reach.Occupancy` and the prediction's wall time and timing split, the plan (`Plan.to_dict()`) and its time;
+- `outcome`: end_reason ("goal", "timeout", "collision"), end_time, time_to_goal, collisions, wall_time.
+
+`save(path)` writes `.json` (one JSON document; occupancies as WKT) or `.npz` (the arrays natively plus the rest
+as one JSON string); `Episode.load(path)` reads either. Non-finite floats are written as JSON's common
+extension `Infinity` / `NaN`, which Python reads back.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from reach import Occupancy
+
+from .errors import SafeplanError
+
+FORMAT_VERSION = 1
+
+
+@dataclass
+class HumanStep:
+    """What the robot knew and predicted about one person at one replan."""
+
+    observed: list | None = None          # (x, y) measured position, None if not observed (absent/far)
+    belief: list | None = None            # the belief over the model's hypotheses, after the observations
+    occupancy: Occupancy | None = None    # the prediction, None if not predicted
+    predict_time: float = 0.0             # wall time of predictor.predict (s)
+    timing: dict = field(default_factory=dict)   # the predictor's last_timing split
+
+    def to_dict(self) -> dict:
+        return {"observed": self.observed, "belief": self.belief,
+                "occupancy": None if self.occupancy is None else self.occupancy.to_dict(),
+                "predict_time": self.predict_time, "timing": _jsonable(self.timing)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "HumanStep":
+        occ = d.get("occupancy")
+        return cls(d.get("observed"), d.get("belief"), None if occ is None else Occupancy.from_dict(occ),
+                   float(d.get("predict_time", 0.0)), dict(d.get("timing", {})))
+
+
+@dataclass
+class Step:
+    """One replan: at time t (s) from robot_state (4,), the people's predictions, and the plan."""
+
+    t: float
+    robot_state: list
+    humans: list
+    plan: dict
+    plan_time: float
+
+    @property
+    def predict_time(self) -> float:
+        """Summed prediction wall time over the people predicted at this step (s)."""
+        return float(sum(h.predict_time for h in self.humans))
+
+    @property
+    def step_time(self) -> float:
+        return self.predict_time + self.plan_time
+
+    def to_dict(self) -> dict:
+        return {"t": self.t, "robot_state": list(self.robot_state), "humans": [h.to_dict() for h in self.humans],
+                "plan": self.plan, "plan_time": self.plan_time}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Step":
+        return cls(float(d["t"]), list(d["robot_state"]), [HumanStep.from_dict(h) for h in d["humans"]],
+                   dict(d["plan"]), float(d["plan_time"]))
+
+
+_ARRAYS = ("times", "states", "controls", "human_radii", "human_times", "human_positions", "human_active")
+
+
+@dataclass
+class Episode:
+    """The log of one closed-loop run; see the module docstring."""
+
+    scenario: dict
+    predictor: str
+    planner: str
+    seed: int
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+    human_names: list
+    human_radii: np.ndarray
+    human_times: np.ndarray
+    human_positions: np.ndarray
+    human_active: np.ndarray
+    steps: list
+    outcome: dict
+    info: dict = field(default_factory=dict)
+
+    # -- convenient views -----------------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return str(self.scenario.get("name", "episode"))
+
+    @property
+    def label(self) -> str:
+        return f"{self.predictor} + {self.planner}"
+
+    @property
+    def duration(self) -> float:
+        return float(self.times[-1] - self.times[0])
+
+    def human_position(self, i: int, t) -> np.ndarray:
+        """Person i's true position(s) at time(s) t (linear between the logged knots)."""
+        tt = np.asarray(t, dtype=float)
+        out = np.stack([np.interp(tt.reshape(-1), self.human_times, self.human_positions[i, :, k])
+                        for k in range(2)], axis=-1)
+        return out[0] if tt.ndim == 0 else out
+
+    def human_present(self, i: int, t: float) -> bool:
+        return bool(np.interp(t, self.human_times, self.human_active[i].astype(float)) >= 1.0 - 1e-9)
+
+    def robot_position(self, t) -> np.ndarray:
+        from .metrics import robot_positions_at
+        tt = np.asarray(t, dtype=float)
+        out = robot_positions_at(self.times, self.states, self.controls, tt.reshape(-1))
+        return out[0] if tt.ndim == 0 else out
+
+    def metrics(self, **kwargs) -> dict:
+        """`safeplan.metrics.compute_metrics(self)`."""
+        from .metrics import compute_metrics
+        return compute_metrics(self, **kwargs)
+
+    def scenario_object(self):
+        """The `Scenario` this episode ran (rebuilt from the stored dict)."""
+        from .scenario import scenario_from_dict
+        return scenario_from_dict(self.scenario, source=f"<episode {self.name}>")
+
+    def __repr__(self):
+        return (f"Episode({self.name!r}, {self.label}, seed {self.seed}, {len(self.steps)} steps, "
+                f"{self.outcome.get('end_reason')} at {self.outcome.get('end_time', float('nan')):.2f} s)")
+
+    # -- serialisation ------------------------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """Everything as one JSON-ready dict."""
+        d = self._meta()
+        for k in _ARRAYS:
+            d[k] = np.asarray(getattr(self, k)).tolist()
+        return d
+
+    def _meta(self) -> dict:
+        return {"format": "safeplan-episode", "version": FORMAT_VERSION, "scenario": self.scenario,
+                "predictor": self.predictor, "planner": self.planner, "seed": self.seed,
+                "human_names": list(self.human_names), "steps": [s.to_dict() for s in self.steps],
+                "outcome": _jsonable(self.outcome), "info": _jsonable(self.info)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Episode":
+        if d.get("format") != "safeplan-episode":
+            raise SafeplanError("not a safeplan episode (the 'format' field is missing or different)")
+        if int(d.get("version", 0)) > FORMAT_VERSION:
+            raise SafeplanError(f"episode format version {d['version']} is newer than this safeplan's "
+                                f"({FORMAT_VERSION})")
+        arrays = {k: np.asarray(d[k], dtype=bool if k == "human_active" else float) for k in _ARRAYS}
+        n_h = len(d["human_names"])
+        arrays["human_positions"] = arrays["human_positions"].reshape(n_h, -1, 2)
+        arrays["human_active"] = arrays["human_active"].reshape(n_h, -1)
+        arrays["controls"] = arrays["controls"].reshape(-1, 2)
+        arrays["states"] = arrays["states"].reshape(-1, 4)
+        return cls(scenario=d["scenario"], predictor=d["predictor"], planner=d["planner"], seed=int(d["seed"]),
+                   human_names=list(d["human_names"]), steps=[Step.from_dict(s) for s in d["steps"]],
+                   outcome=dict(d["outcome"]), info=dict(d.get("info", {})), **arrays)
+
+    def save(self, path) -> Path:
+        """Write the episode to `path` (.json or .npz); returns the path."""
+        p = Path(path)
+        if p.suffix == ".json":
+            p.write_text(json.dumps(self.to_dict()))
+        elif p.suffix == ".npz":
+            arrays = {k: np.asarray(getattr(self, k)) for k in _ARRAYS}
+            np.savez_compressed(p, meta=np.array(json.dumps(self._meta())), **arrays)
+        else:
+            raise SafeplanError(f"{p}: an episode is saved as .json or .npz, not {p.suffix or 'no extension'!r}")
+        return p
+
+    @classmethod
+    def load(cls, path) -> "Episode":
+        """Read an episode written by `save` (.json or .npz; no pickle)."""
+        p = Path(path)
+        if p.suffix == ".json":
+            return cls.from_dict(json.loads(p.read_text()))
+        if p.suffix == ".npz":
+            with np.load(p, allow_pickle=False) as z:
+                d = json.loads(str(z["meta"]))
+                for k in _ARRAYS:
+                    d[k] = z[k]
+            return cls.from_dict(d)
+        raise SafeplanError(f"{p}: an episode file ends in .json or .npz, not {p.suffix or 'no extension'!r}")
+
+
+def _jsonable(x):
+    """Numpy scalars and arrays to plain Python, recursively."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    return x

@@ -1,0 +1,512 @@
+"""`NLPPlanner`: receding-horizon trajectory optimisation with CasADi and IPOPT over a B-spline of the flat outputs.
+
+Decision variables: the control points P (n, 2) of a clamped cubic B-spline sigma(t) = (x(t), y(t)) on
+[0, T], and one L1 slack per collision row. The first two control points are fixed by the current state
+(position; velocity = speed * heading), so the plan starts exactly there. From the derivatives:
+speed |sigma'|, heading atan2(y', x'), turn rate (x'y'' - y'x'') / |sigma'|^2.
+
+Constraints (N = T / dt samples, t_k = k dt):
+- speed: |Q_i| <= v_max for the derivative control points Q_i, which bounds the speed at every instant
+  (convex hull), not just at the samples;
+- turn rate, division-free at every sample: |x'y'' - y'x''| <= omega_max |sigma'|^2; at t = 0 the linear
+  form |heading x sigma''(0)| <= omega_max v0 (which at zero speed says the path leaves along the heading);
+- heading change between samples at most omega_max dt, also division-free:
+  |d_k x sigma'(t_{k+1})| <= tan(omega_max dt) (d_k . sigma'(t_{k+1})), d_0 = heading, d_k = sigma'(t_k);
+  this also forbids reversing through zero speed, which the turn-rate bound alone allows;
+- collisions at every sample: sdf_humans_k(sigma(t_k)) + s_k >= r + margin_k and
+  sdf_obstacles(sigma(t_k)) + s'_k >= r + margin', s >= 0, with rho * sum(s) in the cost (an exact L1
+  penalty: IPOPT always has a feasible point and returns the least-violating plan).
+
+Signed distance rows: each sample time gets a grid of the signed distance to the union of the humans' sets
+at that time (`sdf.human_sdf_stack`), and the static obstacles one grid; the grid values are the
+coefficients of a cubic tensor B-spline (`casadi.bspline` with MX coefficients), passed as NLP parameters.
+The NLP is therefore built once; each call only sets parameters and an initial guess.
+
+Cost: mean distance of the samples to the goal (progress), the distance at the end of the horizon,
+squared acceleration (smoothness), and, when the goal is within reach of the horizon, the squared
+final speed (so the robot stops at the goal instead of passing it).
+
+Warm start: the previous solution shifted by the elapsed time, its tail extended at constant velocity,
+refitted to the new start. The initial guess never has zero speed (the flat-output map is singular there).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from ..errors import PlannerError
+from ..plan import Attempt, Planner, Problem, set_at
+from ..robot import DubinsCar, _positive_finite, wrap_angle
+from .bspline import ClampedCubic
+from .sdf import SDF_FAR, human_sdf_stack, obstacle_sdf
+from .tracking import controls_through
+
+_ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+
+
+class _Layout:
+    """Named blocks of one flat MX parameter vector."""
+
+    def __init__(self):
+        self.sizes: dict[str, tuple] = {}
+        self.total = 0
+
+    def add(self, name: str, size: int):
+        self.sizes[name] = (self.total, size)
+        self.total += size
+
+    def split(self, sym):
+        return {k: sym[s:s + n] for k, (s, n) in self.sizes.items()}
+
+    def pack(self, values: dict) -> np.ndarray:
+        out = np.zeros(self.total)
+        for k, (s, n) in self.sizes.items():
+            out[s:s + n] = np.asarray(values[k], dtype=float).ravel(order="F")
+        return out
+
+
+def _cross(a, b):
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+
+
+def _dot(a, b):
+    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
+
+
+def _cubic_weights(f):
+    """Uniform cubic B-spline weights (4 rows) at fractional positions f in [0, 1) within a cell."""
+    return [(1 - f) ** 3 / 6, (3 * f ** 3 - 6 * f ** 2 + 4) / 6, (-3 * f ** 3 + 3 * f ** 2 + 3 * f + 1) / 6,
+            f ** 3 / 6]
+
+
+def _grid_cells(u, size: int):
+    """Node coordinates u (2, M) clamped to [1, size - 2) and their cells floor(u) (2, M)."""
+    u = ca.fmin(ca.fmax(u, 1.0), size - 2.0 - 1e-9)
+    return u, ca.floor(u)
+
+
+def _grid_spline(u, size: int, patch):
+    """Tensor cubic B-spline values (1, M) at node coordinates u (2, M), from each point's 4 x 4 coefficient
+    patch (16, M) (row a + 4 b holds coefficient (cell_x - 1 + a, cell_y - 1 + b)). Coefficient (i, j) is
+    centred at node (i, j), so the spline of grid samples reproduces linear functions exactly."""
+    u, cell = _grid_cells(u, size)
+    wx = _cubic_weights(u[0, :] - cell[0, :])
+    wy = _cubic_weights(u[1, :] - cell[1, :])
+    value = 0
+    for a in range(4):
+        for b in range(4):
+            value = value + wx[a] * wy[b] * patch[a + 4 * b, :]
+    return value
+
+
+def _patch_index(cell, size: int, offsets):
+    """Flat indices (16, M) of the 4 x 4 coefficient patches around cells (2, M) of column-major grids of
+    `size` x `size` coefficients, grid m starting at offsets[m]; row a + 4 b is coefficient
+    (cell_x - 1 + a, cell_y - 1 + b)."""
+    base = cell[0, :] - 1 + size * (cell[1, :] - 1) + ca.DM(np.asarray(offsets, dtype=float)).T
+    return ca.vertcat(*[base + a + size * b for b in range(4) for a in range(4)])
+
+
+class _BufferedSolver:
+    """An nlpsol called through `Function.buffer()`: inputs and outputs are numpy arrays shared with CasADi
+    (no conversion; converting the tens of thousands of grid values to a DM costs milliseconds per call)."""
+
+    def __init__(self, solver: ca.Function):
+        self.solver = solver
+        self.inputs = {n: np.zeros(solver.numel_in(i)) for i, n in enumerate(solver.name_in())}
+        self.outputs = {n: np.zeros(solver.numel_out(i)) for i, n in enumerate(solver.name_out())}
+        self._buffer, self._trigger = solver.buffer()
+        for i, n in enumerate(solver.name_in()):
+            self._buffer.set_arg(i, memoryview(self.inputs[n]))
+        for i, n in enumerate(solver.name_out()):
+            self._buffer.set_res(i, memoryview(self.outputs[n]))
+
+    def solve(self, **args) -> tuple[dict, dict]:
+        """Solve with the given inputs (missing multipliers are zero); returns copies of the outputs and the stats."""
+        for n, arr in self.inputs.items():
+            if n in args:
+                arr[:] = np.asarray(args[n], dtype=float).ravel()
+            elif n.startswith("lam"):
+                arr[:] = 0.0
+        self._trigger()
+        return {n: v.copy() for n, v in self.outputs.items()}, dict(self._buffer.stats())
+
+
+class NLPPlanner(Planner):
+    """Trajectory optimisation over a clamped cubic B-spline of (x, y), solved by IPOPT; see the module docstring.
+
+    robot: the `DubinsCar` (limits, radius). horizon, dt: seconds (N = horizon / dt samples).
+    n_control_points: spline control points (default horizon / 0.3 + 3). grid_size: nodes per side of each
+    humans' distance grid (one per sample); obstacle_grid_size: of the static obstacles' grid.
+    human_speed (m/s): how fast a set may move between samples (for the margin). buffer (m): extra
+    clearance asked of the solver beyond the margins. brake_decel (m/s^2): the braking fallback.
+    warm_start: reuse the previous solution. max_iter, max_cpu_time (s): IPOPT limits per attempt.
+    """
+
+    name = "nlp"
+
+    def __init__(self, robot: DubinsCar | None = None, horizon: float = 3.0, dt: float = 0.1,
+                 n_control_points: int | None = None, grid_size: int = 41, obstacle_grid_size: int = 81,
+                 human_speed: float = 0.6, buffer: float = 0.02, brake_decel: float = 1.0,
+                 warm_start: bool = True, max_iter: int = 150, max_cpu_time: float = 1.0,
+                 w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
+                 w_stop: float = 2.0, penalty: float = 200.0, tol: float = 1e-5, warm_mu: float = 1e-3,
+                 ipopt_options: dict | None = None):
+        self.robot = robot if robot is not None else DubinsCar()
+        if not isinstance(self.robot, DubinsCar):
+            raise PlannerError(f"robot must be a DubinsCar, got {type(self.robot).__name__}")
+        self.horizon = _positive_finite("horizon", horizon)
+        self.dt = _positive_finite("dt", dt)
+        n_steps = int(round(self.horizon / self.dt))
+        if n_steps < 2 or abs(n_steps * self.dt - self.horizon) > 1e-9 * max(1.0, self.horizon):
+            raise PlannerError(f"horizon ({horizon} s) must be a multiple (>= 2) of dt ({dt} s)")
+        self.n_steps = n_steps
+        n_cp = int(round(self.horizon / 0.3)) + 3 if n_control_points is None else int(n_control_points)
+        if n_cp < 5:
+            raise PlannerError(f"n_control_points must be at least 5, got {n_control_points!r}")
+        self.n_control_points = n_cp
+        for name, value in (("grid_size", grid_size), ("obstacle_grid_size", obstacle_grid_size)):
+            if int(value) != value or value < 8:
+                raise PlannerError(f"{name} must be an integer >= 8, got {value!r}")
+        self.grid_size = int(grid_size)
+        self.obstacle_grid_size = int(obstacle_grid_size)
+        self.human_speed = _positive_finite("human_speed", human_speed, allow_zero=True)
+        self.buffer = _positive_finite("buffer", buffer, allow_zero=True)
+        self.brake_decel = float(brake_decel) if math.isinf(float(brake_decel)) else _positive_finite(
+            "brake_decel", brake_decel)
+        self.warm_start = bool(warm_start)
+        self.max_iter = int(max_iter)
+        self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
+        self.tol = _positive_finite("tol", tol)
+        self.warm_mu = _positive_finite("warm_mu", warm_mu)
+        self.ipopt_options = {f"ipopt.{k}" if not k.startswith("ipopt.") else k: v
+                              for k, v in dict(ipopt_options or {}).items()}
+        self.weights = dict(progress=w_progress, terminal=w_terminal, accel=w_accel, stop=w_stop, penalty=penalty)
+        for k, v in self.weights.items():
+            _positive_finite(f"w_{k}" if k != "penalty" else "penalty", v, allow_zero=True)
+        self.basis = ClampedCubic(n_cp, self.horizon)
+        self.sample_times = self.dt * np.arange(n_steps + 1)
+        self._b0 = self.basis.basis(self.sample_times, 0)
+        self._b1 = self.basis.basis(self.sample_times, 1)
+        self._b2 = self.basis.basis(self.sample_times, 2)
+        self._deriv = self.basis.derivative_points()
+        # margins (m): motion between samples. Under Occupancy.at's union-of-neighbours semantics a set applies
+        # over a whole interval, so the robot's motion over one step (v_max dt) must be covered; the human's
+        # continuous motion needs (v_max + v_h) dt / 2. Static obstacles only need half a robot step.
+        self.human_margin = max(self.robot.v_max * self.dt,
+                                (self.robot.v_max + self.human_speed) * self.dt / 2) + self.buffer
+        self.obstacle_margin = self.robot.v_max * self.dt / 2 + self.buffer
+        self._pad = self.robot.radius + self.human_margin + 0.45  # window pad around the sets (m)
+        self._warm: dict | None = None
+        self._obstacle_cache: dict = {}
+        self._build()
+
+    # -- the NLP, built once -------------------------------------------------------------------------------
+    def _build(self):
+        """Build the NLP once: an SX core (cost, rows) fed by an MX gather of the distance-grid patches.
+
+        The grid coefficients (tens of thousands of numbers) are NLP parameters, but only the 16 coefficients
+        around each sample enter the SX core, so IPOPT's exact Hessian stays as cheap as without them.
+        """
+        n, N, G, Gs = self.n_control_points, self.n_steps, self.grid_size, self.obstacle_grid_size
+        r, w = self.robot, self.weights
+        lay = _Layout()
+        for name, size in (("x0", 2), ("p1", 2), ("hd", 2), ("goal", 2), ("stop", 1), ("margin_h", N),
+                           ("margin_o", 1), ("h_org", 2 * N), ("h_inv", N), ("o_org", 2), ("o_inv", 1)):
+            lay.add(name, size)
+        self._layout = lay
+        self._coef_sizes = (G * G * N, Gs * Gs)
+        n_free = 2 * (n - 2)
+        n_x = n_free + 2 * N
+
+        xs = ca.SX.sym("x", n_x)
+        ps = ca.SX.sym("p", lay.total)
+        par = lay.split(ps)
+        free = ca.reshape(xs[:n_free], n - 2, 2)
+        s_h = xs[n_free:n_free + N]
+        s_o = xs[n_free + N:]
+        pts = ca.vertcat(ca.reshape(par["x0"], 1, 2), ca.reshape(par["p1"], 1, 2), free)
+        pos = ca.sparsify(ca.DM(self._b0)) @ pts
+        vel = ca.sparsify(ca.DM(self._b1)) @ pts
+        acc = ca.sparsify(ca.DM(self._b2)) @ pts
+        qd = ca.sparsify(ca.DM(self._deriv)) @ pts
+        hd = ca.reshape(par["hd"], 1, 2)
+        sample_pos = pos[1:, :].T  # (2, N)
+        u_h = (sample_pos - ca.reshape(par["h_org"], 2, N)) * ca.repmat(ca.reshape(par["h_inv"], 1, N), 2, 1)
+        u_o = (sample_pos - ca.repmat(par["o_org"], 1, N)) * par["o_inv"]
+        # flat indices (into the whole parameter vector) of each sample's 4 x 4 coefficient patch, both grids
+        idx_h = _patch_index(_grid_cells(u_h, G)[1], G, lay.total + (G * G) * np.arange(N))
+        idx_o = _patch_index(_grid_cells(u_o, Gs)[1], Gs, np.full(N, lay.total + G * G * N))
+        patch_index = ca.Function("patch_index", [xs, ps], [ca.vertcat(ca.vec(idx_h), ca.vec(idx_o))])
+
+        patch_h = ca.SX.sym("patch_h", 16, N)
+        patch_o = ca.SX.sym("patch_o", 16, N)
+        d_h = _grid_spline(u_h, G, patch_h).T
+        d_o = _grid_spline(u_o, Gs, patch_o).T
+        v2 = ca.sum2(vel ** 2)
+        tan_turn = math.tan(min(r.omega_max * self.dt, 1.4))
+        prev_dir = ca.vertcat(hd, vel[1:N, :])
+        nxt = vel[1:, :]
+        rows = {
+            "speed": (ca.sum2(qd[1:, :] ** 2), -ca.inf, r.v_max ** 2),
+            "turn0": (_cross(hd, acc[0:1, :]), None, None),  # bounds +-omega_max v0 at solve time
+            "turn_pos": (r.omega_max * v2[1:] - _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
+            "turn_neg": (r.omega_max * v2[1:] + _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
+            "head_pos": (tan_turn * _dot(prev_dir, nxt) - _cross(prev_dir, nxt), 0, ca.inf),
+            "head_neg": (tan_turn * _dot(prev_dir, nxt) + _cross(prev_dir, nxt), 0, ca.inf),
+            "human": (d_h + s_h - par["margin_h"], 0, ca.inf),
+            "obstacle": (d_o + s_o - par["margin_o"], 0, ca.inf),
+        }
+        g_parts, lbg, ubg, self._rows = [], [], [], {}
+        start = 0
+        for name, (expr, lo, hi) in rows.items():
+            size = expr.shape[0]
+            self._rows[name] = slice(start, start + size)
+            start += size
+            g_parts.append(expr)
+            lbg.append(np.full(size, -np.inf if lo is None else float(lo)))
+            ubg.append(np.full(size, np.inf if hi is None else float(hi)))
+        self._lbg = np.concatenate(lbg)
+        self._ubg = np.concatenate(ubg)
+        goal = ca.repmat(ca.reshape(par["goal"], 1, 2), N, 1)
+        dist = ca.sqrt(ca.sum2((pos[1:, :] - goal) ** 2) + 1e-4)
+        cost = (w["progress"] * ca.sum1(dist) / N + w["terminal"] * dist[N - 1]
+                + w["accel"] * self.dt * ca.sum1(ca.sum2(acc ** 2))
+                + w["stop"] * par["stop"] * ca.sum2(vel[N, :] ** 2)
+                + w["penalty"] * (ca.sum1(s_h) + ca.sum1(s_o)))
+        g_all = ca.vertcat(*g_parts)
+        # derivatives are taken symbolically on the SX core (constant seeds prune to a small graph) and wrapped
+        # with the patch lookup; IPOPT gets these instead of CasADi's MX-level AD. The patches come from a
+        # callback evaluated at the current cells; they are piecewise constant in x (zero derivative).
+        lam_f = ca.SX.sym("lam_f")
+        lam_g = ca.SX.sym("lam_g", g_all.shape[0])
+        core_in = [xs, ps, patch_h, patch_o]
+        J = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
+        core_fg = ca.Function("core_fg", core_in, [cost, g_all], J)
+        core_grad = ca.Function("core_grad", core_in, [cost, ca.gradient(cost, xs)], J)
+        core_jac = ca.Function("core_jac", core_in, [g_all, ca.jacobian(g_all, xs)], J)
+        hess = ca.triu(ca.hessian(lam_f * cost + ca.dot(lam_g, g_all), xs)[0])
+        core_hess = ca.Function("core_hess", core_in + [lam_f, lam_g], [hess], J)
+
+        # one flat parameter vector [small parameters, human grids, obstacle grid]; the patches are gathered
+        # straight from it (no slicing of the large blocks, which would copy them at every evaluation)
+        x = ca.MX.sym("x", n_x)
+        p = ca.MX.sym("p", lay.total + G * G * N + Gs * Gs)
+        p_small = p[:lay.total]
+        mlam_f = ca.MX.sym("lam_f")
+        mlam_g = ca.MX.sym("lam_g", g_all.shape[0])
+        flat = p[patch_index(x, p_small)]  # one gather node; the indices are piecewise constant in x
+        patches = [ca.reshape(flat[:16 * N], 16, N), ca.reshape(flat[16 * N:], 16, N)]
+        f, g = core_fg(x, p_small, *patches)
+        f_, grad = core_grad(x, p_small, *patches)
+        g_, jac = core_jac(x, p_small, *patches)
+        hess_mx = core_hess(x, p_small, *patches, mlam_f, mlam_g)
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
+                "ipopt.max_iter": self.max_iter, "ipopt.max_cpu_time": self.max_cpu_time,
+                "ipopt.tol": self.tol, "ipopt.acceptable_tol": 10 * self.tol, "ipopt.acceptable_iter": 3,
+                "error_on_fail": False,
+                "grad_f": ca.Function("grad_f", [x, p], [f_, grad], ["x", "p"], ["f", "grad_f_x"]),
+                "jac_g": ca.Function("jac_g", [x, p], [g_, jac], ["x", "p"], ["g", "jac_g_x"]),
+                "hess_lag": ca.Function("hess_lag", [x, p, mlam_f, mlam_g], [hess_mx],
+                                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
+        opts.update(self.ipopt_options)
+        problem = {"x": x, "p": p, "f": f, "g": g}
+        opts["calc_lam_p"] = False  # the sensitivity to the (large) parameter vector is never needed
+        self._solvers = {
+            "cold": _BufferedSolver(ca.nlpsol("safeplan_nlp_cold", "ipopt", problem, opts)),
+            # a warm start also restarts the barrier near the previous solution: small mu, primal and dual
+            # iterates kept close to where they are
+            "warm": _BufferedSolver(ca.nlpsol("safeplan_nlp_warm", "ipopt", problem, dict(
+                opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": self.warm_mu,
+                         "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6,
+                         "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_bound_frac": 1e-6,
+                         "ipopt.warm_start_slack_bound_frac": 1e-6}))),
+        }
+        self._n_x = n_x
+        self._n_free = n_free
+
+    # -- per call ------------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        self._warm = None
+
+    def _obstacle_grid(self, problem: Problem, center, half: float):
+        """The static obstacles' SDF around the start, cached while the obstacles and window cell stay the same."""
+        quantum = 0.25
+        cell = tuple(np.round(np.asarray(center) / quantum).astype(int))
+        key = (tuple(g.wkb for g in problem.obstacles), cell)
+        grid = self._obstacle_cache.get(key)
+        if grid is None:
+            grid = obstacle_sdf(problem.obstacle_union, np.array(cell) * quantum, half + quantum,
+                                self.obstacle_grid_size)
+            if len(self._obstacle_cache) > 16:
+                self._obstacle_cache.clear()
+            self._obstacle_cache[key] = grid
+        return grid
+
+    def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
+        t_grids = time.perf_counter()
+        x0 = problem.state[:2]
+        N = self.n_steps
+        reach = self.robot.v_max * self.sample_times[1:] + self._pad
+        slice_sets = [[set_at(occ, t) for occ in problem.humans] for t in times[1:]]
+        humans = human_sdf_stack(slice_sets, np.repeat(x0[None], N, axis=0), reach, self._pad, self.grid_size)
+        obstacles = self._obstacle_grid(problem, x0, self.robot.v_max * self.horizon + self._pad)
+        # grid error allowance: the raster puts a boundary within half a cell; measured overestimates of the
+        # distance stay below 0.1 cell (tests/test_planner_sdf.py), so ask for 0.25 cell more clearance
+        margin_h = self.robot.radius + self.human_margin + 0.25 * humans.spacing
+        margin_o = self.robot.radius + self.obstacle_margin + 0.1 * obstacles.spacing[0]
+        th, v0 = problem.state[2], problem.state[3]
+        hd = np.array([math.cos(th), math.sin(th)])
+        knot = self.basis.knots[4] - self.basis.knots[3]
+        p1 = x0 + knot / 3 * v0 * hd
+        goal_in_reach = np.linalg.norm(problem.goal - x0) <= self.robot.v_max * self.horizon
+        small = self._layout.pack({
+            "x0": x0, "p1": p1, "hd": hd, "goal": problem.goal, "stop": float(goal_in_reach),
+            "margin_h": margin_h, "margin_o": margin_o,
+            "h_org": humans.origins.T, "h_inv": 1.0 / humans.spacing,
+            "o_org": obstacles.origins[0], "o_inv": 1.0 / obstacles.spacing[0],
+        })
+        params = np.concatenate([small, np.transpose(humans.values, (0, 2, 1)).ravel(),
+                                 obstacles.values[0].ravel(order="F")])
+        lbg, ubg = self._lbg.copy(), self._ubg.copy()
+        lbg[self._rows["turn0"]] = -self.robot.omega_max * v0
+        ubg[self._rows["turn0"]] = self.robot.omega_max * v0
+        return {"params": params, "lbg": lbg, "ubg": ubg, "humans": humans, "obstacles": obstacles,
+                "margin_h": margin_h, "margin_o": margin_o, "p0": x0, "p1": p1, "hd": hd,
+                "grid_time": time.perf_counter() - t_grids}
+
+    def _attempt_names(self, problem: Problem) -> tuple:
+        if self.warm_start and self._warm_usable(problem):
+            return ("warm", "cold", "cold_slow")
+        return ("cold", "cold_slow")
+
+    def _warm_usable(self, problem: Problem) -> bool:
+        if self._warm is None:
+            return False
+        shift = problem.t0 - self._warm["t0"]
+        if not (0.0 <= shift < self.horizon):
+            return False
+        predicted = self.basis.basis([shift]) @ self._warm["points"]
+        return float(np.linalg.norm(predicted[0] - problem.state[:2])) < 0.5
+
+    def _guess_positions(self, problem: Problem, name: str) -> np.ndarray:
+        """Initial-guess sample positions (N+1, 2) for attempt `name`; never at zero speed."""
+        ts = self.sample_times
+        x0, th = problem.state[:2], problem.state[2]
+        v_min = 0.1 * self.robot.v_max
+        if name == "warm":
+            shift = problem.t0 - self._warm["t0"]
+            tau = ts + shift
+            inside = tau <= self.horizon
+            old = self._warm["points"]
+            pos = np.empty((len(ts), 2))
+            pos[inside] = self.basis.basis(tau[inside]) @ old
+            end = self.basis.basis([self.horizon]) @ old
+            end_v = self.basis.basis([self.horizon], 1) @ old
+            pos[~inside] = end + end_v * (tau[~inside] - self.horizon)[:, None]
+            pos += (x0 - pos[0])[None]  # re-anchor at the actual start
+            speed = np.linalg.norm(np.diff(pos, axis=0), axis=1) / self.dt
+            if speed.min() < v_min:
+                pos += v_min * ts[:, None] * np.array([math.cos(th), math.sin(th)])[None]
+            return pos
+        # cold: drive toward the goal, turning at most 0.8 omega_max (a Dubins-feasible curve)
+        speed = 0.8 * self.robot.v_max if name == "cold" else max(v_min, 0.2 * self.robot.v_max)
+        pos = np.empty((len(ts), 2))
+        x, y, heading = float(x0[0]), float(x0[1]), float(th)
+        for k in range(len(ts)):
+            pos[k] = x, y
+            bearing = math.atan2(problem.goal[1] - y, problem.goal[0] - x)
+            turn = float(np.clip(wrap_angle(bearing - heading) / self.dt, -0.8 * self.robot.omega_max,
+                                 0.8 * self.robot.omega_max))
+            remaining = math.hypot(problem.goal[0] - x, problem.goal[1] - y)
+            v = max(v_min, min(speed, remaining / max(self.dt, 1e-9)))
+            heading += turn * self.dt
+            x += v * self.dt * math.cos(heading)
+            y += v * self.dt * math.sin(heading)
+        return pos
+
+    def _limit_speed(self, points: np.ndarray, cap: float) -> np.ndarray:
+        """Control points (n, 2) whose derivative control points are at most `cap` m/s (a guess repair: each
+        too-long control-polygon leg is shortened and every later point moved with it)."""
+        pts = points.copy()
+        scale = np.abs(self._deriv[np.arange(len(pts) - 1), np.arange(1, len(pts))])  # 3 / knot span per leg
+        for i in range(1, len(pts) - 1):
+            leg = pts[i + 1] - pts[i]
+            speed = scale[i] * float(np.hypot(*leg))
+            if speed > cap:
+                pts[i + 1:] += (leg * (cap / speed) - leg)[None]
+        return pts
+
+    def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
+        started = time.perf_counter()
+        guess_pos = self._guess_positions(problem, name)
+        points = self.basis.fit(self.sample_times, guess_pos, fixed_first=2, fixed=np.vstack([ctx["p0"], ctx["p1"]]))
+        points = self._limit_speed(points, 0.98 * self.robot.v_max)
+        pos = self._b0 @ points
+        d_h = ctx["humans"].lookup(pos[1:])
+        d_o = ctx["obstacles"].lookup(pos[1:, None, :])[:, 0]
+        if name == "warm":  # the previous plan was feasible: start the slacks at zero, not at grid mismatches
+            slack0 = np.zeros(2 * self.n_steps)
+        else:
+            slack0 = np.concatenate([np.maximum(0.0, ctx["margin_h"] - d_h), np.maximum(0.0, ctx["margin_o"] - d_o)])
+        x_init = np.concatenate([points[2:].ravel(order="F"), slack0])
+        solver = self._solvers["warm" if name == "warm" else "cold"]
+        args = dict(x0=x_init, p=ctx["params"], lbg=ctx["lbg"], ubg=ctx["ubg"],
+                    lbx=np.concatenate([np.full(self._n_free, -np.inf), np.zeros(2 * self.n_steps)]),
+                    ubx=np.full(self._n_x, np.inf))
+        if name == "warm":
+            args["lam_g0"], args["lam_x0"] = self._shifted_duals(problem.t0 - self._warm["t0"])
+        sol, stats = solver.solve(**args)
+        iters = int(stats.get("iter_count", 0))
+        status = str(stats.get("return_status", "unknown"))
+        diag = {"ipopt_status": status, "solver_time": time.perf_counter() - started,
+                "grid_time": ctx["grid_time"], "human_cell": float(np.max(ctx["humans"].spacing)),
+                "obstacle_cell": float(ctx["obstacles"].spacing[0])}
+        xs = np.asarray(sol["x"]).ravel()
+        if not np.all(np.isfinite(xs)):
+            return Attempt(None, iters, f"IPOPT returned non-finite values ({status})", diag)
+        if status not in _ACCEPTED:
+            return Attempt(None, iters, f"IPOPT did not converge ({status}, {iters} iterations)", diag)
+        free = xs[:self._n_free].reshape(self.n_control_points - 2, 2, order="F")
+        points = np.vstack([ctx["p0"], ctx["p1"], free])
+        slack = xs[self._n_free:]
+        pos = self._b0 @ points
+        controls, tracking = controls_through(self.robot, problem.state[:3], pos, self.dt)
+        diag.update(control_points=points, knots=self.basis.knots, lam_g=np.asarray(sol["lam_g"]).ravel(),
+                    lam_x=np.asarray(sol["lam_x"]).ravel(), max_slack=float(slack.max(initial=0.0)),
+                    tracking_error=tracking, spline_positions=pos)
+        msg = f"IPOPT {status} in {iters} iterations ({name} start)"
+        if slack.max(initial=0.0) > 1e-6:
+            msg += f"; collision rows violated by up to {slack.max():.3f} m in the grid model"
+        return Attempt(controls, iters, msg, diag)
+
+    def _shifted_duals(self, shift: float) -> tuple[np.ndarray, np.ndarray]:
+        """The previous multipliers moved `shift` seconds ahead: per-sample rows by whole samples (the tail
+        repeats the last sample), per-control-point rows by whole knot intervals."""
+        lam_g, lam_x = self._warm["lam_g"].copy(), self._warm["lam_x"].copy()
+        m = int(round(shift / self.dt))
+        knot = self.basis.knots[4] - self.basis.knots[3]
+        mc = int(round(shift / knot))
+
+        def shift_block(v, by):
+            if by <= 0 or len(v) == 0:
+                return v
+            by = min(by, len(v) - 1)
+            return np.concatenate([v[by:], np.repeat(v[-1:], by)])
+
+        for name, sl in self._rows.items():
+            lam_g[sl] = shift_block(lam_g[sl], mc if name == "speed" else (0 if name == "turn0" else m))
+        n_free, N = self._n_free, self.n_steps
+        lam_x[n_free:n_free + N] = shift_block(lam_x[n_free:n_free + N], m)
+        lam_x[n_free + N:] = shift_block(lam_x[n_free + N:], m)
+        return lam_g, lam_x
+
+    def _accepted(self, problem: Problem, times, attempt: Attempt, plan) -> None:
+        d = attempt.diagnostics
+        self._warm = {"t0": problem.t0, "points": d["control_points"], "lam_g": d["lam_g"], "lam_x": d["lam_x"]}
+
+    def _rejected(self, problem: Problem) -> None:
+        self._warm = None

@@ -1,0 +1,171 @@
+"""The robot: a Dubins car with a disk footprint, integrated exactly under piecewise-constant controls.
+
+State (x, y, heading): metres, metres, radians (world frame, heading measured from +x, counter-clockwise).
+Controls (v, omega): speed in [0, v_max] m/s and turn rate in [-omega_max, omega_max] rad/s.
+Dynamics: x' = v cos(heading), y' = v sin(heading), heading' = omega.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import PlannerError
+
+
+def _positive_finite(name: str, value, allow_zero: bool = False) -> float:
+    """`value` as a float, or a PlannerError naming `name` if it is not finite and positive."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise PlannerError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+        kind = "non-negative" if allow_zero else "positive"
+        raise PlannerError(f"{name} must be finite and {kind}, got {value!r}")
+    return value
+
+
+def wrap_angle(angle):
+    """Angles (radians, any shape) wrapped to [-pi, pi)."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+def arc_displacement(heading, v, omega, duration):
+    """Exact displacement of a Dubins car holding (v, omega) for `duration` seconds from `heading`.
+
+    All arguments broadcast together (radians, m/s, rad/s, s). Returns (dx, dy, dheading) in metres,
+    metres, radians. Along an arc the chord has length v T sinc(omega T / 2) and points along the mean
+    heading heading + omega T / 2; written with sinc the formula is exact and stable as omega -> 0
+    (the straight line is its limit, not a special case).
+    """
+    heading = np.asarray(heading, dtype=float)
+    turn = np.asarray(omega, dtype=float) * duration
+    chord = np.asarray(v, dtype=float) * duration * np.sinc(turn / (2 * np.pi))  # np.sinc(u) = sin(pi u)/(pi u)
+    mid = heading + turn / 2
+    return chord * np.cos(mid), chord * np.sin(mid), turn
+
+
+@dataclass(frozen=True)
+class DubinsCar:
+    """A unicycle that only drives forward: speed v in [0, v_max] (m/s), |omega| <= omega_max (rad/s).
+
+    `radius` (m) is the disk footprint used by every collision check; `dt` (s) is the control period of
+    the real robot (the period at which a closed loop applies controls).
+    """
+
+    v_max: float = 0.6
+    omega_max: float = 1.1
+    radius: float = 0.2
+    dt: float = 0.05
+
+    def __post_init__(self):
+        object.__setattr__(self, "v_max", _positive_finite("v_max", self.v_max))
+        object.__setattr__(self, "omega_max", _positive_finite("omega_max", self.omega_max))
+        object.__setattr__(self, "radius", _positive_finite("radius", self.radius, allow_zero=True))
+        object.__setattr__(self, "dt", _positive_finite("dt", self.dt))
+
+    # -- validation -------------------------------------------------------------------------------
+    def check_state(self, state, with_speed: bool = False) -> np.ndarray:
+        """`state` as a float array of shape (3,) = (x, y, heading), or (4,) with the speed when `with_speed`.
+
+        Raises PlannerError for a wrong shape, a non-finite entry or a speed outside [0, v_max].
+        """
+        n = 4 if with_speed else 3
+        what = "(x, y, heading, speed)" if with_speed else "(x, y, heading)"
+        try:
+            arr = np.asarray(state, dtype=float)
+        except (TypeError, ValueError):
+            raise PlannerError(f"state must be {what} numbers, got {state!r}") from None
+        if arr.shape != (n,):
+            raise PlannerError(f"state must have shape ({n},) = {what}, got shape {arr.shape}: {state!r}")
+        if not np.all(np.isfinite(arr)):
+            raise PlannerError(f"state must be finite, got {arr.tolist()}")
+        if with_speed and not (0.0 <= arr[3] <= self.v_max * (1 + 1e-9)):
+            raise PlannerError(f"state speed must lie in [0, v_max={self.v_max}] m/s, got {arr[3]!r}")
+        return arr.copy()
+
+    def check_controls(self, controls, tol: float = 1e-9) -> np.ndarray:
+        """`controls` as a float array of shape (N, 2) = (v, omega) rows, checked against the limits.
+
+        Raises PlannerError naming the first row that is not finite or is outside v in [0, v_max],
+        |omega| <= omega_max (a relative tolerance `tol` is allowed for rounding).
+        """
+        try:
+            arr = np.asarray(controls, dtype=float)
+        except (TypeError, ValueError):
+            raise PlannerError(f"controls must be (v, omega) numbers, got {controls!r}") from None
+        if arr.ndim == 1 and arr.shape == (2,):
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != 2:
+            raise PlannerError(f"controls must have shape (N, 2) = (v, omega) rows, got shape {arr.shape}")
+        bad = ~np.all(np.isfinite(arr), axis=1)
+        bad |= (arr[:, 0] < -tol * self.v_max) | (arr[:, 0] > self.v_max * (1 + tol))
+        bad |= np.abs(arr[:, 1]) > self.omega_max * (1 + tol)
+        if np.any(bad):
+            k = int(np.argmax(bad))
+            raise PlannerError(f"control {k} = {arr[k].tolist()} violates v in [0, {self.v_max}] m/s, "
+                               f"|omega| <= {self.omega_max} rad/s (or is not finite)")
+        return arr.copy()
+
+    def clip_controls(self, controls) -> np.ndarray:
+        """Controls (N, 2) clipped to v in [0, v_max], |omega| <= omega_max (a copy)."""
+        arr = np.array(controls, dtype=float).reshape(-1, 2)
+        arr[:, 0] = np.clip(arr[:, 0], 0.0, self.v_max)
+        arr[:, 1] = np.clip(arr[:, 1], -self.omega_max, self.omega_max)
+        return arr
+
+    # -- integration ------------------------------------------------------------------------------
+    def step(self, state, control, duration: float | None = None) -> np.ndarray:
+        """The state (3,) after holding `control` = (v, omega) for `duration` seconds (default `dt`), exactly."""
+        x = self.check_state(state)
+        u = self.check_controls(control)[0]
+        duration = self.dt if duration is None else _positive_finite("duration", duration, allow_zero=True)
+        dx, dy, dth = arc_displacement(x[2], u[0], u[1], duration)
+        return np.array([x[0] + dx, x[1] + dy, x[2] + dth])
+
+    def rollout(self, state, controls, dt=None) -> np.ndarray:
+        """States (N+1, 3) reached by holding each of the N controls (v, omega) for its step, exactly.
+
+        `dt` is one step length in seconds (default `self.dt`) or an array of N step lengths.
+        Headings are not wrapped (they stay continuous along the trajectory).
+        """
+        x0 = self.check_state(state)
+        u = self.check_controls(controls)
+        steps = np.broadcast_to(np.asarray(self.dt if dt is None else dt, dtype=float), (len(u),))
+        if not np.all(np.isfinite(steps)) or np.any(steps < 0):
+            raise PlannerError(f"step lengths dt must be finite and non-negative, got {dt!r}")
+        return rollout_unchecked(x0, u, steps)
+
+    def footprint(self, x: float, y: float):
+        """The robot's disk (a shapely Polygon) at position (x, y) metres."""
+        from shapely.geometry import Point
+        return Point(float(x), float(y)).buffer(self.radius, quad_segs=32)
+
+
+def rollout_unchecked(state, controls, steps) -> np.ndarray:
+    """`DubinsCar.rollout` without input checks: state (3,), controls (N, 2), steps (N,) seconds -> (N+1, 3)."""
+    u = np.asarray(controls, dtype=float).reshape(-1, 2)
+    steps = np.asarray(steps, dtype=float).reshape(-1)
+    out = np.empty((len(u) + 1, 3))
+    out[0] = state[:3]
+    headings = state[2] + np.concatenate([[0.0], np.cumsum(u[:, 1] * steps)])
+    dx, dy, _ = arc_displacement(headings[:-1], u[:, 0], u[:, 1], steps)
+    out[1:, 0] = state[0] + np.cumsum(dx)
+    out[1:, 1] = state[1] + np.cumsum(dy)
+    out[:, 2] = headings
+    return out
+
+
+def states_along(state, controls, steps, offsets, index) -> np.ndarray:
+    """Exact states (M, 3) at `offsets[m]` seconds into step `index[m]` of a piecewise-constant rollout.
+
+    `state` is the start (3,), `controls` (N, 2), `steps` (N,) seconds; `index` (M,) ints in [0, N) and
+    `offsets` (M,) in [0, steps[index]]. Used for dense resampling between plan samples.
+    """
+    knots = rollout_unchecked(state, controls, steps)
+    index = np.asarray(index, dtype=int)
+    start = knots[index]
+    u = np.asarray(controls, dtype=float)[index]
+    dx, dy, dth = arc_displacement(start[:, 2], u[:, 0], u[:, 1], np.asarray(offsets, dtype=float))
+    return np.column_stack([start[:, 0] + dx, start[:, 1] + dy, start[:, 2] + dth])
