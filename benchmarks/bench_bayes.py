@@ -2,9 +2,9 @@
 
 The paper's setting: two goals (2, 2), (2, -2), sigma pi/4, speed 0.6 m/s, prior (0.5, 0.5), horizon 1.5 s,
 16 output times, heading redrawn every 0.1 s, initial disk 0.1 m, window following the person. Reports the
-median time per prediction with its split (likelihood table, propagation, contouring), the share of
-20 000 Monte-Carlo end points inside the 95 % set, and the set's area; then the allowed-heading mask on the
-BA-FRS paper grid (81 x 81 cells x 41 beliefs, 64 headings) and the δ-likely path sampler (1000 paths).
+median (and minimum) time per prediction with the median split (likelihood table, propagation,
+contouring), the share of 20 000 Monte-Carlo end points inside the 95 % set, and the set's area; then the
+allowed-heading mask on the BA-FRS paper grid (81 x 81 cells x 41 beliefs, 64 headings) and the δ-likely path sampler (1000 paths).
 Target: a Bayesian prediction in under 0.2 s.
 
     python benchmarks/bench_bayes.py [--json] [--repeats 7]
@@ -32,16 +32,24 @@ def bayes_rows(repeats: int) -> list:
     rows = []
     for cell in (0.05, 0.025, 0.02):
         pred = reach.BayesPredictor(HUMAN, mass=0.95, cell=cell)
-        med, _, occ = median_time(lambda: pred.predict((0.0, 0.0), PRIOR, TIMES), repeats)
-        tm = pred.last_timing
+        splits = []
+
+        def run():
+            occupancy = pred.predict((0.0, 0.0), PRIOR, TIMES)
+            splits.append(dict(pred.last_timing))
+            return occupancy
+
+        med, times, occ = median_time(run, repeats)
+        splits = splits[1:]  # drop the warm-up
         grid, _, _ = pred.distribution((0.0, 0.0), PRIOR, TIMES)
         rows.append({
             "case": f"bayes cell {cell} m",
             "grid": "x".join(map(str, grid.shape)),
             "median_s": med,
-            "likelihood_s": tm["t_likelihood"],
-            "propagate_s": tm["t_propagate"],
-            "contour_s": tm["t_contour"],
+            "min_s": min(times),
+            "likelihood_s": float(np.median([s["t_likelihood"] for s in splits])),
+            "propagate_s": float(np.median([s["t_propagate"] for s in splits])),
+            "contour_s": float(np.median([s["t_contour"] for s in splits])),
             "mc_share_in_95pct_set": float(occ.contains(ends, TIMES[-1]).mean()),
             "area_T_m2": float(occ.areas()[-1]),
         })

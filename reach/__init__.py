@@ -2,12 +2,12 @@
 
 `reach` never imports `safeplan`; its hand-over to planners is `reach.Occupancy`.
 """
-from .errors import GridError, ModelError, OccupancyError, ReachError, SettingsError
+from .errors import GridError, ModelError, OccupancyError, ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .occupancy import Occupancy, contour_set
 
 __all__ = ["Grid", "Occupancy", "contour_set", "ReachError", "GridError", "SettingsError", "OccupancyError",
-           "ModelError"]
+           "ModelError", "ReachWarning"]
 from .solver import Settings, Solution, solve, default_margin
 from .systems import ConstantSpeedHuman, DubinsCar, System
 

@@ -162,7 +162,7 @@ class BayesPredictor:
         ring = TWO_PI * self.human.speed * self.dt / (0.5 * float(spacing.min()))
         scale = getattr(self.human, "min_angular_scale", None)
         narrow = 6.0 / scale if scale else 64
-        n = int(math.ceil(max(48, ring, narrow) / 8.0)) * 8
+        n = int(math.ceil(max(32, ring, narrow) / 8.0)) * 8
         return min(n, 720)
 
     def _initial(self, grid: Grid, position: np.ndarray) -> np.ndarray:
@@ -224,10 +224,15 @@ class BayesPredictor:
         t_start = time.perf_counter()
         gx, gy = grid.mesh()
         cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        lik = model.likelihood(headings, cells)  # (M, H, K)
+        # only cells the person can reach (plus the splatting's cell) ever hold mass
+        reach_radius = self.initial_radius + model.speed * (t[-1] - t[0]) + 2.0 * float(grid.spacing.max())
+        reachable = np.nonzero(np.hypot(cells[:, 0] - pos[0], cells[:, 1] - pos[1]) <= reach_radius)[0]
+        lik = model.likelihood(headings, cells[reachable])  # (R, H, K)
         norm = lik.sum(axis=1, keepdims=True)
-        weights = np.where(norm > 0, lik / np.where(norm > 0, norm, 1.0), 1.0 / n_h)
-        weights = np.ascontiguousarray(np.moveaxis(weights, 2, 0).reshape((n_k,) + grid.shape + (n_h,)))
+        lik = np.where(norm > 0, lik / np.where(norm > 0, norm, 1.0), 1.0 / n_h)
+        weights = np.full((n_k, len(cells), n_h), 1.0 / n_h)
+        weights[:, reachable, :] = np.moveaxis(lik, 2, 0)
+        weights = weights.reshape((n_k,) + grid.shape + (n_h,))
 
         def offsets(distance):
             ox = distance * np.cos(headings) / dx

@@ -19,3 +19,7 @@ class OccupancyError(ReachError):
 
 class ModelError(ReachError):
     """A human model, belief or threshold that cannot be used (negative speed, belief not summing to one, ...)."""
+
+
+class ReachWarning(UserWarning):
+    """A result that is computed but may not be what was meant (for example a set that vanished numerically)."""

@@ -138,7 +138,9 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
     is allowed. Containment tests should use the valid paths: their held heading has density >= δ at the
     start and at the end of every substep. `initial_radius` spreads the starts uniformly on a disk. With
     `return_info`, also returns a dict: "strategy" (n,) names, "valid" (n,) bools, and "worst_end_ratio", the
-    smallest density / δ of a valid path's held heading at the end of a substep (>= 1).
+    smallest density / δ of a valid path's held heading at the end of a substep (>= 1). (Validity is checked
+    on the model's density itself, so an arc end found slightly wrong by the sampling cannot make a path
+    count as valid.)
     """
     if not isinstance(model, HumanModel):
         raise ModelError(f"model must be a HumanModel, got {model!r}")
@@ -240,7 +242,8 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
                 # the heading must stay δ-likely over the whole substep: where it is not at the substep's end
                 # (the arcs moved with the position), move it further inside and try again
                 for attempt in range(4):
-                    new_pos, new_P, end_density = _advance(model, pos[mv], P[mv], heading[mv], h, gamma, intrinsic)
+                    new_pos, new_P, start_density, end_density = _advance(model, pos[mv], P[mv], heading[mv], h,
+                                                                          gamma, intrinsic)
                     late = end_density < delta
                     if not late.any() or attempt == 3:
                         break
@@ -248,7 +251,7 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
                     heading[mv[late]] = np.where(np.isfinite(wider), wider, heading[mv[late]])
                 if delta > 0:
                     ratio = end_density / delta
-                    valid[mv[ratio < 1.0]] = False
+                    valid[mv[(ratio < 1.0) | (start_density < delta)]] = False
                     worst_ratio = min(worst_ratio, float(np.min(ratio[valid[mv]], initial=np.inf)))
                 pos[mv], P[mv] = new_pos, new_P
             now = t[i - 1] + (s + 1) * h
@@ -261,8 +264,9 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
 
 def _advance(model: HumanModel, pos, P, heading, h: float, gamma: float, intrinsic):
     """One substep with held headings: new positions, beliefs (exact flow; Strang splitting with k), and the
-    mixture density of the held heading at the new state."""
+    mixture density of the held heading at the start and at the new state."""
     lik = model.likelihood_at(heading, pos)
+    start_density = np.einsum("nk,nk->n", lik, P)
     if intrinsic is not None:
         P = intrinsic.flow(P, h / 2)
     P = observation_flow(P, lik, gamma * h)
@@ -271,4 +275,4 @@ def _advance(model: HumanModel, pos, P, heading, h: float, gamma: float, intrins
         P = P / P.sum(axis=1, keepdims=True)
     new_pos = pos + model.speed * h * np.stack([np.cos(heading), np.sin(heading)], axis=1)
     end_density = np.einsum("nk,nk->n", model.likelihood_at(heading, new_pos), P)
-    return new_pos, P, end_density
+    return new_pos, P, start_density, end_density

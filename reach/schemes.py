@@ -7,7 +7,7 @@ stride per axis, and the cells of the active box are visited row by row (a row r
 contiguous axis). So one compiled kernel serves 2-, 3- and 4-D grids, every axis and every box, and
 no new grid, parameter value or number of output times ever compiles anything.
 
-Kernels (all `cache=True`; the heavy ones `parallel=True` over rows):
+Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over rows, see `Kernels`):
 - `lf_terms`: for every cell of the box, p = sign (D- + D+) / 2 per axis and the Lax-Friedrichs
   dissipation 1/2 sum_i alpha_i (D+_i - D-_i), in one pass;
 - `rk_update`: the TVD Runge-Kutta combination V <- a u0 + (1 - a) (V + dt (diss - H)) in place, with the
@@ -103,8 +103,8 @@ def _n_rows(bshape):
 
 
 # -- the kernels --------------------------------------------------------------------------------------
-@njit(cache=True, parallel=True)
-def lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+@njit(cache=True, inline="always", error_model="numpy")
+def _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
     """Costates and Lax-Friedrichs dissipation on the box, in one pass over the padded values.
 
     V: padded values, flat; strides (ndim,) in elements; lo, bshape (ndim,): the box (unpadded indices);
@@ -158,8 +158,8 @@ def lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alph
                     ds[j] += 0.5 * al[j] * (dr - dl)
 
 
-@njit(cache=True, parallel=True)
-def rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
+@njit(cache=True, inline="always", error_model="numpy")
+def _rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
     """V <- a u0 + (1 - a) (V + dt (diss - h)) on the box (in place); with `tube`, then V <- min(V, u0)."""
     nd = bshape.shape[0]
     nin = bshape[nd - 1]
@@ -179,8 +179,8 @@ def rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
                 v[j] = a * u[j] + b * (v[j] + dt * (ds[j] - hh[j]))
 
 
-@njit(cache=True, parallel=True)
-def box_gather(V, strides, lo, bshape, out):
+@njit(cache=True, inline="always", error_model="numpy")
+def _box_gather(V, strides, lo, bshape, out):
     """out (nbox,) <- the box of the padded values V."""
     nd = bshape.shape[0]
     nin = bshape[nd - 1]
@@ -190,7 +190,7 @@ def box_gather(V, strides, lo, bshape, out):
         out[o:o + nin] = V[base:base + nin]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def box_max(F, strides, lo, bshape):
     """Max of a field F (flat, padded layout) over the box."""
     nd = bshape.shape[0]
@@ -204,8 +204,8 @@ def box_max(F, strides, lo, bshape):
     return m
 
 
-@njit(cache=True, parallel=True)
-def box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
+@njit(cache=True, inline="always", error_model="numpy")
+def _box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
     """Index range (unpadded, per axis) of the cells of the box with V <= 0: ext_lo, ext_hi inclusive.
 
     Returns False (and leaves ext_* untouched) when there is no such cell.
@@ -251,6 +251,68 @@ def box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
             ext_lo[d] += lo[d]
             ext_hi[d] += lo[d]
     return found
+
+
+# -- the kernels: each body above compiled twice, serial and parallel ---------------------------------------
+# error_model="numpy" (no Python ZeroDivisionError checks; no division above can be by zero) is what lets LLVM
+# vectorise the inner loops: about 5 ns per cell and axis for WENO5 on one core.
+_SERIAL = dict(cache=True, error_model="numpy")
+_PARALLEL = dict(cache=True, error_model="numpy", parallel=True)
+
+
+@njit(**_SERIAL)
+def lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+    _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss)
+
+
+@njit(**_PARALLEL)
+def lf_terms_parallel(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+    _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss)
+
+
+@njit(**_SERIAL)
+def rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
+    _rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube)
+
+
+@njit(**_PARALLEL)
+def rk_update_parallel(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
+    _rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube)
+
+
+@njit(**_SERIAL)
+def box_gather(V, strides, lo, bshape, out):
+    _box_gather(V, strides, lo, bshape, out)
+
+
+@njit(**_PARALLEL)
+def box_gather_parallel(V, strides, lo, bshape, out):
+    _box_gather(V, strides, lo, bshape, out)
+
+
+@njit(**_SERIAL)
+def box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
+    return _box_extent(V, strides, lo, bshape, ext_lo, ext_hi)
+
+
+@njit(**_PARALLEL)
+def box_extent_parallel(V, strides, lo, bshape, ext_lo, ext_hi):
+    return _box_extent(V, strides, lo, bshape, ext_lo, ext_hi)
+
+
+class Kernels:
+    """The serial or the parallel set of kernels, chosen per box by the solver."""
+
+    def __init__(self, parallel: bool):
+        self.parallel = parallel
+        self.lf_terms = lf_terms_parallel if parallel else lf_terms
+        self.rk_update = rk_update_parallel if parallel else rk_update
+        self.box_gather = box_gather_parallel if parallel else box_gather
+        self.box_extent = box_extent_parallel if parallel else box_extent
+        self.box_max = box_max
+
+
+SERIAL, PARALLEL = Kernels(False), Kernels(True)
 
 
 def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) -> None:

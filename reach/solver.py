@@ -8,22 +8,23 @@ updated (the rest cannot change sign before the box grows to them).
 from __future__ import annotations
 
 import time as _time
+import warnings
 from dataclasses import dataclass, field
 
 import numba
 import numpy as np
 
-from .errors import ReachError, SettingsError
+from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .occupancy import Occupancy
-from .schemes import (GHOST, SCHEMES, box_extent, box_gather, box_max, fill_ghosts_axis, lf_terms,
-                      rk_update)
+from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_axis
 
-# Boxes smaller than this run the kernels on one thread: on a busy machine (a process pool, other jobs)
-# every parallel region waits for a time slice of each of its threads, which made small solves 10-15x slower
-# in our measurements, for a gain of at most 2x on an idle 2-core machine. Larger boxes use
-# numba.get_num_threads() threads (set NUMBA_NUM_THREADS=1 to keep a solve on one core).
-PARALLEL_MIN_CELLS = 100_000
+# Boxes with fewer cells than this use the serial kernels; larger ones the parallel kernels, on
+# numba.get_num_threads() threads (NUMBA_NUM_THREADS=1 keeps every solve on one core). On a busy machine (a
+# process pool, other jobs) each parallel region waits for a time slice of each of its threads: on our 2-core
+# machine, 2 threads made a 201^2 solve 10-15x slower when the other core was busy, and gained at most 25 % on the
+# 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
+PARALLEL_MIN_CELLS = 1_000_000
 
 _INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3, "euler": 1}
 # TVD Runge-Kutta (Shu-Osher) as stages V <- a u0 + (1 - a) (V + dt L(V)), L evaluated at t + c dt
@@ -166,7 +167,7 @@ class _Stepper:
             raise ReachError(f"{type(system).__name__}.dissipation gave negative or non-finite bounds")
         self._setup_alpha(alpha, settings.dissipation == "global")
         self.box = tuple(slice(0, n) for n in self.shape)
-        self.max_threads = self.threads = numba.get_num_threads()
+        self.kernels = SERIAL
         self.stats = {"steps": 0, "stages": 0, "cells_updated": 0, "t_derivatives": 0.0, "t_hamiltonian": 0.0,
                       "t_other": 0.0}
 
@@ -203,13 +204,15 @@ class _Stepper:
 
     # -- the active box -----------------------------------------------------------------------------
     def update_box(self):
+        if self.box is None:  # the set vanished: it stays empty (H(z, 0) = 0, so no set appears from nothing)
+            return
         if not self.s.active_box:
             self.box = tuple(slice(0, n) for n in self.shape)
             return
         lo, bshape = self._box_arrays()
         ext_lo = np.empty(self.nd, dtype=np.int64)
         ext_hi = np.empty(self.nd, dtype=np.int64)
-        if not box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
+        if not self.kernels.box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
             self.box = None
             return
         m = self.s.box_margin
@@ -222,20 +225,17 @@ class _Stepper:
         if self.rate_c is not None:
             return self.rate_c
         lo, bshape = self._box_arrays()
-        return float(box_max(self.rate_f, self.strides, lo, bshape))
+        return float(self.kernels.box_max(self.rate_f, self.strides, lo, bshape))
 
     # -- one Runge-Kutta stage: V <- a u0 + (1 - a) (V + dt L(V)) on the box ---------------------------
     def stage(self, t, dt, a, u0, lo, bshape, p, diss, last):
         t0 = _time.perf_counter()
         box = self.box
-        threads = self.max_threads if u0.shape[0] >= PARALLEL_MIN_CELLS else 1
-        if threads != self.threads:
-            numba.set_num_threads(threads)
-            self.threads = threads
+        k = self.kernels
         for d in range(self.nd):
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
                 fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
-        lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,
+        k.lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,
                  self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
         t1 = _time.perf_counter()
         bsh = tuple(int(n) for n in bshape)
@@ -248,7 +248,7 @@ class _Stepper:
                 raise ReachError(f"{type(self.system).__name__}.hamiltonian returned shape {h.shape} for a box "
                                  f"of shape {bsh}") from None
         t2 = _time.perf_counter()
-        rk_update(self.Vf, self.strides, lo, bshape, u0, h.reshape(-1), diss, dt, a,
+        k.rk_update(self.Vf, self.strides, lo, bshape, u0, h.reshape(-1), diss, dt, a,
                   last and self.s.mode == "tube")
         st = self.stats
         st["t_derivatives"] += t1 - t0
@@ -259,8 +259,19 @@ class _Stepper:
 
     def step(self, t, t_stop):
         """One TVD Runge-Kutta step from t, no further than t_stop; returns the new time."""
+        had_set = self.box is not None
         self.update_box()
         if self.box is None:  # the set is empty: nothing can be reached
+            if had_set:
+                if not np.isfinite(self.V[self.inner]).all():
+                    raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
+                                     f"{type(self.system).__name__}.hamiltonian and .dissipation")
+                self.stats["empty_from"] = float(t)
+                if self.stats["steps"] > 0:
+                    warnings.warn(
+                        f"the set {{V <= 0}} vanished at t = {t:g}: a set only a cell or two wide can be erased by the "
+                        f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
+                        f"initial set", ReachWarning, stacklevel=3)
             return t_stop
         rate = self.max_rate()
         dt = t_stop - t if rate <= 0 else min(self.s.cfl / rate, t_stop - t)
@@ -268,8 +279,9 @@ class _Stepper:
             dt = t_stop - t
         lo, bshape = self._box_arrays()
         n = int(np.prod(bshape))
+        self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
         u0 = np.empty(n)
-        box_gather(self.Vf, self.strides, lo, bshape, u0)
+        self.kernels.box_gather(self.Vf, self.strides, lo, bshape, u0)
         p = np.empty((self.nd, n))
         diss = np.empty(n)
         stages = _STAGES[self.s.integrator]
@@ -296,17 +308,13 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     out = np.empty((len(times),) + grid.shape)
     out[0] = l0
     t = times[0]
-    try:
-        for k in range(1, len(times)):
-            while t < times[k]:
-                t = st.step(t, times[k])
-            t = times[k]
-            out[k] = st.V[st.inner]
-            if not np.isfinite(out[k]).all():
-                raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
-                                 f"{type(system).__name__}.hamiltonian and .dissipation")
-    finally:
-        if st.threads != st.max_threads:
-            numba.set_num_threads(st.max_threads)
+    for k in range(1, len(times)):
+        while t < times[k]:
+            t = st.step(t, times[k])
+        t = times[k]
+        out[k] = st.V[st.inner]
+        if not np.isfinite(out[k]).all():
+            raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
+                             f"{type(system).__name__}.hamiltonian and .dissipation")
     st.stats["wall"] = _time.perf_counter() - wall
     return Solution(grid=grid, times=times, values=out, settings=settings, stats=st.stats)

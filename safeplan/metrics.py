@@ -6,7 +6,7 @@ radius, rho_i the person's; the episode ends at T = t_M. All distances are metre
 
 - success = reached_goal and not collision.
 - reached_goal: |r(t) - g| <= goal_tolerance for some t <= T; time_to_goal = the first such t (None if never).
-- collision: min over i and t in [0, T] (while i is present) of |r(t) - h_i(t)| < R + rho_i, checked in
+- collision: min over i and t in [0, T] (while i is present) of |r(t) - h_i(t)| <= R + rho_i, checked in
   continuous time: on every interval between consecutive robot or human knots the relative motion of the
   robot's chord and the person is linear, so its minimum distance is exact, and the robot's distance from
   its chord is at most the arc's sagitta s = v dt 2 sin^2(omega dt / 4) / (omega dt), which is subtracted
@@ -23,9 +23,10 @@ radius, rho_i the person's; the episode ends at T = t_M. All distances are metre
   `predictor.predict` over the people predicted; step_time = both; each reported as mean and max over steps.
 - coverage = (number of pairs (step k, person i, predicted time tau > t_k) with h_i(tau) inside the predicted
   set at tau) / (number of such pairs where the person is present at tau): how often the true future was inside.
-- conservativeness = mean over the same pairs of area(set at tau) / (pi (r0 + v_i (tau - t_k))^2), the
-  predicted area over the full FRS's (the exact disk of a person of model speed v_i from a disk of radius r0):
-  1 for the full FRS (slightly more with its grid margin), smaller for tighter predictors.
+- conservativeness = sum over the same pairs of area(set at tau) / sum of pi (r0 + v_i (tau - t_k))^2: the
+  predicted area over the full FRS's (the exact disk of a person of model speed v_i from a disk of radius r0),
+  area-weighted so the long look-aheads that matter to a planner dominate; about 1 for the full FRS (a bit
+  more with its grid margin), smaller for tighter predictors.
 """
 from __future__ import annotations
 
@@ -34,6 +35,14 @@ import math
 import numpy as np
 
 from .robot import arc_displacement
+
+
+#: Metres added to the goal tolerance when scoring a log: the simulator ends an episode where the chord between
+#: two logged states crosses the tolerance circle, and the arc there may lie outside it by up to its sagitta
+#: (under 0.5 mm at the default limits).
+GOAL_SLACK = 1e-3
+#: Metres added to R + rho when scoring contacts: an episode stopped at the first contact ends touching.
+CONTACT_SLACK = 1e-6
 
 
 # -- geometry of the logged trajectories ------------------------------------------------------------------
@@ -187,7 +196,8 @@ def goal_time(times, states, controls, goal, tolerance: float):
     """The first time (s) the robot centre is within `tolerance` of `goal` (continuous, on the chords), or None."""
     times = np.asarray(times, dtype=float)
     g = np.asarray(goal, dtype=float)
-    return first_time_within(times, states, controls, times, np.repeat(g[None, :], len(times), axis=0), tolerance)
+    return first_time_within(times, states, controls, times, np.repeat(g[None, :], len(times), axis=0),
+                             tolerance + GOAL_SLACK)
 
 
 def summary(values) -> dict:
@@ -236,7 +246,7 @@ def conservativeness(episode) -> float | None:
     rows = coverage_pairs(episode)
     if not rows:
         return None
-    return float(np.mean([r[4] / r[5] for r in rows]))
+    return float(sum(r[4] for r in rows) / sum(r[5] for r in rows))
 
 
 # -- the per-episode table ------------------------------------------------------------------------------------
@@ -267,7 +277,7 @@ def compute_metrics(episode, personal_space: float | None = None) -> dict:
         act = episode.human_active[i]
         d, t_d = min_distance(*args, human_active=act, t_end=t_end)
         rho = float(episode.human_radii[i])
-        hit = first_time_within(*args, R + rho, human_active=act, t_end=t_end)
+        hit = first_time_within(*args, R + rho + CONTACT_SLACK, human_active=act, t_end=t_end)
         tin = time_within(*args, ps, human_active=act, t_end=t_end)
         per_human[name] = {"min_distance": _finite(d), "min_distance_time": _finite(t_d),
                            "min_clearance": _finite(d - R - rho), "time_in_personal_space": tin,
@@ -298,7 +308,7 @@ def compute_metrics(episode, personal_space: float | None = None) -> dict:
         "prediction_time_mean": pp_["mean"], "prediction_time_max": pp_["max"],
         "step_time_mean": st_["mean"], "step_time_max": st_["max"],
         "coverage": float(np.mean([r[3] for r in rows])) if rows else None,
-        "conservativeness": float(np.mean([r[4] / r[5] for r in rows])) if rows else None,
+        "conservativeness": float(sum(r[4] for r in rows) / sum(r[5] for r in rows)) if rows else None,
         "steps": len(episode.steps),
         "plans_not_ok": int(sum(1 for s in episode.steps if s.plan.get("status") not in ("ok", "fallback"))),
         "per_human": per_human,

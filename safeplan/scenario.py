@@ -70,7 +70,7 @@ File format (every key; see `scenarios/*.toml` for complete examples, and docs/c
     sense_dt = 0.1                        # s between position observations (headings come from them)
     sensing_range = inf                   # m: humans farther away are not predicted
     personal_space = 0.8                  # m, centre-to-centre (for the metric "time within personal space")
-    stop_on_collision = false
+    stop_on_collision = true              # the episode ends at the first contact (as in CrowdNav)
 """
 from __future__ import annotations
 
@@ -252,7 +252,7 @@ class RunConfig:
     sense_dt: float = 0.1
     sensing_range: float = math.inf
     personal_space: float = 0.8
-    stop_on_collision: bool = False
+    stop_on_collision: bool = True
 
 
 @dataclass(frozen=True)
@@ -698,7 +698,7 @@ def _read_run(t: _Table) -> RunConfig:
                   sense_dt=t.take("sense_dt", "float", 0.1, _positive, "must be positive (s)"),
                   sensing_range=t.take("sensing_range", "float_or_inf", math.inf, _positive, "must be positive (m)"),
                   personal_space=t.take("personal_space", "float", 0.8, _nonneg, "must be non-negative (m)"),
-                  stop_on_collision=t.take("stop_on_collision", "bool", False))
+                  stop_on_collision=t.take("stop_on_collision", "bool", True))
     t.done()
     return r
 

@@ -167,3 +167,16 @@ def test_bad_predictor_settings(human):
     grid = reach.Grid((-4, -4, 0), (4, 4, 1), (41, 41, 21))
     with pytest.raises(reach.ReachError, match="outside"):
         reach.BAFRSPredictor(human, delta=0.1, grid=grid).predict((10.0, 0.0), (0.5, 0.5), TIMES)
+
+
+@pytest.mark.parametrize("prior,delta", [(0.9, 0.2), (0.5, 0.3)])
+def test_contains_edge_following_paths(human, prior, delta):
+    """The library's sampler, with paths that follow the allowed arcs' ends (the extreme belief moves)."""
+    belief = (prior, 1 - prior)
+    pos, _, info = reach.sample_delta_likely_paths(human, (0.0, 0.0), belief, TIMES, delta, n=600,
+                                                   rng=np.random.default_rng(5), return_info=True)
+    valid = info["valid"]
+    assert valid.sum() > 300
+    occ = reach.BAFRSPredictor(human, delta=delta).predict((0.0, 0.0), belief, TIMES)
+    inside = np.mean([occ.contains(pos[valid, k], t) for k, t in enumerate(TIMES)])
+    assert inside >= 0.99, f"only {inside:.3f} of the valid δ-likely path points inside"

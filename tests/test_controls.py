@@ -184,7 +184,8 @@ def test_mask_is_never_smaller_than_the_true_set(seed, k, n_headings, rel_delta,
     # each fine heading belongs to the neighbourhood of its nearest sample(s)
     pos_in = (fine + math.pi) / spacing
     nearest = np.mod(np.round(pos_in).astype(int), n_headings)
-    allowed_fine = dens >= delta
+    # a heading tied with δ up to rounding (rel_delta = 0 puts δ exactly on a probe) is no counterexample
+    allowed_fine = dens >= delta * (1 + 1e-9)
     assert mask[nearest[allowed_fine]].all(), "a δ-likely heading's sample is missing from the mask"
     # and the mask is not much larger: every masked sample's neighbourhood (widened by 1e-3 rad) holds a
     # heading with density >= δ - 1e-9

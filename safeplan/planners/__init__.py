@@ -1,4 +1,5 @@
-"""Planners: every one implements `safeplan.plan.Planner` (`plan(state, goal, obstacles, humans, t0) -> Plan`)."""
+"""Planners: each implements `safeplan.plan.Planner`: `plan(state, goal, obstacles, humans, t0) -> Plan`."""
 from .nlp import NLPPlanner
+from .spline import SplinePlanner
 
-__all__ = ["NLPPlanner"]
+__all__ = ["NLPPlanner", "SplinePlanner"]

@@ -38,10 +38,10 @@ import casadi as ca
 import numpy as np
 
 from ..errors import PlannerError
-from ..plan import Attempt, Planner, Problem, set_at
+from ..plan import Attempt, Planner, Problem
 from ..robot import DubinsCar, _positive_finite, wrap_angle
 from .bspline import ClampedCubic
-from .sdf import SDF_FAR, human_sdf_stack, obstacle_sdf
+from .collision import CollisionModel
 from .tracking import controls_through
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -88,18 +88,39 @@ def _grid_cells(u, size: int):
     return u, ca.floor(u)
 
 
-def _grid_spline(u, size: int, patch):
-    """Tensor cubic B-spline values (1, M) at node coordinates u (2, M), from each point's 4 x 4 coefficient
-    patch (16, M) (row a + 4 b holds coefficient (cell_x - 1 + a, cell_y - 1 + b)). Coefficient (i, j) is
-    centred at node (i, j), so the spline of grid samples reproduces linear functions exactly."""
-    u, cell = _grid_cells(u, size)
-    wx = _cubic_weights(u[0, :] - cell[0, :])
-    wy = _cubic_weights(u[1, :] - cell[1, :])
-    value = 0
-    for a in range(4):
-        for b in range(4):
-            value = value + wx[a] * wy[b] * patch[a + 4 * b, :]
-    return value
+def _cubic_weight_derivatives(f):
+    """First and second derivatives (4 rows each) of `_cubic_weights` with respect to f."""
+    first = [-(1 - f) ** 2 / 2, (9 * f ** 2 - 12 * f) / 6, (-9 * f ** 2 + 6 * f + 3) / 6, f ** 2 / 2]
+    second = [1 - f, 3 * f - 2, 1 - 3 * f, f]
+    return first, second
+
+
+def _grid_spline(u_raw, size: int, patch):
+    """Tensor cubic B-spline at node coordinates u_raw (2, M) from each point's 4 x 4 coefficient patch (16, M).
+
+    Row a + 4 b of the patch holds coefficient (cell_x - 1 + a, cell_y - 1 + b); coefficient (i, j) is centred
+    at node (i, j), so the spline of grid samples reproduces linear functions exactly. Returns the value
+    (1, M), its gradient (2, M) and Hessian entries (xx, xy, yy) (3, M) with respect to u_raw, written out
+    by hand: CasADi's AD of this expression would be several times larger. Outside [1, size - 2] the point
+    is clamped onto the domain and the derivative across that side is zero.
+    """
+    lo, hi = 1.0, size - 2.0 - 1e-9
+    u = ca.fmin(ca.fmax(u_raw, lo), hi)
+    inside = (u_raw >= lo) * (u_raw <= hi)
+    cell = ca.floor(u)
+    f = u - cell
+    wx, wy = _cubic_weights(f[0, :]), _cubic_weights(f[1, :])
+    (dwx, ddwx), (dwy, ddwy) = _cubic_weight_derivatives(f[0, :]), _cubic_weight_derivatives(f[1, :])
+    col = [sum(wy[b] * patch[a + 4 * b, :] for b in range(4)) for a in range(4)]
+    col1 = [sum(dwy[b] * patch[a + 4 * b, :] for b in range(4)) for a in range(4)]
+    col2 = [sum(ddwy[b] * patch[a + 4 * b, :] for b in range(4)) for a in range(4)]
+    value = sum(wx[a] * col[a] for a in range(4))
+    gx = sum(dwx[a] * col[a] for a in range(4)) * inside[0, :]
+    gy = sum(wx[a] * col1[a] for a in range(4)) * inside[1, :]
+    hxx = sum(ddwx[a] * col[a] for a in range(4)) * inside[0, :]
+    hxy = sum(dwx[a] * col1[a] for a in range(4)) * inside[0, :] * inside[1, :]
+    hyy = sum(wx[a] * col2[a] for a in range(4)) * inside[1, :]
+    return value, ca.vertcat(gx, gy), ca.vertcat(hxx, hxy, hyy)
 
 
 def _patch_index(cell, size: int, offsets):
@@ -193,15 +214,9 @@ class NLPPlanner(Planner):
         self._b1 = self.basis.basis(self.sample_times, 1)
         self._b2 = self.basis.basis(self.sample_times, 2)
         self._deriv = self.basis.derivative_points()
-        # margins (m): motion between samples. Under Occupancy.at's union-of-neighbours semantics a set applies
-        # over a whole interval, so the robot's motion over one step (v_max dt) must be covered; the human's
-        # continuous motion needs (v_max + v_h) dt / 2. Static obstacles only need half a robot step.
-        self.human_margin = max(self.robot.v_max * self.dt,
-                                (self.robot.v_max + self.human_speed) * self.dt / 2) + self.buffer
-        self.obstacle_margin = self.robot.v_max * self.dt / 2 + self.buffer
-        self._pad = self.robot.radius + self.human_margin + 0.45  # window pad around the sets (m)
+        self.collision = CollisionModel(self.robot, self.horizon, self.dt, self.grid_size, self.obstacle_grid_size,
+                                        self.human_speed, self.buffer)
         self._warm: dict | None = None
-        self._obstacle_cache: dict = {}
         self._build()
 
     # -- the NLP, built once -------------------------------------------------------------------------------
@@ -244,8 +259,15 @@ class NLPPlanner(Planner):
 
         patch_h = ca.SX.sym("patch_h", 16, N)
         patch_o = ca.SX.sym("patch_o", 16, N)
-        d_h = _grid_spline(u_h, G, patch_h).T
-        d_o = _grid_spline(u_o, Gs, patch_o).T
+        d_h, grad_h, hess_h = _grid_spline(u_h, G, patch_h)
+        d_o, grad_o, hess_o = _grid_spline(u_o, Gs, patch_o)
+        d_h, d_o = d_h.T, d_o.T
+        # chain rule to positions (metres): u = (pos - origin) * inv
+        inv_h = ca.reshape(par["h_inv"], 1, N)
+        grad_h = grad_h * ca.repmat(inv_h, 2, 1)
+        hess_h = hess_h * ca.repmat(inv_h ** 2, 3, 1)
+        grad_o = grad_o * par["o_inv"]
+        hess_o = hess_o * par["o_inv"] ** 2
         v2 = ca.sum2(vel ** 2)
         tan_turn = math.tan(min(r.omega_max * self.dt, 1.4))
         prev_dir = ca.vertcat(hd, vel[1:N, :])
@@ -278,18 +300,31 @@ class NLPPlanner(Planner):
                 + w["stop"] * par["stop"] * ca.sum2(vel[N, :] ** 2)
                 + w["penalty"] * (ca.sum1(s_h) + ca.sum1(s_o)))
         g_all = ca.vertcat(*g_parts)
-        # derivatives are taken symbolically on the SX core (constant seeds prune to a small graph) and wrapped
-        # with the patch lookup; IPOPT gets these instead of CasADi's MX-level AD. The patches come from a
-        # callback evaluated at the current cells; they are piecewise constant in x (zero derivative).
+        # Derivatives. The distance rows are written out by hand (value, gradient and Hessian of the grid
+        # spline, chained through the constant map from control points to sample positions); every other
+        # row and the cost are polynomial or cheap, and CasADi differentiates them symbolically in SX.
+        n_sdf = 2 * N
+        g_other = g_all[:-n_sdf]
         lam_f = ca.SX.sym("lam_f")
         lam_g = ca.SX.sym("lam_g", g_all.shape[0])
+        b0f = ca.sparsify(ca.DM(self._b0[1:, 2:]))  # sample positions 1..N from the free control points
+        eye, zero = ca.SX.eye(N), ca.SX(N, N)
+        jac_h = ca.horzcat(ca.diag(grad_h[0, :].T) @ b0f, ca.diag(grad_h[1, :].T) @ b0f, eye, zero)
+        jac_o = ca.horzcat(ca.diag(grad_o[0, :].T) @ b0f, ca.diag(grad_o[1, :].T) @ b0f, zero, eye)
+        jac = ca.vertcat(ca.jacobian(g_other, xs), jac_h, jac_o)
+        lam_h, lam_o = lam_g[-n_sdf:-N], lam_g[-N:]
+        weighted = [lam_h * hess_h[i, :].T + lam_o * hess_o[i, :].T for i in range(3)]
+        blocks = [b0f.T @ ca.diag(wgt) @ b0f for wgt in weighted]  # xx, xy, yy over the free points
+        n_p = n - 2
+        h_sdf = ca.blockcat([[blocks[0], blocks[1], ca.SX(n_p, 2 * N)],
+                             [blocks[1].T, blocks[2], ca.SX(n_p, 2 * N)],
+                             [ca.SX(2 * N, n_p), ca.SX(2 * N, n_p), ca.SX(2 * N, 2 * N)]])
+        hess = ca.triu(ca.hessian(lam_f * cost + ca.dot(lam_g[:-n_sdf], g_other), xs)[0]) + ca.triu(h_sdf)
         core_in = [xs, ps, patch_h, patch_o]
-        J = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}}
-        core_fg = ca.Function("core_fg", core_in, [cost, g_all], J)
-        core_grad = ca.Function("core_grad", core_in, [cost, ca.gradient(cost, xs)], J)
-        core_jac = ca.Function("core_jac", core_in, [g_all, ca.jacobian(g_all, xs)], J)
-        hess = ca.triu(ca.hessian(lam_f * cost + ca.dot(lam_g, g_all), xs)[0])
-        core_hess = ca.Function("core_hess", core_in + [lam_f, lam_g], [hess], J)
+        core_fg = ca.Function("core_fg", core_in, [cost, g_all])
+        core_grad = ca.Function("core_grad", core_in, [cost, ca.gradient(cost, xs)])
+        core_jac = ca.Function("core_jac", core_in, [g_all, jac])
+        core_hess = ca.Function("core_hess", core_in + [lam_f, lam_g], [hess])
 
         # one flat parameter vector [small parameters, human grids, obstacle grid]; the patches are gathered
         # straight from it (no slicing of the large blocks, which would copy them at every evaluation)
@@ -332,32 +367,11 @@ class NLPPlanner(Planner):
     def reset(self) -> None:
         self._warm = None
 
-    def _obstacle_grid(self, problem: Problem, center, half: float):
-        """The static obstacles' SDF around the start, cached while the obstacles and window cell stay the same."""
-        quantum = 0.25
-        cell = tuple(np.round(np.asarray(center) / quantum).astype(int))
-        key = (tuple(g.wkb for g in problem.obstacles), cell)
-        grid = self._obstacle_cache.get(key)
-        if grid is None:
-            grid = obstacle_sdf(problem.obstacle_union, np.array(cell) * quantum, half + quantum,
-                                self.obstacle_grid_size)
-            if len(self._obstacle_cache) > 16:
-                self._obstacle_cache.clear()
-            self._obstacle_cache[key] = grid
-        return grid
-
     def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
-        t_grids = time.perf_counter()
+        grids = self.collision.grids(problem, times)
+        humans, obstacles = grids.humans, grids.obstacles
+        margin_h, margin_o = grids.human_clearance, grids.obstacle_clearance
         x0 = problem.state[:2]
-        N = self.n_steps
-        reach = self.robot.v_max * self.sample_times[1:] + self._pad
-        slice_sets = [[set_at(occ, t) for occ in problem.humans] for t in times[1:]]
-        humans = human_sdf_stack(slice_sets, np.repeat(x0[None], N, axis=0), reach, self._pad, self.grid_size)
-        obstacles = self._obstacle_grid(problem, x0, self.robot.v_max * self.horizon + self._pad)
-        # grid error allowance: the raster puts a boundary within half a cell; measured overestimates of the
-        # distance stay below 0.1 cell (tests/test_planner_sdf.py), so ask for 0.25 cell more clearance
-        margin_h = self.robot.radius + self.human_margin + 0.25 * humans.spacing
-        margin_o = self.robot.radius + self.obstacle_margin + 0.1 * obstacles.spacing[0]
         th, v0 = problem.state[2], problem.state[3]
         hd = np.array([math.cos(th), math.sin(th)])
         knot = self.basis.knots[4] - self.basis.knots[3]
@@ -376,7 +390,7 @@ class NLPPlanner(Planner):
         ubg[self._rows["turn0"]] = self.robot.omega_max * v0
         return {"params": params, "lbg": lbg, "ubg": ubg, "humans": humans, "obstacles": obstacles,
                 "margin_h": margin_h, "margin_o": margin_o, "p0": x0, "p1": p1, "hd": hd,
-                "grid_time": time.perf_counter() - t_grids}
+                "grid_time": grids.build_time}
 
     def _attempt_names(self, problem: Problem) -> tuple:
         if self.warm_start and self._warm_usable(problem):

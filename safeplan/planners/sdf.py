@@ -11,8 +11,9 @@ inside a set, and `SDF_FAR` where no set is near.
 
 Rasterisation is exact at the nodes (even-odd scanline over all rings, holes and parts included); every
 polygon vertex also marks its nearest node, so sets smaller than a cell still appear. Distances then come
-from `scipy.ndimage.distance_transform_edt` (humans: many vertices, many slices) or exactly from the edges
-(static obstacles: few edges, one slice).
+from an exact Euclidean distance transform of the masks (humans: many vertices, many slices; the same
+transform as `scipy.ndimage.distance_transform_edt`, written with Numba to do all slices in one call) or
+exactly from the edges (static obstacles: few edges, one slice).
 """
 from __future__ import annotations
 
@@ -20,14 +21,30 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy.ndimage import distance_transform_edt
+import numba
 from shapely.geometry.base import BaseGeometry
 
 SDF_FAR = 5.0  # metres: the value where no set lies within a window (and the cap on all values)
 
 
+_EDGE_CACHE: dict = {}  # id(geometry) -> (geometry, edges, vertices); the geometry is kept so its id stays unique
+
+
 def geometry_edges(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """Edges (E, 4) = (x1, y1, x2, y2) of every ring of a polygonal geometry, and its vertices (V, 2), metres."""
+    """Edges (E, 4) = (x1, y1, x2, y2) of every ring of a polygonal geometry, and its vertices (V, 2), metres.
+
+    Cached per geometry object (occupancies hand out the same objects again and again)."""
+    hit = _EDGE_CACHE.get(id(geom))
+    if hit is not None and hit[0] is geom:
+        return hit[1], hit[2]
+    out = _geometry_edges(geom)
+    if len(_EDGE_CACHE) > 2048:
+        _EDGE_CACHE.clear()
+    _EDGE_CACHE[id(geom)] = (geom, *out)
+    return out
+
+
+def _geometry_edges(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
     if geom is None or geom.is_empty:
         return np.zeros((0, 4)), np.zeros((0, 2))
     rings = shapely.get_rings(shapely.get_parts(geom))
@@ -43,6 +60,37 @@ def geometry_edges(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(edges), np.vstack(verts)
 
 
+@numba.njit(cache=True)
+def _rasterize_kernel(edges, edge_layer, verts, vert_layer, origins, spacing, size, mask):
+    """Even-odd scanline fill of every layer's edges at the nodes, plus each vertex's nearest node (in place)."""
+    n_layers = mask.shape[0]
+    counts = np.zeros((n_layers, size, size + 1), dtype=np.int32)  # [layer, y index, first x index]
+    for e in range(edges.shape[0]):
+        k = edge_layer[e]
+        ox, oy, h = origins[k, 0], origins[k, 1], spacing[k]
+        x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+        ja, jb = (y1 - oy) / h, (y2 - oy) / h
+        lo = int(min(max(np.ceil(min(ja, jb)), 0.0), size))
+        hi = int(min(max(np.ceil(max(ja, jb)), 0.0), size))
+        for j in range(lo, hi):  # rows with min(y1, y2) <= Y < max(y1, y2)
+            y_row = oy + j * h
+            x_cross = x1 + (y_row - y1) / (y2 - y1) * (x2 - x1)
+            col = int(min(max(np.ceil((x_cross - ox) / h), 0.0), size))
+            counts[k, j, col] += 1
+    for k in range(n_layers):
+        for j in range(size):
+            parity = 0
+            for i in range(size):
+                parity += counts[k, j, i]
+                mask[k, i, j] = (parity % 2) == 1
+    for v in range(verts.shape[0]):
+        k = vert_layer[v]
+        i = int(np.rint((verts[v, 0] - origins[k, 0]) / spacing[k]))
+        j = int(np.rint((verts[v, 1] - origins[k, 1]) / spacing[k]))
+        if 0 <= i < size and 0 <= j < size:
+            mask[k, i, j] = True
+
+
 def rasterize(layers, origins, spacing, size: int) -> np.ndarray:
     """Inside masks (K, size, size) for K layers: node (i, j) of layer k is in the set described by layers[k].
 
@@ -51,64 +99,131 @@ def rasterize(layers, origins, spacing, size: int) -> np.ndarray:
     not overlap itself, which holds for valid shapely geometries), plus each vertex's nearest node.
     """
     n_layers = len(layers)
-    origins = np.asarray(origins, dtype=float).reshape(n_layers, 2)
-    spacing = np.asarray(spacing, dtype=float).reshape(n_layers)
-    counts = np.zeros((n_layers, size, size + 1), dtype=np.int32)
-    mask = np.zeros((n_layers, size, size), dtype=bool)
+    origins = np.ascontiguousarray(origins, dtype=float).reshape(n_layers, 2)
+    spacing = np.ascontiguousarray(spacing, dtype=float).reshape(n_layers)
+    mask = np.zeros((n_layers, size, size), dtype=np.bool_)
     if n_layers == 0:
         return mask
-    edge_layer = np.concatenate([np.full(len(e), k) for k, (e, _) in enumerate(layers)]).astype(int)
-    if len(edge_layer):
-        edges = np.vstack([e for e, _ in layers])
-        ox, oy, h = origins[edge_layer, 0], origins[edge_layer, 1], spacing[edge_layer]
-        # rows (node y index) each edge crosses: y1 <= Y < y2 or y2 <= Y < y1, Y = oy + j h
-        ja = (edges[:, 1] - oy) / h
-        jb = (edges[:, 3] - oy) / h
-        lo = np.clip(np.ceil(np.minimum(ja, jb)), 0, size).astype(int)
-        hi = np.clip(np.ceil(np.maximum(ja, jb)), 0, size).astype(int)  # rows lo..hi-1 are crossed
-        n_rows = hi - lo
-        keep = n_rows > 0
-        if np.any(keep):
-            e_idx = np.repeat(np.nonzero(keep)[0], n_rows[keep])
-            starts = np.repeat(lo[keep], n_rows[keep])
-            offsets = np.arange(len(e_idx)) - np.repeat(np.cumsum(n_rows[keep]) - n_rows[keep], n_rows[keep])
-            rows = starts + offsets
-            e = edges[e_idx]
-            y_row = oy[e_idx] + rows * h[e_idx]
-            frac = (y_row - e[:, 1]) / (e[:, 3] - e[:, 1])
-            x_cross = e[:, 0] + frac * (e[:, 2] - e[:, 0])
-            first_col = np.clip(np.ceil((x_cross - ox[e_idx]) / h[e_idx]), 0, size).astype(int)
-            np.add.at(counts, (edge_layer[e_idx], rows, first_col), 1)
-        mask = (np.cumsum(counts, axis=2)[:, :, :size] % 2) == 1
-    for k, (_, verts) in enumerate(layers):
-        if len(verts):
-            ij = np.rint((verts - origins[k]) / spacing[k]).astype(int)
-            ok = np.all((ij >= 0) & (ij < size), axis=1)
-            mask[k, ij[ok, 1], ij[ok, 0]] = True  # [layer, y, x] until the swap below
-    # counts were indexed (row = y index, column = x index); masks are indexed [x, y]
-    return np.ascontiguousarray(np.swapaxes(mask, 1, 2))
+    edges = np.ascontiguousarray(np.vstack([e for e, _ in layers] + [np.zeros((0, 4))]), dtype=float)
+    verts = np.ascontiguousarray(np.vstack([v for _, v in layers] + [np.zeros((0, 2))]), dtype=float)
+    edge_layer = np.repeat(np.arange(n_layers), [len(e) for e, _ in layers]).astype(np.int64)
+    vert_layer = np.repeat(np.arange(n_layers), [len(v) for _, v in layers]).astype(np.int64)
+    _rasterize_kernel(edges, edge_layer, verts, vert_layer, origins, spacing, size, mask)
+    return mask
+
+
+@numba.njit(cache=True)
+def _edt_1d(f, out, v, z):
+    """Squared Euclidean distance transform of a 1-D sampled function f (Felzenszwalb and Huttenlocher)."""
+    n = f.shape[0]
+    k = 0
+    v[0] = 0
+    z[0] = -np.inf
+    z[1] = np.inf
+    for q in range(1, n):
+        s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+        while s <= z[k]:
+            k -= 1
+            s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+        k += 1
+        v[k] = q
+        z[k] = s
+        z[k + 1] = np.inf
+    k = 0
+    for q in range(n):
+        while z[k + 1] < q:
+            k += 1
+        out[q] = (q - v[k]) * (q - v[k]) + f[v[k]]
+
+
+@numba.njit(cache=True)
+def _edt_2d(seeds, out):
+    """Squared distance (in cells) from every node to the nearest seed node of a (G, G) boolean grid."""
+    g = seeds.shape[0]
+    big = 1e20
+    tmp = np.empty((g, g))
+    f = np.empty(g)
+    d = np.empty(g)
+    v = np.empty(g, dtype=np.int64)
+    z = np.empty(g + 1)
+    for i in range(g):
+        any_seed = False
+        for j in range(g):
+            f[j] = 0.0 if seeds[i, j] else big
+            any_seed = any_seed or seeds[i, j]
+        if not any_seed:
+            for j in range(g):
+                tmp[i, j] = big
+            continue
+        _edt_1d(f, d, v, z)
+        for j in range(g):
+            tmp[i, j] = d[j]
+    for j in range(g):
+        for i in range(g):
+            f[i] = tmp[i, j]
+        _edt_1d(f, d, v, z)
+        for i in range(g):
+            out[i, j] = d[i]
+
+
+@numba.njit(cache=True)
+def _signed_distance_kernel(mask, spacing, far, out):
+    """One distance transform per slice, seeded at the inner boundary (inside nodes with an outside 4-neighbour
+    or on the grid edge): the nearest inside node of an outside node always lies there, so outside values are
+    exact; inside values are the distance to that boundary (a close lower bound on the depth)."""
+    k_slices, g = mask.shape[0], mask.shape[1]
+    d2 = np.empty((g, g))
+    seeds = np.empty((g, g), dtype=np.bool_)
+    for k in range(k_slices):
+        n_in = 0
+        for i in range(g):
+            for j in range(g):
+                if mask[k, i, j]:
+                    n_in += 1
+        if n_in == 0 or n_in == g * g:
+            for i in range(g):
+                for j in range(g):
+                    out[k, i, j] = far if n_in == 0 else -far
+            continue
+        for i in range(g):
+            for j in range(g):
+                edge = False
+                if mask[k, i, j]:
+                    if i == 0 or j == 0 or i == g - 1 or j == g - 1:
+                        edge = False
+                    if i > 0 and not mask[k, i - 1, j]:
+                        edge = True
+                    elif i < g - 1 and not mask[k, i + 1, j]:
+                        edge = True
+                    elif j > 0 and not mask[k, i, j - 1]:
+                        edge = True
+                    elif j < g - 1 and not mask[k, i, j + 1]:
+                        edge = True
+                seeds[i, j] = edge
+        _edt_2d(seeds, d2)
+        h = spacing[k]
+        for i in range(g):
+            for j in range(g):
+                dist = np.sqrt(d2[i, j])
+                if mask[k, i, j]:
+                    val = -(dist + 0.5) * h
+                else:
+                    val = (dist - 0.5) * h
+                out[k, i, j] = min(max(val, -far), far)
 
 
 def signed_distance_from_masks(mask, spacing) -> np.ndarray:
     """Signed distances (K, G, G) in metres from inside masks (K, G, G) on grids of spacing (K,) metres.
 
     Outside nodes get (distance to the nearest inside node - h/2), inside nodes minus (distance to the
-    nearest outside node - h/2): the boundary is taken half a cell from the nodes. Empty slices get
-    SDF_FAR; values are capped at +-SDF_FAR.
+    inside boundary + h/2): the boundary is taken half a cell from the nodes. Exact Euclidean distance
+    transform (Felzenszwalb-Huttenlocher, Numba). Empty slices get SDF_FAR; values are capped at +-SDF_FAR.
     """
-    mask = np.asarray(mask, dtype=bool)
-    k, g, _ = mask.shape
-    spacing = np.asarray(spacing, dtype=float).reshape(k, 1, 1)
-    # one EDT call for all slices: a huge spacing between slices keeps every slice on its own
-    sampling = (4.0 * g, 1.0, 1.0)
-    out_cells = distance_transform_edt(~mask, sampling=sampling)
-    in_cells = distance_transform_edt(mask, sampling=sampling)
-    sdf = np.where(mask, -(in_cells - 0.5), out_cells - 0.5) * spacing
-    empty = ~mask.any(axis=(1, 2))
-    sdf[empty] = SDF_FAR
-    full = mask.all(axis=(1, 2))
-    sdf[full] = -SDF_FAR
-    return np.clip(sdf, -SDF_FAR, SDF_FAR)
+    mask = np.ascontiguousarray(mask, dtype=np.bool_)
+    spacing = np.ascontiguousarray(spacing, dtype=float).reshape(mask.shape[0])
+    out = np.empty(mask.shape)
+    _signed_distance_kernel(mask, spacing, SDF_FAR, out)
+    return out
 
 
 def exact_distance_to_edges(points, edges, chunk: int = 4096) -> np.ndarray:
@@ -206,7 +321,8 @@ def human_sdf_stack(slice_sets, reach_centers, reach_half_widths, pad: float, si
         layer_slice = np.asarray(layer_slice)
         masks = rasterize(layers, origins[layer_slice], spacing[layer_slice], size)
         merged = np.zeros((n, size, size), dtype=bool)
-        np.logical_or.at(merged, layer_slice, masks)
+        for layer, k in enumerate(layer_slice):
+            merged[k] |= masks[layer]
         idx = np.nonzero(active)[0]
         values[idx] = signed_distance_from_masks(merged[idx], spacing[idx])
     return SDFStack(origins, spacing, values)

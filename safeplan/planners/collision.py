@@ -1,0 +1,98 @@
+"""The collision model both planners optimise against: distance grids at the plan's sample times plus margins.
+
+At sample k (time t0 + k dt) a plan must keep its sample point at least `human_clearance[k]` from the humans'
+sets at that time and `obstacle_clearance` from the static obstacles, measured in the grids of `sdf`:
+
+    human_clearance[k] = r + max(v_max dt, (v_max + v_human) dt / 2) + buffer + 0.25 h_k
+    obstacle_clearance = r + v_max dt / 2 + buffer + 0.1 h_obstacles
+
+- r is the robot radius;
+- v_max dt covers the robot's motion over a whole step: between output times `Occupancy.at` gives the union
+  of the two neighbouring sets, so a set applies over the whole interval around a sample (the exact check
+  uses the same semantics); (v_max + v_human) dt / 2 covers a set that moves continuously at v_human;
+- static obstacles do not move, so half a robot step is enough;
+- h_k is the grid spacing: the raster puts the boundary within half a cell, and the measured overestimate
+  of the distance stays below a tenth of a cell (tests/test_planner_sdf.py), so a quarter cell is asked for.
+The grids only steer; every returned plan is checked exactly with shapely (`safeplan.plan.check_trajectory`).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..plan import Problem, set_at
+from ..robot import DubinsCar
+from .sdf import SDFStack, human_sdf_stack, obstacle_sdf
+
+
+@dataclass
+class CollisionGrids:
+    """Grids and required clearances (m) for the N samples t_1..t_N of one planning call."""
+
+    humans: SDFStack          # K = N slices, one per sample time
+    obstacles: SDFStack       # K = 1
+    human_clearance: np.ndarray  # (N,) metres
+    obstacle_clearance: float    # metres
+    build_time: float            # seconds
+
+    def human_distance(self, points) -> np.ndarray:
+        """Grid distance (..., N) from sample points (..., N, 2) to the humans' sets at the sample times."""
+        return self.humans.lookup(points)
+
+    def obstacle_distance(self, points) -> np.ndarray:
+        """Grid distance (...,) from points (..., 2) to the static obstacles."""
+        pts = np.asarray(points, dtype=float)
+        return self.obstacles.lookup(pts.reshape(-1, 1, 2))[:, 0].reshape(pts.shape[:-1])
+
+
+class CollisionModel:
+    """Builds `CollisionGrids` for a robot, a horizon (s) and a step dt (s).
+
+    grid_size: nodes per side of each humans' grid; obstacle_grid_size: of the obstacles' grid;
+    human_speed (m/s) and buffer (m) enter the margins (module docstring).
+    """
+
+    def __init__(self, robot: DubinsCar, horizon: float, dt: float, grid_size: int = 41,
+                 obstacle_grid_size: int = 81, human_speed: float = 0.6, buffer: float = 0.02):
+        self.robot = robot
+        self.horizon = horizon
+        self.dt = dt
+        self.grid_size = grid_size
+        self.obstacle_grid_size = obstacle_grid_size
+        self.human_speed = human_speed
+        self.buffer = buffer
+        self.human_margin = max(robot.v_max * dt, (robot.v_max + human_speed) * dt / 2) + buffer
+        self.obstacle_margin = robot.v_max * dt / 2 + buffer
+        self.pad = robot.radius + self.human_margin + 0.45  # window pad around the sets (m)
+        self._obstacle_cache: dict = {}
+
+    def _obstacle_grid(self, problem: Problem, half: float) -> SDFStack:
+        """The obstacles' grid around the start, reused while the obstacles and the window's 0.25 m cell stay."""
+        quantum = 0.25
+        cell = tuple(np.round(problem.state[:2] / quantum).astype(int))
+        key = (tuple(g.wkb for g in problem.obstacles), cell)
+        grid = self._obstacle_cache.get(key)
+        if grid is None:
+            grid = obstacle_sdf(problem.obstacle_union, np.array(cell) * quantum, half + quantum,
+                                self.obstacle_grid_size)
+            if len(self._obstacle_cache) > 16:
+                self._obstacle_cache.clear()
+            self._obstacle_cache[key] = grid
+        return grid
+
+    def grids(self, problem: Problem, times) -> CollisionGrids:
+        """Grids for the sample times times[1:] (absolute s) of one planning call."""
+        started = time.perf_counter()
+        times = np.asarray(times, dtype=float)
+        offsets = times[1:] - times[0]
+        x0 = problem.state[:2]
+        n = len(offsets)
+        reach = self.robot.v_max * offsets + self.pad
+        slice_sets = [[set_at(occ, t) for occ in problem.humans] for t in times[1:]]
+        humans = human_sdf_stack(slice_sets, np.repeat(x0[None], n, axis=0), reach, self.pad, self.grid_size)
+        obstacles = self._obstacle_grid(problem, self.robot.v_max * float(offsets[-1]) + self.pad)
+        human_clear = self.robot.radius + self.human_margin + 0.25 * humans.spacing
+        obstacle_clear = self.robot.radius + self.obstacle_margin + 0.1 * float(obstacles.spacing[0])
+        return CollisionGrids(humans, obstacles, human_clear, obstacle_clear, time.perf_counter() - started)

@@ -1,0 +1,238 @@
+"""`SplinePlanner`: the third-order spline planner of Bansal et al. (2019), vectorised over thousands of candidates.
+
+Each candidate joins the current state (x0, y0, heading th0, speed v0) to a waypoint (xg, yg, thg, speed 0)
+with cubic x(p), y(p) and a cubic time warp p(s), s = t / t_f. In the robot's frame (start at the origin,
+heading 0) and with f = v0 + |waypoint|:
+
+    x(p) = a1 p^3 + b1 p^2 + c1 p + d1,  d1 = 0, c1 = f,            a1 = f cos thg - 2 xg + c1, b1 = 3 xg - f cos thg - 2 c1
+    y(p) = a2 p^3 + b2 p^2 + c2 p + d2,  d2 = 0, c2 = 0 (sin 0),    a2 = f sin thg - 2 yg,      b2 = 3 yg - f sin thg
+    p(s) = a3 s^3 + b3 s^2 + c3 s,       c3 = t_f v0 / f,           a3 = t_f vg / f + c3 - 2,   b3 = 1 - c3 - a3
+
+so x, y and the heading match at both ends, the speed is v0 at the start and vg = 0 at the waypoint.
+Time scaling: speed and turn rate scale with 1 / t_f (and c3 with t_f), so t_f is set by the fixed-point
+iteration t_f <- max(t_f max v / v_max, t_f max |omega| / omega_max, min_duration), starting from the horizon;
+candidates needing more than the horizon (or whose time warp would run backwards, c3 > 3) are dropped.
+After t_f the robot stands at the waypoint until the end of the horizon (and is checked there too).
+
+Every candidate is evaluated at the plan times against the collision grids (`collision.CollisionGrids`:
+the humans' sets at each sample time and the static obstacles); its cost is the distance of its end to the
+goal, the mean distance of its samples to the goal (progress), and hinge-squared obstacle and prediction
+terms for samples inside a comfort band; the cheapest candidate that is collision-free on the grids is
+executed through `tracking.controls_through` and verified exactly like every plan.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import PlannerError
+from ..plan import Attempt, Planner, Problem
+from ..robot import DubinsCar, _positive_finite
+from .collision import CollisionModel
+from .tracking import controls_through
+
+
+def waypoint_grid(reach: float, n_x: int, n_y: int, n_heading: int, max_heading: float = 0.75 * math.pi,
+                  behind: float = 0.3) -> np.ndarray:
+    """Waypoints (M, 3) = (x, y, heading) in the robot's frame (metres, radians).
+
+    x in [-behind * reach, reach], y in [-reach, reach], heading in [-max_heading, max_heading], each on a
+    uniform grid; waypoints closer than 5 cm to the robot are left out.
+    """
+    xs = np.linspace(-behind * reach, reach, n_x)
+    ys = np.linspace(-reach, reach, n_y)
+    hs = np.linspace(-max_heading, max_heading, n_heading)
+    gx, gy, gh = np.meshgrid(xs, ys, hs, indexing="ij")
+    pts = np.column_stack([gx.ravel(), gy.ravel(), gh.ravel()])
+    return pts[np.hypot(pts[:, 0], pts[:, 1]) > 0.05]
+
+
+class SplinePlanner(Planner):
+    """Sampling planner over third-order splines (Bansal et al. 2019); see the module docstring.
+
+    robot: the `DubinsCar`. horizon, dt: seconds. n_x, n_y, n_heading: waypoint grid bins (17^3 = 4913
+    candidates by default), spread over the distance the robot can cover in the horizon. min_duration (s):
+    the shortest spline. grid_size, obstacle_grid_size, human_speed (m/s), buffer (m): the collision model
+    (`collision.CollisionModel`). comfort (m): band beyond the required clearance in which the obstacle and
+    prediction costs act. feasibility_samples: samples per candidate for the speed and turn-rate bounds.
+    n_checked: how many of the best candidates are tried against the exact check before braking.
+    """
+
+    name = "spline"
+
+    def __init__(self, robot: DubinsCar | None = None, horizon: float = 3.0, dt: float = 0.1,
+                 n_x: int = 17, n_y: int = 17, n_heading: int = 17, min_duration: float = 1.5,
+                 grid_size: int = 41, obstacle_grid_size: int = 81, human_speed: float = 0.6,
+                 buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
+                 w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
+                 w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5):
+        self.robot = robot if robot is not None else DubinsCar()
+        if not isinstance(self.robot, DubinsCar):
+            raise PlannerError(f"robot must be a DubinsCar, got {type(self.robot).__name__}")
+        self.horizon = _positive_finite("horizon", horizon)
+        self.dt = _positive_finite("dt", dt)
+        n_steps = int(round(self.horizon / self.dt))
+        if n_steps < 2 or abs(n_steps * self.dt - self.horizon) > 1e-9 * max(1.0, self.horizon):
+            raise PlannerError(f"horizon ({horizon} s) must be a multiple (>= 2) of dt ({dt} s)")
+        self.n_steps = n_steps
+        for name, value in (("n_x", n_x), ("n_y", n_y), ("n_heading", n_heading),
+                            ("feasibility_samples", feasibility_samples), ("n_checked", n_checked)):
+            if int(value) != value or value < 2 - (name == "n_checked"):
+                raise PlannerError(f"{name} must be an integer >= 2, got {value!r}")
+        self.min_duration = _positive_finite("min_duration", min_duration)
+        self.brake_decel = float(brake_decel) if math.isinf(float(brake_decel)) else _positive_finite(
+            "brake_decel", brake_decel)
+        self.comfort = _positive_finite("comfort", comfort, allow_zero=True)
+        self.weights = {"goal": w_goal, "progress": w_progress, "obstacle": w_obstacle, "human": w_human,
+                        "turn": w_turn}
+        for k, v in self.weights.items():
+            _positive_finite(f"w_{k}", v, allow_zero=True)
+        self.n_checked = int(n_checked)
+        self.collision = CollisionModel(self.robot, self.horizon, self.dt, int(grid_size), int(obstacle_grid_size),
+                                        _positive_finite("human_speed", human_speed, allow_zero=True),
+                                        _positive_finite("buffer", buffer, allow_zero=True))
+        reach = self.robot.v_max * self.horizon
+        self.waypoints = waypoint_grid(reach, int(n_x), int(n_y), int(n_heading))
+        self._s = np.linspace(0.0, 1.0, int(feasibility_samples))
+        self._offsets = self.dt * np.arange(n_steps + 1)
+
+    # -- the splines -----------------------------------------------------------------------------------------
+    @staticmethod
+    def coefficients(waypoints, v0: float):
+        """Path coefficients (x: a1, b1, c1; y: a2, b2, c2), each (M,), and f (M,), in the robot's frame."""
+        xg, yg, thg = waypoints[:, 0], waypoints[:, 1], waypoints[:, 2]
+        f = v0 + np.hypot(xg, yg)
+        c1 = f
+        a1 = f * np.cos(thg) - 2 * xg + c1
+        b1 = 3 * xg - f * np.cos(thg) - 2 * c1
+        a2 = f * np.sin(thg) - 2 * yg
+        b2 = 3 * yg - f * np.sin(thg)
+        return (a1, b1, c1, a2, b2, np.zeros_like(f)), f
+
+    @staticmethod
+    def _warp(s, c3):
+        """p(s) and dp/ds for a warp ending at speed 0: a3 = c3 - 2, b3 = 3 - 2 c3 (s (..., S), c3 (..., 1))."""
+        a3, b3 = c3 - 2.0, 3.0 - 2.0 * c3
+        return ((a3 * s + b3) * s + c3) * s, (3 * a3 * s + 2 * b3) * s + c3
+
+    def _limits_ratio(self, coef, f, v0: float, duration):
+        """max over s of (speed / v_max, |omega| / omega_max) for each candidate at the given durations (M,)."""
+        a1, b1, c1, a2, b2, c2 = (c[:, None] for c in coef)
+        t = duration[:, None]
+        c3 = t * v0 / f[:, None]
+        p, dp = self._warp(self._s[None, :], c3)
+        xp = (3 * a1 * p + 2 * b1) * p + c1
+        yp = (3 * a2 * p + 2 * b2) * p + c2
+        xpp = 6 * a1 * p + 2 * b1
+        ypp = 6 * a2 * p + 2 * b2
+        norm2 = xp * xp + yp * yp
+        speed = np.sqrt(norm2) * dp / t
+        omega = (xp * ypp - yp * xpp) / np.maximum(norm2, 1e-12) * dp / t
+        backwards = np.any(dp < -1e-9, axis=1)
+        return np.max(speed, axis=1) / self.robot.v_max, np.max(np.abs(omega), axis=1) / self.robot.omega_max, \
+            backwards
+
+    def feasible(self, coef, f, v0: float, duration, tol: float = 1e-3) -> np.ndarray:
+        """Whether each candidate (M,) respects v_max and omega_max at the feasibility samples with the given
+        durations (M,) s, its time warp runs forward (c3 <= 3) and it fits in the horizon."""
+        rv, rw, backwards = self._limits_ratio(coef, f, v0, duration)
+        ok = (rv <= 1.0 + tol) & (rw <= 1.0 + tol) & ~backwards & (duration <= self.horizon + 1e-9)
+        return ok & (duration * v0 / f <= 3.0)
+
+    def durations(self, coef, f, v0: float, steps: int = 6) -> np.ndarray:
+        """Shortest feasible duration t_f in [min_duration, horizon] s of each candidate (M,), inf where none.
+
+        Speed and turn rate fall as t_f grows (the start speed v0 is held exactly), so a vectorised bisection
+        on t_f finds the shortest feasible one to within (horizon - min_duration) / 2**steps (rounded up).
+        """
+        lo = np.full(len(f), min(self.min_duration, self.horizon))
+        hi = np.full(len(f), self.horizon)
+        ok_hi = self.feasible(coef, f, v0, hi)
+        ok_lo = self.feasible(coef, f, v0, lo)
+        for _ in range(steps):
+            mid = (lo + hi) / 2
+            ok = self.feasible(coef, f, v0, mid)
+            hi = np.where(ok, mid, hi)
+            lo = np.where(ok, lo, mid)
+        out = np.where(ok_lo, lo, hi)
+        return np.where(ok_hi | ok_lo, out, np.inf)
+
+    def positions(self, coef, f, v0: float, duration) -> np.ndarray:
+        """Robot-frame positions (M, N+1, 2) at the plan offsets; the robot stands at the waypoint after t_f."""
+        a1, b1, c1, a2, b2, c2 = (c[:, None] for c in coef)
+        t = duration[:, None]
+        s = np.minimum(self._offsets[None, :] / t, 1.0)
+        p, _ = self._warp(s, t * v0 / f[:, None])
+        x = ((a1 * p + b1) * p + c1) * p
+        y = ((a2 * p + b2) * p + c2) * p
+        return np.stack([x, y], axis=-1)
+
+    # -- planning ----------------------------------------------------------------------------------------------
+    def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
+        return {"grids": self.collision.grids(problem, times), "ranked": None}
+
+    def _attempt_names(self, problem: Problem) -> tuple:
+        """The best candidate, then (status fallback) the next best ones, each verified exactly."""
+        return tuple(f"rank {i}" for i in range(self.n_checked))
+
+    def _rank(self, problem: Problem, ctx: dict) -> dict:
+        """Score every candidate; returns the feasible ones ranked by cost (collision-free on the grids first)."""
+        grids = ctx["grids"]
+        x0, y0, th0, v0 = problem.state
+        rel_goal = problem.goal - problem.state[:2]
+        c, s = math.cos(th0), math.sin(th0)
+        goal_local = np.array([c * rel_goal[0] + s * rel_goal[1], -s * rel_goal[0] + c * rel_goal[1]])
+        # the goal itself (at several headings) is a candidate when it is within reach
+        extra = np.zeros((0, 3))
+        if np.hypot(*goal_local) > 0.05 and np.hypot(*goal_local) <= self.robot.v_max * self.horizon:
+            heads = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 9)
+            extra = np.column_stack([np.repeat(goal_local[None], len(heads), axis=0), heads])
+        waypoints = np.vstack([self.waypoints, extra])
+        coef, f = self.coefficients(waypoints, v0)
+        dur = self.durations(coef, f, v0)
+        keep = np.isfinite(dur)
+        n_candidates = int(keep.sum())
+        if n_candidates == 0:
+            return {"order": np.zeros(0, int), "n": 0, "n_free": 0}
+        coef = tuple(cc[keep] for cc in coef)
+        f, dur, waypoints = f[keep], dur[keep], waypoints[keep]
+        local = self.positions(coef, f, v0, dur)  # (M, N+1, 2)
+        world = np.empty_like(local)
+        world[..., 0] = x0 + c * local[..., 0] - s * local[..., 1]
+        world[..., 1] = y0 + s * local[..., 0] + c * local[..., 1]
+        d_h = grids.human_distance(world[:, 1:])
+        d_o = grids.obstacle_distance(world[:, 1:])
+        short_h = grids.human_clearance[None, :] - d_h
+        short_o = grids.obstacle_clearance - d_o
+        free = np.all(short_h <= 0, axis=1) & np.all(short_o <= 0, axis=1)
+        w = self.weights
+        goal_dist = np.hypot(world[..., 0] - problem.goal[0], world[..., 1] - problem.goal[1])
+        turn = np.abs(np.angle(np.exp(1j * waypoints[:, 2])))
+        cost = (w["goal"] * goal_dist[:, -1] + w["progress"] * goal_dist[:, 1:].mean(axis=1)
+                + w["obstacle"] * np.sum(np.maximum(short_o + self.comfort, 0) ** 2, axis=1)
+                + w["human"] * np.sum(np.maximum(short_h + self.comfort, 0) ** 2, axis=1)
+                + w["turn"] * turn)
+        order = np.lexsort((cost, ~free))  # collision-free first, then by cost
+        return {"order": order, "free": free, "world": world, "cost": cost, "durations": dur,
+                "waypoints": waypoints, "n": n_candidates, "n_free": int(free.sum())}
+
+    def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
+        if ctx["ranked"] is None:
+            ctx["ranked"] = self._rank(problem, ctx)
+        ranked = ctx["ranked"]
+        diag = {"grid_time": ctx["grids"].build_time, "candidates": ranked["n"],
+                "collision_free_candidates": ranked["n_free"]}
+        if ranked["n_free"] == 0:
+            return Attempt(None, ranked["n"] if name == "rank 0" else 0, f"none of {ranked['n']} feasible candidates is collision-free on the "
+                                              f"grids", diag)
+        rank = int(name.split()[1])
+        if rank >= ranked["n_free"]:
+            return Attempt(None, 0, f"only {ranked['n_free']} collision-free candidates", diag)
+        k = int(ranked["order"][rank])
+        controls, tracking = controls_through(self.robot, problem.state[:3], ranked["world"][k], self.dt)
+        diag.update(waypoint=ranked["waypoints"][k], duration=float(ranked["durations"][k]),
+                    cost=float(ranked["cost"][k]), tracking_error=tracking, spline_positions=ranked["world"][k])
+        msg = (f"candidate {k} of {ranked['n']} feasible ({ranked['n_free']} collision-free on the grids), "
+               f"duration {ranked['durations'][k]:.2f} s")
+        return Attempt(controls, ranked["n"] if rank == 0 else 0, msg, diag)

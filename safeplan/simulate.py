@@ -1,0 +1,358 @@
+"""The closed loop: `simulate(scenario, predictor=..., planner=...) -> Episode`.
+
+Every `planner.replan` seconds (a step, at t_k = k replan):
+1. observe: the robot measures every present person's position every `run.sense_dt` seconds since the last step;
+   the heading of each observed displacement (atan2; none for a displacement under 1 cm) updates that
+   person's belief with `reach.BeliefTracker` (dP/dt = gamma (P+ - P) over the observation's duration);
+2. predict: for each person present and within `run.sensing_range`, `predictor.predict(measured position,
+   belief, t_k + [0, step, ..., horizon])` -> `reach.Occupancy`;
+3. plan: `planner.plan(robot state, goal, static obstacles, occupancies, t0=t_k)`;
+4. execute the plan's controls with the exact Dubins model until t_{k+1} (logged every robot dt and at every
+   plan time), and check the robot disk against every person's disk in continuous time over that stretch.
+The episode ends when the robot centre comes within goal_tolerance of the goal, at run.duration, or at the first
+collision if run.stop_on_collision. Planning and prediction take no simulated time (their wall times are logged).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+import reach
+
+from .agents import make_agents, observed_heading
+from .episode import Episode, HumanStep, Step
+from .errors import SafeplanError, ScenarioError
+from .metrics import first_time_within
+from .robot import arc_displacement
+from .scenario import PREDICTOR_KINDS, PLANNER_KINDS, HumanConfig, PredictorConfig, Scenario, load_scenario
+
+#: Default keyword arguments of each predictor when the scenario gives none (see scenarios/*.toml).
+PREDICTOR_DEFAULTS = {
+    "bafrs": dict(delta=0.2, cell=0.2, belief_cells=21),
+    "bayes": dict(mass=0.95),
+    "frs": dict(cell=0.2),
+}
+
+
+def build_predictor(config: PredictorConfig, model, kind: str | None = None):
+    """The predictor of `kind` (default config.kind) for one person's `reach.HumanModel`, with the scenario's
+    settings: reach.BAFRSPredictor(model, gamma, r0, **[predictor.bafrs]), reach.BayesPredictor(model,
+    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs])."""
+    kind = kind or config.kind
+    opts = dict(PREDICTOR_DEFAULTS.get(kind, {}))
+    opts.update(config.kwargs(kind))
+    try:
+        if kind == "bafrs":
+            return reach.BAFRSPredictor(model, gamma=config.gamma, r0=config.r0, **opts)
+        if kind == "bayes":
+            return reach.BayesPredictor(model, initial_radius=config.r0, **opts)
+        if kind == "frs":
+            return reach.FullFRSPredictor(model.speed, r0=config.r0, **opts)
+    except TypeError as exc:
+        raise ScenarioError(f"predictor.{kind}: {exc} (these keys are passed to the {kind} predictor)") from None
+    except ValueError as exc:
+        raise ScenarioError(f"predictor.{kind}: {exc}") from None
+    raise ScenarioError(f"predictor.kind: {kind!r} is not one of {PREDICTOR_KINDS}")
+
+
+def _spline_planner_class():
+    from . import planners
+    cls = getattr(planners, "SplinePlanner", None)
+    if cls is None:
+        try:
+            from .planners.spline import SplinePlanner as cls  # noqa: N813
+        except ImportError:
+            cls = None
+    if cls is None:
+        raise SafeplanError("the spline planner (safeplan.SplinePlanner) is not available in this version")
+    return cls
+
+
+def build_planner(scenario: Scenario, kind: str | None = None):
+    """The planner of `kind` (default the scenario's) for the scenario's robot, horizon and dt, with the
+    keyword arguments of [planner.nlp] / [planner.spline]."""
+    cfg = scenario.planner
+    kind = kind or cfg.kind
+    opts = cfg.kwargs(kind)
+    car = scenario.robot.car()
+    human_speed = max([h.speed for h in scenario.humans] + [h.model.speed for h in scenario.humans] + [0.0])
+    opts.setdefault("human_speed", human_speed)
+    try:
+        if kind == "nlp":
+            from .planners import NLPPlanner
+            return NLPPlanner(car, horizon=cfg.horizon, dt=cfg.dt, **opts)
+        if kind == "spline":
+            cls = _spline_planner_class()
+            return cls(car, horizon=cfg.horizon, dt=cfg.dt, **opts)
+    except TypeError as exc:
+        raise ScenarioError(f"planner.{kind}: {exc} (these keys are passed to the {kind} planner)") from None
+    raise ScenarioError(f"planner.kind: {kind!r} is not one of {PLANNER_KINDS}")
+
+
+@dataclass
+class _Person:
+    """The robot's view of one person: its belief tracker and predictor, and the last observation."""
+
+    config: HumanConfig
+    tracker: reach.BeliefTracker
+    predictor: object
+    last_t: float | None = None
+    last_pos: np.ndarray | None = None
+    last_heading: float | None = None
+    observed_model: bool = False   # the model's nominal heading follows the observed heading
+
+
+def _as_scenario(scenario) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, dict):
+        from .scenario import scenario_from_dict
+        return scenario_from_dict(scenario)
+    return load_scenario(scenario)
+
+
+def _predictors_for(scenario: Scenario, predictor, models):
+    """One predictor per person from the `predictor` argument of `simulate`."""
+    n = len(scenario.humans)
+    if predictor is None or isinstance(predictor, str):
+        kind = predictor or scenario.predictor.kind
+        return kind, [build_predictor(scenario.predictor, m, kind) for m in models]
+    if isinstance(predictor, (list, tuple)):
+        if len(predictor) != n:
+            raise SafeplanError(f"simulate: {len(predictor)} predictors given for {n} humans")
+        return type(predictor[0]).__name__, list(predictor)
+    if hasattr(predictor, "predict"):
+        return type(predictor).__name__, [predictor] * n
+    if callable(predictor):
+        preds = [predictor(h, m) for h, m in zip(scenario.humans, models)]
+        return (type(preds[0]).__name__ if preds else "custom"), preds
+    raise SafeplanError(f"simulate: predictor must be None, a kind {PREDICTOR_KINDS}, a predictor, a list of them "
+                        f"or a factory f(human_config, model), got {predictor!r}")
+
+
+def _kind_name(obj_name: str) -> str:
+    return {"BAFRSPredictor": "bafrs", "BayesPredictor": "bayes", "FullFRSPredictor": "frs",
+            "NLPPlanner": "nlp", "SplinePlanner": "spline"}.get(obj_name, obj_name)
+
+
+def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None, duration: float | None = None,
+             progress: bool = False, keep_occupancies: bool = True, callback=None) -> Episode:
+    """Run one closed-loop episode (see the module docstring) and return its full log.
+
+    scenario: a `Scenario`, a path or shipped name, or a dict in the file layout.
+    predictor: None (the scenario's kind), "bafrs" | "bayes" | "frs", a predictor object (used for every
+      person), a list with one per person, or a factory f(human_config, model) -> predictor.
+    planner: None (the scenario's kind), "nlp" | "spline", or a planner object (`plan(state, goal, obstacles,
+      humans, t0) -> Plan`).
+    seed, duration: override the scenario's run.seed / run.duration.
+    progress: show a tqdm progress bar over the steps. keep_occupancies: store the predicted sets in the log.
+    callback: called as callback(step, episode_so_far_dict) after every step (for live plots; may be None).
+    """
+    sc = _as_scenario(scenario).with_options(seed=seed, duration=duration)
+    run, pcfg = sc.run, sc.predictor
+    car = sc.robot.car()
+    models = [h.model.build() for h in sc.humans]
+    pred_kind, predictors = _predictors_for(sc, predictor, models)
+    pred_kind = _kind_name(pred_kind)
+    if planner is None or isinstance(planner, str):
+        plan_kind = planner or sc.planner.kind
+        planner_obj = build_planner(sc, plan_kind)
+    else:
+        planner_obj = planner
+        plan_kind = _kind_name(type(planner).__name__)
+    if hasattr(planner_obj, "reset"):
+        planner_obj.reset()
+    replan = sc.planner.replan
+    horizon_extra = max(pcfg.horizon, sc.planner.horizon)
+    t_log_end = run.duration + horizon_extra
+    agents = make_agents(sc.humans, sc.world, t_log_end + 1.0, run.seed)
+    people = [_Person(h, reach.BeliefTracker(m, h.model.prior, gamma=pcfg.gamma), p,
+                      observed_model=(h.model.kind == "rational_irrational" and h.model.nominal == "observed"))
+              for h, m, p in zip(sc.humans, models, predictors)]
+    obstacles = sc.world.geometries()
+    goal = np.asarray(sc.robot.goal, dtype=float)
+
+    state = sc.robot.initial_state
+    times, states, controls = [0.0], [state.copy()], []
+    steps: list[Step] = []
+    collisions: list[dict] = []
+    collided = set()
+    end_reason, t_goal = "timeout", None
+    n_steps = int(math.ceil(run.duration / replan - 1e-9))
+    wall0 = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+        bar = tqdm(total=n_steps, desc=f"{sc.name} {pred_kind}+{plan_kind}", unit="step", leave=False)
+    try:
+        for k in range(n_steps):
+            t = k * replan
+            t_next = min((k + 1) * replan, run.duration)
+            hsteps = []
+            occs = []
+            for i, (person, agent) in enumerate(zip(people, agents)):
+                hs = _observe_and_predict(person, agent, t, run, pcfg, state, keep_occupancies)
+                hsteps.append(hs)
+                if hs.occupancy is not None:
+                    occs.append(hs.occupancy)
+            t0 = time.perf_counter()
+            plan = planner_obj.plan(state, goal, obstacles=obstacles, humans=occs, t0=t)
+            plan_time = time.perf_counter() - t0
+            if not keep_occupancies:
+                for hs in hsteps:
+                    hs.occupancy = None
+            steps.append(Step(t, state.tolist(), hsteps, _plan_summary(plan), plan_time))
+            # execute until the next replan
+            seg_t, seg_x, seg_u = _execute(car, state, plan, t, t_next)
+            i0 = len(times) - 1
+            times.extend(seg_t[1:])
+            states.extend(seg_x[1:])
+            controls.extend(seg_u)
+            state = seg_x[-1].copy()
+            # goal and collisions on this stretch (continuous time)
+            T = np.asarray(times[i0:])
+            X = np.asarray(states[i0:])
+            U = np.asarray(controls[i0:])
+            tg = first_time_within(T, X, U, T, np.repeat(goal[None], len(T), 0), sc.robot.goal_tolerance)
+            if tg is not None and k == 0 and tg <= 0.0:
+                tg = 0.0
+            t_stop = None
+            for i, agent in enumerate(agents):
+                ht = np.unique(np.concatenate([agent.times[(agent.times > T[0]) & (agent.times < T[-1])],
+                                               [T[0], T[-1]]]))
+                hit = first_time_within(T, X, U, ht, agent.position_at(ht), car.radius + agent.radius,
+                                        human_active=agent.active(ht))
+                if hit is not None and i not in collided and (tg is None or hit <= tg):
+                    collided.add(i)
+                    collisions.append({"human": agent.name, "index": i, "time": hit})
+                    if run.stop_on_collision:
+                        t_stop = hit if t_stop is None else min(t_stop, hit)
+                elif hit is None:
+                    collided.discard(i)   # a new contact later counts as a new collision
+            if bar is not None:
+                bar.update(1)
+            if callback is not None:
+                callback(steps[-1], {"times": times, "states": states})
+            if tg is not None and (t_stop is None or tg <= t_stop):
+                t_goal, end_reason = tg, "goal"
+                _truncate(times, states, controls, tg, i0)
+                break
+            if t_stop is not None:
+                end_reason = "collision"
+                _truncate(times, states, controls, t_stop, i0)
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - wall0
+    end_time = float(times[-1])
+    # the people's true paths, through the end of the last prediction
+    t_h_end = (steps[-1].t if steps else 0.0) + pcfg.horizon
+    t_h_end = max(t_h_end, end_time)
+    knots = [a.times[(a.times > 0) & (a.times < t_h_end)] for a in agents]
+    grid = np.unique(np.concatenate([np.asarray(times)] + knots + [[0.0, t_h_end]]))
+    hpos = np.array([a.position_at(grid) for a in agents]).reshape(len(agents), len(grid), 2)
+    hact = np.array([a.active(grid) for a in agents]).reshape(len(agents), len(grid))
+    outcome = {"end_reason": end_reason, "end_time": end_time, "time_to_goal": t_goal, "collisions": collisions,
+               "wall_time": wall}
+    info = {"predictor_repr": [repr(p) for p in predictors][:1], "planner_repr": repr(planner_obj)[:200],
+            "numpy": np.__version__}
+    return Episode(scenario=sc.to_dict(), predictor=pred_kind, planner=plan_kind, seed=run.seed,
+                   times=np.asarray(times), states=np.asarray(states), controls=np.asarray(controls).reshape(-1, 2),
+                   human_names=[h.name for h in sc.humans], human_radii=np.array([h.radius for h in sc.humans]),
+                   human_times=grid, human_positions=hpos, human_active=hact, steps=steps, outcome=outcome,
+                   info=info)
+
+
+def _observe_and_predict(person: _Person, agent, t: float, run, pcfg: PredictorConfig, robot_state,
+                         keep: bool) -> HumanStep:
+    """Bring one person's belief up to time t from the observations since the last step, then predict."""
+    # observation times since the last one, every sense_dt, ending exactly at t
+    if person.last_t is None:
+        obs_t = [t]
+    else:
+        n = max(1, int(math.ceil((t - person.last_t) / run.sense_dt - 1e-9)))
+        obs_t = list(person.last_t + (t - person.last_t) * np.arange(1, n + 1) / n)
+    for to in obs_t:
+        if not agent.active(to):
+            person.last_t, person.last_pos = to, None
+            continue
+        p = agent.position_at(to)
+        if person.last_pos is not None:
+            h = observed_heading(person.last_pos, p)
+            if h is not None:
+                person.last_heading = h
+                if person.observed_model:
+                    person.tracker.model = person.config.model.build(h)
+                person.tracker.observe(person.last_pos, h, to - person.last_t)
+        person.last_t, person.last_pos = to, p
+    hs = HumanStep()
+    if person.last_pos is None:
+        return hs
+    pos = person.last_pos
+    hs.observed = [float(pos[0]), float(pos[1])]
+    hs.belief = person.tracker.belief.tolist()
+    if float(np.hypot(*(pos - robot_state[:2]))) > run.sensing_range:
+        return hs
+    predictor = person.predictor
+    if person.observed_model and hasattr(predictor, "human"):
+        # the nominal heading is the last observed one: a fresh predictor for the fresh model
+        predictor = build_predictor(pcfg, person.tracker.model, _kind_name(type(predictor).__name__))
+    t0 = time.perf_counter()
+    hs.occupancy = predictor.predict(pos, person.tracker.belief, pcfg.times(t))
+    hs.predict_time = time.perf_counter() - t0
+    hs.timing = {k: float(v) for k, v in getattr(predictor, "last_timing", {}).items()
+                 if isinstance(v, (int, float))}
+    return hs
+
+
+def _plan_summary(plan) -> dict:
+    d = plan.to_dict() if hasattr(plan, "to_dict") else {}
+    d.setdefault("status", str(getattr(plan, "status", "")))
+    d["status"] = str(d["status"])
+    return d
+
+
+def _execute(car, state, plan, t0: float, t1: float):
+    """Hold the plan's controls from t0 to t1 with the exact Dubins arcs; samples every car.dt and at plan times."""
+    n = max(1, int(math.ceil((t1 - t0) / car.dt - 1e-9)))
+    grid = t0 + (t1 - t0) * np.arange(n + 1) / n
+    pt = np.asarray(plan.times, dtype=float)
+    grid = np.unique(np.concatenate([grid, pt[(pt > t0 + 1e-9) & (pt < t1 - 1e-9)]]))
+    xs = [np.asarray(state, dtype=float).copy()]
+    us = []
+    x = xs[0]
+    for a, b in zip(grid[:-1], grid[1:]):
+        u = np.asarray(plan.control_at(a), dtype=float)
+        u[0] = min(max(u[0], 0.0), car.v_max)
+        u[1] = min(max(u[1], -car.omega_max), car.omega_max)
+        dx, dy, dth = arc_displacement(x[2], u[0], u[1], b - a)
+        x = np.array([x[0] + dx, x[1] + dy, x[2] + dth, u[0]])
+        xs.append(x)
+        us.append(u)
+    return list(grid), xs, us
+
+
+def _truncate(times, states, controls, t_end: float, i0: int):
+    """Cut the log at t_end (inside the last stretch), ending on the exact state there."""
+    j = int(np.searchsorted(np.asarray(times), t_end, side="left"))
+    j = max(j, i0 + 1)
+    if j >= len(times):
+        return
+    a = times[j - 1]
+    x = states[j - 1]
+    u = controls[j - 1]
+    dx, dy, dth = arc_displacement(x[2], u[0], u[1], t_end - a)
+    del times[j:]
+    del states[j:]
+    del controls[j - 1:]
+    if t_end - a > 1e-12:
+        times.append(t_end)
+        states.append(np.array([x[0] + dx, x[1] + dy, x[2] + dth, u[0]]))
+        controls.append(u)
+    else:
+        # t_end coincides with a logged time
+        pass
