@@ -54,6 +54,8 @@ __all__ = ["analyze_belief_times", "belief_time_closed_form", "belief_travel_tim
 #: Default horizons (s): the 1-D belief problem is cheap; the joint one sizes its (x, y) window by it.
 DEFAULT_HORIZON_BELIEF = 30.0
 DEFAULT_HORIZON_JOINT = 6.0
+#: Likelihood ratios within this of 1 count as 1 (the belief does not move).
+RATIO_TOL = 1e-8
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -69,7 +71,8 @@ def belief_travel_time(ratio: float, p0: float, p1: float, gamma: float = 1.0) -
 
     Integrates q' = gamma q (1 - q) (r - 1) / (1 + (r - 1) q):
     T = (1 / gamma) [(logit p1 - logit p0) / (r - 1) + ln((1 - p0) / (1 - p1))]; inf when r <= 1 (the belief
-    stays put or moves away); r = inf (an observation impossible under λ') gives (1 / gamma) ln((1 - p0) / (1 - p1)).
+    stays put or moves away; r within RATIO_TOL = 1e-8 of 1 counts as 1, since an arc edge found by root finding
+    carries that much rounding); r = inf (an observation impossible under λ') gives (1 / gamma) ln((1 - p0) / (1 - p1)).
     """
     r, p0, p1, gamma = float(ratio), float(p0), float(p1), float(gamma)
     if not (0.0 < p0 < 1.0 and 0.0 < p1 < 1.0) or p1 < p0:
@@ -80,7 +83,7 @@ def belief_travel_time(ratio: float, p0: float, p1: float, gamma: float = 1.0) -
         raise ModelError(f"the likelihood ratio must be non-negative, got {r}")
     if p1 == p0:
         return 0.0
-    if r <= 1.0:
+    if r <= 1.0 + RATIO_TOL:
         return math.inf
     first = 0.0 if math.isinf(r) else (_logit(p1) - _logit(p0)) / (r - 1.0)
     return (first + math.log((1.0 - p0) / (1.0 - p1))) / gamma
@@ -263,14 +266,14 @@ def _ratio(ls, lo):
     return math.inf if lo <= 0 else ls / lo
 
 
-def _reason_fast(r, u):
+def _reason_fast(r, u):  # noqa: D401
     return (f"no δ-likely heading makes λ* more likely: the most informative allowed heading u = {u:.4g} rad has "
             f"likelihood ratio r = P(u|λ*)/P(u|λ') = {r:.4g} <= 1, so the belief never rises")
 
 
 def _reason_slow(r, u, ls, delta, lo):
     edge = abs(ls - delta) <= 1e-6 * max(delta, 1e-300)
-    how = "leaves the belief unchanged" if abs(r - 1.0) <= 1e-9 else "moves the belief away from λ*"
+    how = "leaves the belief unchanged" if abs(r - 1.0) <= RATIO_TOL else "moves the belief away from λ*"
     extra = ""
     if edge:
         extra = f", the edge of the allowed arc where P(u|λ*) = δ, so r = δ / P(u|λ')"
@@ -592,6 +595,11 @@ class BeliefTimes:
     grid: Grid
     stats: dict = field(default_factory=dict)
 
+    def plot(self, path=None, **kwargs):
+        """The belief over time along both sequences, with the target line (`reach.analysis_plots.plot_belief_times`)."""
+        from .analysis_plots import plot_belief_times
+        return plot_belief_times(self, path=path, **kwargs)
+
     def summary(self) -> str:
         """A few lines: the times, their sequences and (when there is one) the closed form."""
         def fmt(t):
@@ -721,16 +729,23 @@ def _tube(system, grid, l0, z0, horizon, output_dt, settings, keep_all, n_snapsh
 # ---------------------------------------------------------------------------------------------------------------
 
 def _field_gradient(grid, arrival, final):
-    """Per-axis gradients (ndim, *shape) of the arrival field where finite, else of the final values."""
+    """Gradients (2, ndim, *shape): of the arrival-time field (nan next to states not reached in the computed time)
+    and of the final values W (defined everywhere; the same sign structure, used where the first is nan)."""
     a = np.where(np.isfinite(arrival), arrival, np.nan)
-    ga = np.gradient(a, *grid.spacing) if grid.ndim > 1 else [np.gradient(a, grid.spacing[0])]
-    gf = np.gradient(final, *grid.spacing) if grid.ndim > 1 else [np.gradient(final, grid.spacing[0])]
-    ga, gf = np.array(ga), np.array(gf)
-    bad = np.any(~np.isfinite(ga), axis=0)
-    # the arrival field is constant (0) inside the target and flat far outside: fall back on W there
-    flat = np.all(ga == 0, axis=0)
-    use_w = bad | flat
-    return np.where(use_w[None], gf, ga)
+    if grid.ndim > 1:
+        ga, gf = np.array(np.gradient(a, *grid.spacing)), np.array(np.gradient(final, *grid.spacing))
+    else:
+        ga, gf = np.gradient(a, grid.spacing[0])[None], np.gradient(final, grid.spacing[0])[None]
+    return np.stack([ga, gf])
+
+
+def _costate(grid, grad, point):
+    """The interpolated gradient of the arrival field at a point, or of W where the former is undefined there."""
+    for field in grad:
+        g = np.array([_interp_point(grid, field[d], point) for d in range(grid.ndim)])
+        if np.all(np.isfinite(g)) and np.any(g != 0):
+            return g
+    return None
 
 
 def _step_belief(q, ls, lo, gamma, h):
@@ -761,82 +776,115 @@ def _step_belief(q, ls, lo, gamma, h):
     return 1.0 / (1.0 + math.exp(-s))
 
 
+def _finish_path(kind, times, heads, q, xs, lam, n_used, reached):
+    """Cut the arrays to the samples used (the last one at the hit time when the target was reached)."""
+    times, heads, q = times[:n_used].copy(), heads[:n_used].copy(), q[:n_used].copy()
+    if n_used >= 2:
+        heads[-1] = heads[-2]
+    beliefs = np.zeros((n_used, 2))
+    beliefs[:, lam] = q
+    beliefs[:, 1 - lam] = 1 - q
+    return BeliefPath(kind=kind, times=times, headings=heads, beliefs=beliefs, q=q,
+                      positions=None if xs is None else xs[:n_used].copy(), reached_at=reached)
+
+
+def _hit_in_step(t, h, q_start, ls, lo, target, gamma):
+    """Time within a held-heading step at which q reaches the target (closed form for the held ratio)."""
+    tau = belief_travel_time(_ratio(ls, lo), q_start, target, gamma) if q_start < target else 0.0
+    return t + min(max(tau, 0.0), h)
+
+
 def _belief_path_1d(kind, grad, grid, q0, target, fast, slow, gamma, lam, t_end, dt):
-    """Integrate the belief from q0 with the extremal heading picked from the costate sign at each step."""
+    """Integrate the belief from q0 (until it reaches the target or t_end) with the extremal heading picked at
+    each step from the costate: argmin_u grad T . f for the fastest, argmax for the slowest."""
     (uf, lsf, lof), (us, lss, los) = fast, slow
     n = max(2, int(math.ceil(t_end / dt)) + 1)
     times = np.linspace(0.0, t_end, n)
     q = np.empty(n)
     heads = np.empty(n)
     q[0] = q0
-    reached = math.inf
-    g = grad[0]
     for i in range(n - 1):
-        gi = float(np.interp(q[i], grid.axes[0], g))
+        g = _costate(grid, grad, (q[i],))
+        gi = math.nan if g is None else float(g[0])
         ff = float(_flow_rate(q[i], lsf, lof, gamma))
         fs = float(_flow_rate(q[i], lss, los, gamma))
-        # fastest: decrease the time to go (argmin grad . f); slowest: increase it (argmax)
-        pick_fast = (gi * ff <= gi * fs) if kind == "fastest" else (gi * ff > gi * fs)
         if not np.isfinite(gi) or gi == 0:
             pick_fast = kind == "fastest"
+        else:
+            pick_fast = (gi * ff <= gi * fs) if kind == "fastest" else (gi * ff > gi * fs)
         u, ls, lo = (uf, lsf, lof) if pick_fast else (us, lss, los)
         heads[i] = u
-        q[i + 1] = _step_belief(q[i], ls, lo, gamma, times[i + 1] - times[i])
-        if not np.isfinite(reached) and q[i + 1] >= target:
-            reached = times[i] + belief_travel_time(_ratio(ls, lo), q[i], min(target, q[i + 1]), gamma) \
-                if q[i] < target else times[i]
-    heads[-1] = heads[-2]
-    beliefs = np.zeros((n, 2))
-    beliefs[:, lam] = q
-    beliefs[:, 1 - lam] = 1 - q
-    return BeliefPath(kind=kind, times=times, headings=heads, beliefs=beliefs, q=q, positions=None, reached_at=reached)
-
-
-def _interp_grad(grid, grad, point):
-    return np.array([_interp_point(grid, grad[d], point) for d in range(grid.ndim)])
+        h = times[i + 1] - times[i]
+        q[i + 1] = _step_belief(q[i], ls, lo, gamma, h)
+        if q[i + 1] >= target:
+            times[i + 1] = _hit_in_step(times[i], h, q[i], ls, lo, target, gamma)
+            q[i + 1] = target
+            return _finish_path(kind, times, heads, q, None, lam, i + 2, float(times[i + 1]))
+    return _finish_path(kind, times, heads, q, None, lam, n, math.inf)
 
 
 def _belief_path_joint(kind, grad, grid, human, lam, x0, q0, target, delta, gamma, t_end, dt, n_headings):
-    """Integrate (x, q) from z0, the heading at each step the extremal one of grad . f over the allowed arcs."""
+    """Integrate (x, q) from z0 (until the target or t_end) with the extremal heading of grad T . f over the
+    allowed arcs, found exactly at the step's midpoint (predictor-corrector: a heading riding an arc edge stays
+    allowed along the step to second order instead of lagging behind the edge as the person moves); the heading
+    is held over the step, the belief integrated with the likelihoods at the midpoint, the hit time in closed form.
+    """
     n = max(2, int(math.ceil(t_end / dt)) + 1)
     times = np.linspace(0.0, t_end, n)
     xs = np.empty((n, 2))
     q = np.empty(n)
-    heads = np.empty(n)
+    heads = np.full(n, np.nan)
     xs[0], q[0] = x0, q0
-    reached = math.inf
     v = float(human.speed)
     other = 1 - lam
-    for i in range(n - 1):
-        h = times[i + 1] - times[i]
-        cand = headings_for(human, lam, xs[i], delta, n_headings)[0]
+    n_cand = max(n_headings, 64)
+
+    def select(x, qq):
+        cand = headings_for(human, lam, x, delta, n_cand)[0]
         cand = cand[np.isfinite(cand)]
-        if len(cand) == 0:  # no δ-likely heading here: the person stands still in the model's terms
-            heads[i], xs[i + 1], q[i + 1] = np.nan, xs[i], q[i]
-            continue
-        L = np.asarray(human.likelihood_at(cand, np.broadcast_to(xs[i], (len(cand), 2))), dtype=float)
-        fq = _flow_rate(q[i], L[:, lam], L[:, other], gamma)
-        g = _interp_grad(grid, grad, (xs[i, 0], xs[i, 1], q[i]))
-        if not np.all(np.isfinite(g)):
+        if len(cand) == 0:  # no δ-likely heading here (not for a unimodal model with δ below its peak)
+            return None
+        L = np.asarray(human.likelihood_at(cand, np.broadcast_to(x, (len(cand), 2))), dtype=float)
+        fq = _flow_rate(qq, L[:, lam], L[:, other], gamma)
+        g = _costate(grid, grad, (x[0], x[1], qq))
+        if g is None:  # no information: the belief's own direction (time to go falls as q rises)
             g = np.array([0.0, 0.0, -1.0])
         score = g[0] * v * np.cos(cand) + g[1] * v * np.sin(cand) + g[2] * fq
-        j = int(np.argmin(score)) if kind == "fastest" else int(np.argmax(score))
-        u = float(cand[j])
+        return float(cand[int(np.argmin(score)) if kind == "fastest" else int(np.argmax(score))])
+
+    def lik(u, x):
+        L = np.asarray(human.likelihood_at(np.array([u]), np.asarray(x, dtype=float)[None]), dtype=float)[0]
+        return float(L[lam]), float(L[other])
+
+    for i in range(n - 1):
+        h = times[i + 1] - times[i]
+        u0 = select(xs[i], q[i])
+        if u0 is None:
+            xs[i + 1], q[i + 1] = xs[i], q[i]
+            continue
+        mid = xs[i] + 0.5 * v * h * np.array([math.cos(u0), math.sin(u0)])
+        q_mid = _step_belief(q[i], *lik(u0, xs[i]), gamma, 0.5 * h)
+        u = select(mid, q_mid)
+        if u is None:
+            u = u0
+        elif abs(wrap_angle(u - u0)) > 1e-9:
+            # the corrector turned: the midpoint moved, so keep u inside the allowed set at the actual midpoint
+            onehot = np.eye(2)[lam]
+            arcs = allowed_arcs_many(human, onehot, (xs[i] + 0.5 * v * h * np.array([math.cos(u), math.sin(u)]))[None],
+                                     delta, n_samples=180)
+            uu = float(arcs.project(np.array([u]))[0])
+            u = uu if np.isfinite(uu) else u
         heads[i] = u
-        step = v * h * np.array([math.cos(u), math.sin(u)])
-        mid = xs[i] + 0.5 * step
-        Lm = np.asarray(human.likelihood_at(np.array([u]), mid[None]), dtype=float)[0]
-        lik = np.array([Lm[lam], Lm[other]])
-        q[i + 1] = _step_belief(q[i], lik[0], lik[1], gamma, h)
-        xs[i + 1] = xs[i] + step
-        if not np.isfinite(reached) and q[i + 1] >= target:
-            reached = times[i] + belief_travel_time(_ratio(lik[0], lik[1]), q[i], min(target, q[i + 1]), gamma) \
-                if q[i] < target else times[i]
-    heads[-1] = heads[-2]
-    beliefs = np.zeros((n, 2))
-    beliefs[:, lam] = q
-    beliefs[:, other] = 1 - q
-    return BeliefPath(kind=kind, times=times, headings=heads, beliefs=beliefs, q=q, positions=xs, reached_at=reached)
+        e = np.array([math.cos(u), math.sin(u)])
+        ls, lo = lik(u, xs[i] + 0.5 * v * h * e)
+        q[i + 1] = _step_belief(q[i], ls, lo, gamma, h)
+        xs[i + 1] = xs[i] + v * h * e
+        if q[i + 1] >= target:
+            t_hit = _hit_in_step(times[i], h, q[i], ls, lo, target, gamma)
+            times[i + 1], q[i + 1] = t_hit, target
+            xs[i + 1] = xs[i] + v * (t_hit - times[i]) * e
+            return _finish_path(kind, times, heads, q, xs, lam, i + 2, float(t_hit))
+    return _finish_path(kind, times, heads, q, xs, lam, n, math.inf)
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -865,9 +913,9 @@ def _check_q_axis(grid, axis, q0, target):
 
 def analyze_belief_times(human, prior, true_lambda, delta: float, target: float, gamma: float = 1.0,
                          grid: Grid | None = None, horizon: float | None = None, position=(0.0, 0.0),
-                         method: str = "auto", belief_cells: int | None = None, cell: float = 0.1,
+                         method: str = "auto", belief_cells: int | None = None, cell: float = 0.2,
                          pad: float = 0.5, output_dt: float | None = None, settings: Settings | None = None,
-                         n_headings: int = 48, path_dt: float | None = None, n_snapshots: int = 8,
+                         n_headings: int = 24, path_dt: float | None = None, n_snapshots: int = 8,
                          monotone: bool = True) -> BeliefTimes:
     """How soon (t_min) and how late at most (t_max) the belief P(λ*) reaches `target`, with the sequences.
 
@@ -878,13 +926,13 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
     method: "belief" (1-D in q = P(λ*), for a position-independent policy), "joint" ((x, y, q), the person
     starting at `position`), or "auto" (belief when the policy does not depend on the position).
     grid: a 1-D grid over q (method "belief") or an (x, y, q) grid; by default q in [0, 1] with `belief_cells`
-    points (201 for "belief", 51 for "joint") and, for "joint", an (x, y) window of spacing `cell` (m) and
+    points (201 for "belief", 51 for "joint") and, for "joint", an (x, y) window of spacing `cell` (m, default 0.2) and
     half-width speed * horizon + `pad` around `position`. horizon (s): how long to look (default 30 s for
     "belief", 6 s for "joint"); a time not reached by then is inf, with the reason.
     output_dt: spacing (s) of the output times whose crossings are interpolated (0.02 / 0.05 s);
     settings: solver settings (mode and direction are forced to "tube" and "backward");
     n_headings: allowed heading samples per cell ("joint"); path_dt: step (s) of the sequences
-    (0.01 / 0.02 s); n_snapshots: stored value slices of a joint computation (1-D stores every output time);
+    (0.01 / 0.05 s; the belief is integrated exactly over each held-heading step, the hit time in closed form); n_snapshots: stored value slices of a joint computation (1-D stores every output time);
     monotone: in the 1-D problem, bound the dissipation by the rate the value's monotonicity in q makes active
     (see `BeliefSystem`; False gives the plain bound max(|f_fast|, |f_slow|), stiff for t_max).
     """
@@ -938,11 +986,13 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
             values.append(hv)
             hits.append(hit)
         stats["solve_s"] = _time.perf_counter() - t1
+        t1 = _time.perf_counter()
         paths = []
         for kind, hv, hit in zip(("fastest", "slowest"), values, hits):
             grad = _field_gradient(grid, hv.arrival, hv.final)
-            t_end = hit * 1.1 + 0.2 if hit is not None else horizon
+            t_end = 2.0 * hit + 1.0 if hit is not None else horizon
             paths.append(_belief_path_1d(kind, grad, grid, q0, target, fast, slow, gamma, lam, t_end, pdt))
+        stats["paths_s"] = _time.perf_counter() - t1
     else:
         if grid is None:
             nq = 51 if belief_cells is None else int(belief_cells)
@@ -956,7 +1006,7 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
         if not grid.contains_point(x0, dims=(0, 1)):
             raise GridError(f"position {tuple(x0)} is outside the grid's (x, y) box")
         odt = 0.05 if output_dt is None else float(output_dt)
-        pdt = 0.02 if path_dt is None else float(path_dt)
+        pdt = 0.05 if path_dt is None else float(path_dt)
         t1 = _time.perf_counter()
         sys_max = JointBeliefSystem(human, lam, grid, delta, gamma, "max", n_headings)
         stats["setup_s"] = _time.perf_counter() - t1
@@ -970,12 +1020,14 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
             values.append(hv)
             hits.append(hit)
         stats["solve_s"] = _time.perf_counter() - t1
+        t1 = _time.perf_counter()
         paths = []
         for kind, hv, hit in zip(("fastest", "slowest"), values, hits):
             grad = _field_gradient(grid, hv.arrival, hv.final)
-            t_end = min(hit * 1.15 + 0.2, horizon) if hit is not None else horizon
+            t_end = min(1.5 * hit + 0.5, horizon) if hit is not None else horizon
             paths.append(_belief_path_joint(kind, grad, grid, human, lam, x0, q0, target, delta, gamma, t_end, pdt,
                                             n_headings))
+        stats["paths_s"] = _time.perf_counter() - t1
     t_min = hits[0] if hits[0] is not None else math.inf
     t_max = hits[1] if hits[1] is not None else math.inf
     reason_min = reason_max = None

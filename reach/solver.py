@@ -41,8 +41,10 @@ class Settings:
     cfl in (0, 1]; mode: "set" (the set at exactly t) or "tube" (reached by time t: V only decreases);
     direction: "forward" (reachable from the initial set) or "backward" (can reach it);
     dissipation: "local" (per-cell bounds from the system) or "global" (their maximum over the grid);
-    active_box: update only a box around {V <= 0} widened by `box_margin` cells (exact for sets whose
-    front moves at most one cell per step, which the CFL condition guarantees).
+    active_box: update only a box around {V <= 0} widened by `box_margin` cells (the front moves less than a
+    cell per step, so it never leaves the box; the frozen values outside it still leak in through the
+    stencils: with 12 cells the growing disk's front moved by 0.02 cells at 201^2, with the default 20 the
+    results equal the full grid's to 0.001 cells at 101^2 to 401^2).
     """
 
     scheme: str = "weno5"
@@ -52,7 +54,7 @@ class Settings:
     direction: str = "forward"
     dissipation: str = "local"
     active_box: bool = True
-    box_margin: int = 12
+    box_margin: int = 20
 
     def __post_init__(self):
         if self.scheme not in SCHEMES:
@@ -106,7 +108,7 @@ def default_margin(grid: Grid, dims=(0, 1), mode: str = "set") -> float:
 
     One grid cell (the largest spacing of the two axes) for `mode="set"`, half a cell for `mode="tube"`.
     Measured on the growing disk (r0 = 0.1, to t = 2 s, WENO5 + RK3): the raw zero level set lags the exact
-    front by at most 0.59 cells (set) / 0.34 cells (tube) at 101^2 and 0.23 / 0.15 cells at 201^2, so these
+    front by at most 0.60 cells (set) / 0.34 cells (tube) at 101^2 and 0.21 / 0.14 cells at 201^2, so these
     margins contain the exact set on both grids and exceed it by at most one cell (see docs/solver.md).
     Coarser grids, where the initial set spans less than a cell, can lag by more (1.4 / 0.6 cells at 51^2).
     """
@@ -236,7 +238,7 @@ class _Stepper:
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
                 fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
         k.lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,
-                 self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
+                   self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
         t1 = _time.perf_counter()
         bsh = tuple(int(n) for n in bshape)
         h = self.system.hamiltonian(self.grid, box, t, p.reshape((self.nd,) + bsh))
@@ -249,7 +251,7 @@ class _Stepper:
                                  f"of shape {bsh}") from None
         t2 = _time.perf_counter()
         k.rk_update(self.Vf, self.strides, lo, bshape, u0, h.reshape(-1), diss, dt, a,
-                  last and self.s.mode == "tube")
+                    last and self.s.mode == "tube")
         st = self.stats
         st["t_derivatives"] += t1 - t0
         st["t_hamiltonian"] += t2 - t1

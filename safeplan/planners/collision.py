@@ -3,7 +3,7 @@
 At sample k (time t0 + k dt) a plan must keep its sample point at least `human_clearance[k]` from the humans'
 sets at that time and `obstacle_clearance` from the static obstacles, measured in the grids of `sdf`:
 
-    human_clearance[k] = r + max(v_max dt, (v_max + v_human) dt / 2) + buffer + 0.25 h_k
+    human_clearance[k] = r + max(v_max dt, (v_max + v_human) dt / 2) + buffer + 0.5 h_k
     obstacle_clearance = r + v_max dt / 2 + buffer + 0.1 h_obstacles
 
 - r is the robot radius;
@@ -11,8 +11,9 @@ sets at that time and `obstacle_clearance` from the static obstacles, measured i
   of the two neighbouring sets, so a set applies over the whole interval around a sample (the exact check
   uses the same semantics); (v_max + v_human) dt / 2 covers a set that moves continuously at v_human;
 - static obstacles do not move, so half a robot step is enough;
-- h_k is the grid spacing: the raster puts the boundary within half a cell, and the measured overestimate
-  of the distance stays below a tenth of a cell (tests/test_planner_sdf.py), so a quarter cell is asked for.
+- h_k is the spacing of the humans' grid at sample k: their distances are within half a cell of the truth
+  (`sdf`, tests/test_planner_sdf.py); the obstacles' grid is exact at its nodes and only its interpolation
+  errs (a tenth of a cell is asked for).
 The grids only steer; every returned plan is checked exactly with shapely (`safeplan.plan.check_trajectory`).
 """
 from __future__ import annotations
@@ -93,6 +94,6 @@ class CollisionModel:
         slice_sets = [[set_at(occ, t) for occ in problem.humans] for t in times[1:]]
         humans = human_sdf_stack(slice_sets, np.repeat(x0[None], n, axis=0), reach, self.pad, self.grid_size)
         obstacles = self._obstacle_grid(problem, self.robot.v_max * float(offsets[-1]) + self.pad)
-        human_clear = self.robot.radius + self.human_margin + 0.25 * humans.spacing
+        human_clear = self.robot.radius + self.human_margin + 0.5 * humans.spacing
         obstacle_clear = self.robot.radius + self.obstacle_margin + 0.1 * float(obstacles.spacing[0])
         return CollisionGrids(humans, obstacles, human_clear, obstacle_clear, time.perf_counter() - started)

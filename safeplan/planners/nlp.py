@@ -13,21 +13,34 @@ Constraints (N = T / dt samples, t_k = k dt):
 - heading change between samples at most omega_max dt, also division-free:
   |d_k x sigma'(t_{k+1})| <= tan(omega_max dt) (d_k . sigma'(t_{k+1})), d_0 = heading, d_k = sigma'(t_k);
   this also forbids reversing through zero speed, which the turn-rate bound alone allows;
-- collisions at every sample: sdf_humans_k(sigma(t_k)) + s_k >= r + margin_k and
-  sdf_obstacles(sigma(t_k)) + s'_k >= r + margin', s >= 0, with rho * sum(s) in the cost (an exact L1
-  penalty: IPOPT always has a feasible point and returns the least-violating plan).
+- collisions at every sample: sdf_humans_k(sigma(t_k)) + s_k >= clearance_k and
+  sdf_obstacles(sigma(t_k)) + s'_k >= clearance', s >= 0, with rho * sum(s) in the cost (an exact L1
+  penalty: IPOPT always has a feasible point and returns the least-violating plan). The clearances include
+  the margins for the motion between samples (`collision` module docstring).
 
-Signed distance rows: each sample time gets a grid of the signed distance to the union of the humans' sets
-at that time (`sdf.human_sdf_stack`), and the static obstacles one grid; the grid values are the
-coefficients of a cubic tensor B-spline (`casadi.bspline` with MX coefficients), passed as NLP parameters.
-The NLP is therefore built once; each call only sets parameters and an initial guess.
+Distance rows: each sample time gets a grid of the signed distance to the union of the humans' sets at that
+time, the static obstacles one grid (`collision.CollisionModel`, `sdf`). The grid values are the
+coefficients of a uniform cubic tensor B-spline and are NLP parameters (tens of thousands of numbers), so
+nonconvex and multi-part sets cost one row per sample and the NLP is built once; each call only sets
+parameters and an initial guess. Three measures keep this fast (measured on the benchmark scenario):
+- the 4 x 4 coefficient patch around each sample is gathered by one MX node whose indices are piecewise
+  constant in x; the rest of the NLP is one SX function;
+- the distance rows' gradients and Hessians are written out by hand (chain rule through the constant map
+  from control points to sample positions); CasADi's AD of the same expressions was 2.5 times larger;
+- the solver is called through `Function.buffer()` with numpy arrays (no DM conversion of the parameters).
+CasADi's own `bspline` node with MX coefficients, tried first, was 20 times slower per iteration: its
+derivative sweeps carry the whole coefficient vector.
 
-Cost: mean distance of the samples to the goal (progress), the distance at the end of the horizon,
-squared acceleration (smoothness), and, when the goal is within reach of the horizon, the squared
-final speed (so the robot stops at the goal instead of passing it).
+Cost: mean distance of the samples to a target (progress), the distance at the end of the horizon,
+squared acceleration (smoothness), and, when the goal is within reach of the horizon, the squared final
+speed (so the robot stops at the goal instead of passing it). The target is the goal, or, when static
+obstacles hide it, the farthest visible point of the shortest grid path around them (`geodesic.GoalGuide`).
 
 Warm start: the previous solution shifted by the elapsed time, its tail extended at constant velocity,
-refitted to the new start. The initial guess never has zero speed (the flat-output map is singular there).
+refitted to the new start, with the previous multipliers shifted alike and a small initial barrier
+parameter. The initial guess never has zero speed (the flat-output map is singular there). Attempts: warm,
+then cold (a curve toward the target), then cold at a crawl; then the braking plan (`Planner.plan`).
+IPOPT prints nothing; solver exceptions become failed attempts.
 """
 from __future__ import annotations
 
@@ -39,9 +52,10 @@ import numpy as np
 
 from ..errors import PlannerError
 from ..plan import Attempt, Planner, Problem
-from ..robot import DubinsCar, _positive_finite, wrap_angle
+from ..robot import DubinsCar, _positive_finite
 from .bspline import ClampedCubic
 from .collision import CollisionModel
+from .geodesic import GoalGuide
 from .tracking import controls_through
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -172,9 +186,9 @@ class NLPPlanner(Planner):
     def __init__(self, robot: DubinsCar | None = None, horizon: float = 3.0, dt: float = 0.1,
                  n_control_points: int | None = None, grid_size: int = 41, obstacle_grid_size: int = 81,
                  human_speed: float = 0.6, buffer: float = 0.02, brake_decel: float = 1.0,
-                 warm_start: bool = True, max_iter: int = 150, max_cpu_time: float = 1.0,
+                 warm_start: bool = True, max_iter: int = 100, max_cpu_time: float = 0.25,
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
-                 w_stop: float = 2.0, penalty: float = 200.0, tol: float = 1e-5, warm_mu: float = 1e-3,
+                 w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None):
         self.robot = robot if robot is not None else DubinsCar()
         if not isinstance(self.robot, DubinsCar):
@@ -214,6 +228,7 @@ class NLPPlanner(Planner):
         self._b1 = self.basis.basis(self.sample_times, 1)
         self._b2 = self.basis.basis(self.sample_times, 2)
         self._deriv = self.basis.derivative_points()
+        self.guide = GoalGuide(self.robot.radius)
         self.collision = CollisionModel(self.robot, self.horizon, self.dt, self.grid_size, self.obstacle_grid_size,
                                         self.human_speed, self.buffer)
         self._warm: dict | None = None
@@ -376,9 +391,14 @@ class NLPPlanner(Planner):
         hd = np.array([math.cos(th), math.sin(th)])
         knot = self.basis.knots[4] - self.basis.knots[3]
         p1 = x0 + knot / 3 * v0 * hd
-        goal_in_reach = np.linalg.norm(problem.goal - x0) <= self.robot.v_max * self.horizon
+        # aim at the goal, or, when static obstacles hide it, at the farthest point of the shortest path around
+        # them that the robot can see within its reach (the NLP is local; this keeps it out of dead ends)
+        reach = self.robot.v_max * self.horizon
+        target = self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, x0, reach)
+        at_goal = bool(np.allclose(target, problem.goal))
+        goal_in_reach = at_goal and np.linalg.norm(problem.goal - x0) <= reach
         small = self._layout.pack({
-            "x0": x0, "p1": p1, "hd": hd, "goal": problem.goal, "stop": float(goal_in_reach),
+            "x0": x0, "p1": p1, "hd": hd, "goal": target, "stop": float(goal_in_reach),
             "margin_h": margin_h, "margin_o": margin_o,
             "h_org": humans.origins.T, "h_inv": 1.0 / humans.spacing,
             "o_org": obstacles.origins[0], "o_inv": 1.0 / obstacles.spacing[0],
@@ -389,7 +409,7 @@ class NLPPlanner(Planner):
         lbg[self._rows["turn0"]] = -self.robot.omega_max * v0
         ubg[self._rows["turn0"]] = self.robot.omega_max * v0
         return {"params": params, "lbg": lbg, "ubg": ubg, "humans": humans, "obstacles": obstacles,
-                "margin_h": margin_h, "margin_o": margin_o, "p0": x0, "p1": p1, "hd": hd,
+                "margin_h": margin_h, "margin_o": margin_o, "p0": x0, "p1": p1, "hd": hd, "target": target,
                 "grid_time": grids.build_time}
 
     def _attempt_names(self, problem: Problem) -> tuple:
@@ -406,7 +426,7 @@ class NLPPlanner(Planner):
         predicted = self.basis.basis([shift]) @ self._warm["points"]
         return float(np.linalg.norm(predicted[0] - problem.state[:2])) < 0.5
 
-    def _guess_positions(self, problem: Problem, name: str) -> np.ndarray:
+    def _guess_positions(self, problem: Problem, name: str, target, ctx) -> np.ndarray:
         """Initial-guess sample positions (N+1, 2) for attempt `name`; never at zero speed."""
         ts = self.sample_times
         x0, th = problem.state[:2], problem.state[2]
@@ -426,21 +446,51 @@ class NLPPlanner(Planner):
             if speed.min() < v_min:
                 pos += v_min * ts[:, None] * np.array([math.cos(th), math.sin(th)])[None]
             return pos
-        # cold: drive toward the goal, turning at most 0.8 omega_max (a Dubins-feasible curve)
-        speed = 0.8 * self.robot.v_max if name == "cold" else max(v_min, 0.2 * self.robot.v_max)
-        pos = np.empty((len(ts), 2))
-        x, y, heading = float(x0[0]), float(x0[1]), float(th)
-        for k in range(len(ts)):
+        if name == "cold_slow":  # creep along the heading: the guess for waiting
+            return x0 + v_min * ts[:, None] * np.array([math.cos(th), math.sin(th)])[None]
+        return self._best_cold_guess(problem, target, ctx)
+
+    def _pursuit(self, x0, heading: float, via, target, speed: float) -> np.ndarray:
+        """Sample positions (N+1, 2) of the car driving at `speed` m/s toward `via` (until within 0.3 m), then toward
+        `target`, turning at most 0.8 omega_max: a Dubins-feasible curve, never at zero speed."""
+        v_min = 0.1 * self.robot.v_max
+        pos = np.empty((self.n_steps + 1, 2))
+        x, y = float(x0[0]), float(x0[1])
+        aim = via if via is not None else target
+        w_max = 0.8 * self.robot.omega_max
+        for k in range(self.n_steps + 1):
             pos[k] = x, y
-            bearing = math.atan2(problem.goal[1] - y, problem.goal[0] - x)
-            turn = float(np.clip(wrap_angle(bearing - heading) / self.dt, -0.8 * self.robot.omega_max,
-                                 0.8 * self.robot.omega_max))
-            remaining = math.hypot(problem.goal[0] - x, problem.goal[1] - y)
-            v = max(v_min, min(speed, remaining / max(self.dt, 1e-9)))
+            if via is not None and math.hypot(aim[0] - x, aim[1] - y) < 0.3:
+                aim = target
+            bearing = math.atan2(aim[1] - y, aim[0] - x)
+            turn = min(max(math.remainder(bearing - heading, 2 * math.pi) / self.dt, -w_max), w_max)
+            remaining = math.hypot(target[0] - x, target[1] - y)
+            v = max(v_min, min(speed, remaining / self.dt))
             heading += turn * self.dt
             x += v * self.dt * math.cos(heading)
             y += v * self.dt * math.sin(heading)
         return pos
+
+    def _best_cold_guess(self, problem: Problem, target, ctx) -> np.ndarray:
+        """The least-colliding of a few Dubins-feasible guesses: straight for the target, or around a via point
+        0.6 or 1.2 m to either side of the way there, at 0.8, 0.4 and 0.15 v_max; ties go to the one ending
+        nearest the target. Scored on the distance grids (cheap), so IPOPT starts outside the sets if it can."""
+        x0, th = problem.state[:2], problem.state[2]
+        to = np.asarray(target, dtype=float) - x0
+        dist = float(np.hypot(*to))
+        ahead = to / dist if dist > 1e-9 else np.array([math.cos(th), math.sin(th)])
+        side = np.array([-ahead[1], ahead[0]])
+        mid = x0 + ahead * min(dist, self.robot.v_max * self.horizon) / 2
+        vias = [None] + [mid + off * side for off in (-1.2, -0.6, 0.6, 1.2)]
+        guesses = [self._pursuit(x0, th, via, target, f * self.robot.v_max) for via in vias
+                   for f in (0.8, 0.4, 0.15)]
+        pos = np.stack(guesses)  # (G, N+1, 2)
+        short_h = np.maximum(ctx["margin_h"] - ctx["humans"].lookup(pos[:, 1:]), 0).sum(axis=1)
+        short_o = np.maximum(ctx["margin_o"] - ctx["obstacles"].lookup(pos[:, 1:].reshape(-1, 1, 2))[:, 0]
+                             .reshape(len(guesses), -1), 0).sum(axis=1)
+        end = np.hypot(*(pos[:, -1] - target).T)
+        best = int(np.lexsort((end, np.round(short_h + short_o, 3)))[0])
+        return guesses[best]
 
     def _limit_speed(self, points: np.ndarray, cap: float) -> np.ndarray:
         """Control points (n, 2) whose derivative control points are at most `cap` m/s (a guess repair: each
@@ -456,7 +506,7 @@ class NLPPlanner(Planner):
 
     def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
         started = time.perf_counter()
-        guess_pos = self._guess_positions(problem, name)
+        guess_pos = self._guess_positions(problem, name, ctx["target"], ctx)
         points = self.basis.fit(self.sample_times, guess_pos, fixed_first=2, fixed=np.vstack([ctx["p0"], ctx["p1"]]))
         points = self._limit_speed(points, 0.98 * self.robot.v_max)
         pos = self._b0 @ points

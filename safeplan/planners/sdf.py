@@ -9,19 +9,19 @@ A stack holds K slices; slice k has its own square window: origin (K, 2) metres 
 spacing h (K,) metres and G x G nodes, node (i, j) at origin + (i h, j h). Values are metres, negative
 inside a set, and `SDF_FAR` where no set is near.
 
-Rasterisation is exact at the nodes (even-odd scanline over all rings, holes and parts included); every
-polygon vertex also marks its nearest node, so sets smaller than a cell still appear. Distances then come
-from an exact Euclidean distance transform of the masks (humans: many vertices, many slices; the same
-transform as `scipy.ndimage.distance_transform_edt`, written with Numba to do all slices in one call) or
-exactly from the edges (static obstacles: few edges, one slice).
+Inside/outside is exact at the nodes (even-odd scanline over all rings, holes and parts included; a set
+too small to hold a node marks its vertices' nearest nodes). Distances come from the exact Euclidean
+distance transform of that mask (a feature transform, Felzenszwalb-Huttenlocher, Numba, all slices in
+one call) with the boundary half a cell beyond the inside nodes: within half a cell of the truth. Static
+obstacles (few edges, one slice) get exact point-to-edge distances at the nodes.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import shapely
-import numba
 from shapely.geometry.base import BaseGeometry
 
 SDF_FAR = 5.0  # metres: the value where no set lies within a window (and the cap on all values)
@@ -113,115 +113,114 @@ def rasterize(layers, origins, spacing, size: int) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _edt_1d(f, out, v, z):
-    """Squared Euclidean distance transform of a 1-D sampled function f (Felzenszwalb and Huttenlocher)."""
-    n = f.shape[0]
-    k = 0
-    v[0] = 0
-    z[0] = -np.inf
-    z[1] = np.inf
-    for q in range(1, n):
-        s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
-        while s <= z[k]:
-            k -= 1
-            s = ((f[q] + q * q) - (f[v[k]] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
-        k += 1
-        v[k] = q
-        z[k] = s
-        z[k + 1] = np.inf
-    k = 0
-    for q in range(n):
-        while z[k + 1] < q:
-            k += 1
-        out[q] = (q - v[k]) * (q - v[k]) + f[v[k]]
-
-
-@numba.njit(cache=True)
-def _edt_2d(seeds, out):
-    """Squared distance (in cells) from every node to the nearest seed node of a (G, G) boolean grid."""
-    g = seeds.shape[0]
-    big = 1e20
-    tmp = np.empty((g, g))
-    f = np.empty(g)
-    d = np.empty(g)
+def _nearest_seed(seed, fi, fj):
+    """Feature transform: (fi, fj) = the seed node nearest to every node of a (G, G) grid (Euclidean, exact;
+    a nearest-seed scan along the second axis, then Felzenszwalb-Huttenlocher's lower envelope along the first)."""
+    g = seed.shape[0]
+    big = 1e18
+    col = np.empty((g, g), dtype=np.int64)   # nearest seed column within each row
+    f = np.empty((g, g))                     # its squared distance
+    for i in range(g):
+        last = -1
+        for j in range(g):
+            if seed[i, j]:
+                last = j
+            col[i, j] = last
+        nxt = -1
+        for j in range(g - 1, -1, -1):
+            if seed[i, j]:
+                nxt = j
+            best = col[i, j]
+            if nxt >= 0 and (best < 0 or nxt - j < j - best):
+                best = nxt
+            col[i, j] = best
+            f[i, j] = big if best < 0 else float((j - best) * (j - best))
     v = np.empty(g, dtype=np.int64)
     z = np.empty(g + 1)
-    for i in range(g):
-        any_seed = False
-        for j in range(g):
-            f[j] = 0.0 if seeds[i, j] else big
-            any_seed = any_seed or seeds[i, j]
-        if not any_seed:
-            for j in range(g):
-                tmp[i, j] = big
-            continue
-        _edt_1d(f, d, v, z)
-        for j in range(g):
-            tmp[i, j] = d[j]
     for j in range(g):
-        for i in range(g):
-            f[i] = tmp[i, j]
-        _edt_1d(f, d, v, z)
-        for i in range(g):
-            out[i, j] = d[i]
+        k = 0
+        v[0] = 0
+        z[0] = -np.inf
+        z[1] = np.inf
+        for q in range(1, g):
+            s = ((f[q, j] + q * q) - (f[v[k], j] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+            while s <= z[k]:
+                k -= 1
+                s = ((f[q, j] + q * q) - (f[v[k], j] + v[k] * v[k])) / (2.0 * q - 2.0 * v[k])
+            k += 1
+            v[k] = q
+            z[k] = s
+            z[k + 1] = np.inf
+        k = 0
+        for q in range(g):
+            while z[k + 1] < q:
+                k += 1
+            fi[q, j] = v[k]
+            fj[q, j] = col[v[k], j]
 
 
 @numba.njit(cache=True)
 def _signed_distance_kernel(mask, spacing, far, out):
-    """One distance transform per slice, seeded at the inner boundary (inside nodes with an outside 4-neighbour
-    or on the grid edge): the nearest inside node of an outside node always lies there, so outside values are
-    exact; inside values are the distance to that boundary (a close lower bound on the depth)."""
-    k_slices, g = mask.shape[0], mask.shape[1]
-    d2 = np.empty((g, g))
-    seeds = np.empty((g, g), dtype=np.bool_)
-    for k in range(k_slices):
+    """Signed distances from the inner boundary (inside nodes with an outside 4-neighbour), taken to lie half a
+    cell beyond those nodes: an outside node at D cells from its nearest boundary node gets (D - 1/2) h, an
+    inside node -(D + 1/2) h. The nearest inside node of an outside node is always an inner boundary node, so
+    outside values are the exact distance transform of the mask minus half a cell."""
+    n_slices, g = mask.shape[0], mask.shape[1]
+    seed = np.empty((g, g), dtype=np.bool_)
+    fi = np.empty((g, g), dtype=np.int64)
+    fj = np.empty((g, g), dtype=np.int64)
+    for k in range(n_slices):
+        any_seed = False
         n_in = 0
         for i in range(g):
             for j in range(g):
-                if mask[k, i, j]:
-                    n_in += 1
-        if n_in == 0 or n_in == g * g:
+                inside = mask[k, i, j]
+                n_in += inside
+                edge = False
+                if inside:
+                    edge = ((i > 0 and not mask[k, i - 1, j]) or (i < g - 1 and not mask[k, i + 1, j])
+                            or (j > 0 and not mask[k, i, j - 1]) or (j < g - 1 and not mask[k, i, j + 1]))
+                seed[i, j] = edge
+                any_seed = any_seed or edge
+        if not any_seed:
             for i in range(g):
                 for j in range(g):
-                    out[k, i, j] = far if n_in == 0 else -far
+                    out[k, i, j] = -far if n_in == g * g else far
             continue
-        for i in range(g):
-            for j in range(g):
-                edge = False
-                if mask[k, i, j]:
-                    if i == 0 or j == 0 or i == g - 1 or j == g - 1:
-                        edge = False
-                    if i > 0 and not mask[k, i - 1, j]:
-                        edge = True
-                    elif i < g - 1 and not mask[k, i + 1, j]:
-                        edge = True
-                    elif j > 0 and not mask[k, i, j - 1]:
-                        edge = True
-                    elif j < g - 1 and not mask[k, i, j + 1]:
-                        edge = True
-                seeds[i, j] = edge
-        _edt_2d(seeds, d2)
+        _nearest_seed(seed, fi, fj)
         h = spacing[k]
         for i in range(g):
             for j in range(g):
-                dist = np.sqrt(d2[i, j])
-                if mask[k, i, j]:
-                    val = -(dist + 0.5) * h
-                else:
-                    val = (dist - 0.5) * h
+                d = np.hypot(i - fi[i, j], j - fj[i, j])
+                val = -(d + 0.5) * h if mask[k, i, j] else (d - 0.5) * h
                 out[k, i, j] = min(max(val, -far), far)
 
 
-def signed_distance_from_masks(mask, spacing) -> np.ndarray:
-    """Signed distances (K, G, G) in metres from inside masks (K, G, G) on grids of spacing (K,) metres.
+def signed_distance_grids(layers, layer_slice, n_slices: int, origins, spacing, size: int) -> np.ndarray:
+    """Signed distances (n_slices, size, size) in metres of the union of the layers of each slice.
 
-    Outside nodes get (distance to the nearest inside node - h/2), inside nodes minus (distance to the
-    inside boundary + h/2): the boundary is taken half a cell from the nodes. Exact Euclidean distance
-    transform (Felzenszwalb-Huttenlocher, Numba). Empty slices get SDF_FAR; values are capped at +-SDF_FAR.
+    `layers` are (edges, vertices) pairs (`geometry_edges`), `layer_slice[l]` the slice of layer l; slice k's
+    nodes are origins[k] + spacing[k] (i, j). Inside/outside is exact at the nodes (even-odd scanline per
+    layer; a set too small to hold a node marks its vertices' nearest nodes instead). Distances: the exact
+    Euclidean distance transform of the mask, with the boundary taken half a cell beyond the inside nodes;
+    that is within half a cell of the truth (tests/test_planner_sdf.py). Slices with no set get SDF_FAR;
+    values are capped at +-SDF_FAR.
     """
-    mask = np.ascontiguousarray(mask, dtype=np.bool_)
-    spacing = np.ascontiguousarray(spacing, dtype=float).reshape(mask.shape[0])
-    out = np.empty(mask.shape)
+    origins = np.ascontiguousarray(origins, dtype=float).reshape(n_slices, 2)
+    spacing = np.ascontiguousarray(spacing, dtype=float).reshape(n_slices)
+    out = np.full((n_slices, size, size), SDF_FAR)
+    if not layers:
+        return out
+    layer_slice = np.asarray(layer_slice, dtype=np.int64)
+    masks = rasterize([(e, np.zeros((0, 2))) for e, _ in layers], origins[layer_slice], spacing[layer_slice], size)
+    mask = np.zeros((n_slices, size, size), dtype=np.bool_)
+    for layer, k in enumerate(layer_slice):
+        mask[k] |= masks[layer]
+        verts = layers[layer][1]
+        if len(verts) and not masks[layer].any():  # smaller than a cell: its vertices' nodes count as inside
+            ij = np.rint((verts - origins[k]) / spacing[k]).astype(int)
+            ok = np.all((ij >= 0) & (ij < size), axis=1)
+            mask[k, ij[ok, 0], ij[ok, 1]] = True
     _signed_distance_kernel(mask, spacing, SDF_FAR, out)
     return out
 
@@ -275,6 +274,29 @@ class SDFStack:
                 + (1 - fx) * fy * v[k, i0, j0 + 1] + fx * fy * v[k, i0 + 1, j0 + 1])
 
 
+    def lookup_cubic(self, points) -> np.ndarray:
+        """The uniform cubic B-spline whose coefficients are the grid values (what the NLP planner's rows use):
+        points (..., K, 2) metres -> (..., K) metres. Coefficient (i, j) is centred at node (i, j); points are
+        clamped to [1, G - 2] nodes, where the spline is defined."""
+        pts = np.asarray(points, dtype=float)
+        g = self.size
+        u = np.clip((pts - self.origins) / self.spacing[:, None], 1.0, g - 2.0 - 1e-9)
+        cell = np.floor(u).astype(int)
+        f = u - cell
+
+        def weights(t):
+            return np.stack([(1 - t) ** 3 / 6, (3 * t ** 3 - 6 * t ** 2 + 4) / 6,
+                             (-3 * t ** 3 + 3 * t ** 2 + 3 * t + 1) / 6, t ** 3 / 6], axis=-1)
+
+        wx, wy = weights(f[..., 0]), weights(f[..., 1])
+        k = np.broadcast_to(np.arange(len(self.spacing)), u.shape[:-1])
+        out = np.zeros(u.shape[:-1])
+        for a in range(4):
+            for b in range(4):
+                out += wx[..., a] * wy[..., b] * self.values[k, cell[..., 0] - 1 + a, cell[..., 1] - 1 + b]
+        return out
+
+
 def square_windows(centers, half_widths, size: int) -> tuple[np.ndarray, np.ndarray]:
     """Origins (K, 2) and spacings (K,) of square windows of `size` nodes centred at `centers` (K, 2)."""
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
@@ -299,7 +321,7 @@ def human_sdf_stack(slice_sets, reach_centers, reach_half_widths, pad: float, si
     hi = centers + reach_half[:, None]
     win_c = centers.copy()
     win_h = reach_half.copy()
-    layers, layer_slice, active = [], [], np.zeros(n, dtype=bool)
+    layers, layer_slice = [], []
     for k, geoms in enumerate(slice_sets):
         geoms = [g for g in geoms if g is not None and not g.is_empty]
         if not geoms:
@@ -309,22 +331,13 @@ def human_sdf_stack(slice_sets, reach_centers, reach_half_widths, pad: float, si
         bhi = np.minimum(hi[k], b[:, 2:].max(axis=0) + pad)
         if np.any(bhi <= blo):
             continue  # every set is farther than pad from the reachable square
-        active[k] = True
         win_c[k] = (blo + bhi) / 2
         win_h[k] = np.max(bhi - blo) / 2
         for g in geoms:
             layers.append(geometry_edges(g))
             layer_slice.append(k)
     origins, spacing = square_windows(win_c, win_h, size)
-    values = np.full((n, size, size), SDF_FAR)
-    if layers:
-        layer_slice = np.asarray(layer_slice)
-        masks = rasterize(layers, origins[layer_slice], spacing[layer_slice], size)
-        merged = np.zeros((n, size, size), dtype=bool)
-        for layer, k in enumerate(layer_slice):
-            merged[k] |= masks[layer]
-        idx = np.nonzero(active)[0]
-        values[idx] = signed_distance_from_masks(merged[idx], spacing[idx])
+    values = signed_distance_grids(layers, layer_slice, n, origins, spacing, size)
     return SDFStack(origins, spacing, values)
 
 
@@ -351,6 +364,5 @@ def obstacle_sdf(geom: BaseGeometry, center, half_width: float, size: int,
         d = exact_distance_to_edges(np.column_stack([gx.ravel(), gy.ravel()]), edges).reshape(size, size)
         values = np.where(mask[0], -d, d)[None]
     else:
-        mask |= rasterize([(edges, verts)], origins, spacing, size)
-        values = signed_distance_from_masks(mask, spacing)
+        values = signed_distance_grids([(edges, verts)], [0], 1, origins, spacing, size)
     return SDFStack(origins, spacing, np.clip(values, -SDF_FAR, SDF_FAR))

@@ -17,7 +17,8 @@ After t_f the robot stands at the waypoint until the end of the horizon (and is 
 Every candidate is evaluated at the plan times against the collision grids (`collision.CollisionGrids`:
 the humans' sets at each sample time and the static obstacles); its cost is the distance of its end to the
 goal, the mean distance of its samples to the goal (progress), and hinge-squared obstacle and prediction
-terms for samples inside a comfort band; the cheapest candidate that is collision-free on the grids is
+terms for samples inside a comfort band (goal distances are measured around the static obstacles,
+`geodesic.GoalDistance`, as Bansal et al. do with fast marching); the cheapest candidate that is collision-free on the grids is
 executed through `tracking.controls_through` and verified exactly like every plan.
 """
 from __future__ import annotations
@@ -30,29 +31,35 @@ from ..errors import PlannerError
 from ..plan import Attempt, Planner, Problem
 from ..robot import DubinsCar, _positive_finite
 from .collision import CollisionModel
+from .geodesic import GoalGuide
 from .tracking import controls_through
 
 
-def waypoint_grid(reach: float, n_x: int, n_y: int, n_heading: int, max_heading: float = 0.75 * math.pi,
-                  behind: float = 0.3) -> np.ndarray:
-    """Waypoints (M, 3) = (x, y, heading) in the robot's frame (metres, radians).
+def waypoint_grid(reach: float, n_distance: int, n_bearing: int, n_heading: int,
+                  max_bearing: float = 0.5 * math.pi, heading_spread: float = math.pi / 4) -> np.ndarray:
+    """Waypoints (M, 3) = (x, y, heading) in the robot's frame (metres, radians), M = n_distance n_bearing n_heading.
 
-    x in [-behind * reach, reach], y in [-reach, reach], heading in [-max_heading, max_heading], each on a
-    uniform grid; waypoints closer than 5 cm to the robot are left out.
+    Positions on a polar grid: distances reach / n_distance .. reach, bearings in [-max_bearing, max_bearing];
+    headings 2 * bearing (the heading at the end of the circular arc through the point) plus offsets in
+    [-heading_spread, heading_spread]. Binning headings around the arc heading keeps most candidates
+    dynamically feasible; a plain (x, y, heading) box wastes most of its candidates on loops.
     """
-    xs = np.linspace(-behind * reach, reach, n_x)
-    ys = np.linspace(-reach, reach, n_y)
-    hs = np.linspace(-max_heading, max_heading, n_heading)
-    gx, gy, gh = np.meshgrid(xs, ys, hs, indexing="ij")
-    pts = np.column_stack([gx.ravel(), gy.ravel(), gh.ravel()])
-    return pts[np.hypot(pts[:, 0], pts[:, 1]) > 0.05]
+    ds = np.linspace(reach / n_distance, reach, n_distance)
+    bs = np.linspace(-max_bearing, max_bearing, n_bearing)
+    hs = np.linspace(-heading_spread, heading_spread, n_heading)
+    d, b, h = np.meshgrid(ds, bs, hs, indexing="ij")
+    return np.column_stack([(d * np.cos(b)).ravel(), (d * np.sin(b)).ravel(), (2 * b + h).ravel()])
+
+
+_DURATION_TABLES: dict = {}  # shared by planners with the same robot, horizon and grid
 
 
 class SplinePlanner(Planner):
     """Sampling planner over third-order splines (Bansal et al. 2019); see the module docstring.
 
-    robot: the `DubinsCar`. horizon, dt: seconds. n_x, n_y, n_heading: waypoint grid bins (17^3 = 4913
-    candidates by default), spread over the distance the robot can cover in the horizon. min_duration (s):
+    robot: the `DubinsCar`. horizon, dt: seconds. n_distance, n_bearing, n_heading: waypoint grid bins
+    (16 x 19 x 16 = 4864 candidates by default, `waypoint_grid`), spread over the distance the robot can
+    cover in the horizon. Shortest durations are tabulated per start speed (13 bins) at construction. min_duration (s):
     the shortest spline. grid_size, obstacle_grid_size, human_speed (m/s), buffer (m): the collision model
     (`collision.CollisionModel`). comfort (m): band beyond the required clearance in which the obstacle and
     prediction costs act. feasibility_samples: samples per candidate for the speed and turn-rate bounds.
@@ -62,7 +69,7 @@ class SplinePlanner(Planner):
     name = "spline"
 
     def __init__(self, robot: DubinsCar | None = None, horizon: float = 3.0, dt: float = 0.1,
-                 n_x: int = 17, n_y: int = 17, n_heading: int = 17, min_duration: float = 1.5,
+                 n_distance: int = 16, n_bearing: int = 19, n_heading: int = 16, min_duration: float = 1.5,
                  grid_size: int = 41, obstacle_grid_size: int = 81, human_speed: float = 0.6,
                  buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
@@ -76,7 +83,7 @@ class SplinePlanner(Planner):
         if n_steps < 2 or abs(n_steps * self.dt - self.horizon) > 1e-9 * max(1.0, self.horizon):
             raise PlannerError(f"horizon ({horizon} s) must be a multiple (>= 2) of dt ({dt} s)")
         self.n_steps = n_steps
-        for name, value in (("n_x", n_x), ("n_y", n_y), ("n_heading", n_heading),
+        for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
                             ("feasibility_samples", feasibility_samples), ("n_checked", n_checked)):
             if int(value) != value or value < 2 - (name == "n_checked"):
                 raise PlannerError(f"{name} must be an integer >= 2, got {value!r}")
@@ -92,10 +99,20 @@ class SplinePlanner(Planner):
         self.collision = CollisionModel(self.robot, self.horizon, self.dt, int(grid_size), int(obstacle_grid_size),
                                         _positive_finite("human_speed", human_speed, allow_zero=True),
                                         _positive_finite("buffer", buffer, allow_zero=True))
-        reach = self.robot.v_max * self.horizon
-        self.waypoints = waypoint_grid(reach, int(n_x), int(n_y), int(n_heading))
+        # the cubic time warp's speed peaks at 1.5 times its mean: a waypoint farther than v_max T / 1.5 cannot
+        # be reached within the horizon T
+        reach = self.robot.v_max * self.horizon / 1.5
+        self.waypoints = waypoint_grid(reach, int(n_distance), int(n_bearing), int(n_heading))
         self._s = np.linspace(0.0, 1.0, int(feasibility_samples))
         self._offsets = self.dt * np.arange(n_steps + 1)
+        self._speed_bins = np.linspace(0.0, self.robot.v_max, 13)
+        key = (self.robot.v_max, self.robot.omega_max, self.horizon, self.min_duration, int(n_distance),
+               int(n_bearing), int(n_heading), int(feasibility_samples))
+        if key not in _DURATION_TABLES:
+            _DURATION_TABLES[key] = np.stack([self.durations(*self.coefficients(self.waypoints, v), v)
+                                              for v in self._speed_bins])
+        self._duration_table = _DURATION_TABLES[key]  # (speed bins, M) shortest durations, s (inf: infeasible)
+        self.guide = GoalGuide(self.robot.radius)
 
     # -- the splines -----------------------------------------------------------------------------------------
     @staticmethod
@@ -170,7 +187,9 @@ class SplinePlanner(Planner):
 
     # -- planning ----------------------------------------------------------------------------------------------
     def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
-        return {"grids": self.collision.grids(problem, times), "ranked": None}
+        field = self.guide.field(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
+                                 self.robot.v_max * self.horizon)
+        return {"grids": self.collision.grids(problem, times), "goal_distance": field, "ranked": None}
 
     def _attempt_names(self, problem: Problem) -> tuple:
         """The best candidate, then (status fallback) the next best ones, each verified exactly."""
@@ -190,8 +209,15 @@ class SplinePlanner(Planner):
             extra = np.column_stack([np.repeat(goal_local[None], len(heads), axis=0), heads])
         waypoints = np.vstack([self.waypoints, extra])
         coef, f = self.coefficients(waypoints, v0)
-        dur = self.durations(coef, f, v0)
-        keep = np.isfinite(dur)
+        # durations: the larger of the tabulated ones at the neighbouring start speeds, then verified at v0
+        # (the goal candidates are computed directly)
+        j = int(np.clip(np.searchsorted(self._speed_bins, v0), 1, len(self._speed_bins) - 1))
+        table = np.maximum(self._duration_table[j - 1], self._duration_table[j])
+        dur = np.concatenate([table, self.durations(tuple(c[len(table):] for c in coef), f[len(table):], v0)])
+        finite = np.isfinite(dur)
+        ok = np.zeros(len(dur), dtype=bool)
+        ok[finite] = self.feasible(tuple(c[finite] for c in coef), f[finite], v0, dur[finite])
+        keep = ok
         n_candidates = int(keep.sum())
         if n_candidates == 0:
             return {"order": np.zeros(0, int), "n": 0, "n_free": 0}
@@ -207,7 +233,7 @@ class SplinePlanner(Planner):
         short_o = grids.obstacle_clearance - d_o
         free = np.all(short_h <= 0, axis=1) & np.all(short_o <= 0, axis=1)
         w = self.weights
-        goal_dist = np.hypot(world[..., 0] - problem.goal[0], world[..., 1] - problem.goal[1])
+        goal_dist = ctx["goal_distance"](world)
         turn = np.abs(np.angle(np.exp(1j * waypoints[:, 2])))
         cost = (w["goal"] * goal_dist[:, -1] + w["progress"] * goal_dist[:, 1:].mean(axis=1)
                 + w["obstacle"] * np.sum(np.maximum(short_o + self.comfort, 0) ** 2, axis=1)

@@ -1,0 +1,90 @@
+"""Benchmark of the prediction analysis (issue 4): t_min / t_max of the belief on the paper's examples.
+
+- The paper's section V example, solved as the 1-D belief problem: RationalIrrationalHuman(sigma=0.1, speed=0.2),
+  prior (0.1, 0.9), λ* = rational, δ = 0.3, gamma = 1, target 0.9544 (the target that gives the paper's
+  t_min = 3.2 s), on belief grids of 41, 201 (the default) and 801 cells; also with the plain dissipation bound
+  (monotone=False), which is stiff; and the closed form.
+- The paper's two-goal person (goals (2, 2), (2, -2), sigma pi/4, 0.6 m/s), λ* = goal (2, 2), prior (0.5, 0.5),
+  δ = 0.3, target 0.9, horizon 4 s, solved over (x, y, belief) on the default grid (0.2 m, 51 belief cells) and a
+  coarse one (0.4 m, 26 belief cells, the test's).
+
+Reports the median wall time of whole `analyze_belief_times` calls (both HJ solves, both sequences), the split of
+the last call (solve_s: both HJ solves; paths_s: both sequences), the solver steps of the t_min / t_max solves,
+and the answers with their error against the closed form. The 1-minute load average before and after goes into
+the meta data: on this 2-core machine a busy neighbour slows every parallel Numba kernel call by a scheduler time
+slice (measured: 12 ms a call instead of 1-2), so compare runs only at similar load, or use --threads 1.
+
+    python benchmarks/bench_analysis.py [--json] [--repeats 5] [--joint-repeats 3] [--threads N] [--only belief|joint]
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+from _common import emit, median_time, parser  # noqa: E402
+
+import reach  # noqa: E402
+
+RATIONAL = reach.RationalIrrationalHuman(sigma=0.1, speed=0.2)
+GOALS = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=math.pi / 4)
+PAPER_TARGET = 0.9544
+
+
+def cases():
+    yield "belief 1-D, 41 cells", lambda: reach.analyze_belief_times(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET,
+                                                                     belief_cells=41)
+    yield "belief 1-D, 201 cells (default)", lambda: reach.analyze_belief_times(RATIONAL, (0.1, 0.9), 0, 0.3,
+                                                                                PAPER_TARGET)
+    yield "belief 1-D, 801 cells", lambda: reach.analyze_belief_times(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET,
+                                                                      belief_cells=801)
+    yield "belief 1-D, 201 cells, plain bound", lambda: reach.analyze_belief_times(
+        RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET, monotone=False)
+    yield "joint (x,y,b), 0.4 m x 26", lambda: reach.analyze_belief_times(
+        GOALS, (0.5, 0.5), 0, 0.3, 0.9, horizon=4.0, cell=0.4, belief_cells=26)
+    yield "joint (x,y,b), 0.2 m x 51 (default)", lambda: reach.analyze_belief_times(
+        GOALS, (0.5, 0.5), 0, 0.3, 0.9, horizon=4.0)
+
+
+def main(argv=None):
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--joint-repeats", type=int, default=3, help="timed runs of each joint case")
+    p.add_argument("--threads", type=int, default=None, help="Numba threads (default: Numba's own default)")
+    p.add_argument("--only", choices=("belief", "joint"), default=None, help="run only the 1-D or the joint cases")
+    args = p.parse_args(argv)
+    import numba
+    if args.threads:
+        numba.set_num_threads(args.threads)
+    load0 = os.getloadavg()[0]
+    rows = []
+    cf = reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET)
+    med, _, _ = median_time(lambda: reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET),
+                            args.repeats)
+    rows.append({"case": "closed form", "grid": "-", "median_s": med, "solve_s": None,
+                 "paths_s": None, "steps": "-", "t_min_s": cf.t_min, "t_max_s": cf.t_max,
+                 "err_min_%": 0.0, "err_max_%": 0.0})
+    for name, fn in cases():
+        joint = name.startswith("joint")
+        if args.only and (args.only == "joint") != joint:
+            continue
+        med, _, res = median_time(fn, args.joint_repeats if joint else args.repeats)
+        row = {"case": name, "grid": "x".join(str(n) for n in res.grid.shape), "median_s": med,
+               "solve_s": res.stats["solve_s"], "paths_s": res.stats["paths_s"],
+               "steps": "/".join(str(s) for s in res.stats["steps"]), "t_min_s": res.t_min, "t_max_s": res.t_max}
+        if res.closed_form is not None:
+            row["err_min_%"] = 100 * (res.t_min / cf.t_min - 1)
+            row["err_max_%"] = 100 * (res.t_max / cf.t_max - 1)
+        else:
+            row["err_min_%"] = row["err_max_%"] = None
+        rows.append(row)
+    emit("prediction analysis (t_min / t_max of the belief)", rows, args.json,
+         meta={"repeats": args.repeats, "joint_repeats": args.joint_repeats, "cpus": os.cpu_count(),
+               "numba_threads": numba.get_num_threads(), "load_before": round(load0, 2),
+               "load_after": round(os.getloadavg()[0], 2), "paper_target": PAPER_TARGET})
+
+
+if __name__ == "__main__":
+    main()
