@@ -59,7 +59,7 @@ def _cell(c, shape, start, gshape, baxes, K, P):
 _CHUNK = 64
 
 
-@njit(cache=True, parallel=True, fastmath=True)
+@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
     """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,).
 
@@ -77,33 +77,42 @@ def bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, 
         m = np.empty(nh, dtype=np.float32)
         mm = np.empty(nh, dtype=np.float32)
         val = np.empty(nh, dtype=np.float32)
+        e0 = ev[0]
+        e1 = ev[1]
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
             q, g = _cell(c, shape, start, gshape, baxes, K, P)
+            Lq = Lc[q]
+            Mq = Lm[q]
             px = np.float32(p[0, c])
             py = np.float32(p[1, c])
             p0 = np.float32(P[0])
+            L0 = Lq[0]
+            M0 = Mq[0]
             for j in range(nh):
-                m[j] = p0 * Lc[q, 0, j]
-                mm[j] = p0 * Lm[q, 0, j]
-                val[j] = px * ev[0, j] + py * ev[1, j]
+                m[j] = p0 * L0[j]
+                mm[j] = p0 * M0[j]
             for k in range(1, K):
                 pk = np.float32(P[k])
+                Lk = Lq[k]
+                Mk = Mq[k]
                 for j in range(nh):
-                    m[j] += pk * Lc[q, k, j]
-                    mm[j] += pk * Lm[q, k, j]
+                    m[j] += pk * Lk[j]
+                    mm[j] += pk * Mk[j]
             for j in range(nh):
-                m[j] = np.float32(1.0) / (m[j] + np.float32(1e-30))
+                val[j] = px * e0[j] + py * e1[j]
             drift = 0.0
             for k in range(K - 1):
                 pb = p[2 + k, c]
                 drift += pb * (mix_rate * (mix_ref[k] - P[k]) - gamma * P[k])
                 w = np.float32(pb * gamma * P[k])
+                Lk = Lq[k]
                 for j in range(nh):
-                    val[j] += w * Lc[q, k, j] * m[j]
+                    val[j] += w * Lk[j] / (m[j] + np.float32(1e-30))
+            for j in range(nh):
+                val[j] = val[j] if mm[j] >= d32 else np.float32(-3e38)
             best = np.float32(-3e38)
             for j in range(nh):
-                v = val[j] if mm[j] >= d32 else np.float32(-3e38)
-                best = max(best, v)
+                best = max(best, val[j])
             out[c] = drift + best if best > -3e38 else 0.0
 
 
