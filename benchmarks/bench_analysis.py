@@ -22,8 +22,6 @@ import math
 import os
 import sys
 
-import numpy as np
-
 sys.path.insert(0, os.path.dirname(__file__))
 from _common import emit, median_time, parser  # noqa: E402
 

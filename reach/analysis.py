@@ -21,7 +21,8 @@ the initial set of a backward reachable tube, l(z) = target - q:
 The crossing times are interpolated between output times, at every cell: the arrival-time fields T_min(z),
 T_max(z) (the minimum and the maximum time to the target from every state) are part of the result, and the
 extremal observation sequences follow from them: u = argmin_u grad T_min . f for the fastest, argmax_u
-grad T_max . f for the slowest, integrated forward from z0 with the belief's exact held-heading flow.
+grad T_max . f for the slowest, held over short steps and integrated forward from z0 (the belief in log-odds;
+each sequence's own hitting time, `BeliefPath.reached_at`, is an independent check of the HJ numbers).
 
 Structure: when the policy does not depend on the position, f_q depends on u only through r, and f_q grows
 with r at every q, so the extremal headings are the allowed headings of largest and smallest r, the same at
@@ -43,7 +44,7 @@ from .beliefs import observation_flow, validate_belief
 from .controls import allowed_arcs, allowed_arcs_many
 from .errors import GridError, ModelError
 from .grid import Grid
-from .models import TWO_PI, HumanModel, RationalIrrationalHuman, GoalDirectedHuman, as_positions, wrap_angle
+from .models import TWO_PI, GoalDirectedHuman, HumanModel, RationalIrrationalHuman, as_positions, wrap_angle
 from .solver import Settings, solve
 from .systems import System
 
@@ -266,21 +267,20 @@ def _ratio(ls, lo):
     return math.inf if lo <= 0 else ls / lo
 
 
-def _reason_fast(r, u):  # noqa: D401
-    return (f"no δ-likely heading makes λ* more likely: the most informative allowed heading u = {u:.4g} rad has "
+def _reason_fast(r, u):
+    return (f"no δ-likely heading makes λ* more likely: the most informative allowed one, u = {u:.4g} rad, has "
             f"likelihood ratio r = P(u|λ*)/P(u|λ') = {r:.4g} <= 1, so the belief never rises")
 
 
 def _reason_slow(r, u, ls, delta, lo):
     edge = abs(ls - delta) <= 1e-6 * max(delta, 1e-300)
+    uniform = abs(lo - 1.0 / TWO_PI) <= 1e-12
     how = "leaves the belief unchanged" if abs(r - 1.0) <= RATIO_TOL else "moves the belief away from λ*"
-    extra = ""
-    if edge:
-        extra = f", the edge of the allowed arc where P(u|λ*) = δ, so r = δ / P(u|λ')"
-        if abs(lo - 1.0 / TWO_PI) <= 1e-12:
-            extra += f" = 2 pi δ = {r:.4g} <= 1 (t_max is finite only for δ > 1/(2 pi) = {1 / TWO_PI:.4g})"
-    return (f"the least informative allowed heading u = {u:.4g} rad {how} (likelihood ratio r = {r:.4g} <= 1{extra}): "
-            f"a δ-likely observation sequence exists that never reaches the target")
+    where = " (the edge of the allowed arc, where P(u|λ*) = δ)" if edge else ""
+    ratio = f"r = 2 pi δ = {r:.4g}" if edge and uniform else f"r = P(u|λ*)/P(u|λ') = {r:.4g}"
+    tail = f" (t_max is finite only for δ > 1/(2 pi) = {1 / TWO_PI:.4g})" if edge and uniform else ""
+    return (f"the least informative allowed heading, u = {u:.4g} rad{where}, has likelihood ratio {ratio} <= 1: it "
+            f"{how}, so a δ-likely observation sequence never reaches the target{tail}")
 
 
 def belief_time_closed_form(human, prior, true_lambda, delta, target, gamma: float = 1.0,
@@ -327,7 +327,7 @@ class BeliefSystem(System):
     because the value functions of the analysis, W = target - q at τ = 0, stay non-increasing in q (1-D flows
     preserve order, so a larger belief reaches the target no later), hence p = -dW/dq >= 0 in the backward
     solve. This removes the stiff part of the t_max computation: the slow front no longer carries the
-    dissipation (and the CFL step) of the fast rate, about 13 times larger in the paper's example.
+    dissipation (and the CFL step) of the fast rate (9 times the slow one at the paper's prior, 27 near q = 0).
     `negative_costate` records the most negative p seen (a check of the assumption).
     """
 
@@ -596,7 +596,7 @@ class BeliefTimes:
     stats: dict = field(default_factory=dict)
 
     def plot(self, path=None, **kwargs):
-        """The belief over time along both sequences, with the target line (`reach.analysis_plots.plot_belief_times`)."""
+        """The belief over time along both sequences with the target line (`reach.analysis_plots.plot_belief_times`)."""
         from .analysis_plots import plot_belief_times
         return plot_belief_times(self, path=path, **kwargs)
 
@@ -669,14 +669,6 @@ def _tube(system, grid, l0, z0, horizon, output_dt, settings, keep_all, n_snapsh
     hit, stop_at = None, horizon
     chunk = 25
     k = 0
-    # the solver's active box freezes cells more than box_margin cells from the set; let the box reach at least
-    # as far as the front can move in one output interval, so that every crossing is interpolated between two
-    # up-to-date values
-    alpha = np.asarray(system.dissipation(grid), dtype=float).reshape(grid.ndim, -1)
-    cells_per_output = float(np.max(alpha.max(axis=1) / grid.spacing)) * output_dt
-    margin = max(settings.box_margin, int(math.ceil(1.25 * cells_per_output)) + 8)
-    if settings.active_box and margin != settings.box_margin:
-        settings = replace(settings, box_margin=margin)
     stats = {"steps": 0, "solve_calls": 0, "wall": 0.0}
     t0 = _time.perf_counter()
     V = prev
@@ -892,15 +884,21 @@ def _belief_path_joint(kind, grad, grid, human, lam, x0, q0, target, delta, gamm
 # ---------------------------------------------------------------------------------------------------------------
 
 def _default_settings(settings):
-    # active_box off by default: the solver's box keeps cells far from the front at their initial values and
-    # lets them in at those stale values as the front approaches, which keeps the sign of V right but not its
-    # size near the front, and the crossing times are interpolated from those values (measured: 0.4 % late t_max
-    # on an 801-cell belief grid with the box, 0.0001 % without)
+    """The solver settings of the analysis: the caller's scheme, integrator, cfl and dissipation, with mode "tube",
+    direction "backward" and no active box.
+
+    The solver's active box keeps cells far from the front at their initial values and lets them in at those
+    stale values as the front approaches. That keeps the sign of V right (all an occupancy needs) but not its size
+    near the front, and the analysis interpolates crossing times from those values: measured on the paper's
+    example, WENO5 t_max came out 0.4 % late on an 801-cell belief grid with the box (0.0001 % without), and a
+    first-order scheme with global dissipation stalled (t_min 14 % late at 641 cells, getting worse with
+    refinement).
+    """
     base = settings if settings is not None else Settings(scheme="weno5", integrator="rk3", cfl=0.75,
-                                                         dissipation="local", active_box=False)
+                                                         dissipation="local")
     if not isinstance(base, Settings):
         raise ModelError(f"settings must be a reach.Settings, got {type(base).__name__}")
-    return replace(base, mode="tube", direction="backward")
+    return replace(base, mode="tube", direction="backward", active_box=False)
 
 
 def _check_q_axis(grid, axis, q0, target):
@@ -930,11 +928,17 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
     half-width speed * horizon + `pad` around `position`. horizon (s): how long to look (default 30 s for
     "belief", 6 s for "joint"); a time not reached by then is inf, with the reason.
     output_dt: spacing (s) of the output times whose crossings are interpolated (0.02 / 0.05 s);
-    settings: solver settings (mode and direction are forced to "tube" and "backward");
+    settings: solver settings (scheme, integrator, cfl, dissipation; mode, direction and active box are set here:
+    "tube", "backward", off);
     n_headings: allowed heading samples per cell ("joint"); path_dt: step (s) of the sequences
-    (0.01 / 0.05 s; the belief is integrated exactly over each held-heading step, the hit time in closed form); n_snapshots: stored value slices of a joint computation (1-D stores every output time);
+    (0.01 / 0.05 s; the heading is held over a step, the belief integrated in log-odds, the hit time inside the
+    last step in closed form); n_snapshots: stored value slices of a joint computation (1-D stores every output
+    time);
     monotone: in the 1-D problem, bound the dissipation by the rate the value's monotonicity in q makes active
     (see `BeliefSystem`; False gives the plain bound max(|f_fast|, |f_slow|), stiff for t_max).
+    position (m) is used by "joint" only.
+
+    Returns a `BeliefTimes` (the HJ formulation: see the module docstring and docs/analysis.md).
     """
     K, lam, b, q0, target, delta, gamma = _check_common(human, prior, true_lambda, delta, target, gamma)
     if method not in ("auto", "belief", "joint"):

@@ -150,6 +150,14 @@ def test_t_max_infinite_when_delta_at_most_uniform_density(delta):
     assert res.slowest.q[-1] <= PRIOR[0] + 1e-9
 
 
+def test_horizon_too_short_is_reported():
+    res = analyze_belief_times(PAPER, PRIOR, 0, DELTA, TARGET, horizon=5.0, belief_cells=41)
+    assert math.isfinite(res.t_min) and res.t_max == math.inf
+    assert "horizon of 5 s" in res.reason_max and res.closed_form.t_max == pytest.approx(7.163, abs=1e-3)
+    short = analyze_belief_times(PAPER, PRIOR, 0, DELTA, TARGET, horizon=1.0, belief_cells=41)
+    assert short.t_min == math.inf and "horizon of 1 s" in short.reason_min
+
+
 def test_irrational_hypothesis():
     """λ* = irrational: the most informative heading is opposite the nominal one; walking straight is allowed and
     makes the belief fall, so t_max is infinite."""
