@@ -10,9 +10,10 @@ Problems (WENO5 + RK3, CFL 0.75, local Lax-Friedrichs, to t = 2 s with 21 output
 - disk3d-101x101x51: the same with a third, inert axis of 51 points (z in [-1, 1]);
 - dubins3d-101x101x51: a Dubins car (1 m/s, 1 rad/s) on (x, y, periodic heading): every axis is active.
 
-Columns: median and min wall time of a solve (warm, in this process); the first call in a fresh process
+Columns: median and min wall time of a solve (warm, in this process), its median CPU time (less sensitive to
+other jobs on the machine; the solver runs on one thread below 1e6 cells per box); the first call in a fresh process
 (a subprocess with a warm numba cache: interpreter start, `import reach`, the solve), peak memory of a solve
-in a fresh process (ru_maxrss, and the tracemalloc peak of the solve itself), and accuracy: whether the
+in a fresh process (its peak RSS, VmHWM, and the tracemalloc peak of the solve itself), and accuracy: whether the
 default occupancy contains the exact disk at every output time, its largest excess over the exact disk, the
 raw zero level set's largest lag behind the exact front (in cells), and the raw set's IoU at t = 2 s.
 """
@@ -105,12 +106,14 @@ def time_solves(name, runs, mode="set"):
     system, grid, l0, times, exact = problem(name)
     settings = reach.Settings(scheme="weno5", integrator="rk3", mode=mode)
     sol = reach.solve(system, grid, l0, times, settings)  # warm-up (cache load)
-    walls = []
+    walls, cpus = [], []
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sol = reach.solve(system, grid, l0, times, settings)
         walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
     out = dict(problem=name, mode=mode, runs=runs, median_s=statistics.median(walls), min_s=min(walls),
+               cpu_median_s=statistics.median(cpus),
                steps=sol.stats["steps"], cells_updated=sol.stats["cells_updated"],
                ns_per_cell_stage=1e9 * statistics.median(walls) / max(sol.stats["cells_updated"], 1))
     if exact is not None:
@@ -120,6 +123,16 @@ def time_solves(name, runs, mode="set"):
 
 _CHILD = r"""
 import json, resource, sys, time, tracemalloc
+def peak_rss_mb():
+    # VmHWM: the peak RSS of this process's own address space (ru_maxrss would include the parent's at fork)
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 t0 = time.perf_counter()
 sys.path.insert(0, {bench_dir!r})
 import reach
@@ -127,14 +140,14 @@ import bench_reach as B
 t1 = time.perf_counter()
 system, grid, l0, times, exact = B.problem({name!r})
 settings = reach.Settings(scheme="weno5", integrator="rk3", mode={mode!r})
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+rss0 = peak_rss_mb()
 if {trace}:
     tracemalloc.start()
 t2 = time.perf_counter()
 sol = reach.solve(system, grid, l0, times, settings)
 t3 = time.perf_counter()
 peak = tracemalloc.get_traced_memory()[1] / 2**20 if {trace} else None
-rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+rss1 = peak_rss_mb()
 print(json.dumps(dict(import_s=t1 - t0, first_solve_s=t3 - t2, import_and_solve_s=(t1 - t0) + (t3 - t2),
                       rss_after_import_mb=rss0, rss_peak_mb=rss1, tracemalloc_peak_mb=peak)))
 """
@@ -170,7 +183,7 @@ def machine():
 
 
 def fmt_table(rows):
-    head = ("| problem | mode | median s | min s | steps | ns/cell-stage | first call s (process) | peak RSS MB "
+    head = ("| problem | mode | median s | min s | CPU s | steps | ns/cell-stage | first call s (process) | peak RSS MB "
             "| solve alloc MB | contains | excess cells | raw lag cells | raw IoU |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
@@ -180,7 +193,7 @@ def fmt_table(rows):
                 return "n/a"
             return format(v, spec) if not isinstance(v, bool) else ("yes" if v else "NO")
         first = "n/a" if "first_call_s" not in r else f"{r['first_call_s']:.2f} ({r['first_call_process_wall_s']:.2f})"
-        lines.append(f"| {r['problem']} | {r['mode']} | {f('median_s')} | {f('min_s')} | {r['steps']} | "
+        lines.append(f"| {r['problem']} | {r['mode']} | {f('median_s')} | {f('min_s')} | {f('cpu_median_s')} | {r['steps']} | "
                      f"{f('ns_per_cell_stage', '.1f')} | {first} | {f('rss_peak_mb', '.0f')} | "
                      f"{f('solve_alloc_peak_mb', '.0f')} | {f('contains')} | {f('excess_cells', '.2f')} | "
                      f"{f('lag_cells', '.2f')} | {f('iou_raw', '.4f')} |")

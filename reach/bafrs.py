@@ -18,6 +18,7 @@ import time as _time
 import numpy as np
 from numba import njit, prange
 
+from .beliefs import validate_belief
 from .errors import GridError, ModelError
 from .grid import Grid
 from .occupancy import Occupancy
@@ -239,13 +240,6 @@ class BAFRSSystem(System):
         return out.reshape(bshape)
 
 
-def _check_belief(belief, K):
-    b = np.asarray(belief, dtype=float).reshape(-1)
-    if b.shape != (K,) or not np.all(np.isfinite(b)) or np.any(b < -1e-12) or abs(b.sum() - 1) > 1e-6:
-        raise ModelError(f"belief {belief} must be {K} non-negative probabilities summing to one")
-    return np.clip(b, 0, 1)
-
-
 def _check_times(times):
     t = np.asarray(times, dtype=float).reshape(-1)
     if len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
@@ -352,7 +346,7 @@ class BAFRSPredictor:
     def solve(self, position, belief, times):
         """The joint-space solution (reach.Solution over (x, y, P...)) on relative times."""
         x = _check_position(position)
-        b = _check_belief(belief, self.K)
+        b = validate_belief(np.asarray(belief, dtype=float).reshape(-1), self.K)
         t = _check_times(times)
         t0 = _time.perf_counter()
         grid = self.grid_for(x, t[-1] - t[0])

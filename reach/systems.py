@@ -3,7 +3,8 @@
 A system is a small class with
 - `ndim_min`: the smallest grid dimension it accepts (extra axes are inert: f = 0 along them);
 - `dissipation(grid) -> (ndim, *shape)` array (or broadcastable to it): per cell and axis, a bound on
-  |dH/dp_i| = max_u |f_i(z, u)|, used for the Lax-Friedrichs dissipation and the CFL step;
+  |dH/dp_i| = max_u |f_i(z, u)|, used for the Lax-Friedrichs dissipation and the CFL step (an axis whose bound
+  is zero everywhere is one H does not depend on: the solver skips its derivatives and passes p_i = 0);
 - `hamiltonian(grid, box, t, p) -> H`: H(z, p) = max_u p . f(z, u) (or min_u with `control="min"`) for the
   cells of `box` (a tuple of slices into the grid), p of shape (ndim, *box_shape);
 - where it has one, `optimal_control(z, p)`.

@@ -285,7 +285,7 @@ def cmd_demo(args) -> int:
     from .metrics import compute_metrics, transpose_table
     from .scenario import DEFAULT_SCENARIO, load_scenario
     from .simulate import simulate
-    sc = load_scenario(DEFAULT_SCENARIO)
+    sc = load_scenario(DEFAULT_SCENARIO).with_options(duration=args.duration)
     out = OutputDir(args.out, args.force)
     preds = ["bafrs", "bayes", "frs"]
     files = ["metrics.md", "metrics.json", "trajectory.png", "comparison.png", "predictions.png",
@@ -364,6 +364,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="out", help="output folder (default: out)")
     d.add_argument("--force", action="store_true", help="overwrite existing files of the same names")
     d.add_argument("--no-animate", action="store_true", help="skip the GIF (saves ~10 s)")
+    d.add_argument("--duration", type=float, help="shorten the episodes (s) for a quick look")
     d.add_argument("--no-progress", action="store_true", help="no progress bars")
     d.set_defaults(func=cmd_demo)
 

@@ -12,7 +12,7 @@
   `reach.Occupancy` and the prediction's wall time and timing split, the plan (`Plan.to_dict()`) and its time;
 - `outcome`: end_reason ("goal", "timeout", "collision"), end_time, time_to_goal, collisions, wall_time.
 
-`save(path)` writes `.json` (one JSON document; occupancies as WKT) or `.npz` (the arrays natively plus the rest
+`save(path)` writes `.json` (one JSON document; occupancies as hex WKB, exact) or `.npz` (the arrays natively plus the rest
 as one JSON string); `Episode.load(path)` reads either. Non-finite floats are written as JSON's common
 extension `Infinity` / `NaN`, which Python reads back.
 """
@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import shapely
 
 from reach import Occupancy
 
@@ -43,13 +44,13 @@ class HumanStep:
 
     def to_dict(self) -> dict:
         return {"observed": self.observed, "belief": self.belief,
-                "occupancy": None if self.occupancy is None else self.occupancy.to_dict(),
+                "occupancy": None if self.occupancy is None else _occupancy_to_dict(self.occupancy),
                 "predict_time": self.predict_time, "timing": _jsonable(self.timing)}
 
     @classmethod
     def from_dict(cls, d: dict) -> "HumanStep":
         occ = d.get("occupancy")
-        return cls(d.get("observed"), d.get("belief"), None if occ is None else Occupancy.from_dict(occ),
+        return cls(d.get("observed"), d.get("belief"), None if occ is None else _occupancy_from_dict(occ),
                    float(d.get("predict_time", 0.0)), dict(d.get("timing", {})))
 
 
@@ -204,6 +205,17 @@ class Episode:
                     d[k] = z[k]
             return cls.from_dict(d)
         raise SafeplanError(f"{p}: an episode file ends in .json or .npz, not {p.suffix or 'no extension'!r}")
+
+
+def _occupancy_to_dict(occ: Occupancy) -> dict:
+    """Times and hex WKB of each set: exact (WKT, as in Occupancy.to_dict, rounds the coordinates)."""
+    return {"times": occ.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in occ.sets]}
+
+
+def _occupancy_from_dict(d: dict) -> Occupancy:
+    if "wkb" in d:
+        return Occupancy(d["times"], [shapely.from_wkb(w) for w in d["wkb"]])
+    return Occupancy.from_dict(d)
 
 
 def _jsonable(x):

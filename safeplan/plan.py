@@ -15,7 +15,7 @@ from __future__ import annotations
 import abc
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 import numpy as np
@@ -43,7 +43,7 @@ class PlanStatus(str, Enum):
         return self.value
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """A timed trajectory over the planning horizon, with how it was found and how safe it is.
 
@@ -111,7 +111,7 @@ class Plan:
 
 # -- problem validation ----------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Problem:
     """One validated planning query: state (4,), goal (2,), obstacles, their union, humans, t0 (s)."""
 
@@ -255,14 +255,19 @@ def check_trajectory(robot: DubinsCar, problem: Problem, times, controls, spacin
         results.append((c, t, "static obstacles"))
     human_clear = []
     for i, occ in enumerate(problem.humans):
-        key = np.where(mid_t <= occ.t_start, -1,
+        # window j lies in output interval [times[key-1], times[key]] (or before / after the range); there
+        # Occupancy.at is the union of the two neighbouring sets, and the distance to a union is the smaller
+        # of the two distances (no union needs to be computed)
+        key = np.where(mid_t <= occ.t_start, 0,
                        np.where(mid_t >= occ.t_end, len(occ.times), np.searchsorted(occ.times, mid_t)))
         dist = np.full(len(mid_t), np.inf)
         for group in np.unique(key):
             sel = key == group
-            geom = set_at(occ, float(mid_t[sel][0]))
-            if not geom.is_empty:
-                dist[sel] = _signed_window_distance(geom, chords[sel], mids[sel])
+            neighbours = {min(max(int(group) - 1, 0), len(occ.times) - 1), min(int(group), len(occ.times) - 1)}
+            for j in neighbours:
+                geom = occ.sets[j]
+                if not geom.is_empty:
+                    dist[sel] = np.minimum(dist[sel], _signed_window_distance(geom, chords[sel], mids[sel]))
         c, t = clearance_of(dist)
         human_clear.append(c)
         results.append((c, t, f"human {i}"))
@@ -366,14 +371,7 @@ def braking_plan(robot: DubinsCar, problem: Problem, times, decel: float, reason
         tail = (f"braking along the heading is NOT collision-free either (clearance {plan.clearance:.3f} m "
                 f"against {plan.diagnostics['worst_set']} at t = {plan.diagnostics['worst_time']:.2f} s)")
         final = status or PlanStatus.INFEASIBLE
-        if final in (PlanStatus.BRAKING,):
-            final = PlanStatus.INFEASIBLE
-    return _replace(plan, status=final, message=f"{reason}; {tail}")
-
-
-def _replace(plan: Plan, **changes) -> Plan:
-    from dataclasses import replace
-    return replace(plan, **changes)
+    return replace(plan, status=final, message=f"{reason}; {tail}")
 
 
 # -- the interface ---------------------------------------------------------------------------------------

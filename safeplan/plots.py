@@ -151,7 +151,7 @@ def plot_episode(episode, ax=None, predictions: str = "some", every: float = 1.0
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     if legend:
-        ax.legend(loc="best", fontsize=7, framealpha=0.8)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, framealpha=0.8, borderaxespad=0.0)
     return ax
 
 
@@ -206,7 +206,7 @@ def plot_comparison(episodes, labels=None, predictions: str = "some"):
     n = len(episodes)
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.6), squeeze=False)
     for j, (ax, ep) in enumerate(zip(axes[0], episodes)):
-        plot_episode(ep, ax=ax, predictions=predictions, legend=(j == 0))
+        plot_episode(ep, ax=ax, predictions=predictions, legend=(j == n - 1))
         if labels is not None:
             ax.set_title(labels[j] + "\n" + ax.get_title().split("\n", 1)[-1], fontsize=9)
     fig.tight_layout()
@@ -220,25 +220,42 @@ def save_figure(fig, path) -> Path:
     return p
 
 
-def animate_episode(episode, path=None, fps: int = 10, speedup: float = 1.0, human_trail: float = 3.0):
+def animate_episode(episode, path=None, fps: int = 10, speedup: float = 2.0, human_trail: float = 3.0,
+                    dpi: int = 80):
     """An animation of the episode: robot and people (disks, trails), the current plan, and the current step's
-    predicted set at the frame's time (and fainter, the sets over the rest of the horizon). With `path` it is
-    written as a GIF (matplotlib's PillowWriter) or, for `.mp4`, with ffmpeg when available. Returns the
-    `FuncAnimation`."""
+    predicted set at the frame's time (and fainter, the sets over the rest of the horizon). Frames are `speedup`
+    / `fps` simulated seconds apart. With `path` it is written as a GIF (matplotlib's PillowWriter) or, for
+    `.mp4`, with ffmpeg when available. Returns the `FuncAnimation`."""
     plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
     sc = episode.scenario
     R = float(sc["robot"]["radius"])
     t_end = float(episode.times[-1])
-    dt = speedup / fps
-    frames = np.arange(0.0, t_end + 1e-9, dt)
-    fig, ax = plt.subplots(figsize=(6.4, 5.0))
+    frames = np.arange(0.0, t_end + 1e-9, speedup / fps)
+    fig, ax = plt.subplots(figsize=(6.0, 4.8))
+    plot_world(ax, sc, legend=False)
     color = SET_COLORS.get(episode.predictor, "magenta")
-    rp_all = episode.robot_position(np.linspace(0, t_end, max(2, int(t_end / 0.05))))
+    tt = np.linspace(0, t_end, max(2, int(t_end / 0.05)))
+    rp_all = episode.robot_position(tt)
+    (trail,) = ax.plot([], [], color=ROBOT_COLOR, lw=1.5)
+    (plan_line,) = ax.plot([], [], color=ROBOT_COLOR, ls="--", lw=1)
+    robot = Circle((0, 0), R, color=ROBOT_COLOR, alpha=0.8, zorder=4)
+    ax.add_patch(robot)
+    people = []
+    for i in range(len(episode.human_names)):
+        c = HUMAN_COLORS[i % len(HUMAN_COLORS)]
+        (line,) = ax.plot([], [], color=c, lw=1.2)
+        disk = Circle((0, 0), float(episode.human_radii[i]), color=c, alpha=0.8, zorder=4)
+        ax.add_patch(disk)
+        people.append((line, disk))
+    title = ax.set_title("", fontsize=9)
+    dynamic = []
 
     def draw(t):
-        ax.clear()
-        plot_world(ax, sc, legend=False)
+        for p in dynamic:
+            p.remove()
+        dynamic.clear()
         k = _step_index(episode, t)
         if k is not None:
             s = episode.steps[k]
@@ -246,26 +263,30 @@ def animate_episode(episode, path=None, fps: int = 10, speedup: float = 1.0, hum
                 occ = hs.occupancy
                 if occ is None:
                     continue
-                for j in range(len(occ.times)):
-                    if occ.times[j] >= t:
-                        _add_geom(ax, occ.sets[j], facecolor=color, alpha=0.06, edgecolor="none")
+                later = [g for tj, g in zip(occ.times, occ.sets) if tj >= t]
+                if later:
+                    p = _add_geom(ax, later[-1], facecolor=color, alpha=0.08, edgecolor="none")
+                    if p is not None:
+                        dynamic.append(p)
                 if occ.covers(t):
-                    _add_geom(ax, occ.at(t), facecolor=color, alpha=0.35, edgecolor=color, lw=0.8)
+                    p = _add_geom(ax, occ.at(t), facecolor=color, alpha=0.35, edgecolor=color, lw=0.8)
+                    if p is not None:
+                        dynamic.append(p)
             plan = np.asarray(s.plan.get("states", []))
-            if len(plan):
-                ax.plot(plan[:, 0], plan[:, 1], color=ROBOT_COLOR, ls="--", lw=1)
-        upto = rp_all[: max(1, int(t / 0.05))]
-        ax.plot(upto[:, 0], upto[:, 1], color=ROBOT_COLOR, lw=1.5)
-        _disk(ax, episode.robot_position(t), R, color=ROBOT_COLOR, alpha=0.8)
-        for i in range(len(episode.human_names)):
-            c = HUMAN_COLORS[i % len(HUMAN_COLORS)]
-            if not episode.human_present(i, t):
-                continue
-            tr = np.linspace(max(0.0, t - human_trail), t, 20)
-            hp = episode.human_position(i, tr)
-            ax.plot(hp[:, 0], hp[:, 1], color=c, lw=1.2)
-            _disk(ax, hp[-1], float(episode.human_radii[i]), color=c, alpha=0.8)
-        ax.set_title(f"{episode.name}: {episode.label}   t = {t:4.1f} s", fontsize=9)
+            plan_line.set_data(plan[:, 0], plan[:, 1]) if len(plan) else plan_line.set_data([], [])
+        upto = rp_all[: max(1, int(t / 0.05) + 1)]
+        trail.set_data(upto[:, 0], upto[:, 1])
+        robot.center = tuple(episode.robot_position(t))
+        for i, (line, disk) in enumerate(people):
+            present = episode.human_present(i, t)
+            disk.set_visible(present)
+            line.set_visible(present)
+            if present:
+                tr = np.linspace(max(0.0, t - human_trail), t, 20)
+                hp = episode.human_position(i, tr)
+                line.set_data(hp[:, 0], hp[:, 1])
+                disk.center = tuple(hp[-1])
+        title.set_text(f"{episode.name}: {episode.label}   t = {t:4.1f} s")
         return []
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
@@ -275,8 +296,8 @@ def animate_episode(episode, path=None, fps: int = 10, speedup: float = 1.0, hum
             from matplotlib.animation import FFMpegWriter, writers
             if not writers.is_available("ffmpeg"):
                 raise RuntimeError("writing MP4 needs ffmpeg on the PATH; write a .gif instead")
-            anim.save(p, writer=FFMpegWriter(fps=fps))
+            anim.save(p, writer=FFMpegWriter(fps=fps), dpi=dpi)
         else:
-            anim.save(p, writer=PillowWriter(fps=fps))
+            anim.save(p, writer=PillowWriter(fps=fps), dpi=dpi)
         plt.close(fig)
     return anim

@@ -204,6 +204,8 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
             continue
         c = np.median(pts, axis=0)
         times = np.arange(t0, t1 + 1e-9, dt)
+        tracks = [(tr.pid, on, tr.position_at(times)) for tr in near for on in [tr.present(times)] if on.any()]
+        early = (times - t0) <= 1.0
         best = None
         for k in range(2 * n_angles):
             th = math.pi * k / n_angles
@@ -214,19 +216,15 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
             r = _path_positions(s, g, approach_speed, times)
             walking = (times - t0) * approach_speed <= path_length + 1e-9
             met, people, blocked = 0, [], False
-            for tr in near:
-                on = tr.present(times)
-                if not on.any():
-                    continue
-                h = tr.position_at(times)
+            for pid, on, h in tracks:
                 d = np.hypot(*(h - r).T)
-                if np.any(on & (times - t0 <= 1.0) & (d < clear_start)):
+                if np.any(on & early & (d < clear_start)):
                     blocked = True
                     break
                 met += bool(np.any(on & walking & (d < meet_distance)))
                 gap = float(np.min(_distance_to_segment(h[on], s, g)))
                 if gap < include_distance:
-                    people.append((gap, tr.pid))
+                    people.append((gap, pid))
             if blocked or met == 0:
                 continue
             people.sort()

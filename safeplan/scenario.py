@@ -53,6 +53,8 @@ File format (every key; see `scenarios/*.toml` for complete examples, and docs/c
     step = 0.25                           # s between predicted sets
     gamma = 1.0                           # observation rate of the belief (1/s), tracker and BA-FRS alike
     r0 = 0.1                              # initial disk around the measured position (m)
+    clip_to_reach = true                  # intersect every set with the disk r0 + v (t - t_k): the exact full
+                                          #   FRS at the model's speed v (trims grid margins beyond it)
     [predictor.bafrs]                     # keyword arguments of reach.BAFRSPredictor (delta, cell, ...)
     [predictor.bayes]                     # of reach.BayesPredictor (mass, cell, dt, ...)
     [predictor.frs]                       # of reach.FullFRSPredictor (cell, ...)
@@ -223,6 +225,7 @@ class PredictorConfig:
     gamma: float = 1.0
     r0: float = 0.1
     options: dict = field(default_factory=dict)   # kind -> keyword arguments of its constructor
+    clip_to_reach: bool = True
 
     def times(self, t0: float) -> np.ndarray:
         """Absolute prediction times t0, t0 + step, ..., t0 + horizon (s)."""
@@ -579,8 +582,7 @@ def _read_track(t: _Table, base: Path, run: RunConfig):
             t.fail("positions", f"has {len(pos)} points but times has {len(times)}")
         if len(times) < 2 or np.any(np.diff(times) <= 0):
             t.fail("times", "must be at least two strictly increasing times (s)")
-        t.take("source", "str", "")
-        return times, pos, "inline"
+        return times, pos, t.take("source", "str", "inline")
     fname = t.take("file", "str")
     ped = t.take("pedestrian", "int")
     default_step = BIWI_ETH_STEP if "biwi_eth" in Path(fname).name else ETHUCY_STEP
@@ -672,6 +674,7 @@ def _read_predictor(t: _Table) -> PredictorConfig:
     p = PredictorConfig(kind=kind, horizon=horizon, step=step,
                         gamma=t.take("gamma", "float", 1.0, _nonneg, "must be non-negative (1/s)"),
                         r0=t.take("r0", "float", 0.1, _positive, "must be positive (m)"),
+                        clip_to_reach=t.take("clip_to_reach", "bool", True),
                         options=_options(t, PREDICTOR_KINDS))
     t.done()
     for k, opts in p.options.items():
@@ -753,7 +756,7 @@ def _scenario_to_dict(s: Scenario) -> dict:
                       v_max=r.v_max, omega_max=r.omega_max, radius=r.radius, dt=r.dt),
         "humans": humans,
         "predictor": dict(kind=s.predictor.kind, horizon=s.predictor.horizon, step=s.predictor.step,
-                          gamma=s.predictor.gamma, r0=s.predictor.r0,
+                          gamma=s.predictor.gamma, r0=s.predictor.r0, clip_to_reach=s.predictor.clip_to_reach,
                           **{k: dict(v) for k, v in s.predictor.options.items() if v}),
         "planner": dict(kind=s.planner.kind, horizon=s.planner.horizon, dt=s.planner.dt, replan=s.planner.replan,
                         **{k: dict(v) for k, v in s.planner.options.items() if v}),

@@ -6,7 +6,9 @@ Every `planner.replan` seconds (a step, at t_k = k replan):
    person's belief with `reach.BeliefTracker` (dP/dt = gamma (P+ - P) over the observation's duration);
 2. predict: for each person present and within `run.sensing_range`, `predictor.predict(measured position,
    belief, t_k + [0, step, ..., horizon])` -> `reach.Occupancy`;
-3. plan: `planner.plan(robot state, goal, static obstacles, occupancies, t0=t_k)`;
+3. plan: `planner.plan(robot state, goal, static obstacles, occupancies, t0=t_k)`, each occupancy grown by
+   the person's radius (the predictors predict the person's centre; the planner keeps its own radius and
+   margins away from the person's body);
 4. execute the plan's controls with the exact Dubins model until t_{k+1} (logged every robot dt and at every
    plan time), and check the robot disk against every person's disk in continuous time over that stretch.
 The episode ends when the robot centre comes within goal_tolerance of the goal, at run.duration, or at the first
@@ -197,7 +199,9 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
                 hs = _observe_and_predict(person, agent, t, run, pcfg, state, keep_occupancies)
                 hsteps.append(hs)
                 if hs.occupancy is not None:
-                    occs.append(hs.occupancy)
+                    # the predictions are of the person's centre; the planner avoids the person's body
+                    rho = person.config.radius
+                    occs.append(hs.occupancy.buffer(rho) if rho > 0 else hs.occupancy)
             t0 = time.perf_counter()
             plan = planner_obj.plan(state, goal, obstacles=obstacles, humans=occs, t0=t)
             plan_time = time.perf_counter() - t0
@@ -284,10 +288,15 @@ def _observe_and_predict(person: _Person, agent, t: float, run, pcfg: PredictorC
         if person.last_pos is not None:
             h = observed_heading(person.last_pos, p)
             if h is not None:
-                person.last_heading = h
                 if person.observed_model:
+                    # "rational" means: keeps (about) the heading it had; the first heading seen has no reference
+                    if person.last_heading is not None:
+                        person.tracker.model = person.config.model.build(person.last_heading)
+                        person.tracker.observe(person.last_pos, h, to - person.last_t)
                     person.tracker.model = person.config.model.build(h)
-                person.tracker.observe(person.last_pos, h, to - person.last_t)
+                else:
+                    person.tracker.observe(person.last_pos, h, to - person.last_t)
+                person.last_heading = h
         person.last_t, person.last_pos = to, p
     hs = HumanStep()
     if person.last_pos is None:
@@ -302,11 +311,31 @@ def _observe_and_predict(person: _Person, agent, t: float, run, pcfg: PredictorC
         # the nominal heading is the last observed one: a fresh predictor for the fresh model
         predictor = build_predictor(pcfg, person.tracker.model, _kind_name(type(predictor).__name__))
     t0 = time.perf_counter()
-    hs.occupancy = predictor.predict(pos, person.tracker.belief, pcfg.times(t))
+    occ = predictor.predict(pos, person.tracker.belief, pcfg.times(t))
+    if pcfg.clip_to_reach:
+        occ = clip_to_reach(occ, pos, pcfg.r0, person.config.model.speed)
+    hs.occupancy = occ
     hs.predict_time = time.perf_counter() - t0
     hs.timing = {k: float(v) for k, v in getattr(predictor, "last_timing", {}).items()
                  if isinstance(v, (int, float))}
     return hs
+
+
+def reach_disk(center, radius: float, quad_segs: int = 32):
+    """A polygon containing the disk of `radius` around `center` (circumscribed, so no point of the disk is cut)."""
+    from shapely.geometry import Point
+    return Point(float(center[0]), float(center[1])).buffer(radius / math.cos(math.pi / (4 * quad_segs)),
+                                                              quad_segs=quad_segs)
+
+
+def clip_to_reach(occ: reach.Occupancy, position, r0: float, speed: float) -> reach.Occupancy:
+    """Each set intersected with the disk of radius r0 + speed (t - t0) around the measured position: where a
+    person of that top speed can be at all (the exact full FRS). Exact, so it keeps every true position, and it
+    trims a grid predictor's outward margins where they reach beyond that disk."""
+    t0 = float(occ.times[0])
+    sets = [g.intersection(reach_disk(position, r0 + speed * (float(t) - t0))) if not g.is_empty else g
+            for t, g in zip(occ.times, occ.sets)]
+    return reach.Occupancy(occ.times, sets)
 
 
 def _plan_summary(plan) -> dict:

@@ -5,8 +5,9 @@ predictor, planner and the sweep's axes (seed excluded); per group and metric:
 - rates (success, collision, reached_goal): the share of episodes, with the **Wilson score interval** (95 %),
   which stays inside [0, 1] and is not degenerate at 0 % or 100 % (a t interval would be [1, 1] for 3 of 3);
 - every other metric: the mean over the episodes where it is defined, with the **Student t interval** (95 %),
-  mean +- t_{0.975, n-1} s / sqrt(n) (none for n = 1); time_to_goal is averaged over the episodes that reached
-  the goal only (its n says how many);
+  mean +- t_{0.975, n-1} s / sqrt(n) (none for n = 1), cut to the metric's range (coverage in [0, 1], times,
+  distances and areas non-negative); time_to_goal is averaged over the episodes that reached the goal only
+  (its n says how many);
 - coverage of the recorded people by look-ahead: the pooled share inside / predicted over all episodes, with a
   Wilson interval over the pooled pairs (the pairs of one episode are not independent, so read it as a
   lower bound of the uncertainty).
@@ -38,6 +39,9 @@ SUMMARY_METRICS = ("success", "collision", "time_to_goal", "min_distance", "min_
 #: What the plots against δ and prior show.
 PLOT_METRICS = (("success", "success rate"), ("collision", "collision rate"), ("time_to_goal", "time to goal (s)"),
                 ("min_distance", "minimum distance (m)"), ("planning_time_mean", "planning time per step (s)"))
+#: The range each metric lives in; a t interval is cut to it (a share cannot exceed 1, a time cannot be negative).
+BOUNDS = {"coverage": (0.0, 1.0), "min_clearance": (-math.inf, math.inf)}
+DEFAULT_BOUNDS = (0.0, math.inf)
 UNITS = {"time_to_goal": "s", "min_distance": "m", "min_clearance": "m", "time_in_personal_space": "s",
          "path_length": "m", "planning_time_mean": "s", "planning_time_max": "s", "prediction_time_mean": "s"}
 BEGIN, END = "<!-- sweep-tables:begin -->", "<!-- sweep-tables:end -->"
@@ -94,9 +98,9 @@ def t_quantile(p: float, dof: int) -> float:
     return float(stats.t.ppf(p, dof))
 
 
-def mean_ci(values, level: float = 0.95) -> dict:
-    """{'mean', 'lo', 'hi', 'n'} of the defined values: the mean with its Student t interval (lo = hi = None for
-    n < 2; everything None for n = 0)."""
+def mean_ci(values, level: float = 0.95, bounds=(-math.inf, math.inf)) -> dict:
+    """{'mean', 'lo', 'hi', 'n'} of the defined values: the mean with its Student t interval, cut to `bounds`
+    (the metric's range); lo = hi = None for n < 2, everything None for n = 0."""
     v = [float(x) for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))]
     n = len(v)
     if n == 0:
@@ -106,7 +110,7 @@ def mean_ci(values, level: float = 0.95) -> dict:
         return {"mean": m, "lo": None, "hi": None, "n": n}
     s = math.sqrt(sum((x - m) ** 2 for x in v) / (n - 1))
     half = t_quantile(0.5 + level / 2, n - 1) * s / math.sqrt(n)
-    return {"mean": m, "lo": m - half, "hi": m + half, "n": n}
+    return {"mean": m, "lo": max(bounds[0], m - half), "hi": min(bounds[1], m + half), "n": n}
 
 
 def wilson_ci(k: int, n: int, level: float = 0.95) -> dict:
@@ -119,7 +123,7 @@ def wilson_ci(k: int, n: int, level: float = 0.95) -> dict:
     den = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return {"mean": p, "lo": max(0.0, centre - half), "hi": min(1.0, centre + half), "n": n}
+    return {"mean": p, "lo": min(p, max(0.0, centre - half)), "hi": max(p, min(1.0, centre + half)), "n": n}
 
 
 def summarize(rows, by, metrics=SUMMARY_METRICS, level: float = 0.95) -> list:
@@ -140,9 +144,9 @@ def summarize(rows, by, metrics=SUMMARY_METRICS, level: float = 0.95) -> list:
                 vals = [bool(r.get(m)) for r in ok if r.get(m) is not None]
                 g[m] = wilson_ci(sum(vals), len(vals), level)
             elif m == "time_to_goal":
-                g[m] = mean_ci([r.get(m) for r in ok if r.get("success")], level)
+                g[m] = mean_ci([r.get(m) for r in ok if r.get("success")], level, DEFAULT_BOUNDS)
             else:
-                g[m] = mean_ci([r.get(m) for r in ok], level)
+                g[m] = mean_ci([r.get(m) for r in ok], level, BOUNDS.get(m, DEFAULT_BOUNDS))
         out.append(g)
     return out
 
@@ -224,17 +228,56 @@ def _scene(label: str) -> str:
     return label.split("#")[0]
 
 
-def closed_loop_tables(rows, axes) -> str:
-    """The tables of the scenario files' episodes: one per scenario, a row per predictor, planner and axis value."""
-    parts = []
-    scenarios = [s for s in dict.fromkeys(r["scenario"] for r in rows) if not _is_recorded(s)]
-    metrics = ("success", "collision", "time_to_goal", "min_distance", "planning_time_mean", "prediction_time_mean",
-               "coverage", "conservativeness")
-    for s in scenarios:
+CLOSED_LOOP_METRICS = ("success", "collision", "time_to_goal", "min_distance", "planning_time_mean",
+                       "prediction_time_mean", "coverage", "conservativeness")
+
+
+def base_value(rows, column):
+    """The value an axis column takes most often in `rows` (its base: the value of the every-predictor grid),
+    None if it never has one."""
+    counts: dict = {}
+    for r in rows:
+        if r.get(column) is not None:
+            key = json.dumps(r[column], sort_keys=True)
+            counts[key] = counts.get(key, 0) + 1
+    if not counts:
+        return None
+    return json.loads(max(counts, key=counts.get))
+
+
+def at_base(rows, axes, keep=()):
+    """The rows whose axis values (except those in `keep`) are their scenario's base values (or None)."""
+    out = []
+    for s in dict.fromkeys(r["scenario"] for r in rows):
         mine = [r for r in rows if r["scenario"] == s]
-        by = ["predictor", "planner"] + [a for a in axes if len({json.dumps(r.get(a)) for r in mine}) > 1]
-        groups = sorted(summarize(mine, by, metrics), key=lambda g: [_sort_key(g.get(c)) for c in by])
-        parts.append(f"#### {s}\n\n" + markdown_table(groups, by, metrics))
+        base = {a: base_value(mine, a) for a in axes if a not in keep}
+        out += [r for r in mine if all(r.get(a) is None or r.get(a) == v for a, v in base.items())]
+    return out
+
+
+def closed_loop_tables(rows, axes) -> str:
+    """The tables of the scenario files' episodes: every scenario at its base settings (a row per predictor and
+    planner), then one table per scenario and axis that varies there (the other axes at their base)."""
+    rows = [r for r in rows if not _is_recorded(r["scenario"])]
+    if not rows:
+        return ""
+    metrics = CLOSED_LOOP_METRICS
+    base = at_base(rows, axes)
+    groups = summarize(base, ["scenario", "predictor", "planner"], metrics)
+    order = list(dict.fromkeys(r["scenario"] for r in rows))
+    groups.sort(key=lambda g: (order.index(g["scenario"]), _sort_key(g["predictor"]), _sort_key(g["planner"])))
+    parts = ["#### Every scenario, each predictor with each planner\n\n"
+             + markdown_table(groups, ["scenario", "predictor", "planner"], metrics)]
+    for s in order:
+        mine = [r for r in rows if r["scenario"] == s]
+        for a in axes:
+            values = {json.dumps(r.get(a)) for r in mine if r.get(a) is not None}
+            if len(values) < 2:
+                continue
+            sub = [r for r in at_base(mine, axes, keep=(a,)) if r.get(a) is not None]
+            by = ["predictor", "planner", a]
+            g = sorted(summarize(sub, by, metrics), key=lambda g: [_sort_key(g.get(c)) for c in by])
+            parts.append(f"#### {s}: against {a}\n\n" + markdown_table(g, by, metrics))
     return "\n\n".join(parts)
 
 
@@ -317,10 +360,10 @@ def plot_against(rows, x: str, scenario: str, path, metrics=PLOT_METRICS) -> Pat
                 groups = sorted(summarize(varying, [x], (m,)), key=lambda g: g[x])
                 gx = [g[x] for g in groups if g[m]["mean"] is not None]
                 gy = [g[m]["mean"] for g in groups if g[m]["mean"] is not None]
-                lo = [g[m]["mean"] - (g[m]["lo"] if g[m]["lo"] is not None else g[m]["mean"]) for g in groups
-                      if g[m]["mean"] is not None]
-                hi = [(g[m]["hi"] if g[m]["hi"] is not None else g[m]["mean"]) - g[m]["mean"] for g in groups
-                      if g[m]["mean"] is not None]
+                lo = [max(0.0, g[m]["mean"] - (g[m]["lo"] if g[m]["lo"] is not None else g[m]["mean"]))
+                      for g in groups if g[m]["mean"] is not None]
+                hi = [max(0.0, (g[m]["hi"] if g[m]["hi"] is not None else g[m]["mean"]) - g[m]["mean"])
+                      for g in groups if g[m]["mean"] is not None]
                 ax.errorbar(gx, gy, yerr=[lo, hi], color=colour, linestyle=style, marker="o", ms=3, capsize=2,
                             label=label)
             else:
@@ -328,7 +371,7 @@ def plot_against(rows, x: str, scenario: str, path, metrics=PLOT_METRICS) -> Pat
                 if g["mean"] is None:
                     continue
                 ax.axhline(g["mean"], color=colour, linestyle=style, lw=1, label=label)
-                if g["lo"] is not None:
+                if g["lo"] is not None and m not in RATES:
                     ax.axhspan(g["lo"], g["hi"], color=colour, alpha=0.08)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel({"delta": "δ (1/rad)", "prior": "prior P(λ₁)"}.get(x, x), fontsize=8)
@@ -345,9 +388,10 @@ def plot_against(rows, x: str, scenario: str, path, metrics=PLOT_METRICS) -> Pat
     return path
 
 
-def plot_rates(rows, path, scenarios=None) -> Path | None:
-    """Success and collision rates (95 % Wilson bars) per predictor + planner, one panel pair per scenario."""
-    ok = [r for r in rows if r.get("status") == "ok" and not _is_recorded(r["scenario"])]
+def plot_rates(rows, path, scenarios=None, axes=()) -> Path | None:
+    """Success and collision rates (95 % Wilson bars) per predictor + planner, one panel per scenario, at the
+    scenarios' base settings (`at_base` over the axis columns `axes`)."""
+    ok = at_base([r for r in rows if r.get("status") == "ok" and not _is_recorded(r["scenario"])], axes)
     scenarios = scenarios or list(dict.fromkeys(r["scenario"] for r in ok))
     if not scenarios:
         return None
@@ -360,8 +404,8 @@ def plot_rates(rows, path, scenarios=None) -> Path | None:
         for k, (m, colour) in enumerate((("success", "tab:green"), ("collision", "tab:red"))):
             xs = [i + (k - 0.5) * 0.38 for i in range(len(groups))]
             ys = [g[m]["mean"] or 0.0 for g in groups]
-            err = [[y - (g[m]["lo"] if g[m]["lo"] is not None else y) for y, g in zip(ys, groups)],
-                   [(g[m]["hi"] if g[m]["hi"] is not None else y) - y for y, g in zip(ys, groups)]]
+            err = [[max(0.0, y - (g[m]["lo"] if g[m]["lo"] is not None else y)) for y, g in zip(ys, groups)],
+                   [max(0.0, (g[m]["hi"] if g[m]["hi"] is not None else y) - y) for y, g in zip(ys, groups)]]
             ax.bar(xs, ys, width=0.38, color=colour, yerr=err, capsize=2, label=m)
         ax.set_xticks(range(len(groups)), [f"{g['predictor']}\n{g['planner']}" for g in groups], fontsize=7)
         ax.set_ylim(0, 1.05)
@@ -453,7 +497,7 @@ def write_summary(out, figures: bool = True) -> dict:
     if figures:
         fig_dir = out / "figures"
         scenarios = [s for s in dict.fromkeys(r["scenario"] for r in rows) if not _is_recorded(s)]
-        p = plot_rates(rows, fig_dir / "rates.png")
+        p = plot_rates(rows, fig_dir / "rates.png", axes=[a for a in axes if a not in ("predictor", "planner")])
         if p:
             made.append(p)
         for s in scenarios:

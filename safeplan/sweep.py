@@ -184,7 +184,8 @@ def get_key(data: dict, path: list, default=None):
 
 def _index(node: list, i: int, where: list):
     if i >= len(node):
-        raise ValueError(f"{_render(where)}[{i}]: the scenario has only {len(node)} entries there")
+        raise ValueError(f"{_render(where)}[{i}]: out of range, the scenario has {len(node)} of them "
+                         f"(indices 0 to {len(node) - 1})")
     return node[i]
 
 
@@ -380,8 +381,10 @@ def sweep_from_dict(raw: dict, source: str = "<sweep>", base=".", default_name: 
     global_set = _overrides_table(top.pop("set", dict, {}), source, "set")
     scenario_tables = top.pop("scenarios", list, [])
     recorded_tables = top.pop("recorded", list, [])
-    axes = top.pop("axes", (dict, list), None, required=True)
+    axes = top.pop("axes", (dict, list), None)
     top.done()
+    if axes is None:
+        top.fail("axes", "missing (required): an [axes] table, or [[axes]] tables, of the axes to vary")
 
     sources: dict = {}
     for i, table in enumerate(scenario_tables):
@@ -543,13 +546,34 @@ def _expand_grid(axes, only, sources: dict, global_set: tuple, path: str, where:
 
 
 def _already(data: dict, key: str, value) -> bool:
-    """Whether the scenario already has `value` at `key` (such an override changes nothing, so it is dropped and
-    the episode keeps one id however it is reached)."""
-    path = parse_key(key)
-    if "*" in path:
-        return False
-    missing = object()
-    return get_key(data, path, missing) == value
+    """Whether the scenario already has `value` at `key` (every element for a '*' key): such an override changes
+    nothing, so it is dropped and the episode keeps one id however it is reached."""
+    values = _values_at(data, parse_key(key))
+    return bool(values) and all(v == value for v in values)
+
+
+def _values_at(node, path: list) -> list | None:
+    """Every value at `path` ('*' expanded), or None when some branch does not have it."""
+    if not path:
+        return [node]
+    step, rest = path[0], path[1:]
+    if step == "*":
+        if not isinstance(node, list) or not node:
+            return None
+        out = []
+        for item in node:
+            sub = _values_at(item, rest)
+            if sub is None:
+                return None
+            out += sub
+        return out
+    if isinstance(step, int):
+        if not isinstance(node, list) or step >= len(node):
+            return None
+        return _values_at(node[step], rest)
+    if not isinstance(node, dict) or step not in node:
+        return None
+    return _values_at(node[step], rest)
 
 
 def _effective(data: dict, overrides: dict, key: str, column: str, predictor: str, planner: str):
@@ -590,7 +614,6 @@ def _validate(episodes, sources: dict, path: str):
                       "spline": set(inspect.signature(SplinePlanner).parameters)}
     seen = set()
     for spec in episodes:
-        job = spec.job(sources)
         src = sources[spec.scenario]
         key = json.dumps([spec.scenario, [list(o) for o in spec.overrides]], sort_keys=True, default=str)
         if key in seen:
@@ -599,6 +622,10 @@ def _validate(episodes, sources: dict, path: str):
         where = f"{path}: scenario {spec.scenario!r} ({src.origin})"
         if spec.overrides:
             where += " with " + ", ".join(f"{k} = {json.dumps(v)}" for k, v in spec.overrides)
+        try:
+            job = spec.job(sources)
+        except ValueError as exc:
+            raise SweepError(f"{where}: {exc}") from None
         try:
             scenario = scenario_from_dict(job["data"], source=src.origin or src.source, base=src.base)
             for h in scenario.humans[:1]:
@@ -787,10 +814,10 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
     docstring).
 
     workers: local worker processes (default os.cpu_count()); scheduler: a Dask scheduler address instead of the
-    local pool ("tcp://host:8786"), or a `distributed.Client` object; threads: Numba threads per episode (default
-    cpu_count // workers locally, 1 on Dask); save_episodes: also write OUT/episodes/<id>.npz (on a cluster the
-    folder must be shared); summary: write the summary tables and figures at the end; limit: run at most this
-    many of the missing episodes (for trials).
+    local pool ("tcp://host:8786"), or a `distributed.Client` object; threads: Numba threads per episode
+    (default 1: one episode per core; the kernels are small and threads only contend); save_episodes: also
+    write OUT/episodes/<id>.npz (on a cluster the folder must be shared); summary: write the summary tables and
+    figures at the end; limit: run at most this many of the missing episodes (for trials).
     """
     out = prepare_out(out, resume=resume, force=force)
     results = out / RESULTS_FILE
@@ -801,8 +828,7 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
     if limit is not None:
         todo = todo[:max(0, int(limit))]
     _write_manifest(sweep, out)
-    run = SweepRun(out=out, total=len(sweep.episodes), skipped=len(sweep.episodes) - len(todo) if limit is None
-                   else len(done & {e.episode_id for e in sweep.episodes}))
+    run = SweepRun(out=out, total=len(sweep.episodes), skipped=len(done & {e.episode_id for e in sweep.episodes}))
     writer = _RowWriter(results, columns)
     save_dir = str((out / "episodes").resolve()) if save_episodes else None
     t0 = time.perf_counter()
@@ -882,7 +908,7 @@ def _executor(workers: int | None, scheduler, threads: int | None):
     n = int(workers or cpus)
     if n < 1:
         raise SweepError(f"--workers must be at least 1, got {workers}")
-    n_threads = int(threads or max(1, cpus // n))
+    n_threads = int(threads or 1)
     with _thread_env(n_threads):
         pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_init_local_worker, initargs=(n_threads,))
@@ -927,7 +953,7 @@ def add_sweep_parser(subparsers):
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on a Dask cluster instead (tcp://host:8786; needs safeplan[cluster])")
     p.add_argument("--threads", type=int, default=None, metavar="T",
-                   help="Numba threads per episode (default: cores / workers locally, 1 on Dask)")
+                   help="Numba threads per episode (default 1: one episode per core)")
     p.add_argument("--resume", action="store_true", help="keep DIR's rows and run only the missing episodes")
     p.add_argument("--force", action="store_true", help="replace the results already in DIR")
     p.add_argument("--save-episodes", action="store_true", help="also save every episode log as "
@@ -935,7 +961,7 @@ def add_sweep_parser(subparsers):
     p.add_argument("--limit", type=int, default=None, metavar="K", help="run at most K of the missing episodes")
     p.add_argument("--dry-run", action="store_true", help="check the sweep file and list its episodes; run nothing")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(handler=sweep_command)
+    p.set_defaults(func=sweep_command, handler=sweep_command)
     return p
 
 
@@ -946,8 +972,8 @@ def sweep_command(args) -> int:
         if args.dry_run:
             print(f"{sweep.path}: {len(sweep)} episodes over {len(sweep.scenarios)} scenarios")
             for e in sweep.episodes:
-                shown = ", ".join(f"{k}={json.dumps(v)}" for k, v in e.params.items())
-                print(f"  {e.episode_id}  {e.scenario}  {shown}")
+                shown = ", ".join(f"{k}={json.dumps(v)}" for k, v in e.params.items() if v is not None)
+                print(f"  {e.episode_id}  {e.scenario}  {e.predictor}+{e.planner}  seed {e.seed}  {shown}")
             return 0
         run = run_sweep(sweep, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                         force=args.force, progress=not args.no_progress, threads=args.threads,
@@ -964,3 +990,17 @@ def sweep_command(args) -> int:
     print(f"{sweep.name}: {run.ran} episodes run ({run.errors} errors), {run.skipped} already done, "
           f"{run.wall_time:.0f} s{rate}; results in {where}, summary in {run.out / 'summary.md'}")
     return 1 if run.errors else 0
+
+
+def main(argv=None) -> int:
+    """`python -m safeplan.sweep SWEEP.toml --out DIR ...`: the same as `safeplan sweep`."""
+    import argparse
+    parser = argparse.ArgumentParser(prog="python -m safeplan.sweep")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_sweep_parser(sub)
+    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    return args.handler(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

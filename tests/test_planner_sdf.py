@@ -113,7 +113,7 @@ def test_windows_shrink_to_the_sets_and_far_points_read_far():
     assert far[0] >= 0.7 - stack.spacing[0] and far[1] == sdf.SDF_FAR
 
 
-def test_nlp_rows_evaluate_the_same_spline(tmp_path):
+def test_nlp_rows_evaluate_the_same_spline():
     """The CasADi rows of the NLP equal the numpy cubic lookup at the solution (same coefficients, same basis)."""
     from reach import Occupancy
     from safeplan import NLPPlanner

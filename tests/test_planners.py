@@ -118,14 +118,16 @@ def test_nlp_spline_respects_the_limits_between_samples(nlp):
     t = np.linspace(0, nlp.horizon, 3001)
     vel, acc = curve(t, 1), curve(t, 2)
     assert np.max(np.hypot(*vel.T)) <= ROBOT.v_max * (1 + 1e-6)
-    # division-free turn-rate bound at every sample
+    # division-free turn-rate bound at every sample (relaxed below the creep speed, see the NLP docstring)
     ts = nlp.sample_times
     v_s, a_s = curve(ts, 1), curve(ts, 2)
     cross = v_s[:, 0] * a_s[:, 1] - v_s[:, 1] * a_s[:, 0]
-    assert np.all(np.abs(cross) <= ROBOT.omega_max * np.sum(v_s ** 2, axis=1) * (1 + 1e-3) + 1e-6)
-    # heading change between samples at most omega_max dt (finite differences of the spline's heading)
+    speed2 = np.sum(v_s ** 2, axis=1)
+    assert np.all(np.abs(cross) <= ROBOT.omega_max * (speed2 + nlp.creep_speed ** 2) * (1 + 1e-3) + 1e-6)
+    # heading change between samples at most omega_max dt where the robot moves (finite differences)
     heading = np.unwrap(np.arctan2(v_s[:, 1], v_s[:, 0]))
-    assert np.max(np.abs(np.diff(heading))) <= ROBOT.omega_max * nlp.dt * (1 + 1e-3)
+    moving = np.sqrt(speed2[1:]) > 5 * nlp.creep_speed
+    assert np.max(np.abs(np.diff(heading))[moving]) <= ROBOT.omega_max * nlp.dt * 1.05
     # the turn rate from the derivatives matches the finite difference of the heading along the curve
     dense_heading = np.unwrap(np.arctan2(vel[:, 1], vel[:, 0]))
     omega = (vel[:, 0] * acc[:, 1] - vel[:, 1] * acc[:, 0]) / np.sum(vel ** 2, axis=1)
@@ -244,6 +246,24 @@ def test_warm_receding_horizon_never_fails_where_a_cold_solve_succeeds(planner):
         assert plan.diagnostics["attempt"] in ("warm", "cold")
 
 
+def test_cold_attempts_do_not_depend_on_history(nlp):
+    """After earlier calls (cached grids), a cold solve gives exactly what a fresh planner gives: so a failed
+    warm start falls back to precisely the cold solve, and warm can never fail where cold succeeds."""
+    nlp.reset()
+    obstacles = [box(1.8, 1.0, 2.4, 1.6), box(0.5, -1.5, 1.0, -0.8)]
+    goal = np.array([4.0, 0.5])
+    state = np.array([0.0, 0.0, 0.0, 0.0])
+    for k in range(6):
+        plan = nlp.plan(state, goal, obstacles, [walking_disk((3, -1), (-0.2, 0.3), 0.3, t0=0.5 * k)], t0=0.5 * k)
+        state = np.r_[plan.state_at(0.5 * (k + 1)), plan.control_at(0.5 * (k + 1) - 1e-9)[0]]
+    query = (state, goal, obstacles, [walking_disk((3, -1), (-0.2, 0.3), 0.3, t0=3.0)], 3.0)
+    nlp._warm = None  # keep the caches, drop the warm start
+    again = nlp.plan(*query)
+    fresh = NLPPlanner(ROBOT).plan(*query)
+    assert again.diagnostics["attempt"] == fresh.diagnostics["attempt"] == "cold"
+    np.testing.assert_array_equal(again.controls, fresh.controls)
+
+
 # -- impossible situations ------------------------------------------------------------------------------
 
 def test_robot_already_inside_a_person_set(planner):
@@ -290,10 +310,12 @@ def test_ok_plans_are_collision_free_by_an_independent_check(planner):
             continue
         ts, pos = executed(plan, plan.times[-1])
         assert min_gap_to_geometry([(ts, pos)], shapely.union_all(obstacles)) >= 0.0
-        centers = occ.times, None
-        center = lambda t: np.column_stack([np.interp(t, occ.times, [g.centroid.x for g in occ.sets]),  # noqa
-                                            np.interp(t, occ.times, [g.centroid.y for g in occ.sets])])
-        assert min_gap_to_disk([(ts, pos)], center, 0.3 - 1e-3) >= -1e-9, (trial, centers)
+        cx, cy = [g.centroid.x for g in occ.sets], [g.centroid.y for g in occ.sets]
+
+        def center(t):  # the disk's analytic straight-line motion (its centroids are on it)
+            return np.column_stack([np.interp(t, occ.times, cx), np.interp(t, occ.times, cy)])
+
+        assert min_gap_to_disk([(ts, pos)], center, 0.3 - 1e-3) >= -1e-9, trial
 
 
 def test_a_prediction_shorter_than_the_horizon_holds_its_last_set(planner):

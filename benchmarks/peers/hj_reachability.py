@@ -106,17 +106,20 @@ def run(name, runs):
     hj_first = time.perf_counter() - t0
     rs = reach.Settings(scheme="weno5", integrator="rk3", mode="set")
     reach.solve(system, grid, l0, times, rs)  # warm-up (numba cache load)
-    hj_walls, our_walls = [], []
+    hj_walls, our_walls, hj_cpu, our_cpu = [], [], [], []
     for _ in range(runs):  # interleaved, so both see the same machine load
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         hv = hj.solve(settings, dyn, hgrid, tj, v0, progress_bar=False).block_until_ready()
         hj_walls.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
+        hj_cpu.append(time.process_time() - c0)
+        t0, c0 = time.perf_counter(), time.process_time()
         sol = reach.solve(system, grid, l0, times, rs)
         our_walls.append(time.perf_counter() - t0)
+        our_cpu.append(time.process_time() - c0)
     hv = np.asarray(hv)
     row = dict(problem=name, runs=runs, hj_first_call_s=hj_first, hj_median_s=statistics.median(hj_walls),
                reach_median_s=statistics.median(our_walls), hj_min_s=min(hj_walls), reach_min_s=min(our_walls))
+    row["hj_cpu_median_s"], row["reach_cpu_median_s"] = statistics.median(hj_cpu), statistics.median(our_cpu)
     row["speedup_median"] = row["hj_median_s"] / row["reach_median_s"]
     row["speedup_min"] = row["hj_min_s"] / row["reach_min_s"]
     near = np.abs(sol.values) < 3 * grid.spacing[0]
@@ -141,7 +144,7 @@ def main(argv=None):
     info = dict(jax=jax.__version__, jax_x64=bool(args.x64), hj_reachability=getattr(hj, "__version__", "?"), devices=str(jax.devices()),
                 **B.machine())
     print(f"machine: {info}")
-    print("| problem | hj_reachability s | reach s | speedup (median / min) | hj raw lag cells | reach raw lag cells "
+    print("| problem | hj_reachability s (CPU s) | reach s (CPU s) | speedup (median / min) | hj raw lag cells | reach raw lag cells "
           "| hj raw IoU | reach raw IoU | contains (1-cell margin): hj / reach | max abs diff near front |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
@@ -150,7 +153,8 @@ def main(argv=None):
         def g(d, k, spec):
             return format(d[k], spec) if k in d else "n/a"
         contains = f"{'yes' if h['contains'] else 'NO'} / {'yes' if o['contains'] else 'NO'}" if h else "n/a"
-        print(f"| {r['problem']} | {r['hj_median_s']:.3f} | {r['reach_median_s']:.3f} | "
+        print(f"| {r['problem']} | {r['hj_median_s']:.3f} ({r['hj_cpu_median_s']:.2f}) | "
+              f"{r['reach_median_s']:.3f} ({r['reach_cpu_median_s']:.2f}) | "
               f"{r['speedup_median']:.1f}x / {r['speedup_min']:.1f}x | {g(h, 'lag_cells', '.2f')} | "
               f"{g(o, 'lag_cells', '.2f')} | {g(h, 'iou_raw', '.4f')} | {g(o, 'iou_raw', '.4f')} | {contains} | "
               f"{r['max_abs_diff_near_front']:.1e} |")

@@ -69,6 +69,10 @@ class CollisionModel:
         self.pad = robot.radius + self.human_margin + 0.45  # window pad around the sets (m)
         self._obstacle_cache: dict = {}
 
+    def clear(self) -> None:
+        """Drop the cached obstacle grids."""
+        self._obstacle_cache.clear()
+
     def _obstacle_grid(self, problem: Problem, half: float) -> SDFStack:
         """The obstacles' grid around the start, reused while the obstacles and the window's 0.25 m cell stay."""
         quantum = 0.25

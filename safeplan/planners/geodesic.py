@@ -111,7 +111,7 @@ class GoalDistance:
 class GoalGuide:
     """Per-planner cache of the cost-to-go grid and the intermediate goal ("carrot") it gives.
 
-    The grid is rebuilt when the goal or the obstacles change or the robot's reach leaves its box.
+    The grid is rebuilt when the goal, the obstacles or the (snapped) box around the robot's reach change.
     """
 
     def __init__(self, radius: float, clearance: float = 0.05):
@@ -119,12 +119,20 @@ class GoalGuide:
         self.clearance = clearance
         self._cache = None
 
+    def clear(self) -> None:
+        """Drop the cached grid."""
+        self._cache = None
+
     def field(self, goal, obstacles: tuple, union: BaseGeometry, x0, reach: float) -> GoalDistance:
-        key = (tuple(g.wkb for g in obstacles), tuple(np.round(goal, 3)))
-        if self._cache is not None and self._cache[0] == key and self._cache[1].covers([x0 - reach, x0 + reach]):
+        """The cost-to-go grid for `goal` around the obstacles, covering x0 +- reach (cached).
+
+        The box is snapped to a 2 m lattice, so the grid depends only on the query, never on which queries
+        came before (a cached and a fresh planner plan identically)."""
+        lo = np.floor((np.minimum(x0, goal) - reach - 2.0) / 2.0) * 2.0
+        hi = np.ceil((np.maximum(x0, goal) + reach + 2.0) / 2.0) * 2.0
+        key = (tuple(g.wkb for g in obstacles), tuple(np.round(goal, 6)), tuple(lo), tuple(hi))
+        if self._cache is not None and self._cache[0] == key:
             return self._cache[1]
-        lo = np.minimum(x0, goal) - reach - 2.0
-        hi = np.maximum(x0, goal) + reach + 2.0
         spacing = max(0.1, float(np.max(hi - lo)) / 300)
         field = GoalDistance(goal, union, self.radius + self.clearance, lo, hi, spacing)
         grown = union.buffer(self.radius, quad_segs=4) if not union.is_empty else union

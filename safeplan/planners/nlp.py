@@ -8,11 +8,15 @@ speed |sigma'|, heading atan2(y', x'), turn rate (x'y'' - y'x'') / |sigma'|^2.
 Constraints (N = T / dt samples, t_k = k dt):
 - speed: |Q_i| <= v_max for the derivative control points Q_i, which bounds the speed at every instant
   (convex hull), not just at the samples;
-- turn rate, division-free at every sample: |x'y'' - y'x''| <= omega_max |sigma'|^2; at t = 0 the linear
-  form |heading x sigma''(0)| <= omega_max v0 (which at zero speed says the path leaves along the heading);
+- turn rate, division-free at every sample: |x'y'' - y'x''| <= omega_max (|sigma'|^2 + v_eps^2); at t = 0
+  the linear form |heading x sigma''(0)| <= omega_max v0 (which at zero speed says the path leaves along the
+  heading);
 - heading change between samples at most omega_max dt, also division-free:
-  |d_k x sigma'(t_{k+1})| <= tan(omega_max dt) (d_k . sigma'(t_{k+1})), d_0 = heading, d_k = sigma'(t_k);
-  this also forbids reversing through zero speed, which the turn-rate bound alone allows;
+  |d_k x sigma'(t_{k+1})| <= tan(omega_max dt) (d_k . sigma'(t_{k+1}) + v_eps^2), d_0 = heading,
+  d_k = sigma'(t_k); this also forbids reversing through zero speed, which the turn-rate bound alone allows.
+  v_eps = 0.02 v_max: without it both rows of a pair vanish at zero speed, a degenerate pair on which IPOPT
+  stalls whenever the robot waits; below v_eps the car may turn faster, as it can (on the spot at v = 0),
+  and the executed controls are clipped to omega_max anyway;
 - collisions at every sample: sdf_humans_k(sigma(t_k)) + s_k >= clearance_k and
   sdf_obstacles(sigma(t_k)) + s'_k >= clearance', s >= 0, with rho * sum(s) in the cost (an exact L1
   penalty: IPOPT always has a feasible point and returns the least-violating plan). The clearances include
@@ -38,9 +42,13 @@ obstacles hide it, the farthest visible point of the shortest grid path around t
 
 Warm start: the previous solution shifted by the elapsed time, its tail extended at constant velocity,
 refitted to the new start, with the previous multipliers shifted alike and a small initial barrier
-parameter. The initial guess never has zero speed (the flat-output map is singular there). Attempts: warm,
-then cold (a curve toward the target), then cold at a crawl; then the braking plan (`Planner.plan`).
-IPOPT prints nothing; solver exceptions become failed attempts.
+parameter. The initial guess never has zero speed (the flat-output map is singular there). Attempts: warm
+(at most `warm_max_iter` iterations), then cold from the least-colliding of 15 Dubins-feasible guesses
+(straight for the target or around a via point to either side, at three speeds, scored on the grids),
+then cold from a crawl along the heading; then the braking plan (`Planner.plan`). The cold attempts see
+exactly the inputs a fresh planner would (the cached grids depend only on the query), and IPOPT is
+deterministic, so the warm receding horizon never fails where a cold solve succeeds. IPOPT prints nothing;
+solver exceptions become failed attempts.
 """
 from __future__ import annotations
 
@@ -178,7 +186,13 @@ class NLPPlanner(Planner):
     humans' distance grid (one per sample); obstacle_grid_size: of the static obstacles' grid.
     human_speed (m/s): how fast a set may move between samples (for the margin). buffer (m): extra
     clearance asked of the solver beyond the margins. brake_decel (m/s^2): the braking fallback.
-    warm_start: reuse the previous solution. max_iter, max_cpu_time (s): IPOPT limits per attempt.
+    warm_start: reuse the previous solution. max_iter: IPOPT iteration limit per cold attempt; max_cpu_time (s):
+    a guard against hangs only (results must not depend on the machine's speed);
+    warm_max_iter: per warm attempt (a warm start that needs more is worse than a cold one).
+    w_progress, w_terminal, w_accel, w_stop: cost weights (mean and final distance to the target, squared
+    acceleration, squared final speed when the goal is in reach); penalty: rho of the L1 slacks.
+    tol: IPOPT's tolerance; warm_mu: its initial barrier parameter on warm starts. ipopt_options,
+    warm_ipopt_options: extra IPOPT options (names without the "ipopt." prefix) for all / warm solves.
     """
 
     name = "nlp"
@@ -186,10 +200,10 @@ class NLPPlanner(Planner):
     def __init__(self, robot: DubinsCar | None = None, horizon: float = 3.0, dt: float = 0.1,
                  n_control_points: int | None = None, grid_size: int = 41, obstacle_grid_size: int = 81,
                  human_speed: float = 0.6, buffer: float = 0.02, brake_decel: float = 1.0,
-                 warm_start: bool = True, max_iter: int = 100, max_cpu_time: float = 0.25,
+                 warm_start: bool = True, max_iter: int = 80, warm_max_iter: int = 40, max_cpu_time: float = 10.0,
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
                  w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
-                 ipopt_options: dict | None = None):
+                 ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None):
         self.robot = robot if robot is not None else DubinsCar()
         if not isinstance(self.robot, DubinsCar):
             raise PlannerError(f"robot must be a DubinsCar, got {type(self.robot).__name__}")
@@ -214,11 +228,15 @@ class NLPPlanner(Planner):
             "brake_decel", brake_decel)
         self.warm_start = bool(warm_start)
         self.max_iter = int(max_iter)
+        self.warm_max_iter = int(warm_max_iter)
+        self.creep_speed = 0.02 * self.robot.v_max  # v_eps of the turn-rate rows (m/s), module docstring
         self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
         self.tol = _positive_finite("tol", tol)
         self.warm_mu = _positive_finite("warm_mu", warm_mu)
         self.ipopt_options = {f"ipopt.{k}" if not k.startswith("ipopt.") else k: v
                               for k, v in dict(ipopt_options or {}).items()}
+        self.warm_ipopt_options = {f"ipopt.{k}" if not k.startswith("ipopt.") else k: v
+                                   for k, v in dict(warm_ipopt_options or {}).items()}
         self.weights = dict(progress=w_progress, terminal=w_terminal, accel=w_accel, stop=w_stop, penalty=penalty)
         for k, v in self.weights.items():
             _positive_finite(f"w_{k}" if k != "penalty" else "penalty", v, allow_zero=True)
@@ -285,15 +303,19 @@ class NLPPlanner(Planner):
         hess_o = hess_o * par["o_inv"] ** 2
         v2 = ca.sum2(vel ** 2)
         tan_turn = math.tan(min(r.omega_max * self.dt, 1.4))
+        # both rows of a pair vanish with the speed (degenerate constraints: IPOPT's multipliers blow up when the
+        # robot waits); below a creep speed v_eps they are relaxed by omega v_eps^2 (tan v_eps^2), which the car
+        # can honour anyway: at zero speed it may turn on the spot
+        v_eps2 = self.creep_speed ** 2
         prev_dir = ca.vertcat(hd, vel[1:N, :])
         nxt = vel[1:, :]
         rows = {
             "speed": (ca.sum2(qd[1:, :] ** 2), -ca.inf, r.v_max ** 2),
             "turn0": (_cross(hd, acc[0:1, :]), None, None),  # bounds +-omega_max v0 at solve time
-            "turn_pos": (r.omega_max * v2[1:] - _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
-            "turn_neg": (r.omega_max * v2[1:] + _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
-            "head_pos": (tan_turn * _dot(prev_dir, nxt) - _cross(prev_dir, nxt), 0, ca.inf),
-            "head_neg": (tan_turn * _dot(prev_dir, nxt) + _cross(prev_dir, nxt), 0, ca.inf),
+            "turn_pos": (r.omega_max * (v2[1:] + v_eps2) - _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
+            "turn_neg": (r.omega_max * (v2[1:] + v_eps2) + _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
+            "head_pos": (tan_turn * (_dot(prev_dir, nxt) + v_eps2) - _cross(prev_dir, nxt), 0, ca.inf),
+            "head_neg": (tan_turn * (_dot(prev_dir, nxt) + v_eps2) + _cross(prev_dir, nxt), 0, ca.inf),
             "human": (d_h + s_h - par["margin_h"], 0, ca.inf),
             "obstacle": (d_o + s_o - par["margin_o"], 0, ca.inf),
         }
@@ -369,18 +391,22 @@ class NLPPlanner(Planner):
             "cold": _BufferedSolver(ca.nlpsol("safeplan_nlp_cold", "ipopt", problem, opts)),
             # a warm start also restarts the barrier near the previous solution: small mu, primal and dual
             # iterates kept close to where they are
-            "warm": _BufferedSolver(ca.nlpsol("safeplan_nlp_warm", "ipopt", problem, dict(
-                opts, **{"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": self.warm_mu,
-                         "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6,
-                         "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_bound_frac": 1e-6,
-                         "ipopt.warm_start_slack_bound_frac": 1e-6}))),
+            "warm": _BufferedSolver(ca.nlpsol("safeplan_nlp_warm", "ipopt", problem, {
+                **opts, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": self.warm_mu,
+                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6,
+                "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_bound_frac": 1e-6,
+                "ipopt.warm_start_slack_bound_frac": 1e-6, "ipopt.max_iter": self.warm_max_iter,
+                **self.warm_ipopt_options})),
         }
         self._n_x = n_x
         self._n_free = n_free
 
     # -- per call ------------------------------------------------------------------------------------------
     def reset(self) -> None:
+        """Forget the warm start and the cached grids: the next call is a cold start."""
         self._warm = None
+        self.collision.clear()
+        self.guide.clear()
 
     def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
         grids = self.collision.grids(problem, times)
@@ -510,12 +536,10 @@ class NLPPlanner(Planner):
         points = self.basis.fit(self.sample_times, guess_pos, fixed_first=2, fixed=np.vstack([ctx["p0"], ctx["p1"]]))
         points = self._limit_speed(points, 0.98 * self.robot.v_max)
         pos = self._b0 @ points
-        d_h = ctx["humans"].lookup(pos[1:])
-        d_o = ctx["obstacles"].lookup(pos[1:, None, :])[:, 0]
-        if name == "warm":  # the previous plan was feasible: start the slacks at zero, not at grid mismatches
-            slack0 = np.zeros(2 * self.n_steps)
-        else:
-            slack0 = np.concatenate([np.maximum(0.0, ctx["margin_h"] - d_h), np.maximum(0.0, ctx["margin_o"] - d_o)])
+        # slacks that make the collision rows hold at the start (the numpy twin of the rows' spline)
+        d_h = ctx["humans"].lookup_cubic(pos[1:])
+        d_o = ctx["obstacles"].lookup_cubic(pos[1:, None, :])[:, 0]
+        slack0 = np.concatenate([np.maximum(0.0, ctx["margin_h"] - d_h), np.maximum(0.0, ctx["margin_o"] - d_o)])
         x_init = np.concatenate([points[2:].ravel(order="F"), slack0])
         solver = self._solvers["warm" if name == "warm" else "cold"]
         args = dict(x0=x_init, p=ctx["params"], lbg=ctx["lbg"], ubg=ctx["ubg"],

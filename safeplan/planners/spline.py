@@ -186,6 +186,11 @@ class SplinePlanner(Planner):
         return np.stack([x, y], axis=-1)
 
     # -- planning ----------------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget the cached grids (the planner keeps no warm start)."""
+        self.collision.clear()
+        self.guide.clear()
+
     def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
         field = self.guide.field(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
                                  self.robot.v_max * self.horizon)

@@ -1,9 +1,16 @@
 """Piecewise-constant Dubins controls that follow a planned path through its sample points.
 
 Both planners plan a smooth curve (a B-spline, a cubic spline); the robot executes (v, omega) held over
-each step. For each step this picks the circular arc that leaves the current pose tangentially and ends
-on the next sample point (so positions are reproduced exactly while the limits allow), clipped to the
-robot's limits, and integrates it exactly; the result is what `Plan.states` holds.
+each step. Step k is one circular arc from the current executed pose. Its end heading blends the planned
+heading at the next sample with the heading of the arc that would end exactly on the next sample point:
+
+    heading_end = (1 - gain) * planned_heading[k+1] + gain * (2 * bearing_to_next_point - heading_now)
+
+gain = 1 reproduces the positions exactly but lets the heading error flip sign every step (it can grow
+without bound once the turn rate saturates); gain = 0 follows the planned headings and lets the position
+drift. In between, heading and position errors both decay (the heading error is multiplied by -gain each
+step). The arc length makes the chord as long as the planned one. Turn rate and speed are clipped to the
+robot's limits; the result is integrated exactly and is what `Plan.states` holds.
 """
 from __future__ import annotations
 
@@ -14,16 +21,32 @@ import numpy as np
 from ..robot import DubinsCar
 
 
-def controls_through(robot: DubinsCar, pose, points, dt: float) -> tuple[np.ndarray, float]:
-    """Controls (N, 2) = (v, omega) from `pose` (x, y, heading) through points (N+1, 2) (points[0] is the start).
+def path_headings(points, start_heading: float) -> np.ndarray:
+    """Headings (N+1,) of a sampled path: the direction of travel through each sample (central chords; the first
+    one is `start_heading`, where the path barely moves the previous heading is kept), unwrapped, radians."""
+    pts = np.asarray(points, dtype=float)
+    out = np.empty(len(pts))
+    out[0] = start_heading
+    for k in range(1, len(pts)):
+        a, b = pts[k - 1], pts[min(k + 1, len(pts) - 1)]
+        d = b - a
+        if math.hypot(d[0], d[1]) < 1e-6:
+            out[k] = out[k - 1]
+        else:
+            out[k] = out[k - 1] + math.remainder(math.atan2(d[1], d[0]) - out[k - 1], 2 * math.pi)
+    return out
 
-    Returns the controls and the largest distance (m) between the executed positions and the points.
-    Step k chooses the arc from the current pose through points[k+1]: turn = 2 * (bearing - heading),
-    length = chord * (turn / 2) / sin(turn / 2); the turn is clipped to omega_max * dt and the speed to
-    [0, v_max] (the endpoint then lands as close as it can along the clipped arc).
+
+def controls_through(robot: DubinsCar, pose, points, dt: float, headings=None,
+                     gain: float = 0.5) -> tuple[np.ndarray, float]:
+    """Controls (N, 2) = (v, omega) from `pose` (x, y, heading) along points (N+1, 2) (points[0] is the start).
+
+    `headings` (N+1,) are the planned headings at the samples (default: `path_headings`). Returns the controls
+    and the largest distance (m) between the executed positions and the points. See the module docstring.
     """
     pts = np.asarray(points, dtype=float)
     n = len(pts) - 1
+    planned = path_headings(pts, float(pose[2])) if headings is None else np.asarray(headings, dtype=float)
     out = np.zeros((n, 2))
     x, y, th = float(pose[0]), float(pose[1]), float(pose[2])
     max_turn = robot.omega_max * dt
@@ -34,17 +57,14 @@ def controls_through(robot: DubinsCar, pose, points, dt: float) -> tuple[np.ndar
         if chord < 1e-9:
             v, w = 0.0, 0.0
         else:
-            rel = math.remainder(math.atan2(cy, cx) - th, 2 * math.pi)
-            turn = 2 * rel
-            if abs(turn) <= max_turn:
-                half = turn / 2
-                length = chord * (half / math.sin(half) if abs(half) > 1e-12 else 1.0)
-            else:
-                turn = math.copysign(max_turn, turn)
-                half = turn / 2
-                along = cx * math.cos(th + half) + cy * math.sin(th + half)
-                length = max(0.0, along) / (math.sin(half) / half)
-            v = min(max(length / dt, 0.0), robot.v_max)
+            rel_planned = math.remainder(planned[k + 1] - th, 2 * math.pi)
+            rel_exact = 2 * math.remainder(math.atan2(cy, cx) - th, 2 * math.pi)
+            turn = (1 - gain) * rel_planned + gain * rel_exact
+            turn = min(max(turn, -max_turn), max_turn)
+            half = turn / 2
+            sinc = math.sin(half) / half if abs(half) > 1e-12 else 1.0
+            along = cx * math.cos(th + half) + cy * math.sin(th + half)
+            v = min(max(along, 0.0) / (sinc * dt), robot.v_max)
             w = turn / dt
         out[k] = v, w
         half = w * dt / 2
