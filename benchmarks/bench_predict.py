@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 
 import numpy as np
 
@@ -51,10 +52,14 @@ def main(argv=None):
     for case in ("bafrs-paper-grid", "bafrs-window", "frs-window"):
         pred = make(case)
         med, _, occ = median_time(lambda: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES), args.repeats)
-        tm = pred.last_timing
+        tm = dict(pred.last_timing)
+        c0 = time.process_time()
+        pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
+        cpu = time.process_time() - c0
         rows.append({
             "case": case,
             "median_s": med,
+            "cpu_s": cpu,
             "derivatives_s": tm.get("t_derivatives", float("nan")),
             "hamiltonian_s": tm.get("t_hamiltonian", float("nan")),
             "other_s": tm.get("t_other", float("nan")),
@@ -65,7 +70,8 @@ def main(argv=None):
             "peak_MB": peak_memory_mb(case),
         })
     emit("BA-FRS prediction (paper setting)", rows, args.json,
-         meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "cpus": os.cpu_count()})
+         meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "cpus": os.cpu_count(),
+               "load_average_1min": round(os.getloadavg()[0], 2)})
 
 
 if __name__ == "__main__":

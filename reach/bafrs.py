@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time as _time
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -22,7 +23,7 @@ from .beliefs import validate_belief
 from .errors import GridError, ModelError
 from .grid import Grid
 from .occupancy import Occupancy
-from .solver import Settings, default_margin, solve
+from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
 
@@ -60,8 +61,7 @@ def _cell(c, shape, start, gshape, baxes, K, P):
 _CHUNK = 64
 
 
-@njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
-def bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
+def _bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
     """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,).
 
     Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
@@ -115,6 +115,12 @@ def bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, 
             for j in range(nh):
                 best = max(best, val[j])
             out[c] = drift + best if best > -3e38 else 0.0
+
+
+# one body, two compiled versions: boxes below reach.solver.PARALLEL_MIN_CELLS run serially (on a shared
+# machine every parallel region waits for a time slice of each thread; see reach.solver)
+bafrs_hamiltonian = njit(cache=True, parallel=True, fastmath=True, error_model="numpy")(_bafrs_hamiltonian)
+bafrs_hamiltonian_serial = njit(cache=True, parallel=False, fastmath=True, error_model="numpy")(_bafrs_hamiltonian)
 
 
 @njit(cache=True, parallel=True)
@@ -235,8 +241,11 @@ class BAFRSSystem(System):
         bshape = p.shape[1:]
         pf = np.ascontiguousarray(p.reshape(grid.ndim, -1))
         out = np.empty(pf.shape[1])
-        bafrs_hamiltonian(pf, np.array(bshape, dtype=np.int64), np.array([b.start for b in box], dtype=np.int64),
-                          self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
+        kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
+            else bafrs_hamiltonian_serial
+        kernel(pf, np.array(bshape, dtype=np.int64), np.array([b.start for b in box], dtype=np.int64),
+               self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma,
+               self.mix_rate, self.mix_ref, out)
         return out.reshape(bshape)
 
 
@@ -273,7 +282,7 @@ class BAFRSPredictor:
     r0 (m) around the measured position times the belief box of half-width `belief_halfwidth` around the
     current belief; belief offsets are scaled to metres by `belief_scale` (m per unit of probability,
     default: one belief cell to one position cell). The occupancy is projected onto (x, y) by a minimum
-    over the belief axes and buffered outward by `margin` (m; default half a cell).
+    over the belief axes and buffered outward by `margin` (m; default `reach.default_margin`: one xy cell).
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,

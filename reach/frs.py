@@ -18,7 +18,7 @@ class FullFRSPredictor:
 
     The belief is ignored. Solved with the level-set solver on a window of spacing `cell` (m) around the
     person (or on `grid`), from a disk of radius r0 (m), in tube mode (for a free heading the set at t equals
-    the tube), buffered by `margin` (m; default half a cell). Its exact answer is the disk of radius
+    the tube), buffered by `margin` (m; default `reach.default_margin` for tube mode: half a cell). Its exact answer is the disk of radius
     r0 + speed (t - t0).
     """
 
