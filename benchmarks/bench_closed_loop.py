@@ -45,7 +45,7 @@ def fixed_step(sc, predictor_kind, planner_kind, episode, repeats):
     models = [h.model.build() for h in sc.humans]
     preds = [build_predictor(sc.predictor, m, predictor_kind) for m in models]
     planner = build_planner(sc, planner_kind)
-    times = sc.predictor.times(step.t)
+    times = sc.predictor.times(step.t, min(sc.predictor.horizon_for(planner_kind), planner.horizon))
     obstacles = sc.world.geometries()
     split = {"predict": [], "plan": []}
 
@@ -101,7 +101,7 @@ def main(argv=None):
     rows = [{c: r.get(c) for c in cols} for r in rows]
     pc = sc.predictor
     emit(f"closed-loop step on {sc.name}", rows, args.json,
-         meta={"horizon_s": pc.horizon, "step_s": pc.step, "bafrs": pc.kwargs("bafrs"),
+         meta={"horizon_s": dict(pc.horizons) or pc.horizon, "step_s": pc.step, "bafrs": pc.kwargs("bafrs"),
                "planner_horizon_s": sc.planner.horizon, "replan_s": sc.planner.replan, "seed": args.seed,
                "cpus": os.cpu_count(), "load_1min": round(os.getloadavg()[0], 2)})
 

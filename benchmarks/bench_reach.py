@@ -183,7 +183,8 @@ def machine():
 
 
 def fmt_table(rows):
-    head = ("| problem | mode | median s | min s | CPU s | steps | ns/cell-stage | first call s (process) | peak RSS MB "
+    head = ("| problem | mode | median s | min s | CPU s | steps | ns/cell-stage | first call s (process) "
+            "| peak RSS MB "
             "| solve alloc MB | contains | excess cells | raw lag cells | raw IoU |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
@@ -193,7 +194,8 @@ def fmt_table(rows):
                 return "n/a"
             return format(v, spec) if not isinstance(v, bool) else ("yes" if v else "NO")
         first = "n/a" if "first_call_s" not in r else f"{r['first_call_s']:.2f} ({r['first_call_process_wall_s']:.2f})"
-        lines.append(f"| {r['problem']} | {r['mode']} | {f('median_s')} | {f('min_s')} | {f('cpu_median_s')} | {r['steps']} | "
+        lines.append(f"| {r['problem']} | {r['mode']} | {f('median_s')} | {f('min_s')} | {f('cpu_median_s')} | "
+                     f"{r['steps']} | "
                      f"{f('ns_per_cell_stage', '.1f')} | {first} | {f('rss_peak_mb', '.0f')} | "
                      f"{f('solve_alloc_peak_mb', '.0f')} | {f('contains')} | {f('excess_cells', '.2f')} | "
                      f"{f('lag_cells', '.2f')} | {f('iou_raw', '.4f')} |")

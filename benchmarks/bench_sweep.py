@@ -3,10 +3,13 @@ of 2 single-threaded worker processes, for the same sweep.
 
 The sweep: the misspecified-goal case, each predictor with each planner, `--seeds` seeds, episodes of
 `--duration` seconds (the README sweep's grids: predictions 1.5 s ahead, Bayesian grid 5 cm), one Numba thread
-per episode. Each configuration runs the whole sweep into a fresh folder, `--repeats` times interleaved (the
+per episode (the LocalCluster's workers are started with OMP/OpenBLAS/Numba at one thread, as a cluster's
+workers should be: `OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 dask worker ...`). Each configuration runs the whole sweep into a fresh folder, `--repeats` times interleaved (the
 best run is reported: on a shared machine the others measure the neighbours); the rate is episodes / wall time
 of `run_sweep`, start-up of the workers included (the cluster's own start-up is reported separately), and
-load_before is the 1-minute load average when the run started. The speed-up is against 1 local worker; on 2
+load_before is the 1-minute load average when the run started; cpu_s_per_episode is the episodes' mean CPU time
+in their workers, and cores_busy = their total CPU time / wall: how many cores the workers really got (on a
+shared machine, fewer than the workers). The speed-up is against 1 local worker; on 2
 idle cores both 2-worker rows should be close to 2x (less the start-up and the last, longest episode).
 
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
@@ -43,7 +46,10 @@ def timed(sweep, out: Path, **kwargs) -> dict:
     wall = time.perf_counter() - t0
     if run.errors:
         raise SystemExit(f"{run.errors} episodes failed; see {out / 'results.csv'}")
-    return {"episodes": run.ran, "wall_s": wall, "episodes_per_min": 60.0 * run.ran / wall}
+    from safeplan.summary import read_results
+    cpu = sum(r["cpu_time"] for r in read_results(out))
+    return {"episodes": run.ran, "wall_s": wall, "episodes_per_min": 60.0 * run.ran / wall,
+            "cpu_s_per_episode": cpu / run.ran, "cores_busy": cpu / wall}
 
 
 def main() -> int:
@@ -54,6 +60,8 @@ def main() -> int:
     args = p.parse_args()
     sweep = bench_sweep(args.seeds, args.duration)
     from dask.distributed import LocalCluster
+
+    from safeplan.sweep import thread_env
     configs = [("local pool, 1 worker", dict(workers=1)), ("local pool, 2 workers", dict(workers=2)),
                ("Dask LocalCluster, 2 workers", "dask")]
     best: dict = {}
@@ -65,8 +73,8 @@ def main() -> int:
                 out = tmp / f"{k}-{rep}"
                 if how == "dask":
                     t0 = time.perf_counter()
-                    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                      dashboard_address=None) as cluster:
+                    with thread_env(1), LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                                     dashboard_address=None) as cluster:
                         start = time.perf_counter() - t0
                         r = timed(sweep, out, scheduler=cluster.scheduler_address)
                     r["cluster_start_s"] = start

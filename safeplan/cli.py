@@ -21,6 +21,7 @@ import time
 from pathlib import Path
 
 from .errors import SafeplanError
+from .sweep import add_sweep_parser
 
 MANIFEST = ".safeplan-files.json"
 
@@ -407,6 +408,7 @@ def build_parser() -> argparse.ArgumentParser:
     ck = sub.add_parser("check", help="validate scenario files")
     ck.add_argument("files", nargs="+", help="scenario files or shipped names")
     ck.set_defaults(func=cmd_check)
+    add_sweep_parser(sub)
     return p
 
 

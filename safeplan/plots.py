@@ -110,8 +110,9 @@ def plot_episode(episode, ax=None, predictions: str = "some", every: float = 1.0
         for k in idx:
             for hs in episode.steps[k].humans:
                 if hs.occupancy is not None:
+                    ahead = float(hs.occupancy.times[-1] - hs.occupancy.times[0])
                     _add_geom(ax, hs.occupancy.sets[-1], facecolor=color, alpha=0.12, edgecolor=color, lw=0.6,
-                              label=None if labelled else f"{episode.predictor} set at +{sc['predictor']['horizon']:g} s")
+                              label=None if labelled else f"{episode.predictor} set at +{ahead:g} s")
                     labelled = True
     t_end = float(episode.times[-1])
     R = float(sc["robot"]["radius"])
@@ -194,10 +195,18 @@ def plot_predictions(episode, human: int = 0, steps=None, ncols: int = 3):
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     fig.suptitle(f"{episode.name}: {episode.label} predictions of {episode.human_names[human]} "
-                 f"(colour: time ahead, 0 to {sc['predictor']['horizon']:g} s; dots: where the person really was)",
+                 f"(colour: time ahead, 0 to {_look_ahead(episode, human):g} s; dots: where the person really was)",
                  fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def _look_ahead(episode, human: int) -> float:
+    for s in episode.steps:
+        occ = s.humans[human].occupancy if s.humans else None
+        if occ is not None:
+            return float(occ.times[-1] - occ.times[0])
+    return 0.0
 
 
 def plot_comparison(episodes, labels=None, predictions: str = "some"):

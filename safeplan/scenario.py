@@ -49,7 +49,8 @@ File format (every key; see `scenarios/*.toml` for complete examples, and docs/c
 
     [predictor]
     kind = "bafrs" | "bayes" | "frs"
-    horizon = 1.5                         # s predicted ahead at every replan
+    horizon = 1.5                         # s predicted ahead at every replan, or one per planner kind:
+                                          #   horizon = {nlp = 3.0, spline = 1.5}
     step = 0.25                           # s between predicted sets
     gamma = 1.0                           # observation rate of the belief (1/s), tracker and BA-FRS alike
     r0 = 0.1                              # initial disk around the measured position (m)
@@ -63,8 +64,9 @@ File format (every key; see `scenarios/*.toml` for complete examples, and docs/c
     kind = "nlp" | "spline"
     horizon = 3.0; dt = 0.1               # s
     replan = 0.5                          # s between replans (the executed part of every plan)
-    [planner.nlp]                         # keyword arguments of safeplan.NLPPlanner
-    [planner.spline]                      # of safeplan.SplinePlanner
+    [planner.nlp]                         # keyword arguments of safeplan.NLPPlanner (may override horizon, dt)
+    [planner.spline]                      # of safeplan.SplinePlanner (may override horizon, dt)
+    (predictions look min(predictor.horizon, the planner's horizon) ahead)
 
     [run]
     duration = 20.0                       # s, the episode ends at the goal or here
@@ -219,6 +221,8 @@ class HumanConfig:
 
 @dataclass(frozen=True)
 class PredictorConfig:
+    """horizon: seconds predicted ahead (the largest, if `horizons` gives one per planner kind)."""
+
     kind: str = "bafrs"
     horizon: float = 1.5
     step: float = 0.25
@@ -226,11 +230,17 @@ class PredictorConfig:
     r0: float = 0.1
     options: dict = field(default_factory=dict)   # kind -> keyword arguments of its constructor
     clip_to_reach: bool = True
+    horizons: dict = field(default_factory=dict)  # planner kind -> seconds, when they differ
 
-    def times(self, t0: float) -> np.ndarray:
-        """Absolute prediction times t0, t0 + step, ..., t0 + horizon (s)."""
-        n = max(1, int(round(self.horizon / self.step)))
-        return t0 + np.linspace(0.0, self.horizon, n + 1)
+    def horizon_for(self, planner_kind: str | None) -> float:
+        """The prediction horizon (s) used with a planner of this kind."""
+        return float(self.horizons.get(planner_kind, self.horizon))
+
+    def times(self, t0: float, horizon: float | None = None) -> np.ndarray:
+        """Absolute prediction times t0, t0 + step, ..., t0 + horizon (s) (default: this config's horizon)."""
+        h = self.horizon if horizon is None else min(float(horizon), self.horizon)
+        n = max(1, int(round(h / self.step)))
+        return t0 + np.linspace(0.0, h, n + 1)
 
     def kwargs(self, kind: str | None = None) -> dict:
         return dict(self.options.get(kind or self.kind, {}))
@@ -669,9 +679,25 @@ def _options(t: _Table, kinds) -> dict:
 
 def _read_predictor(t: _Table) -> PredictorConfig:
     kind = t.take("kind", "str", "bafrs", lambda v: v in PREDICTOR_KINDS, f"must be one of {PREDICTOR_KINDS}")
-    horizon = t.take("horizon", "float", 1.5, _positive, "must be positive (s)")
-    step = t.take("step", "float", 0.25, lambda v: 0 < v <= horizon, f"must lie in (0, horizon = {horizon}] s")
-    p = PredictorConfig(kind=kind, horizon=horizon, step=step,
+    raw = t.take("horizon", "any", 1.5)
+    horizons = {}
+    if isinstance(raw, dict):
+        for k, v in raw.items():
+            if k not in PLANNER_KINDS:
+                t.fail("horizon", f"per-planner horizons are keyed by planner kind {PLANNER_KINDS}, got {k!r}")
+            if not (_num(v) and math.isfinite(v) and v > 0):
+                t.fail("horizon", f"{k} = {v!r}: must be a positive number of seconds")
+            horizons[k] = float(v)
+        if not horizons:
+            t.fail("horizon", "an empty table; give a number of seconds or {nlp = ..., spline = ...}")
+        horizon = max(horizons.values())
+    else:
+        horizon = _convert(raw, "float", lambda pr: t.fail("horizon", pr + " or a table {nlp = .., spline = ..}"))
+        if horizon <= 0:
+            t.fail("horizon", f"must be positive (s), got {raw!r}")
+    step = t.take("step", "float", 0.25, lambda v: 0 < v <= min([horizon, *horizons.values()]),
+                  f"must lie in (0, horizon] s")
+    p = PredictorConfig(kind=kind, horizon=horizon, step=step, horizons=horizons,
                         gamma=t.take("gamma", "float", 1.0, _nonneg, "must be non-negative (1/s)"),
                         r0=t.take("r0", "float", 0.1, _positive, "must be positive (m)"),
                         clip_to_reach=t.take("clip_to_reach", "bool", True),
@@ -755,7 +781,8 @@ def _scenario_to_dict(s: Scenario) -> dict:
         "robot": dict(start=list(r.start), goal=list(r.goal), speed=r.speed, goal_tolerance=r.goal_tolerance,
                       v_max=r.v_max, omega_max=r.omega_max, radius=r.radius, dt=r.dt),
         "humans": humans,
-        "predictor": dict(kind=s.predictor.kind, horizon=s.predictor.horizon, step=s.predictor.step,
+        "predictor": dict(kind=s.predictor.kind, horizon=dict(s.predictor.horizons) or s.predictor.horizon,
+                          step=s.predictor.step,
                           gamma=s.predictor.gamma, r0=s.predictor.r0, clip_to_reach=s.predictor.clip_to_reach,
                           **{k: dict(v) for k, v in s.predictor.options.items() if v}),
         "planner": dict(kind=s.planner.kind, horizon=s.planner.horizon, dt=s.planner.dt, replan=s.planner.replan,

@@ -5,7 +5,9 @@ Every `planner.replan` seconds (a step, at t_k = k replan):
    the heading of each observed displacement (atan2; none for a displacement under 1 cm) updates that
    person's belief with `reach.BeliefTracker` (dP/dt = gamma (P+ - P) over the observation's duration);
 2. predict: for each person present and within `run.sensing_range`, `predictor.predict(measured position,
-   belief, t_k + [0, step, ..., horizon])` -> `reach.Occupancy`;
+   belief, t_k + [0, step, ..., horizon])` -> `reach.Occupancy`, with horizon = min(predictor.horizon (for
+   this planner kind), the planner's horizon) (predictions never look further than the plan); each set is intersected with the disk
+   of radius r0 + v (t - t_k), v the model's speed (`predictor.clip_to_reach`);
 3. plan: `planner.plan(robot state, goal, static obstacles, occupancies, t0=t_k)`, each occupancy grown by
    the person's radius (the predictors predict the person's centre; the planner keeps its own radius and
    margins away from the person's body);
@@ -78,17 +80,18 @@ def build_planner(scenario: Scenario, kind: str | None = None):
     keyword arguments of [planner.nlp] / [planner.spline]."""
     cfg = scenario.planner
     kind = kind or cfg.kind
-    opts = cfg.kwargs(kind)
+    opts = dict(horizon=cfg.horizon, dt=cfg.dt)
+    opts.update(cfg.kwargs(kind))          # [planner.<kind>] may set its own horizon or dt
     car = scenario.robot.car()
     human_speed = max([h.speed for h in scenario.humans] + [h.model.speed for h in scenario.humans] + [0.0])
     opts.setdefault("human_speed", human_speed)
     try:
         if kind == "nlp":
             from .planners import NLPPlanner
-            return NLPPlanner(car, horizon=cfg.horizon, dt=cfg.dt, **opts)
+            return NLPPlanner(car, **opts)
         if kind == "spline":
             cls = _spline_planner_class()
-            return cls(car, horizon=cfg.horizon, dt=cfg.dt, **opts)
+            return cls(car, **opts)
     except TypeError as exc:
         raise ScenarioError(f"planner.{kind}: {exc} (these keys are passed to the {kind} planner)") from None
     raise ScenarioError(f"planner.kind: {kind!r} is not one of {PLANNER_KINDS}")
@@ -168,6 +171,8 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
     if hasattr(planner_obj, "reset"):
         planner_obj.reset()
     replan = sc.planner.replan
+    # predictions never look further ahead than the planner does
+    pred_horizon = min(pcfg.horizon_for(plan_kind), float(getattr(planner_obj, "horizon", pcfg.horizon)))
     horizon_extra = max(pcfg.horizon, sc.planner.horizon)
     t_log_end = run.duration + horizon_extra
     agents = make_agents(sc.humans, sc.world, t_log_end + 1.0, run.seed)
@@ -196,7 +201,7 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
             hsteps = []
             occs = []
             for i, (person, agent) in enumerate(zip(people, agents)):
-                hs = _observe_and_predict(person, agent, t, run, pcfg, state, keep_occupancies)
+                hs = _observe_and_predict(person, agent, t, run, pcfg, state, pred_horizon)
                 hsteps.append(hs)
                 if hs.occupancy is not None:
                     # the predictions are of the person's centre; the planner avoids the person's body
@@ -254,7 +259,7 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
     wall = time.perf_counter() - wall0
     end_time = float(times[-1])
     # the people's true paths, through the end of the last prediction
-    t_h_end = (steps[-1].t if steps else 0.0) + pcfg.horizon
+    t_h_end = (steps[-1].t if steps else 0.0) + pred_horizon
     t_h_end = max(t_h_end, end_time)
     knots = [a.times[(a.times > 0) & (a.times < t_h_end)] for a in agents]
     grid = np.unique(np.concatenate([np.asarray(times)] + knots + [[0.0, t_h_end]]))
@@ -272,7 +277,7 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
 
 
 def _observe_and_predict(person: _Person, agent, t: float, run, pcfg: PredictorConfig, robot_state,
-                         keep: bool) -> HumanStep:
+                         horizon: float) -> HumanStep:
     """Bring one person's belief up to time t from the observations since the last step, then predict."""
     # observation times since the last one, every sense_dt, ending exactly at t
     if person.last_t is None:
@@ -311,7 +316,7 @@ def _observe_and_predict(person: _Person, agent, t: float, run, pcfg: PredictorC
         # the nominal heading is the last observed one: a fresh predictor for the fresh model
         predictor = build_predictor(pcfg, person.tracker.model, _kind_name(type(predictor).__name__))
     t0 = time.perf_counter()
-    occ = predictor.predict(pos, person.tracker.belief, pcfg.times(t))
+    occ = predictor.predict(pos, person.tracker.belief, pcfg.times(t, horizon))
     if pcfg.clip_to_reach:
         occ = clip_to_reach(occ, pos, pcfg.r0, person.config.model.speed)
     hs.occupancy = occ

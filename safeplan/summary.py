@@ -45,8 +45,8 @@ DEFAULT_BOUNDS = (0.0, math.inf)
 UNITS = {"time_to_goal": "s", "min_distance": "m", "min_clearance": "m", "time_in_personal_space": "s",
          "path_length": "m", "planning_time_mean": "s", "planning_time_max": "s", "prediction_time_mean": "s"}
 BEGIN, END = "<!-- sweep-tables:begin -->", "<!-- sweep-tables:end -->"
-NON_GROUP = {"episode_id", "seed", "status", "end_reason", "n_humans", "coverage_lookahead", "wall_time", "worker",
-             "error"}
+NON_GROUP = {"episode_id", "seed", "status", "end_reason", "n_humans", "coverage_lookahead", "wall_time", "cpu_time",
+             "worker", "error"}
 
 
 # -- reading ---------------------------------------------------------------------------------------------------
@@ -266,7 +266,7 @@ def closed_loop_tables(rows, axes) -> str:
     groups = summarize(base, ["scenario", "predictor", "planner"], metrics)
     order = list(dict.fromkeys(r["scenario"] for r in rows))
     groups.sort(key=lambda g: (order.index(g["scenario"]), _sort_key(g["predictor"]), _sort_key(g["planner"])))
-    parts = ["#### Every scenario, each predictor with each planner\n\n"
+    parts = ["**Every scenario, each predictor with each planner** (base settings)\n\n"
              + markdown_table(groups, ["scenario", "predictor", "planner"], metrics)]
     for s in order:
         mine = [r for r in rows if r["scenario"] == s]
@@ -277,7 +277,7 @@ def closed_loop_tables(rows, axes) -> str:
             sub = [r for r in at_base(mine, axes, keep=(a,)) if r.get(a) is not None]
             by = ["predictor", "planner", a]
             g = sorted(summarize(sub, by, metrics), key=lambda g: [_sort_key(g.get(c)) for c in by])
-            parts.append(f"#### {s}: against {a}\n\n" + markdown_table(g, by, metrics))
+            parts.append(f"**{s}: against {a}**\n\n" + markdown_table(g, by, metrics))
     return "\n\n".join(parts)
 
 
@@ -301,12 +301,12 @@ def recorded_tables(rows) -> str:
     overall = sorted(summarize(rec, ["predictor", "planner"], metrics),
                      key=lambda g: (_sort_key(g["predictor"]), _sort_key(g["planner"])))
     windows = len({r["scenario"] for r in rec})
-    parts = [f"#### Overall ({windows} windows of {len({r['scene'] for r in rec})} scenes)\n\n"
+    parts = [f"**Overall** ({windows} windows of {len({r['scene'] for r in rec})} scenes)\n\n"
              + markdown_table(overall, ["predictor", "planner"], metrics)]
     # per scene: predictor x planner
     per_scene = sorted(summarize(rec, ["scene", "predictor", "planner"], metrics),
                        key=lambda g: (g["scene"], _sort_key(g["predictor"]), _sort_key(g["planner"])))
-    parts.append("#### Per scene\n\n" + markdown_table(per_scene, ["scene", "predictor", "planner"], metrics,
+    parts.append("**Per scene**\n\n" + markdown_table(per_scene, ["scene", "predictor", "planner"], metrics,
                                                          ci=False))
     # prediction quality per predictor (independent of the planner: people do not react)
     pred = sorted(summarize(rec, ["predictor"], ("coverage", "conservativeness")),
@@ -322,7 +322,7 @@ def recorded_tables(rows) -> str:
                  _cell(g["conservativeness"], "conservativeness")]
         cells += [_cell(look[g["predictor"]].get(t, {"mean": None}), "coverage", ci=False) for t in taus]
         lines.append("| " + " | ".join(cells) + " |")
-    parts.append("#### Prediction of the recorded people (all windows, both planners)\n\n" + "\n".join(lines))
+    parts.append("**Prediction of the recorded people** (all windows, both planners)\n\n" + "\n".join(lines))
     return "\n\n".join(parts)
 
 
@@ -465,14 +465,14 @@ def summary_markdown(rows, axes, figures=()) -> str:
              f"means (none with one episode); time to goal over the successful episodes only."]
     closed = closed_loop_tables(rows, axes)
     if closed:
-        parts.append("### Scenarios\n\n" + closed)
+        parts.append("#### Scenarios\n\n" + closed)
     rec = recorded_tables(rows)
     if rec:
-        parts.append("### Recorded pedestrians (ETH/UCY)\n\n" + rec)
+        parts.append("#### Recorded pedestrians (ETH/UCY)\n\n" + rec)
     if figures:
-        parts.append("### Figures\n\n" + "\n".join(f"![{Path(f).stem}](figures/{Path(f).name})" for f in figures))
+        parts.append("#### Figures\n\n" + "\n".join(f"![{Path(f).stem}](figures/{Path(f).name})" for f in figures))
     if errors:
-        parts.append("### Errors\n\n" + "\n".join(f"- {r['episode_id']} {r['scenario']} {r['predictor']}+"
+        parts.append("#### Errors\n\n" + "\n".join(f"- {r['episode_id']} {r['scenario']} {r['predictor']}+"
                                                   f"{r['planner']}: {r.get('error')}" for r in errors[:20]))
     return "\n\n".join(parts) + "\n"
 

@@ -46,7 +46,7 @@ NLP planner) cannot change an episode and are dropped from it, so a δ axis cros
 each Bayesian and FRS episode once.
 
 Results: OUT/results.csv (one row per episode: id, scenario, the axes, seed, status, end reason, every metric of
-`safeplan.metrics.METRICS`, the per-look-ahead coverage counts, wall time, worker, error), OUT/sweep.toml (a copy
+`safeplan.metrics.METRICS`, the per-look-ahead coverage counts, wall and CPU time, worker, error), OUT/sweep.toml (a copy
 of the sweep file), OUT/episodes.json (id -> scenario, source, overrides, seed), and at the end the summary
 (`safeplan.summary.write_summary`): OUT/summary.csv, OUT/summary.md and OUT/figures/. An episode that raises is
 a row with status "error" and the message (it counts as done; delete the row to retry it).
@@ -92,7 +92,7 @@ PLANNER_KINDS = ("nlp", "spline")
 #: Columns before the axes and after them (the metrics come from safeplan.metrics.METRICS).
 ID_COLUMNS = ("episode_id", "scenario", "predictor", "planner")
 STATUS_COLUMNS = ("seed", "status", "end_reason", "n_humans")
-TAIL_COLUMNS = ("coverage_lookahead", "wall_time", "worker", "error")
+TAIL_COLUMNS = ("coverage_lookahead", "wall_time", "cpu_time", "worker", "error")
 
 
 class SweepError(SafeplanError):
@@ -649,7 +649,7 @@ def run_episode(job: dict) -> dict:
     `job` comes from `EpisodeSpec.job`. Numba uses `job["threads"]` threads. An exception inside the episode
     gives a row with status "error" and the message instead of raising.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     _limit_threads(job.get("threads", 1))
     row = {"episode_id": job["episode_id"], "scenario": job["scenario"], "predictor": job["predictor"],
            "planner": job["planner"], "seed": job["seed"], **job["params"],
@@ -674,6 +674,7 @@ def run_episode(job: dict) -> dict:
     except Exception as exc:  # noqa: BLE001 - one broken episode must not end the sweep
         row.update(status="error", error=f"{type(exc).__name__}: {exc}"[:500])
     row["wall_time"] = time.perf_counter() - t0
+    row["cpu_time"] = time.process_time() - c0
     for k, v in row.items():
         if isinstance(v, (list, dict)):
             row[k] = json.dumps(v)
@@ -706,8 +707,10 @@ def _init_local_worker(threads: int):
 
 
 @contextmanager
-def _thread_env(threads: int):
-    """Environment of the local pool's (spawned) workers: BLAS/OpenMP/Numba limited to `threads` threads."""
+def thread_env(threads: int):
+    """A context in which processes started (the local pool's spawned workers, a dask LocalCluster's) get
+    OMP/OpenBLAS/MKL/Numba limited to `threads` threads: several threaded libraries in each of several workers
+    only contend (OpenBLAS threads even spin), and one episode per core is the fastest here."""
     names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
     old = {k: os.environ.get(k) for k in names}
     for k in names:
@@ -909,7 +912,7 @@ def _executor(workers: int | None, scheduler, threads: int | None):
     if n < 1:
         raise SweepError(f"--workers must be at least 1, got {workers}")
     n_threads = int(threads or 1)
-    with _thread_env(n_threads):
+    with thread_env(n_threads):
         pool = ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_init_local_worker, initargs=(n_threads,))
         try:
@@ -943,7 +946,7 @@ def add_sweep_parser(subparsers):
         "sweep", help="run every combination of a sweep file (scenarios x predictors x planners x ...)",
         description="Run a sweep: every combination of the scenarios and axes in SWEEP.toml is one closed-loop "
                     "episode. Rows are appended to DIR/results.csv as episodes finish; at the end DIR/summary.md, "
-                    "DIR/summary.csv and DIR/figures/ hold the per-group means with 95 %% confidence intervals and "
+                    "DIR/summary.csv and DIR/figures/ hold the per-group means with 95 % confidence intervals and "
                     "the plots against delta and prior. See docs/sweeps.md for the file format.")
     p.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file (e.g. sweeps/tiny.toml)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty, unless --resume or "

@@ -90,6 +90,7 @@ def test_goal_time():
 
 def make_episode(occupancies, robot_y=0.0, human_xy=(1.0, 0.5), T=4.0):
     sc = load_scenario("misspecified_goal").to_dict()
+    sc["predictor"]["r0"] = 0.1          # the full-FRS disks below start at 0.1 m
     t, s, u = straight(T=T, y=robot_y)
     ht = np.array([0.0, T + 2.0])
     hp = np.array([[human_xy, human_xy]])

@@ -139,7 +139,8 @@ def test_growing_disk_raw_level_set_iou_at_201(mode):
     assert iou_with_disk(raw.sets[-1], 2.1) >= 0.99
     assert iou_with_disk(raw.sets[10], 1.1) >= 0.98
     # the buffered occupancy: contains the disk, so its IoU is area(disk) / area(occupancy)
-    assert iou_with_disk(sol.occupancy().sets[-1], 2.1) >= (2.1 / (2.1 + reach.default_margin(sol.grid, mode=mode))) ** 2
+    margin = reach.default_margin(sol.grid, mode=mode)
+    assert iou_with_disk(sol.occupancy().sets[-1], 2.1) >= (2.1 / (2.1 + margin)) ** 2
 
 
 @pytest.mark.parametrize("mode", ["set", "tube"])
@@ -310,6 +311,8 @@ def test_dubins_backward_reachable_set_against_monte_carlo():
 # -- the Dubins car forward, against Monte-Carlo samples ------------------------------------------------
 @pytest.mark.slow
 def test_dubins_forward_set_contains_monte_carlo_samples_and_is_not_much_larger():
+    """In the 3-D state space. (The (x, y) projection misses the end points of the hardest-turning paths by up to
+    4 cells at t = 1.5 s: the set's thin tip along the heading axis is smoothed away; see docs/solver.md.)"""
     v, w, r0, th0 = 1.0, 1.0, 0.25, 0.3
     grid = Grid((-1.5, -2.0, -np.pi), (2.5, 2.0, np.pi), (61, 61, 40), periodic=(2,))
     l0 = np.maximum(grid.ball((0, 0), r0, dims=(0, 1)), grid.box([-th0], [th0], dims=(2,)))
@@ -326,7 +329,7 @@ def test_dubins_forward_set_contains_monte_carlo_samples_and_is_not_much_larger(
     for k, t in enumerate(times, start=1):
         pts = samples[t]
         V = _periodic_interpolator(grid, sol.values[k])(pts)
-        # inside the computed set up to about one (largest) cell; measured max 0.5 / 0.7 / 0.9 h
+        # inside the computed set up to about one (largest) cell; measured max 0.45 / 0.70 / 0.87 h
         assert V.max() <= h, (t, V.max() / h)
         assert np.mean(V > 0) < 0.15
         # not much larger: nearly all of its (x, y) projection is within one cell of a sample

@@ -68,7 +68,7 @@ def test_plot_against_delta(tmp_path):
 def test_recorded_tables():
     rows = [dict(r, scenario=f"biwi_eth#{r['seed']}") for r in _rows()]
     text = recorded_tables(rows)
-    assert "Overall (3 windows of 1 scenes)" in text
+    assert "**Overall** (3 windows of 1 scenes)" in text
     assert "coverage at +0.25 s" in text and "| bafrs |" in text
 
 

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "sweeps" / "tiny.toml"
 SCENARIO = ROOT / "scenarios" / "misspecified_goal.toml"
 #: Columns that are wall-clock measurements or say where a row ran: they differ between runs.
-NOT_REPRODUCIBLE = {"wall_time", "worker", "planning_time_mean", "planning_time_max", "prediction_time_mean",
+NOT_REPRODUCIBLE = {"wall_time", "cpu_time", "worker", "planning_time_mean", "planning_time_max", "prediction_time_mean",
                     "prediction_time_max", "step_time_mean", "step_time_max"}
 
 
@@ -221,3 +221,19 @@ def test_results_of_another_sweep_are_not_mixed_in(tmp_path):
     (tmp_path / "results.csv").write_text("episode_id,something_else\nabc,1\n")
     with pytest.raises(SweepError, match="columns differ"):
         run_sweep(load_sweep(TINY), tmp_path, resume=True, progress=False)
+
+
+def test_command_line(tmp_path, capsys):
+    from safeplan.cli import main
+    assert main(["sweep", str(TINY), "--out", str(tmp_path / "dry"), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "12 episodes over 1 scenarios" in out and out.count("misspecified_goal") == 12
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "results.csv").write_text("someone's results\n")
+    assert main(["sweep", str(TINY), "--out", str(tmp_path / "full")]) == 2
+    assert "--out is not empty" in capsys.readouterr().err
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f'[[scenarios]]\nfile = "{SCENARIO}"\n[axes]\ndelta = 0.1\n')
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "axes.delta: an axis must be a non-empty list" in err

@@ -141,10 +141,12 @@ def main(argv=None):
     if args.x64:
         jax.config.update("jax_enable_x64", True)
     rows = [run(name, args.runs) for name in args.problems]
-    info = dict(jax=jax.__version__, jax_x64=bool(args.x64), hj_reachability=getattr(hj, "__version__", "?"), devices=str(jax.devices()),
+    info = dict(jax=jax.__version__, jax_x64=bool(args.x64), hj_reachability=getattr(hj, "__version__", "?"),
+                devices=str(jax.devices()),
                 **B.machine())
     print(f"machine: {info}")
-    print("| problem | hj_reachability s (CPU s) | reach s (CPU s) | speedup (median / min) | hj raw lag cells | reach raw lag cells "
+    print("| problem | hj_reachability s (CPU s) | reach s (CPU s) | speedup (median / min) | hj raw lag cells "
+          "| reach raw lag cells "
           "| hj raw IoU | reach raw IoU | contains (1-cell margin): hj / reach | max abs diff near front |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
