@@ -4,13 +4,14 @@ of 2 single-threaded worker processes, for the same sweep.
 The sweep: the misspecified-goal case, each predictor with each planner, `--seeds` seeds, episodes of
 `--duration` seconds (the README sweep's grids: predictions 1.5 s ahead, Bayesian grid 5 cm), one Numba thread
 per episode (the LocalCluster's workers are started with OMP/OpenBLAS/Numba at one thread, as a cluster's
-workers should be: `OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 dask worker ...`). Each configuration runs the whole sweep into a fresh folder, `--repeats` times interleaved (the
-best run is reported: on a shared machine the others measure the neighbours); the rate is episodes / wall time
-of `run_sweep`, start-up of the workers included (the cluster's own start-up is reported separately), and
-load_before is the 1-minute load average when the run started; cpu_s_per_episode is the episodes' mean CPU time
-in their workers, and cores_busy = their total CPU time / wall: how many cores the workers really got (on a
-shared machine, fewer than the workers). The speed-up is against 1 local worker; on 2
-idle cores both 2-worker rows should be close to 2x (less the start-up and the last, longest episode).
+workers should be: `OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 dask worker ...`). Each configuration runs the
+whole sweep into a fresh folder, `--repeats` times interleaved (the best run is reported: on a shared machine
+the others measure the neighbours); the rate is episodes / wall time of `run_sweep`, start-up of the workers
+included (the cluster's own start-up is reported separately), and load_before is the 1-minute load average
+when the run started; cpu_s_per_episode is the episodes' mean CPU time in their workers, and cores_busy =
+their total CPU time / wall: how many cores the workers really got (on a shared machine, fewer than the
+workers). The speed-up is against 1 local worker; on 2 idle cores both 2-worker rows should be close to 2x
+(less the start-up and the last, longest episode).
 
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
 """

@@ -2,7 +2,9 @@
 
 Input: a sweep's OUT/results.csv (one row per episode, see `safeplan.sweep`). Rows are grouped by scenario,
 predictor, planner and the sweep's axes (seed excluded); per group and metric:
-- rates (success, collision, reached_goal): the share of episodes, with the **Wilson score interval** (95 %),
+- rates (success, collision, reached_goal, collision_moving: a collision while the robot moved faster than
+  `MOVING`, i.e. not a person walking into a robot that had stopped): the share of episodes, with the
+  **Wilson score interval** (95 %),
   which stays inside [0, 1] and is not degenerate at 0 % or 100 % (a t interval would be [1, 1] for 3 of 3);
 - every other metric: the mean over the episodes where it is defined, with the **Student t interval** (95 %),
   mean +- t_{0.975, n-1} s / sqrt(n) (none for n = 1), cut to the metric's range (coverage in [0, 1], times,
@@ -31,11 +33,13 @@ from pathlib import Path
 from .errors import SafeplanError
 
 #: Metrics that are 0/1 per episode (Wilson intervals).
-RATES = ("success", "collision", "reached_goal")
+RATES = ("success", "collision", "reached_goal", "collision_moving")
+#: m/s: a contact at a lower robot speed is a person walking into a robot that has stopped.
+MOVING = 0.05
 #: The metrics summarised per group, in table order.
-SUMMARY_METRICS = ("success", "collision", "time_to_goal", "min_distance", "min_clearance", "time_in_personal_space",
-                   "path_length", "planning_time_mean", "planning_time_max", "prediction_time_mean", "coverage",
-                   "conservativeness")
+SUMMARY_METRICS = ("success", "collision", "collision_moving", "time_to_goal", "min_distance", "min_clearance",
+                   "time_in_personal_space", "path_length", "planning_time_mean", "planning_time_max",
+                   "prediction_time_mean", "coverage", "conservativeness")
 #: What the plots against δ and prior show.
 PLOT_METRICS = (("success", "success rate"), ("collision", "collision rate"), ("time_to_goal", "time to goal (s)"),
                 ("min_distance", "minimum distance (m)"), ("planning_time_mean", "planning time per step (s)"))
@@ -140,7 +144,11 @@ def summarize(rows, by, metrics=SUMMARY_METRICS, level: float = 0.95) -> list:
         g["episodes"] = len(ok)
         g["errors"] = len(members) - len(ok)
         for m in metrics:
-            if m in RATES:
+            if m == "collision_moving":
+                vals = [bool(r.get("collision")) and (r.get("contact_speed") or 0.0) > MOVING for r in ok
+                        if r.get("collision") is not None]
+                g[m] = wilson_ci(sum(vals), len(vals), level)
+            elif m in RATES:
                 vals = [bool(r.get(m)) for r in ok if r.get(m) is not None]
                 g[m] = wilson_ci(sum(vals), len(vals), level)
             elif m == "time_to_goal":
@@ -197,9 +205,12 @@ def _cell(stat: dict, metric: str, ci: bool = True) -> str:
     return text
 
 
+HEADERS = {"collision_moving": "collision (robot moving)"}
+
+
 def markdown_table(groups, by, metrics, ci: bool = True, headers: dict | None = None) -> str:
     """A Markdown table of `summarize` groups: the group columns, n, then 'mean [95 % CI]' per metric."""
-    headers = headers or {}
+    headers = {**HEADERS, **(headers or {})}
     names = [headers.get(c, c) for c in by] + ["n"] + [
         headers.get(m, m + (f" ({UNITS[m]})" if m in UNITS else "")) for m in metrics]
     lines = ["| " + " | ".join(names) + " |", "|" + "|".join("---" for _ in names) + "|"]
@@ -228,8 +239,8 @@ def _scene(label: str) -> str:
     return label.split("#")[0]
 
 
-CLOSED_LOOP_METRICS = ("success", "collision", "time_to_goal", "min_distance", "planning_time_mean",
-                       "prediction_time_mean", "coverage", "conservativeness")
+CLOSED_LOOP_METRICS = ("success", "collision", "collision_moving", "time_to_goal", "min_distance",
+                       "planning_time_mean", "prediction_time_mean", "coverage", "conservativeness")
 
 
 def base_value(rows, column):
@@ -297,7 +308,8 @@ def recorded_tables(rows) -> str:
     rec = [dict(r, scene=_scene(r["scenario"])) for r in rows if _is_recorded(r["scenario"])]
     if not rec:
         return ""
-    metrics = ("success", "collision", "min_distance", "time_to_goal", "coverage", "conservativeness")
+    metrics = ("success", "collision", "collision_moving", "min_distance", "time_to_goal", "coverage",
+               "conservativeness")
     overall = sorted(summarize(rec, ["predictor", "planner"], metrics),
                      key=lambda g: (_sort_key(g["predictor"]), _sort_key(g["planner"])))
     windows = len({r["scenario"] for r in rec})

@@ -45,11 +45,12 @@ person). Keys of another kind's options (`predictor.bayes.*` in a BA-FRS episode
 NLP planner) cannot change an episode and are dropped from it, so a δ axis crossed with every predictor runs
 each Bayesian and FRS episode once.
 
-Results: OUT/results.csv (one row per episode: id, scenario, the axes, seed, status, end reason, every metric of
-`safeplan.metrics.METRICS`, the per-look-ahead coverage counts, wall and CPU time, worker, error), OUT/sweep.toml (a copy
-of the sweep file), OUT/episodes.json (id -> scenario, source, overrides, seed), and at the end the summary
-(`safeplan.summary.write_summary`): OUT/summary.csv, OUT/summary.md and OUT/figures/. An episode that raises is
-a row with status "error" and the message (it counts as done; delete the row to retry it).
+Results: OUT/results.csv (one row per episode: id, scenario, the axes, seed, status, end reason, the robot's
+speed at its first contact, every metric of `safeplan.metrics.METRICS`, the per-look-ahead coverage counts,
+wall and CPU time, worker, error), OUT/sweep.toml (a copy of the sweep file), OUT/episodes.json (id ->
+scenario, source, overrides, seed), and at the end the summary (`safeplan.summary.write_summary`):
+OUT/summary.csv, OUT/summary.md and OUT/figures/. An episode that raises is a row with status "error" and the
+message (it counts as done; delete the row to retry it).
 """
 from __future__ import annotations
 
@@ -91,7 +92,7 @@ PREDICTOR_KINDS = ("bafrs", "bayes", "frs")
 PLANNER_KINDS = ("nlp", "spline")
 #: Columns before the axes and after them (the metrics come from safeplan.metrics.METRICS).
 ID_COLUMNS = ("episode_id", "scenario", "predictor", "planner")
-STATUS_COLUMNS = ("seed", "status", "end_reason", "n_humans")
+STATUS_COLUMNS = ("seed", "status", "end_reason", "contact_speed", "n_humans")
 TAIL_COLUMNS = ("coverage_lookahead", "wall_time", "cpu_time", "worker", "error")
 
 
@@ -667,6 +668,7 @@ def run_episode(job: dict) -> dict:
         metrics = compute_metrics(episode)
         row.update({m: metrics.get(m) for m, _ in METRICS})
         row.update(status="ok", end_reason=episode.outcome.get("end_reason"), n_humans=len(scenario.humans),
+                   contact_speed=_contact_speed(episode),
                    coverage_lookahead=json.dumps(_coverage_by_lookahead(coverage_pairs(episode))))
         if job.get("save_dir"):
             Path(job["save_dir"]).mkdir(parents=True, exist_ok=True)
@@ -679,6 +681,18 @@ def run_episode(job: dict) -> dict:
         if isinstance(v, (list, dict)):
             row[k] = json.dumps(v)
     return row
+
+
+def _contact_speed(episode) -> float | None:
+    """The robot's speed (m/s) at its first contact with a person, None without contact (near 0: a person
+    walked into a robot that had stopped, which a replayed person, who does not react, may well do)."""
+    import numpy as np
+    contacts = episode.outcome.get("collisions") or []
+    if not contacts:
+        return None
+    t = min(float(c["time"]) for c in contacts)
+    j = max(0, min(len(episode.controls) - 1, int(np.searchsorted(episode.times, t, side="right")) - 1))
+    return float(episode.controls[j, 0]) if len(episode.controls) else 0.0
 
 
 def _coverage_by_lookahead(pairs) -> dict:
@@ -830,18 +844,21 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
     todo.sort(key=_cost_rank)
     if limit is not None:
         todo = todo[:max(0, int(limit))]
-    _write_manifest(sweep, out)
     run = SweepRun(out=out, total=len(sweep.episodes), skipped=len(done & {e.episode_id for e in sweep.episodes}))
-    writer = _RowWriter(results, columns)
     save_dir = str((out / "episodes").resolve()) if save_episodes else None
     t0 = time.perf_counter()
-    bar = None
+    bar = writer = None
     try:
-        if todo:
-            if progress:
-                from tqdm.auto import tqdm
-                bar = tqdm(total=len(todo), desc=f"sweep {sweep.name}", unit="episode", smoothing=0.1)
+        if not todo:
+            _write_manifest(sweep, out)
+        else:
+            # connect first: a scheduler that cannot be reached leaves the output folder as it was
             with _executor(workers, scheduler, threads) as (executor, n_threads):
+                _write_manifest(sweep, out)
+                writer = _RowWriter(results, columns)
+                if progress:
+                    from tqdm.auto import tqdm
+                    bar = tqdm(total=len(todo), desc=f"sweep {sweep.name}", unit="episode", smoothing=0.1)
                 _drain(executor, [e.job(sweep.scenarios, n_threads, save_dir) for e in todo], writer, run, bar)
     except KeyboardInterrupt:
         run.interrupted = True
@@ -849,7 +866,8 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
         raise SweepError(f"a worker process died ({exc}); the {run.ran} rows written so far are kept in {results}: "
                          f"run again with --resume to finish") from None
     finally:
-        writer.close()
+        if writer is not None:
+            writer.close()
         if bar is not None:
             bar.close()
         run.wall_time = time.perf_counter() - t0

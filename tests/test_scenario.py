@@ -145,6 +145,14 @@ def test_bad_prior_and_kinds(tmp_path):
     assert "predictor.kind" in msg
 
 
+def test_per_planner_prediction_horizon(tmp_path):
+    sc = load_scenario(write(tmp_path, MINIMAL + "\n[predictor]\nhorizon = {nlp = 3.0, spline = 1.5}\n"))
+    assert sc.predictor.horizon_for("nlp") == 3.0 and sc.predictor.horizon_for("spline") == 1.5
+    assert sc.predictor.horizon == 3.0 and sc.predictor.times(0.0, 1.5)[-1] == 1.5
+    msg = error_of(tmp_path, MINIMAL + "\n[predictor]\nhorizon = {rrt = 3.0}\n")
+    assert "predictor.horizon" in msg and "rrt" in msg
+
+
 def test_predictor_options_may_not_repeat_scenario_settings(tmp_path):
     msg = error_of(tmp_path, MINIMAL + "\n[predictor]\nkind = 'bafrs'\n[predictor.bafrs]\nr0 = 0.3\n")
     assert "predictor.bafrs.r0" in msg

@@ -79,10 +79,12 @@ def test_robot_follows_the_exact_dubins_model():
 def test_predictor_gets_measured_positions_beliefs_and_times():
     sc = scenario(run__duration=2.0, robot__start=[-3.0, 2.0, 0.0])
     pred = RecordingPredictor()
-    ep = simulate(sc, predictor=pred, planner=ConstantPlanner(v=0.0))
+    planner = ConstantPlanner(v=0.0, horizon=2.0)
+    ep = simulate(sc, predictor=pred, planner=planner)
     assert len(pred.calls) == 4
     for (pos, belief, times), step in zip(pred.calls, ep.steps):
-        assert times[0] == pytest.approx(step.t) and times[-1] == pytest.approx(step.t + sc.predictor.horizon)
+        # predictions never look further ahead than the planner (2 s here, the scenario says up to 3 s)
+        assert times[0] == pytest.approx(step.t) and times[-1] == pytest.approx(step.t + 2.0)
         assert np.allclose(pos, ep.human_position(0, step.t))
         assert np.allclose(belief, step.humans[0].belief) and belief.sum() == pytest.approx(1.0)
     # the planner got every prediction grown by the person's radius (0.2 m)
@@ -153,6 +155,14 @@ def test_episode_files_are_not_pickles(short_episode, tmp_path):
         assert set(z.files) >= {"meta", "times", "states", "human_positions"}
     with pytest.raises(ValueError, match=".json or .npz"):
         short_episode.save(tmp_path / "ep.pkl")
+
+
+def test_prediction_horizon_per_planner_kind():
+    sc = load_scenario("misspecified_goal").with_options(predictor="frs", duration=0.5)
+    assert sc.predictor.horizons == {"nlp": 3.0, "spline": 1.5}
+    for planner, ahead in (("nlp", 3.0), ("spline", 1.5)):
+        occ = simulate(sc, planner=planner).steps[0].humans[0].occupancy
+        assert occ.times[-1] - occ.times[0] == pytest.approx(ahead)
 
 
 def test_real_predictors_and_planners_on_every_scenario_kind():

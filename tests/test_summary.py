@@ -36,6 +36,7 @@ def _rows():
                 rows.append({"episode_id": f"{pred}{delta}{seed}", "scenario": "s", "predictor": pred,
                              "planner": "nlp", "delta": delta if pred == "bafrs" else None, "seed": seed,
                              "status": "ok", "success": seed > 0, "collision": seed == 0,
+                             "contact_speed": 0.0 if seed == 0 else None,
                              "time_to_goal": 10.0 + seed if seed > 0 else None, "min_distance": 0.5 + 0.1 * seed,
                              "planning_time_mean": 0.01, "coverage": 0.9, "conservativeness": 0.3,
                              "coverage_lookahead": json.dumps({"0.25": [9, 10], "0.50": [8, 10]})})

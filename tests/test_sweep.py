@@ -20,8 +20,8 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = ROOT / "sweeps" / "tiny.toml"
 SCENARIO = ROOT / "scenarios" / "misspecified_goal.toml"
 #: Columns that are wall-clock measurements or say where a row ran: they differ between runs.
-NOT_REPRODUCIBLE = {"wall_time", "cpu_time", "worker", "planning_time_mean", "planning_time_max", "prediction_time_mean",
-                    "prediction_time_max", "step_time_mean", "step_time_max"}
+NOT_REPRODUCIBLE = {"wall_time", "cpu_time", "worker", "planning_time_mean", "planning_time_max",
+                    "prediction_time_mean", "prediction_time_max", "step_time_mean", "step_time_max"}
 
 
 def _reproducible(rows):
@@ -113,10 +113,12 @@ BAD = [
     ('[[scenarios]]\nfile = "{s}"\n[axes]\npredictor = ["bafrs", "magic"]', r"axes\.predictor: 'magic' is not one of"),
     ('[[scenarios]]\nfile = "{s}"\n[axes]\ndelta = 0.1', r"axes\.delta: an axis must be a non-empty list"),
     ('[[scenarios]]\nfile = "{s}"\n[axes]\nseeds = 0', r"axes\.seeds: must be a positive number of seeds"),
-    ('[[scenarios]]\nfile = "{s}"\n[axes]\nseeds = 1\nscenarios = ["other"]', r"axes\.scenarios: no scenario labelled 'other'"),
+    ('[[scenarios]]\nfile = "{s}"\n[axes]\nseeds = 1\nscenarios = ["other"]',
+     r"axes\.scenarios: no scenario labelled 'other'"),
     ('[set]\n"run.duraton" = 3.0\n[[scenarios]]\nfile = "{s}"\n[axes]\nseeds = 1',
      r"misspecified_goal\.toml.*run\.duraton: unknown key; did you mean 'duration'\?"),
-    ('[[scenarios]]\nfile = "{s}"\n[axes]\n"humans[3].speed" = [0.5]', r"humans\[3\]: out of range, the scenario has 1 of them"),
+    ('[[scenarios]]\nfile = "{s}"\n[axes]\n"humans[3].speed" = [0.5]',
+     r"humans\[3\]: out of range, the scenario has 1 of them"),
     ('[[scenarios]]\nfile = "{s}"\n[axes]\n"run.duration" = [-1.0]', r"run\.duration: must be positive"),
     ('[[scenarios]]\nfile = "{s}"\n[axes]\n"predictor.bafrs.nonsense" = [1]', r"predictor\.bafrs.*nonsense"),
     ('[[scenarios]]\nfile = "{s}"\n[axes]\nplanner = ["spline"]\n"planner.spline.nonsense" = [1]',
