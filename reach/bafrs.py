@@ -5,6 +5,7 @@ any heading that is at least δ-likely under the belief at z, u in U(z) = {u : s
 and the belief moves with the observations: dP_k/dt = gamma (P+_k(u) - P_k) + rate (ref_k - P_k).
 The Hamiltonian H(z, p) = max over U(z) of [v p_x cos u + v p_y sin u + sum_k p_{P_k} dP_k/dt].
 
+Where no heading is δ-likely (δ above the mixture's peak), nothing can be excluded and every heading is allowed.
 Headings are discretised at n_headings samples u_j; sample j is allowed when the mixture's maximum over
 [u_{j-1}, u_{j+1}] reaches δ (exact for unimodal likelihoods: the peak is used where it falls in the
 window), so the discrete set contains the true one dilated by a full sample spacing. The speed is inflated by
@@ -14,13 +15,15 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 
 import numba
 import numpy as np
+import shapely
 from numba import njit, prange
 
 from .beliefs import validate_belief
-from .errors import GridError, ModelError
+from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid
 from .occupancy import Occupancy
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
@@ -109,12 +112,13 @@ def _bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma,
                 Lk = Lq[k]
                 for j in range(nh):
                     val[j] += w * Lk[j] / (m[j] + np.float32(1e-30))
-            for j in range(nh):
-                val[j] = val[j] if mm[j] >= d32 else np.float32(-3e38)
             best = np.float32(-3e38)
+            free = np.float32(-3e38)
             for j in range(nh):
-                best = max(best, val[j])
-            out[c] = drift + best if best > -3e38 else 0.0
+                free = max(free, val[j])
+                best = max(best, val[j] if mm[j] >= d32 else np.float32(-3e38))
+            # no δ-likely heading at this state: nothing can be excluded, every heading is allowed
+            out[c] = drift + (best if best > -3e38 else free)
 
 
 # one body, two compiled versions: boxes below reach.solver.PARALLEL_MIN_CELLS run serially (on a shared
@@ -140,13 +144,21 @@ def bafrs_dissipation(gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref
             ax = 0.0
             ay = 0.0
             ab[:] = 0.0
+            any_allowed = False
+            for j in range(nh):
+                mmax = 0.0
+                for k in range(K):
+                    mmax += P[k] * Lm[q, k, j]
+                if mmax >= delta:
+                    any_allowed = True
+                    break
             for j in range(nh):
                 mmax = 0.0
                 m = 0.0
                 for k in range(K):
                     mmax += P[k] * Lm[q, k, j]
                     m += P[k] * Lc[q, k, j]
-                if mmax < delta:
+                if mmax < delta and any_allowed:
                     continue
                 ax = max(ax, abs(ev[0, j]))
                 ay = max(ay, abs(ev[1, j]))
@@ -263,6 +275,15 @@ def _check_position(position):
     return x
 
 
+def check_initial_radius(r0: float, cell: float) -> None:
+    """Raise when a disk of radius r0 (m) may hold no grid node of spacing `cell` (m): its set would be empty,
+    and so would every prediction from it (an unsafe answer). r0 must be at least half a cell's diagonal."""
+    if r0 < cell * math.sqrt(2.0) / 2.0:
+        raise ModelError(f"r0 = {r0} m is smaller than half the diagonal of a {cell} m cell "
+                         f"({cell * math.sqrt(2.0) / 2.0:.4g} m): the initial disk may hold no grid node and the "
+                         f"prediction would be empty; raise r0 or refine the cell")
+
+
 def window_axis(center: float, half_width: float, cell: float):
     """A grid axis of spacing `cell` covering [center - half_width, center + half_width], snapped to the
     world lattice (multiples of cell) so that predictions at nearby positions share grid points."""
@@ -300,6 +321,7 @@ class BAFRSPredictor:
                 raise ModelError(f"{name} must be positive, got {val}")
         if int(belief_cells) < 5:
             raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
+        check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.human, self.delta, self.gamma = human, float(delta), float(gamma)
         self.K = int(human.n_lambda)
         self.grid, self.cell, self.pad = grid, float(cell), float(pad)
@@ -374,7 +396,19 @@ class BAFRSPredictor:
         t2 = _time.perf_counter()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
+        empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
+        if empty:
+            # no state of the BA-FRS survives (e.g. no heading is δ-likely there): the person is still somewhere,
+            # so those times fall back to the full FRS disk r0 + v (t - t0) plus the margin (never an empty answer)
+            x = np.asarray(position, dtype=float)
+            sets = list(occ.sets)
+            for k in empty:
+                sets[k] = shapely.Point(x).buffer(self.r0 + float(self.human.speed) * (t[k] - t[0]) + margin)
+            occ = Occupancy(t, sets)
+            warnings.warn(f"BA-FRS empty at {len(empty)} of {len(t) - 1} prediction times (no δ-likely heading, "
+                          f"δ = {self.delta}); the full FRS is used there", ReachWarning, stacklevel=2)
         self.last_timing["contour"] = _time.perf_counter() - t2
+        self.last_timing["empty_times_replaced"] = len(empty)
         return occ
 
     def __repr__(self):

@@ -5,7 +5,7 @@ import time as _time
 
 import numpy as np
 
-from .bafrs import _check_position, _check_times, window_axis
+from .bafrs import _check_position, _check_times, check_initial_radius, window_axis
 from .errors import GridError, ModelError
 from .grid import Grid
 from .occupancy import Occupancy
@@ -30,6 +30,7 @@ class FullFRSPredictor:
             raise ModelError(f"r0 must be positive (m), got {r0}")
         if not (np.isfinite(cell) and cell > 0):
             raise ModelError(f"cell must be positive (m), got {cell}")
+        check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.speed, self.r0, self.cell, self.pad = float(speed), float(r0), float(cell), float(pad)
         self.grid = grid
         self.system = ConstantSpeedHuman(self.speed)

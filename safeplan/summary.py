@@ -362,15 +362,16 @@ def plot_against(rows, x: str, scenario: str, path, metrics=PLOT_METRICS) -> Pat
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(metrics), figsize=(3.3 * len(metrics), 3.0), squeeze=False)
     combos = sorted({(r["predictor"], r["planner"]) for r in mine}, key=lambda c: (_sort_key(c[0]), _sort_key(c[1])))
+    dodge = 0.012 * (xs[-1] - xs[0])      # spread the error bars of the combinations a little along x
     for ax, (m, title) in zip(axes[0], metrics):
-        for pred, plan in combos:
+        for k, (pred, plan) in enumerate(combos):
             sub = [r for r in mine if r["predictor"] == pred and r["planner"] == plan]
             colour, style = _COLOURS.get(pred, None), _STYLES.get(plan, ":")
             label = f"{pred} + {plan}"
             varying = [r for r in sub if r.get(x) in xs]
             if len({r.get(x) for r in varying}) >= 2:
                 groups = sorted(summarize(varying, [x], (m,)), key=lambda g: g[x])
-                gx = [g[x] for g in groups if g[m]["mean"] is not None]
+                gx = [g[x] + (k - (len(combos) - 1) / 2) * dodge for g in groups if g[m]["mean"] is not None]
                 gy = [g[m]["mean"] for g in groups if g[m]["mean"] is not None]
                 lo = [max(0.0, g[m]["mean"] - (g[m]["lo"] if g[m]["lo"] is not None else g[m]["mean"]))
                       for g in groups if g[m]["mean"] is not None]

@@ -77,7 +77,7 @@ def test_contains_delta_likely_monte_carlo_paths(human, prior, delta):
 def test_contains_paths_three_goals_four_d():
     human3 = GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0), (-2.5, 0.0)], speed=0.6, sigma=np.pi / 4)
     times = np.linspace(0.0, 1.0, 6)
-    pred = reach.BAFRSPredictor(human3, delta=0.1, cell=0.15, belief_cells=17)
+    pred = reach.BAFRSPredictor(human3, delta=0.1, cell=0.15, r0=0.11, belief_cells=17)
     belief = (0.6, 0.3, 0.1)
     occ = pred.predict((0.5, -0.5), belief, times)
     assert pred.last_solution.values.ndim == 5  # (T, x, y, P1, P2)
@@ -164,7 +164,7 @@ def test_bad_predictor_settings(human):
         reach.BAFRSPredictor(human, delta=-0.1)
     with pytest.raises(reach.ReachError, match="speed"):
         reach.FullFRSPredictor(speed=-1.0)
-    grid = reach.Grid((-4, -4, 0), (4, 4, 1), (41, 41, 21))
+    grid = reach.Grid((-4, -4, 0), (4, 4, 1), (81, 81, 21))
     with pytest.raises(reach.ReachError, match="outside"):
         reach.BAFRSPredictor(human, delta=0.1, grid=grid).predict((10.0, 0.0), (0.5, 0.5), TIMES)
 
@@ -180,3 +180,25 @@ def test_contains_edge_following_paths(human, prior, delta):
     occ = reach.BAFRSPredictor(human, delta=delta).predict((0.0, 0.0), belief, TIMES)
     inside = np.mean([occ.contains(pos[valid, k], t) for k, t in enumerate(TIMES)])
     assert inside >= 0.99, f"only {inside:.3f} of the valid δ-likely path points inside"
+
+
+def test_initial_disk_too_small_for_the_grid_is_refused(human):
+    """A disk that may hold no grid node would give an empty (unsafe) prediction: a clear error instead."""
+    with pytest.raises(reach.ReachError, match="r0"):
+        reach.BAFRSPredictor(human, delta=0.1, cell=0.2, r0=0.1)
+    with pytest.raises(reach.ReachError, match="r0"):
+        reach.FullFRSPredictor(speed=0.6, cell=0.2, r0=0.1)
+    # half a diagonal is enough: the set is never empty, wherever the person stands between nodes
+    pred = reach.BAFRSPredictor(human, delta=0.1, cell=0.2, r0=0.15, belief_cells=21)
+    for pos in [(0.1, 0.1), (0.05, -0.13), (0.0, 0.0)]:
+        assert not pred.predict(pos, (0.5, 0.5), TIMES).sets[1].is_empty
+
+
+def test_no_likely_heading_allows_every_heading(human):
+    """δ above every mixture density (no heading is δ-likely): nothing can be excluded, so the BA-FRS is the
+    full FRS (never a person frozen in place, never an empty set)."""
+    occ = reach.BAFRSPredictor(human, delta=0.45).predict((0.0, 0.0), (0.5, 0.5), TIMES)
+    for k in range(1, len(TIMES)):
+        # the exact full FRS, less a tenth of a cell (the scheme's lag beyond the margin)
+        disk = shapely.Point(0.0, 0.0).buffer(0.1 + 0.6 * TIMES[k] - 0.01)
+        assert occ.sets[k].contains(disk)
