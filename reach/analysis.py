@@ -938,7 +938,7 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
     (see `BeliefSystem`; False gives the plain bound max(|f_fast|, |f_slow|), stiff for t_max).
     position (m) is used by "joint" only.
 
-    Returns a `BeliefTimes` (the HJ formulation: see the module docstring and docs/analysis.md).
+    Returns a `BeliefTimes` (the HJ formulation: see the module docstring and the README, section "Prediction analysis").
     """
     K, lam, b, q0, target, delta, gamma = _check_common(human, prior, true_lambda, delta, target, gamma)
     if method not in ("auto", "belief", "joint"):

@@ -354,7 +354,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog="safeplan",
         description="Closed-loop simulation of a Dubins-car robot planning around people predicted by "
                     "Hamilton-Jacobi reachability (BA-FRS), a Bayesian predictor or the full FRS.",
-        epilog="Start with `safeplan demo`; then `safeplan run --help`. Scenario files: docs/closed_loop.md.",
+        epilog="Start with `safeplan demo`; then `safeplan run --help`. Scenario files: the README, section 'Scenario files'.",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 

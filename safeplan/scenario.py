@@ -6,7 +6,7 @@ the predictor and planner settings, and the run (duration, seed, sensing). `load
 checks a file; every problem raises `ScenarioError` naming the file, the key and what is wrong (an unknown
 key, a missing field, a wrong type, a polygon that is not valid, a start inside an obstacle, ...).
 
-File format (every key; see `scenarios/*.toml` for complete examples, and docs/closed_loop.md):
+File format (every key; see `scenarios/*.toml` for complete examples, and the README, section "Scenario files"):
 
     name = "misspecified_goal"            # optional, default: the file name
     description = "..."                   # optional

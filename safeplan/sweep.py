@@ -965,7 +965,7 @@ def add_sweep_parser(subparsers):
         description="Run a sweep: every combination of the scenarios and axes in SWEEP.toml is one closed-loop "
                     "episode. Rows are appended to DIR/results.csv as episodes finish; at the end DIR/summary.md, "
                     "DIR/summary.csv and DIR/figures/ hold the per-group means with 95 % confidence intervals and "
-                    "the plots against delta and prior. See docs/sweeps.md for the file format.")
+                    "the plots against delta and prior. See the README, section 'Sweeps', for the file format.")
     p.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file (e.g. sweeps/tiny.toml)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty, unless --resume or "
                    "--force)")

@@ -312,7 +312,7 @@ def test_dubins_backward_reachable_set_against_monte_carlo():
 @pytest.mark.slow
 def test_dubins_forward_set_contains_monte_carlo_samples_and_is_not_much_larger():
     """In the 3-D state space. (The (x, y) projection misses the end points of the hardest-turning paths by up to
-    4 cells at t = 1.5 s: the set's thin tip along the heading axis is smoothed away; see docs/solver.md.)"""
+    4 cells at t = 1.5 s: the set's thin tip along the heading axis is smoothed away; see the README, section "Accuracy".)"""
     v, w, r0, th0 = 1.0, 1.0, 0.25, 0.3
     grid = Grid((-1.5, -2.0, -np.pi), (2.5, 2.0, np.pi), (61, 61, 40), periodic=(2,))
     l0 = np.maximum(grid.ball((0, 0), r0, dims=(0, 1)), grid.box([-th0], [th0], dims=(2,)))
