@@ -402,6 +402,20 @@ class Planner(abc.ABC):
     dt: float
     brake_decel: float = 1.0
 
+
+    def _set_robot_and_horizon(self, robot, horizon: float, dt: float) -> None:
+        """Validate and store the robot (default DubinsCar()), horizon and step (s) and n_steps = horizon / dt."""
+        from .robot import _positive_finite
+        self.robot = robot if robot is not None else DubinsCar()
+        if not isinstance(self.robot, DubinsCar):
+            raise PlannerError(f"robot must be a DubinsCar, got {type(self.robot).__name__}")
+        self.horizon = _positive_finite("horizon", horizon)
+        self.dt = _positive_finite("dt", dt)
+        n_steps = int(round(self.horizon / self.dt))
+        if n_steps < 2 or abs(n_steps * self.dt - self.horizon) > 1e-9 * max(1.0, self.horizon):
+            raise PlannerError(f"horizon ({horizon} s) must be a multiple (>= 2) of dt ({dt} s)")
+        self.n_steps = n_steps
+
     def plan_times(self, t0: float) -> np.ndarray:
         """Plan times (N+1,) absolute seconds: t0, t0 + dt, ..., t0 + horizon."""
         n = int(round(self.horizon / self.dt))

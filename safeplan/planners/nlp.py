@@ -204,15 +204,7 @@ class NLPPlanner(Planner):
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
                  w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None):
-        self.robot = robot if robot is not None else DubinsCar()
-        if not isinstance(self.robot, DubinsCar):
-            raise PlannerError(f"robot must be a DubinsCar, got {type(self.robot).__name__}")
-        self.horizon = _positive_finite("horizon", horizon)
-        self.dt = _positive_finite("dt", dt)
-        n_steps = int(round(self.horizon / self.dt))
-        if n_steps < 2 or abs(n_steps * self.dt - self.horizon) > 1e-9 * max(1.0, self.horizon):
-            raise PlannerError(f"horizon ({horizon} s) must be a multiple (>= 2) of dt ({dt} s)")
-        self.n_steps = n_steps
+        self._set_robot_and_horizon(robot, horizon, dt)
         n_cp = int(round(self.horizon / 0.3)) + 3 if n_control_points is None else int(n_control_points)
         if n_cp < 5:
             raise PlannerError(f"n_control_points must be at least 5, got {n_control_points!r}")
@@ -241,7 +233,7 @@ class NLPPlanner(Planner):
         for k, v in self.weights.items():
             _positive_finite(f"w_{k}" if k != "penalty" else "penalty", v, allow_zero=True)
         self.basis = ClampedCubic(n_cp, self.horizon)
-        self.sample_times = self.dt * np.arange(n_steps + 1)
+        self.sample_times = self.dt * np.arange(self.n_steps + 1)
         self._b0 = self.basis.basis(self.sample_times, 0)
         self._b1 = self.basis.basis(self.sample_times, 1)
         self._b2 = self.basis.basis(self.sample_times, 2)

@@ -74,15 +74,7 @@ class SplinePlanner(Planner):
                  buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5):
-        self.robot = robot if robot is not None else DubinsCar()
-        if not isinstance(self.robot, DubinsCar):
-            raise PlannerError(f"robot must be a DubinsCar, got {type(self.robot).__name__}")
-        self.horizon = _positive_finite("horizon", horizon)
-        self.dt = _positive_finite("dt", dt)
-        n_steps = int(round(self.horizon / self.dt))
-        if n_steps < 2 or abs(n_steps * self.dt - self.horizon) > 1e-9 * max(1.0, self.horizon):
-            raise PlannerError(f"horizon ({horizon} s) must be a multiple (>= 2) of dt ({dt} s)")
-        self.n_steps = n_steps
+        self._set_robot_and_horizon(robot, horizon, dt)
         for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
                             ("feasibility_samples", feasibility_samples), ("n_checked", n_checked)):
             if int(value) != value or value < 2 - (name == "n_checked"):
@@ -104,7 +96,7 @@ class SplinePlanner(Planner):
         reach = self.robot.v_max * self.horizon / 1.5
         self.waypoints = waypoint_grid(reach, int(n_distance), int(n_bearing), int(n_heading))
         self._s = np.linspace(0.0, 1.0, int(feasibility_samples))
-        self._offsets = self.dt * np.arange(n_steps + 1)
+        self._offsets = self.dt * np.arange(self.n_steps + 1)
         self._speed_bins = np.linspace(0.0, self.robot.v_max, 13)
         key = (self.robot.v_max, self.robot.omega_max, self.horizon, self.min_duration, int(n_distance),
                int(n_bearing), int(n_heading), int(feasibility_samples))
