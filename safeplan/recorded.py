@@ -31,7 +31,8 @@ scene and overall: success, collisions, minimum distance, time to goal, coverage
 at every look-ahead, conservativeness against the full FRS) come from `safeplan.summary.recorded_tables` over
 the sweep's rows.
 
-Data: `ethucy_dir()`: the environment variable SAFEPLAN_ETHUCY, else ../shared/data/ethucy next to the project.
+Data: `ethucy_dir()`: the eight files shipped in `safeplan/data/ethucy/` (credits in its README.md), or the folder
+named by the environment variable SAFEPLAN_ETHUCY.
 Credit: ETH (biwi_*) Pellegrini et al., ICCV 2009; UCY (crowds_*, students*, uni_examples) Lerner et al.,
 Computer Graphics Forum 2007 (as distributed with Trajectron++).
 """
@@ -61,11 +62,12 @@ class RecordingError(SafeplanError):
 
 
 def ethucy_dir() -> Path:
-    """The folder of the ETH/UCY text files (SAFEPLAN_ETHUCY, else ../shared/data/ethucy beside the project)."""
+    """The folder of the ETH/UCY text files: the copy shipped in the package (`safeplan/data/ethucy`, with the
+    credits in its README.md), or the folder named by the environment variable SAFEPLAN_ETHUCY if it is set."""
     env = os.environ.get("SAFEPLAN_ETHUCY")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / "shared" / "data" / "ethucy"
+    return Path(__file__).resolve().parent / "data" / "ethucy"
 
 
 @dataclass(frozen=True)

@@ -96,7 +96,7 @@ PREDICTOR_KINDS = ("bafrs", "bayes", "frs")
 PLANNER_KINDS = ("nlp", "spline")
 BEHAVIOUR_KINDS = ("goal", "waypoints", "wander", "stand", "replay")
 MODEL_KINDS = ("goal_directed", "rational_irrational")
-# seconds per 10 frame ids in the ETH/UCY files (see ../shared/data/ethucy/README.md)
+# seconds per 10 frame ids in the ETH/UCY files (see safeplan/data/ethucy/README.md)
 ETHUCY_STEP = 0.4
 BIWI_ETH_STEP = 10.0 / 15.0
 

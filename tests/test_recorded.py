@@ -9,8 +9,6 @@ import pytest
 from safeplan import recorded
 from safeplan.scenario import scenario_from_dict
 
-pytestmark = pytest.mark.skipif(not (recorded.ethucy_dir() / "biwi_eth.txt").is_file(),
-                                reason="the ETH/UCY files are not here (set SAFEPLAN_ETHUCY)")
 
 
 def test_time_steps_follow_frame_ids_and_biwi_eth_is_slower():
