@@ -23,7 +23,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser  # noqa: E402
+from _common import emit, median_time, parser, write_docs  # noqa: E402
 
 import reach  # noqa: E402
 
@@ -82,6 +82,7 @@ def main(argv=None):
          meta={"repeats": args.repeats, "joint_repeats": args.joint_repeats, "cpus": os.cpu_count(),
                "numba_threads": numba.get_num_threads(), "load_before": round(load0, 2),
                "load_after": round(os.getloadavg()[0], 2), "paper_target": PAPER_TARGET})
+    write_docs(args, "bench_analysis")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser  # noqa: E402
+from _common import emit, median_time, parser, write_docs  # noqa: E402
 
 import reach  # noqa: E402
 
@@ -87,6 +87,7 @@ def main(argv=None):
         emit("Bayesian predictor (target < 0.2 s)", rows, False, meta)
         print()
         emit("human-model tools", tools, False)
+    write_docs(args, "bench_bayes")
 
 
 if __name__ == "__main__":

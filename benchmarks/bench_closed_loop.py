@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser  # noqa: E402
+from _common import emit, median_time, parser, write_docs  # noqa: E402
 
 from safeplan import load_scenario, simulate  # noqa: E402
 from safeplan.simulate import build_planner, build_predictor  # noqa: E402
@@ -104,6 +104,7 @@ def main(argv=None):
          meta={"horizon_s": dict(pc.horizons) or pc.horizon, "step_s": pc.step, "bafrs": pc.kwargs("bafrs"),
                "planner_horizon_s": sc.planner.horizon, "replan_s": sc.planner.replan, "seed": args.seed,
                "cpus": os.cpu_count(), "load_1min": round(os.getloadavg()[0], 2)})
+    write_docs(args, "bench_closed_loop")
 
 
 if __name__ == "__main__":

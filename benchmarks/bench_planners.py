@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, parser  # noqa: E402
+from _common import emit, parser, write_docs  # noqa: E402
 
 from shapely.geometry import Polygon, box  # noqa: E402
 
@@ -121,6 +121,7 @@ def main(argv=None) -> int:
         meta[f"{name}_construct_s"] = round(f["construct_s"], 3)
         meta[f"{name}_first_plan_s"] = round(f["first_plan_s"], 3)
     emit("planners: receding horizon, one person, three polygons", rows, args.json, meta)
+    write_docs(args, "bench_planners" if args.horizon == 3.0 else f"bench_planners_h{args.horizon:g}")
     return 0
 
 

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser  # noqa: E402
+from _common import emit, median_time, parser, write_docs  # noqa: E402
 
 import reach  # noqa: E402
 from reach.models import GoalDirectedHuman  # noqa: E402
@@ -72,6 +72,7 @@ def main(argv=None):
     emit("BA-FRS prediction (paper setting)", rows, args.json,
          meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "cpus": os.cpu_count(),
                "load_average_1min": round(os.getloadavg()[0], 2)})
+    write_docs(args, "bench_predict")
 
 
 if __name__ == "__main__":

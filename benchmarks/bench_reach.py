@@ -210,6 +210,8 @@ def main(argv=None):
     ap.add_argument("--no-subprocess", action="store_true", help="skip the fresh-process first-call and memory runs")
     ap.add_argument("--json", nargs="?", const="-", metavar="PATH",
                     help="write the results as JSON to PATH (or to stdout without a path)")
+    from _common import add_docs_option, write_docs
+    add_docs_option(ap)
     args = ap.parse_args(argv)
     rows = []
     for name in args.problems:
@@ -230,6 +232,7 @@ def main(argv=None):
             json.dump(result, f, indent=2)
     print(f"machine: {result['machine']}")
     print(fmt_table(rows))
+    write_docs(args, "bench_reach", [(result["settings"], fmt_table(rows), result["machine"])])
     return 0
 
 

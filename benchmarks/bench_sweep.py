@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import emit, parser  # noqa: E402
+from _common import emit, parser, write_docs  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,6 +93,7 @@ def main() -> int:
          % args.repeats, rows, args.json,
          meta={"episodes": len(sweep), "duration_s": args.duration, "cores": os.cpu_count(),
                "threads_per_episode": 1})
+    write_docs(args, "bench_sweep")
     return 0
 
 

@@ -17,7 +17,7 @@ import numpy as np
 import shapely
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, parser  # noqa: E402
+from _common import emit, parser, write_docs  # noqa: E402
 
 import reach  # noqa: E402
 
@@ -62,6 +62,7 @@ def main(argv=None):
             })
     emit("BA-FRS belief resolution and interval vs a 161-cell reference", rows, args.json,
          meta={"xy_cell_m": 0.1, "margin_m": 0.1, "horizon_s": 1.5})
+    write_docs(args, "study_bafrs_resolution")
 
 
 if __name__ == "__main__":
