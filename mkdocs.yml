@@ -41,7 +41,7 @@ plugins:
             show_root_full_path: true
             members_order: source
             show_signature_annotations: true
-            separate_signature: true
+            separate_signature: false
             merge_init_into_class: true
             filters: ["!^_"]
 
@@ -93,5 +93,6 @@ nav:
       - Planners: results/bench_planners.md
       - Closed-loop step: results/bench_closed_loop.md
       - Sweep throughput: results/bench_sweep.md
+      - "The paper's result, closed loop": results/compare_misspecified_goal.md
       - Comparison sweep: results/sweep.md
   - Data and credits: credits.md
