@@ -2,10 +2,10 @@
 
 hj_reachability is never a dependency of ours: install it, with reach, in a separate virtual environment:
 
-    python3 -m venv /tmp/peer-venv
-    /tmp/peer-venv/bin/pip install jax jaxlib hj_reachability   # measured with jax 0.10.2, hj_reachability 0.7.0
-    /tmp/peer-venv/bin/pip install -e .                          # reach itself, from the repository root
-    /tmp/peer-venv/bin/python benchmarks/peers/hj_reachability.py [--runs 5] [--json out.json]
+    python3 -m venv .venv-peer
+    .venv-peer/bin/pip install jax jaxlib hj_reachability   # measured with jax 0.10.2, hj_reachability 0.7.0
+    .venv-peer/bin/pip install -e .                          # reach itself, from the repository root
+    .venv-peer/bin/python benchmarks/peers/hj_reachability.py [--runs 5] [--json out.json] [--write-docs]
 
 Both solvers use WENO5 + TVD-RK3 at CFL 0.75 to t = 2 s with 21 output times, forward, from the same initial
 values on the same grid points. hj_reachability's default global Lax-Friedrichs equals the local one here (the
@@ -137,6 +137,8 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--json", metavar="PATH")
     ap.add_argument("--x64", action="store_true", help="run JAX in float64 (hj_reachability's default is float32)")
+    from _common import add_docs_option, write_docs
+    add_docs_option(ap)
     args = ap.parse_args(argv)
     if args.x64:
         jax.config.update("jax_enable_x64", True)
@@ -145,21 +147,23 @@ def main(argv=None):
                 devices=str(jax.devices()),
                 **B.machine())
     print(f"machine: {info}")
-    print("| problem | hj_reachability s (CPU s) | reach s (CPU s) | speedup (median / min) | hj raw lag cells "
-          "| reach raw lag cells "
-          "| hj raw IoU | reach raw IoU | contains (1-cell margin): hj / reach | max abs diff near front |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    table = ["| problem | hj_reachability s (CPU s) | reach s (CPU s) | speedup (median / min) | hj raw lag cells "
+             "| reach raw lag cells "
+             "| hj raw IoU | reach raw IoU | contains (1-cell margin): hj / reach | max abs diff near front |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         h, o = r.get("hj", {}), r.get("reach", {})
 
         def g(d, k, spec):
             return format(d[k], spec) if k in d else "n/a"
         contains = f"{'yes' if h['contains'] else 'NO'} / {'yes' if o['contains'] else 'NO'}" if h else "n/a"
-        print(f"| {r['problem']} | {r['hj_median_s']:.3f} ({r['hj_cpu_median_s']:.2f}) | "
-              f"{r['reach_median_s']:.3f} ({r['reach_cpu_median_s']:.2f}) | "
-              f"{r['speedup_median']:.1f}x / {r['speedup_min']:.1f}x | {g(h, 'lag_cells', '.2f')} | "
-              f"{g(o, 'lag_cells', '.2f')} | {g(h, 'iou_raw', '.4f')} | {g(o, 'iou_raw', '.4f')} | {contains} | "
-              f"{r['max_abs_diff_near_front']:.1e} |")
+        table.append(f"| {r['problem']} | {r['hj_median_s']:.3f} ({r['hj_cpu_median_s']:.2f}) | "
+                     f"{r['reach_median_s']:.3f} ({r['reach_cpu_median_s']:.2f}) | "
+                     f"{r['speedup_median']:.1f}x / {r['speedup_min']:.1f}x | {g(h, 'lag_cells', '.2f')} | "
+                     f"{g(o, 'lag_cells', '.2f')} | {g(h, 'iou_raw', '.4f')} | {g(o, 'iou_raw', '.4f')} | {contains} | "
+                     f"{r['max_abs_diff_near_front']:.1e} |")
+    print("\n".join(table))
+    write_docs(args, "peer_hj_reachability", [("hj_reachability and reach, set mode", "\n".join(table), info)])
     if args.json:
         with open(args.json, "w") as f:
             json.dump(dict(machine=info, rows=rows), f, indent=2)
