@@ -125,8 +125,13 @@ def machine_info() -> dict:
     return info
 
 
+# environment variables that change how fast a benchmark runs; shown in front of the command when set
+THREAD_VARIABLES = ("NUMBA_NUM_THREADS", "NUMBA_THREADING_LAYER", "OMP_NUM_THREADS")
+
+
 def command_line(argv=None) -> str:
-    """The command that ran this benchmark, with the script's path relative to the repository."""
+    """The command that ran this benchmark, with the script's path relative to the repository and the thread
+    settings of the environment (`THREAD_VARIABLES`) in front."""
     argv = list(sys.argv if argv is None else argv)
     script = Path(argv[0]).resolve() if argv else None
     if script is not None and script.is_file():
@@ -134,7 +139,8 @@ def command_line(argv=None) -> str:
             argv[0] = str(script.relative_to(REPO))
         except ValueError:
             argv[0] = script.name
-    return "python " + " ".join(shlex.quote(a) for a in argv)
+    env = [f"{k}={shlex.quote(os.environ[k])}" for k in THREAD_VARIABLES if k in os.environ]
+    return " ".join(env + ["python"] + [shlex.quote(a) for a in argv])
 
 
 def results_page(name: str, tables: list, description: str | None = None, command: str | None = None,

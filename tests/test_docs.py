@@ -109,3 +109,15 @@ def test_write_docs_only_with_the_flag(tmp_path):
     text = path.read_text()
     assert text.index("## first table") < text.index("## second table")     # every emitted table, in order
     assert p.parse_args(["--write-docs"]).write_docs == str(REPO / "docs" / "results")
+
+
+def test_command_line_names_the_script_and_the_thread_settings(monkeypatch):
+    common = load_common()
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.delenv("NUMBA_THREADING_LAYER", raising=False)
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "1")
+    script = REPO / "benchmarks" / "bench_reach.py"
+    assert common.command_line([str(script), "--runs", "7", "a b"]) == \
+        "NUMBA_NUM_THREADS=1 python benchmarks/bench_reach.py --runs 7 'a b'"
+    monkeypatch.delenv("NUMBA_NUM_THREADS")
+    assert common.command_line([str(script)]) == "python benchmarks/bench_reach.py"
