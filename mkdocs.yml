@@ -91,6 +91,7 @@ nav:
       - Bayesian predictor: results/bench_bayes.md
       - Prediction analysis: results/bench_analysis.md
       - Planners: results/bench_planners.md
+      - Planners, horizon 2 s: results/bench_planners_h2.md
       - Closed-loop step: results/bench_closed_loop.md
       - Sweep throughput: results/bench_sweep.md
       - "The paper's result, closed loop": results/compare_misspecified_goal.md
