@@ -21,6 +21,10 @@ def doc_files():
     return [REPO / "README.md"] + sorted(p for p in DOCS.rglob("*.md") if "notebooks" not in p.parts)
 
 
+def notebooks():
+    return sorted((REPO / "notebooks").glob("*.ipynb"))
+
+
 def test_mkdocs_build_strict(tmp_path):
     for mod in ("mkdocs", "material", "mkdocstrings", "mkdocstrings_handlers.python", "mkdocs_jupyter"):
         pytest.importorskip(mod, reason="the docs extra is not installed: pip install -e '.[docs]'")
@@ -60,7 +64,7 @@ def test_relative_links_resolve(page):
     assert not missing, f"{page.relative_to(REPO)}: links to missing files: {missing}"
 
 
-@pytest.mark.parametrize("page", doc_files(), ids=lambda p: str(p.relative_to(REPO)))
+@pytest.mark.parametrize("page", doc_files() + notebooks(), ids=lambda p: str(p.relative_to(REPO)))
 def test_nothing_outside_the_repository(page):
     """Users get the repository alone: no reference to ../shared, DESIGN.md or temporary folders."""
     text = page.read_text()
