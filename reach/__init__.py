@@ -27,6 +27,20 @@ __all__ += ["HumanModel", "GoalDirectedHuman", "RationalIrrationalHuman", "wrap_
             "BeliefTracker", "IntrinsicChange", "MixingToward", "bayes_update", "belief_flow", "belief_rate",
             "observation_flow", "posterior_table", "validate_belief", "ArcSet", "allowed_arcs", "allowed_arcs_many",
             "allowed_mask", "sample_delta_likely_paths", "sample_trajectories", "BayesPredictor", "mass_threshold"]
-from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief_time_closed_form
 
-__all__ += ["analyze_belief_times", "belief_time_closed_form", "BeliefTimes", "ClosedFormTimes"]
+# reach.analysis imports scipy.optimize (about 0.5 s): its names are loaded on first use
+_LAZY = {"analyze_belief_times": "analysis", "belief_time_closed_form": "analysis", "BeliefTimes": "analysis",
+         "ClosedFormTimes": "analysis"}
+__all__ += list(_LAZY)
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    if name in ("analysis", "analysis_plots"):
+        import importlib
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -19,7 +19,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .beliefs import validate_belief
 from .errors import ModelError
@@ -316,6 +315,12 @@ def _normalise_arcs(arcs) -> list:
     return kept + [(last_start, last_end)]
 
 
+def _brentq():
+    """scipy.optimize.brentq, imported on first use (scipy.optimize takes about 0.5 s to import)."""
+    from scipy.optimize import brentq
+    return brentq
+
+
 def _find_arcs(dens: _CellDensities, n_samples: int, tol: float, refine_peaks: bool, use_brentq: bool) -> ArcSet:
     """Core: sample g on n headings, refine crossings and hidden peaks, assemble the arcs of every cell."""
     m_cells = dens.n_cells
@@ -329,6 +334,7 @@ def _find_arcs(dens: _CellDensities, n_samples: int, tol: float, refine_peaks: b
     lo = theta[cross_j]
     hi = lo + h
     if use_brentq:
+        brentq = _brentq()
         roots = np.empty(len(cross_m))
         for i, (m, a, b) in enumerate(zip(cross_m, lo, hi)):
             fa = float(dens.at(np.array([m]), np.array([a]))[0])
@@ -451,7 +457,7 @@ def _root1(dens, m, a, b, tol, use_brentq, lo_allowed):
         fa = float(dens.at(rows, np.array([a]))[0])
         fb = float(dens.at(rows, np.array([b]))[0])
         if np.sign(fa) != np.sign(fb) and fa != 0 and fb != 0:
-            return brentq(lambda u: float(dens.at(rows, np.array([u]))[0]), a, b, xtol=tol * 1e-2,
+            return _brentq()(lambda u: float(dens.at(rows, np.array([u]))[0]), a, b, xtol=tol * 1e-2,
                           rtol=4 * np.finfo(float).eps)
     return float(_bisect(dens, rows, np.array([a]), np.array([b]), np.array([lo_allowed]), tol)[0])
 

@@ -1,0 +1,376 @@
+"""An exact symmetry cache of BA-FRS predictions for people whose heading density does not depend on position.
+
+For `reach.RationalIrrationalHuman` with a fixed nominal heading u* (rational: WN(u*, sigma^2), irrational:
+uniform), the joint dynamics of position and belief do not depend on the position, and turning u* by theta turns
+every heading density by theta. The BA-FRS from position x with nominal heading u* is therefore the one from the
+origin with nominal heading 0, rotated by u* and translated by x: only the belief changes the set.
+
+`CachedBAFRSPredictor` solves the canonical problem (origin, heading 0) once per belief interval of a table over
+P(rational) in [0, 1] and answers every prediction by a lookup and a rigid motion. The entry of the interval
+[a, b] starts from the belief box [a - hw, b + hw] (clipped to [0, 1]; hw = `belief_halfwidth`), which contains
+the box [p - hw, p + hw] of every belief p in [a, b]. A reachable set grows with its initial set, so the entry's
+set contains the set a direct `reach.BAFRSPredictor` solve gives for any belief of the interval.
+
+Tables live on disk, one `.npz` file per entry (the polygons as WKB bytes, never pickled), in a folder named by
+the SHA-256 of every parameter that changes the sets (`cache_key`), under `default_cache_dir()`. Files are written
+to a temporary name and renamed (`os.replace`), so processes of a sweep can share one folder; a file that cannot be
+read or does not match its key is rebuilt.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import tempfile
+import time as _time
+import warnings
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+
+from .bafrs import BAFRSPredictor, _check_position, _check_times
+from .beliefs import MixingToward, validate_belief
+from .errors import ModelError, ReachWarning
+from .models import RationalIrrationalHuman
+from .occupancy import Occupancy
+
+#: Bumped whenever the file layout or the meaning of an entry changes.
+FORMAT_VERSION = 1
+#: Relative prediction times are rounded to this many decimals (seconds) in the key (1e-9 s).
+TIME_DECIMALS = 9
+# modules whose source determines the sets: their bytes are part of every key, so a changed solver never
+# serves a stale table
+_SOURCES = ("bafrs.py", "beliefs.py", "grid.py", "models.py", "occupancy.py", "schemes.py", "solver.py",
+            "systems.py", "cache.py")
+# in-memory tables shared by every predictor of a process: key -> {entry index: list of canonical geometries}
+_MEMORY: dict = {}
+_MEMORY_MAX = 64
+
+
+def default_cache_dir() -> Path:
+    """The folder of the prediction tables: `$SAFEPLAN_CACHE`, else `$XDG_CACHE_HOME/safeplan`, else
+    `~/.cache/safeplan`."""
+    env = os.environ.get("SAFEPLAN_CACHE")
+    if env:
+        return Path(env).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "safeplan"
+
+
+@lru_cache(maxsize=1)
+def _source_digest() -> str:
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _SOURCES:
+        h.update(name.encode())
+        h.update((here / name).read_bytes())
+    return h.hexdigest()
+
+
+def _library_version() -> str:
+    try:
+        from importlib.metadata import version
+        return version("safeplan")
+    except Exception:  # noqa: BLE001 - not installed (a source checkout): the source digest still keys it
+        return "unknown"
+
+
+def is_symmetric(human) -> bool:
+    """Whether a person model's BA-FRS is a rigid motion of one computed at the origin with heading 0: exactly
+    `reach.RationalIrrationalHuman` with a fixed nominal heading (not a goal)."""
+    return type(human) is RationalIrrationalHuman and human.goal is None
+
+
+def _check_table_size(belief_intervals) -> int:
+    if isinstance(belief_intervals, (bool, np.bool_)) or not isinstance(belief_intervals, (int, np.integer)) \
+            or belief_intervals < 1:
+        raise ModelError(f"belief_intervals must be a positive integer, got {belief_intervals!r}")
+    return int(belief_intervals)
+
+
+class CachedBAFRSPredictor:
+    """BA-FRS predictions of a rational / irrational person by table lookup and rigid motion:
+    `predict(position, belief, times, heading=None) -> Occupancy`.
+
+    human: a `reach.RationalIrrationalHuman` with a fixed nominal heading (its `nominal_heading` is the default
+    heading of `predict`); every other parameter is that of `reach.BAFRSPredictor` (delta 1/rad, gamma 1/s, cell,
+    pad, r0 in metres, belief_cells, belief_halfwidth, n_headings, intrinsic (None or `reach.MixingToward`),
+    settings, belief_scale, margin), except `grid`: the window follows the person. belief_intervals: the number of
+    equal intervals of P(rational) in [0, 1] the table holds (default belief_cells - 1, one per belief cell);
+    cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps tables in memory
+    only. Raises ModelError for a model without the symmetry (use `reach.BAFRSPredictor` for those).
+
+    Guarantee: the set returned for belief p contains (to floating point) the set `reach.BAFRSPredictor` returns
+    for p at the origin with heading 0, because its entry starts from a larger belief box. At other positions and
+    headings it is that set moved rigidly; a direct solve there differs by at most about a grid cell, because the
+    grid is not rotation-invariant, while the true reachable set moves exactly.
+    """
+
+    def __init__(self, human, delta: float, gamma: float = 1.0, cell: float = 0.1, pad: float = 0.5,
+                 belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2, n_headings: int = 72,
+                 intrinsic=None, settings=None, belief_scale: float | None = None, margin: float | None = None,
+                 belief_intervals: int | None = None, cache_dir=None, persist: bool = True):
+        if not is_symmetric(human):
+            raise ModelError(f"CachedBAFRSPredictor needs a RationalIrrationalHuman with a fixed nominal heading "
+                             f"(its sets are then rigid motions of one set), got {human!r}; use "
+                             f"reach.BAFRSPredictor for this model")
+        if intrinsic is not None and type(intrinsic) is not MixingToward:
+            raise ModelError(f"CachedBAFRSPredictor supports intrinsic=None or a reach.MixingToward, got {intrinsic!r}")
+        self.human = human
+        self.heading = float(human.nominal_heading)
+        canonical = RationalIrrationalHuman(sigma=human.sigma, speed=human.speed, nominal_heading=0.0)
+        common = dict(delta=delta, gamma=gamma, cell=cell, pad=pad, belief_cells=belief_cells, r0=r0,
+                      n_headings=n_headings, intrinsic=intrinsic, settings=settings, belief_scale=belief_scale,
+                      margin=margin)
+        #: the direct predictor of the canonical problem (origin, heading 0) with these settings
+        self.direct = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth, **common)
+        n = _check_table_size(int(belief_cells) - 1 if belief_intervals is None else belief_intervals)
+        self.belief_intervals = n
+        self.edges = np.linspace(0.0, 1.0, n + 1)
+        # an entry's box [a - hw, b + hw] is the box of half-width hw + (b - a) / 2 around the interval's middle
+        self._entry_solver = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth + 0.5 / n, **common)
+        self.cache_dir = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
+        self.persist = bool(persist)
+        self._params = self._describe()
+        self.last_timing: dict = {}
+        self.last_entry: tuple | None = None
+        self._warned_io = False
+
+    # -- the key ---------------------------------------------------------------------------------------------
+    def _describe(self) -> dict:
+        d = self.direct
+        intr = None if d.intrinsic is None else {"reference": d.intrinsic.reference.tolist(),
+                                                  "rate": d.intrinsic.mixing_rate}
+        return {"format": FORMAT_VERSION, "model": "RationalIrrationalHuman", "sigma": d.human.sigma,
+                "speed": d.human.speed, "delta": d.delta, "gamma": d.gamma, "cell": d.cell, "pad": d.pad,
+                "belief_cells": d.belief_cells, "r0": d.r0, "belief_halfwidth": d.belief_halfwidth,
+                "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
+                "belief_scale": d.belief_scale, "margin": d.margin, "belief_intervals": self.belief_intervals,
+                "library": _library_version(), "source": _source_digest()}
+
+    @staticmethod
+    def relative_times(times) -> np.ndarray:
+        """times - times[0], rounded to 1e-9 s (the times a table is solved on and keyed by)."""
+        t = _check_times(times)
+        return np.round(t - t[0], TIME_DECIMALS)
+
+    def cache_key(self, times) -> str:
+        """SHA-256 (hex) of every parameter that changes the sets, the prediction times relative to the first,
+        the table size, the library version and the source of the modules that compute the sets."""
+        rel = self.relative_times(times)
+        text = json.dumps({**self._params, "times": [repr(float(x)) for x in rel]}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def table_dir(self, times) -> Path:
+        """The folder holding the table for these prediction times (one file per belief interval)."""
+        return self.cache_dir / "bafrs" / self.cache_key(times)
+
+    def entry_index(self, p_rational: float) -> int:
+        """The table interval [edges[i], edges[i + 1]] holding P(rational) = p_rational."""
+        return int(min(max(int(math.floor(float(p_rational) * self.belief_intervals)), 0), self.belief_intervals - 1))
+
+    # -- entries ---------------------------------------------------------------------------------------------
+    def _solve_entry(self, rel: np.ndarray, i: int) -> list:
+        """The canonical sets (origin, heading 0) of entry i at relative times rel: T shapely geometries."""
+        mid = 0.5 * (self.edges[i] + self.edges[i + 1])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ReachWarning)  # an entry's fallback is reported when it is used
+            occ = self._entry_solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
+        return list(occ.sets)
+
+    def _entry_path(self, key: str, i: int) -> Path:
+        return self.cache_dir / "bafrs" / key / f"entry{i:04d}.npz"
+
+    def _table(self, key: str) -> dict:
+        table = _MEMORY.get(key)
+        if table is None:
+            if len(_MEMORY) >= _MEMORY_MAX:
+                _MEMORY.pop(next(iter(_MEMORY)))
+            table = _MEMORY[key] = {}
+        return table
+
+    def _entry(self, rel: np.ndarray, key: str, i: int) -> tuple[list, str]:
+        """Entry i's canonical geometries and where they came from ("memory", "disk" or "built")."""
+        table = self._table(key)
+        geoms = table.get(i)
+        if geoms is not None:
+            return geoms, "memory"
+        path = self._entry_path(key, i)
+        if self.persist and path.exists():
+            geoms = self._read(path, key, i, rel)
+            if geoms is not None:
+                table[i] = geoms
+                return geoms, "disk"
+        geoms = self._solve_entry(rel, i)
+        table[i] = geoms
+        if self.persist:
+            self._write(path, key, i, rel, geoms)
+        return geoms, "built"
+
+    def _read(self, path: Path, key: str, i: int, rel: np.ndarray):
+        """The geometries of an entry file, or None (with a warning) when it is unreadable or not this entry's."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                ok = (str(f["key"]) == key and int(f["index"]) == i and np.array_equal(f["times"], rel)
+                      and int(f["format"]) == FORMAT_VERSION)
+                blob, offsets = f["wkb"], f["offsets"]
+            if not ok or offsets.shape != (len(rel) + 1,) or offsets[0] != 0 or offsets[-1] != len(blob) \
+                    or np.any(np.diff(offsets) <= 0):
+                raise ValueError("its key, index, times or layout do not match")
+            raw = blob.tobytes()
+            geoms = list(shapely.from_wkb([raw[offsets[k]:offsets[k + 1]] for k in range(len(rel))]))
+            if not all(isinstance(g, (Polygon, MultiPolygon)) for g in geoms):
+                raise ValueError("it holds geometries that are not polygons")
+            return geoms
+        except Exception as exc:  # noqa: BLE001 - any damage means: rebuild, never trust
+            warnings.warn(f"prediction cache entry {path} is unreadable or stale ({exc}); it is rebuilt",
+                          ReachWarning, stacklevel=4)
+            return None
+
+    def _write(self, path: Path, key: str, i: int, rel: np.ndarray, geoms: list) -> None:
+        """Write an entry atomically (temporary file in the same folder, then os.replace)."""
+        parts = [shapely.to_wkb(g) for g in geoms]
+        offsets = np.concatenate([[0], np.cumsum([len(b) for b in parts])]).astype(np.int64)
+        tmp = None
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            meta = path.parent / "params.json"
+            if not meta.exists():
+                self._write_text(meta, json.dumps({**self._params, "times": rel.tolist()}, indent=1, sort_keys=True))
+            fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, key=np.array(key), index=np.array(i), times=rel, format=np.array(FORMAT_VERSION),
+                         lo=np.array(self.edges[i]), hi=np.array(self.edges[i + 1]),
+                         wkb=np.frombuffer(b"".join(parts), dtype=np.uint8), offsets=offsets)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+            tmp = None
+        except OSError as exc:
+            if not self._warned_io:
+                warnings.warn(f"prediction cache folder {self.cache_dir} is not writable ({exc}); tables are kept "
+                              f"in memory only", ReachWarning, stacklevel=4)
+                self._warned_io = True
+        finally:
+            if tmp is not None and os.path.exists(tmp):
+                os.unlink(tmp)
+
+    @staticmethod
+    def _write_text(path: Path, text: str) -> None:
+        fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+
+    def build(self, times, processes: int = 1) -> dict:
+        """Compute (or load) every entry of the table for these prediction times (s; only times - times[0]
+        matters). processes > 1 solves the missing entries in that many worker processes. Returns counts
+        {"memory", "disk", "built"} and "seconds" (wall time)."""
+        rel = self.relative_times(times)
+        key = self.cache_key(times)
+        t0 = _time.perf_counter()
+        counts = {"memory": 0, "disk": 0, "built": 0}
+        missing = []
+        table = self._table(key)
+        for i in range(self.belief_intervals):
+            if i in table:
+                counts["memory"] += 1
+            elif self.persist and self._entry_path(key, i).exists() and \
+                    (g := self._read(self._entry_path(key, i), key, i, rel)) is not None:
+                table[i] = g
+                counts["disk"] += 1
+            else:
+                missing.append(i)
+        if missing and int(processes) > 1:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+            with ProcessPoolExecutor(max_workers=int(processes),
+                                     mp_context=multiprocessing.get_context("spawn")) as pool:
+                results = pool.map(_solve_entry_wkb, [(self._entry_solver, self.edges, rel, i) for i in missing])
+                for i, wkbs in zip(missing, results):
+                    geoms = list(shapely.from_wkb(wkbs))
+                    table[i] = geoms
+                    if self.persist:
+                        self._write(self._entry_path(key, i), key, i, rel, geoms)
+        else:
+            for i in missing:
+                self._entry(rel, key, i)
+        counts["built"] = len(missing)
+        counts["seconds"] = _time.perf_counter() - t0
+        return counts
+
+    # -- prediction ------------------------------------------------------------------------------------------
+    def predict(self, position, belief, times, heading: float | None = None) -> Occupancy:
+        """Occupancy over (x, y) at the absolute `times` (s) of a person measured at `position` (m) at times[0]
+        with belief (P(rational), P(irrational)) and nominal heading `heading` (rad; default the model's).
+
+        The table entry of the belief's interval (built on first use) is rotated by the heading about the
+        origin and translated to the position.
+        """
+        t_start = _time.perf_counter()
+        x = _check_position(position)
+        b = validate_belief(np.asarray(belief, dtype=float).reshape(-1), 2)
+        t = _check_times(times)
+        theta = self.heading if heading is None else float(heading)
+        if not math.isfinite(theta):
+            raise ModelError(f"heading must be a finite angle (rad), got {heading!r}")
+        rel = np.round(t - t[0], TIME_DECIMALS)
+        key = self.cache_key(t)
+        i = self.entry_index(b[0])
+        t1 = _time.perf_counter()
+        geoms, source = self._entry(rel, key, i)
+        t2 = _time.perf_counter()
+        occ = Occupancy(t, rigid_motion(geoms, theta, x))
+        self.last_entry = (i, float(self.edges[i]), float(self.edges[i + 1]))
+        self.last_timing = {"lookup": t2 - t1, "source": source, "transform": _time.perf_counter() - t2,
+                            "total": _time.perf_counter() - t_start}
+        return occ
+
+    def predict_many(self, positions, beliefs, times, headings=None) -> list:
+        """One Occupancy per person: positions (N, 2) m, beliefs (N, 2), shared times (s), headings (N,) rad
+        (default the model's for everyone)."""
+        pos = np.asarray(positions, dtype=float).reshape(-1, 2)
+        bel = np.asarray(beliefs, dtype=float).reshape(len(pos), 2)
+        hs = [None] * len(pos) if headings is None else list(np.asarray(headings, dtype=float).reshape(len(pos)))
+        return [self.predict(p, b, times, h) for p, b, h in zip(pos, bel, hs)]
+
+    def __repr__(self):
+        d = self.direct
+        return (f"CachedBAFRSPredictor({self.human!r}, delta={d.delta}, gamma={d.gamma}, cell={d.cell}, "
+                f"belief_intervals={self.belief_intervals})")
+
+
+def _solve_entry_wkb(args) -> list:
+    """Worker of `CachedBAFRSPredictor.build`: one entry's canonical sets as WKB bytes."""
+    solver, edges, rel, i = args
+    mid = 0.5 * (edges[i] + edges[i + 1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ReachWarning)
+        occ = solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
+    return [shapely.to_wkb(g) for g in occ.sets]
+
+
+def rigid_motion(geoms, theta: float, offset) -> list:
+    """Geometries rotated by theta (rad, counter-clockwise) about the origin, then translated by offset (m)."""
+    c, s = math.cos(theta), math.sin(theta)
+    m = np.array([[c, s], [-s, c]])  # row vectors: [x, y] @ m = [c x - s y, s x + c y]
+    off = np.asarray(offset, dtype=float).reshape(1, 2)
+    return list(shapely.transform(np.asarray(geoms, dtype=object), lambda xy: xy @ m + off))
+
+
+def bafrs_predictor(human, delta: float, cache: bool = True, **kwargs):
+    """The BA-FRS predictor for a person model: a `CachedBAFRSPredictor` when `cache` and the model has the
+    symmetry (`is_symmetric`), else a `reach.BAFRSPredictor` (which solves directly; its kernels compile once per
+    process, and new positions, beliefs or parameters never recompile them). kwargs go to the chosen class
+    (the cache-only ones, belief_intervals, cache_dir and persist, are dropped for a direct predictor)."""
+    if cache and is_symmetric(human) and kwargs.get("grid") is None:
+        kwargs.pop("grid", None)
+        return CachedBAFRSPredictor(human, delta, **kwargs)
+    for k in ("belief_intervals", "cache_dir", "persist"):
+        kwargs.pop(k, None)
+    return BAFRSPredictor(human, delta, **kwargs)
