@@ -9,7 +9,11 @@ origin with nominal heading 0, rotated by u* and translated by x: only the belie
 P(rational) in [0, 1] and answers every prediction by a lookup and a rigid motion. The entry of the interval
 [a, b] starts from the belief box [a - hw, b + hw] (clipped to [0, 1]; hw = `belief_halfwidth`), which contains
 the box [p - hw, p + hw] of every belief p in [a, b]. A reachable set grows with its initial set, so the entry's
-set contains the set a direct `reach.BAFRSPredictor` solve gives for any belief of the interval.
+set contains the set a direct `reach.BAFRSPredictor` solve gives for any belief of the interval. The discrete
+solver keeps that order only approximately: its WENO5 derivatives are not a monotone scheme, and the entry's zero
+level set was measured up to 0.19 cells inside the direct one on some beliefs (0.16 cells at the recorded benchmark's
+settings; the first-order monotone scheme keeps the order exactly). Each entry is therefore grown by
+`containment_margin` (default half a cell) beyond the direct predictor's own margin.
 
 Tables live on disk, one `.npz` file per entry (the polygons as WKB bytes, never pickled), in a folder named by
 the SHA-256 of every parameter that changes the sets (`cache_key`), under `default_cache_dir()`. Files are written
@@ -102,11 +106,12 @@ class CachedBAFRSPredictor:
     pad, r0 in metres, belief_cells, belief_halfwidth, n_headings, intrinsic (None or `reach.MixingToward`),
     settings, belief_scale, margin), except `grid`: the window follows the person. belief_intervals: the number of
     equal intervals of P(rational) in [0, 1] the table holds (default belief_cells - 1, one per belief cell);
-    cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps tables in memory
+    containment_margin (m, default half a cell): the outward growth of every entry that covers the solver's
+    departure from monotonicity (see the module docstring); cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps tables in memory
     only. Raises ModelError for a model without the symmetry (use `reach.BAFRSPredictor` for those).
 
-    Guarantee: the set returned for belief p contains (to floating point) the set `reach.BAFRSPredictor` returns
-    for p at the origin with heading 0, because its entry starts from a larger belief box. At other positions and
+    Guarantee: the set returned for belief p contains the set `reach.BAFRSPredictor` returns for p at the origin
+    with heading 0, because its entry starts from a larger belief box (and is grown by `containment_margin`). At other positions and
     headings it is that set moved rigidly; a direct solve there differs by at most about a grid cell, because the
     grid is not rotation-invariant, while the true reachable set moves exactly.
     """
@@ -114,7 +119,8 @@ class CachedBAFRSPredictor:
     def __init__(self, human, delta: float, gamma: float = 1.0, cell: float = 0.1, pad: float = 0.5,
                  belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2, n_headings: int = 72,
                  intrinsic=None, settings=None, belief_scale: float | None = None, margin: float | None = None,
-                 belief_intervals: int | None = None, cache_dir=None, persist: bool = True):
+                 belief_intervals: int | None = None, containment_margin: float | None = None, cache_dir=None,
+                 persist: bool = True):
         if not is_symmetric(human):
             raise ModelError(f"CachedBAFRSPredictor needs a RationalIrrationalHuman with a fixed nominal heading "
                              f"(its sets are then rigid motions of one set), got {human!r}; use "
@@ -131,6 +137,10 @@ class CachedBAFRSPredictor:
         self.direct = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth, **common)
         n = _check_table_size(int(belief_cells) - 1 if belief_intervals is None else belief_intervals)
         self.belief_intervals = n
+        cm = 0.5 * float(cell) if containment_margin is None else containment_margin
+        if isinstance(cm, bool) or not isinstance(cm, (int, float, np.floating)) or not (math.isfinite(cm) and cm >= 0):
+            raise ModelError(f"containment_margin must be a non-negative length (m), got {containment_margin!r}")
+        self.containment_margin = float(cm)
         self.edges = np.linspace(0.0, 1.0, n + 1)
         # an entry's box [a - hw, b + hw] is the box of half-width hw + (b - a) / 2 around the interval's middle
         self._entry_solver = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth + 0.5 / n, **common)
@@ -151,6 +161,7 @@ class CachedBAFRSPredictor:
                 "belief_cells": d.belief_cells, "r0": d.r0, "belief_halfwidth": d.belief_halfwidth,
                 "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
                 "belief_scale": d.belief_scale, "margin": d.margin, "belief_intervals": self.belief_intervals,
+                "containment_margin": self.containment_margin,
                 "library": _library_version(), "source": _source_digest()}
 
     @staticmethod
@@ -181,7 +192,7 @@ class CachedBAFRSPredictor:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ReachWarning)  # an entry's fallback is reported when it is used
             occ = self._entry_solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
-        return list(occ.sets)
+        return grow(occ.sets, self.containment_margin)
 
     def _entry_path(self, key: str, i: int) -> Path:
         return self.cache_dir / "bafrs" / key / f"entry{i:04d}.npz"
@@ -291,7 +302,7 @@ class CachedBAFRSPredictor:
             from concurrent.futures import ProcessPoolExecutor
             with ProcessPoolExecutor(max_workers=int(processes),
                                      mp_context=multiprocessing.get_context("spawn")) as pool:
-                results = pool.map(_solve_entry_wkb, [(self._entry_solver, self.edges, rel, i) for i in missing])
+                results = pool.map(_solve_entry_wkb, [(self, rel, i) for i in missing])
                 for i, wkbs in zip(missing, results):
                     geoms = list(shapely.from_wkb(wkbs))
                     table[i] = geoms
@@ -347,12 +358,15 @@ class CachedBAFRSPredictor:
 
 def _solve_entry_wkb(args) -> list:
     """Worker of `CachedBAFRSPredictor.build`: one entry's canonical sets as WKB bytes."""
-    solver, edges, rel, i = args
-    mid = 0.5 * (edges[i] + edges[i + 1])
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ReachWarning)
-        occ = solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
-    return [shapely.to_wkb(g) for g in occ.sets]
+    predictor, rel, i = args
+    return [shapely.to_wkb(g) for g in predictor._solve_entry(rel, i)]
+
+
+def grow(geoms, distance: float) -> list:
+    """Each geometry buffered outward by `distance` (m; none when 0); empty ones stay empty."""
+    if distance <= 0:
+        return list(geoms)
+    return [g if g.is_empty else g.buffer(distance, quad_segs=8) for g in geoms]
 
 
 def rigid_motion(geoms, theta: float, offset) -> list:
