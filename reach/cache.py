@@ -41,7 +41,7 @@ from .bafrs import BAFRSPredictor, _check_position, _check_times
 from .beliefs import MixingToward, validate_belief
 from .errors import ModelError, ReachWarning
 from .models import RationalIrrationalHuman
-from .occupancy import Occupancy
+from .occupancy import Occupancy, _as_polygonal
 
 #: Bumped whenever the file layout or the meaning of an entry changes.
 FORMAT_VERSION = 1
@@ -107,7 +107,10 @@ class CachedBAFRSPredictor:
     settings, belief_scale, margin), except `grid`: the window follows the person. belief_intervals: the number of
     equal intervals of P(rational) in [0, 1] the table holds (default belief_cells - 1, one per belief cell);
     containment_margin (m, default half a cell): the outward growth of every entry that covers the solver's
-    departure from monotonicity (see the module docstring); cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps tables in memory
+    departure from monotonicity (see the module docstring); clip_to_reach: True intersects every entry with the
+    disk of radius r0 + speed (t - t0) (a polygon circumscribing it), where a person of that top speed can be at
+    all (exact, so no true position is cut; the same clip as `safeplan.simulate.clip_to_reach`, done once per
+    entry instead of once per prediction); cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps tables in memory
     only. Raises ModelError for a model without the symmetry (use `reach.BAFRSPredictor` for those).
 
     Guarantee: the set returned for belief p contains the set `reach.BAFRSPredictor` returns for p at the origin
@@ -119,8 +122,8 @@ class CachedBAFRSPredictor:
     def __init__(self, human, delta: float, gamma: float = 1.0, cell: float = 0.1, pad: float = 0.5,
                  belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2, n_headings: int = 72,
                  intrinsic=None, settings=None, belief_scale: float | None = None, margin: float | None = None,
-                 belief_intervals: int | None = None, containment_margin: float | None = None, cache_dir=None,
-                 persist: bool = True):
+                 belief_intervals: int | None = None, containment_margin: float | None = None,
+                 clip_to_reach: bool = False, cache_dir=None, persist: bool = True):
         if not is_symmetric(human):
             raise ModelError(f"CachedBAFRSPredictor needs a RationalIrrationalHuman with a fixed nominal heading "
                              f"(its sets are then rigid motions of one set), got {human!r}; use "
@@ -141,6 +144,7 @@ class CachedBAFRSPredictor:
         if isinstance(cm, bool) or not isinstance(cm, (int, float, np.floating)) or not (math.isfinite(cm) and cm >= 0):
             raise ModelError(f"containment_margin must be a non-negative length (m), got {containment_margin!r}")
         self.containment_margin = float(cm)
+        self.clip_to_reach = bool(clip_to_reach)
         self.edges = np.linspace(0.0, 1.0, n + 1)
         # an entry's box [a - hw, b + hw] is the box of half-width hw + (b - a) / 2 around the interval's middle
         self._entry_solver = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth + 0.5 / n, **common)
@@ -161,7 +165,7 @@ class CachedBAFRSPredictor:
                 "belief_cells": d.belief_cells, "r0": d.r0, "belief_halfwidth": d.belief_halfwidth,
                 "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
                 "belief_scale": d.belief_scale, "margin": d.margin, "belief_intervals": self.belief_intervals,
-                "containment_margin": self.containment_margin,
+                "containment_margin": self.containment_margin, "clip_to_reach": self.clip_to_reach,
                 "library": _library_version(), "source": _source_digest()}
 
     @staticmethod
@@ -192,7 +196,12 @@ class CachedBAFRSPredictor:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ReachWarning)  # an entry's fallback is reported when it is used
             occ = self._entry_solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
-        return grow(occ.sets, self.containment_margin)
+        sets = grow(occ.sets, self.containment_margin)
+        if self.clip_to_reach:
+            radii = self.direct.r0 + self.direct.human.speed * rel
+            sets = [g if g.is_empty else _as_polygonal(g.intersection(reach_disk((0.0, 0.0), r)))
+                    for g, r in zip(sets, radii)]
+        return sets
 
     def _entry_path(self, key: str, i: int) -> Path:
         return self.cache_dir / "bafrs" / key / f"entry{i:04d}.npz"
@@ -360,6 +369,12 @@ def _solve_entry_wkb(args) -> list:
     """Worker of `CachedBAFRSPredictor.build`: one entry's canonical sets as WKB bytes."""
     predictor, rel, i = args
     return [shapely.to_wkb(g) for g in predictor._solve_entry(rel, i)]
+
+
+def reach_disk(center, radius: float, quad_segs: int = 32):
+    """A polygon containing the disk of `radius` (m) around `center` (circumscribed, so no point of it is cut)."""
+    return shapely.Point(float(center[0]), float(center[1])).buffer(
+        radius / math.cos(math.pi / (4 * quad_segs)), quad_segs=quad_segs)
 
 
 def grow(geoms, distance: float) -> list:

@@ -282,6 +282,25 @@ def test_parallel_build_equals_the_serial_one(tmp_path):
         assert all(g.equals_exact(h, 1e-12) for g, h in zip(a.sets, b.sets))
 
 
+def test_clipping_to_the_reach_disk_keeps_every_reachable_point(tmp_path):
+    """clip_to_reach=True: each set lies in the disk r0 + v (t - t0) around the position (circumscribed polygon)
+    and keeps every point of the unclipped set inside the true disk."""
+    plain, clipped = make(tmp_path), make(tmp_path, clip_to_reach=True)
+    assert plain.cache_key(TIMES) != clipped.cache_key(TIMES)
+    x, theta = (2.5, -1.0), 0.8
+    for p in (0.1, 0.5, 0.95):
+        a = plain.predict(x, (p, 1 - p), TIMES + 1.0, heading=theta)
+        b = clipped.predict(x, (p, 1 - p), TIMES + 1.0, heading=theta)
+        for k, t in enumerate(TIMES):
+            r = OPTS["r0"] + SPEED * t
+            inner = shapely.Point(x).buffer(r, quad_segs=64)  # inscribed: inside the true disk
+            # within the circumscribed 128-gon's vertex radius (the clip is done in the entry's frame, then turned)
+            vertex_radius = np.hypot(*(shapely.get_coordinates(b.sets[k]) - x).T).max()
+            assert vertex_radius <= r / math.cos(math.pi / 128) + TOL
+            assert excess(a.sets[k].intersection(inner), b.sets[k]) <= TOL
+        assert b.sets[-1].area < a.sets[-1].area  # the margins reach beyond the disk: clipping trims them
+
+
 def test_predict_many_matches_single_predictions(tmp_path):
     pred = make(tmp_path)
     pos = [(0.0, 0.0), (3.0, -1.0), (-2.0, 4.0)]
