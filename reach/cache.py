@@ -76,6 +76,7 @@ def _source_digest() -> str:
     return h.hexdigest()
 
 
+@lru_cache(maxsize=1)
 def _library_version() -> str:
     try:
         from importlib.metadata import version
@@ -151,6 +152,7 @@ class CachedBAFRSPredictor:
         self.cache_dir = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
         self.persist = bool(persist)
         self._params = self._describe()
+        self._keys: dict = {}
         self.last_timing: dict = {}
         self.last_entry: tuple | None = None
         self._warned_io = False
@@ -177,9 +179,15 @@ class CachedBAFRSPredictor:
     def cache_key(self, times) -> str:
         """SHA-256 (hex) of every parameter that changes the sets, the prediction times relative to the first,
         the table size, the library version and the source of the modules that compute the sets."""
-        rel = self.relative_times(times)
-        text = json.dumps({**self._params, "times": [repr(float(x)) for x in rel]}, sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()
+        rel = tuple(float(x) for x in self.relative_times(times))
+        key = self._keys.get(rel)
+        if key is None:
+            text = json.dumps({**self._params, "times": [repr(x) for x in rel]}, sort_keys=True)
+            key = hashlib.sha256(text.encode()).hexdigest()
+            if len(self._keys) > 64:
+                self._keys.clear()
+            self._keys[rel] = key
+        return key
 
     def table_dir(self, times) -> Path:
         """The folder holding the table for these prediction times (one file per belief interval)."""
