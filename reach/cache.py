@@ -26,63 +26,26 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
-import tempfile
 import time as _time
 import warnings
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon, Polygon
 
 from .bafrs import BAFRSPredictor, _check_position, _check_times
 from .beliefs import MixingToward, validate_belief
+from .cache_store import (FORMAT_VERSION, atomic_write, default_cache_dir, library_version, read_entry,
+                          source_digest, write_entry)
 from .errors import ModelError, ReachWarning
 from .models import RationalIrrationalHuman
 from .occupancy import Occupancy, _as_polygonal
 
-#: Bumped whenever the file layout or the meaning of an entry changes.
-FORMAT_VERSION = 1
 #: Relative prediction times are rounded to this many decimals (seconds) in the key (1e-9 s).
 TIME_DECIMALS = 9
-# modules whose source determines the sets: their bytes are part of every key, so a changed solver never
-# serves a stale table
-_SOURCES = ("bafrs.py", "beliefs.py", "grid.py", "models.py", "occupancy.py", "schemes.py", "solver.py",
-            "systems.py", "cache.py")
 # in-memory tables shared by every predictor of a process: key -> {entry index: list of canonical geometries}
 _MEMORY: dict = {}
 _MEMORY_MAX = 64
-
-
-def default_cache_dir() -> Path:
-    """The folder of the prediction tables: `$SAFEPLAN_CACHE`, else `$XDG_CACHE_HOME/safeplan`, else
-    `~/.cache/safeplan`."""
-    env = os.environ.get("SAFEPLAN_CACHE")
-    if env:
-        return Path(env).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "safeplan"
-
-
-@lru_cache(maxsize=1)
-def _source_digest() -> str:
-    h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in _SOURCES:
-        h.update(name.encode())
-        h.update((here / name).read_bytes())
-    return h.hexdigest()
-
-
-@lru_cache(maxsize=1)
-def _library_version() -> str:
-    try:
-        from importlib.metadata import version
-        return version("safeplan")
-    except Exception:  # noqa: BLE001 - not installed (a source checkout): the source digest still keys it
-        return "unknown"
 
 
 def is_symmetric(human) -> bool:
@@ -102,22 +65,28 @@ class CachedBAFRSPredictor:
     """BA-FRS predictions of a rational / irrational person by table lookup and rigid motion:
     `predict(position, belief, times, heading=None) -> Occupancy`.
 
-    human: a `reach.RationalIrrationalHuman` with a fixed nominal heading (its `nominal_heading` is the default
-    heading of `predict`); every other parameter is that of `reach.BAFRSPredictor` (delta 1/rad, gamma 1/s, cell,
-    pad, r0 in metres, belief_cells, belief_halfwidth, n_headings, intrinsic (None or `reach.MixingToward`),
-    settings, belief_scale, margin), except `grid`: the window follows the person. belief_intervals: the number of
-    equal intervals of P(rational) in [0, 1] the table holds (default belief_cells - 1, one per belief cell);
-    containment_margin (m, default half a cell): the outward growth of every entry that covers the solver's
-    departure from monotonicity (see the module docstring); clip_to_reach: True intersects every entry with the
-    disk of radius r0 + speed (t - t0) (a polygon circumscribing it), where a person of that top speed can be at
-    all (exact, so no true position is cut; the same clip as `safeplan.simulate.clip_to_reach`, done once per
-    entry instead of once per prediction); cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps tables in memory
-    only. Raises ModelError for a model without the symmetry (use `reach.BAFRSPredictor` for those).
+    Parameters
+    ----------
+    human: a `reach.RationalIrrationalHuman` with a fixed nominal heading (its `nominal_heading`, rad, is the
+        default heading of `predict`).
+    delta, gamma, cell, pad, belief_cells, r0, belief_halfwidth, n_headings, intrinsic, settings, belief_scale,
+        margin: as for `reach.BAFRSPredictor` (delta 1/rad, gamma 1/s, lengths in metres; intrinsic None or a
+        `reach.MixingToward`); there is no `grid`: the window follows the person.
+    belief_intervals: the number of equal intervals of P(rational) in [0, 1] in the table (default
+        belief_cells - 1, one per belief cell).
+    containment_margin: metres (default half a cell) by which every entry is grown to cover the solver's
+        departure from monotonicity (see the module docstring).
+    clip_to_reach: True intersects every entry with the disk of radius r0 + speed (t - t0) (a polygon
+        circumscribing it) where a person of that top speed can be at all: exact, so no true position is cut
+        (the clip of `safeplan.simulate.clip_to_reach`, done once per entry instead of once per prediction).
+    cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps them in memory only.
+
+    Raises ModelError for a model without the symmetry (use `reach.BAFRSPredictor` for those).
 
     Guarantee: the set returned for belief p contains the set `reach.BAFRSPredictor` returns for p at the origin
-    with heading 0, because its entry starts from a larger belief box (and is grown by `containment_margin`). At other positions and
-    headings it is that set moved rigidly; a direct solve there differs by at most about a grid cell, because the
-    grid is not rotation-invariant, while the true reachable set moves exactly.
+    with heading 0: its entry starts from a larger belief box and is grown by `containment_margin`. At other
+    positions and headings it is that set moved rigidly, as the true reachable set moves; a direct solve there
+    differs by up to about a grid cell, because the grid is not rotation-invariant.
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, cell: float = 0.1, pad: float = 0.5,
@@ -130,7 +99,8 @@ class CachedBAFRSPredictor:
                              f"(its sets are then rigid motions of one set), got {human!r}; use "
                              f"reach.BAFRSPredictor for this model")
         if intrinsic is not None and type(intrinsic) is not MixingToward:
-            raise ModelError(f"CachedBAFRSPredictor supports intrinsic=None or a reach.MixingToward, got {intrinsic!r}")
+            raise ModelError(f"CachedBAFRSPredictor supports intrinsic=None or a reach.MixingToward, "
+                             f"got {intrinsic!r}")
         self.human = human
         self.heading = float(human.nominal_heading)
         canonical = RationalIrrationalHuman(sigma=human.sigma, speed=human.speed, nominal_heading=0.0)
@@ -142,7 +112,8 @@ class CachedBAFRSPredictor:
         n = _check_table_size(int(belief_cells) - 1 if belief_intervals is None else belief_intervals)
         self.belief_intervals = n
         cm = 0.5 * float(cell) if containment_margin is None else containment_margin
-        if isinstance(cm, bool) or not isinstance(cm, (int, float, np.floating)) or not (math.isfinite(cm) and cm >= 0):
+        if isinstance(cm, bool) or not isinstance(cm, (int, float, np.floating)) or not math.isfinite(cm) \
+                or cm < 0:
             raise ModelError(f"containment_margin must be a non-negative length (m), got {containment_margin!r}")
         self.containment_margin = float(cm)
         self.clip_to_reach = bool(clip_to_reach)
@@ -168,7 +139,7 @@ class CachedBAFRSPredictor:
                 "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
                 "belief_scale": d.belief_scale, "margin": d.margin, "belief_intervals": self.belief_intervals,
                 "containment_margin": self.containment_margin, "clip_to_reach": self.clip_to_reach,
-                "library": _library_version(), "source": _source_digest()}
+                "library": library_version(), "source": source_digest()}
 
     @staticmethod
     def relative_times(times) -> np.ndarray:
@@ -243,57 +214,25 @@ class CachedBAFRSPredictor:
     def _read(self, path: Path, key: str, i: int, rel: np.ndarray):
         """The geometries of an entry file, or None (with a warning) when it is unreadable or not this entry's."""
         try:
-            with np.load(path, allow_pickle=False) as f:
-                ok = (str(f["key"]) == key and int(f["index"]) == i and np.array_equal(f["times"], rel)
-                      and int(f["format"]) == FORMAT_VERSION)
-                blob, offsets = f["wkb"], f["offsets"]
-            if not ok or offsets.shape != (len(rel) + 1,) or offsets[0] != 0 or offsets[-1] != len(blob) \
-                    or np.any(np.diff(offsets) <= 0):
-                raise ValueError("its key, index, times or layout do not match")
-            raw = blob.tobytes()
-            geoms = list(shapely.from_wkb([raw[offsets[k]:offsets[k + 1]] for k in range(len(rel))]))
-            if not all(isinstance(g, (Polygon, MultiPolygon)) for g in geoms):
-                raise ValueError("it holds geometries that are not polygons")
-            return geoms
+            return read_entry(path, key, i, rel)
         except Exception as exc:  # noqa: BLE001 - any damage means: rebuild, never trust
             warnings.warn(f"prediction cache entry {path} is unreadable or stale ({exc}); it is rebuilt",
                           ReachWarning, stacklevel=4)
             return None
 
     def _write(self, path: Path, key: str, i: int, rel: np.ndarray, geoms: list) -> None:
-        """Write an entry atomically (temporary file in the same folder, then os.replace)."""
-        parts = [shapely.to_wkb(g) for g in geoms]
-        offsets = np.concatenate([[0], np.cumsum([len(b) for b in parts])]).astype(np.int64)
-        tmp = None
+        """Write an entry (and the table's params.json) atomically; warn once and go on when it cannot be."""
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            write_entry(path, key, i, float(self.edges[i]), float(self.edges[i + 1]), rel, geoms)
             meta = path.parent / "params.json"
             if not meta.exists():
-                self._write_text(meta, json.dumps({**self._params, "times": rel.tolist()}, indent=1, sort_keys=True))
-            fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, key=np.array(key), index=np.array(i), times=rel, format=np.array(FORMAT_VERSION),
-                         lo=np.array(self.edges[i]), hi=np.array(self.edges[i + 1]),
-                         wkb=np.frombuffer(b"".join(parts), dtype=np.uint8), offsets=offsets)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-            tmp = None
+                text = json.dumps({**self._params, "times": rel.tolist()}, indent=1, sort_keys=True)
+                atomic_write(meta, lambda fh: fh.write(text.encode()))
         except OSError as exc:
             if not self._warned_io:
                 warnings.warn(f"prediction cache folder {self.cache_dir} is not writable ({exc}); tables are kept "
                               f"in memory only", ReachWarning, stacklevel=4)
                 self._warned_io = True
-        finally:
-            if tmp is not None and os.path.exists(tmp):
-                os.unlink(tmp)
-
-    @staticmethod
-    def _write_text(path: Path, text: str) -> None:
-        fd, tmp = tempfile.mkstemp(prefix=path.stem + ".", suffix=".tmp", dir=path.parent)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
 
     def build(self, times, processes: int = 1) -> dict:
         """Compute (or load) every entry of the table for these prediction times (s; only times - times[0]
