@@ -67,8 +67,10 @@ def bench_setting(name: str, cfg: dict, repeats: int, folder: str) -> dict:
 
     direct = reach.BAFRSPredictor(human, **cfg["opts"])
     direct.predict((0.0, 0.0), (0.9, 0.1), times)  # compile / load the kernels
+    c0 = time.process_time()
     med, _, _ = median_time(lambda: direct.predict((0.0, 0.0), (0.9, 0.1), times), repeats, warmup=0)
     row["direct_ms"] = 1e3 * med
+    row["direct_cpu_ms"] = 1e3 * (time.process_time() - c0) / repeats
 
     def fresh(sub, processes):
         rcache._MEMORY.clear()
@@ -104,8 +106,10 @@ def bench_setting(name: str, cfg: dict, repeats: int, folder: str) -> dict:
     def step(predict):
         return [clip_to_reach(predict(x, b, h), x, r0, speed) for x, b, h in zip(pos6, bel6, hs6)]
 
-    med, _, _ = median_time(lambda: step(lambda x, b, h: pred.predict(x, b, times, heading=h)), repeats)
+    c0 = time.process_time()
+    med, _, _ = median_time(lambda: step(lambda x, b, h: pred.predict(x, b, times, heading=h)), repeats, warmup=0)
     row["step6_cached_ms"] = 1e3 * med
+    row["step6_cached_cpu_ms"] = 1e3 * (time.process_time() - c0) / repeats
     clipped = rcache.CachedBAFRSPredictor(human, cache_dir=os.path.join(folder, f"{name}-clipped"),
                                           clip_to_reach=True, **cfg["opts"])
     clipped.build(times)
@@ -133,6 +137,7 @@ def bench_setting(name: str, cfg: dict, repeats: int, folder: str) -> dict:
 FIRST_CALL = """
 import time, sys
 t0 = time.perf_counter()
+c0 = time.process_time()
 {pre}
 import reach, numpy as np
 t1 = time.perf_counter()
@@ -143,7 +148,7 @@ t2 = time.perf_counter()
 c = reach.CachedBAFRSPredictor(h, delta=0.1, r0=0.2, cell=0.25, belief_cells=15, cache_dir={folder!r})
 c.predict((1.0, 2.0), (0.9, 0.1), np.arange(0, 1.5 + 1e-9, 0.25), heading=0.5)
 t3 = time.perf_counter()
-print(t1 - t0, t2 - t1, t3 - t2)
+print(t1 - t0, t2 - t1, t3 - t2, time.process_time() - c0)
 """
 
 
@@ -160,7 +165,7 @@ def first_call(folder: str, repeats: int) -> list:
             samples.append([float(v) for v in out.stdout.split()])
         s = np.median(np.array(samples), axis=0)
         rows.append({"fresh_process": label, "import_s": s[0], "first_direct_predict_s": s[1],
-                     "first_cached_predict_s": s[2], "total_s": float(s.sum())})
+                     "first_cached_predict_s": s[2], "total_s": float(s[:3].sum()), "total_cpu_s": s[3]})
     return rows
 
 

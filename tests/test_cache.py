@@ -301,6 +301,34 @@ def test_clipping_to_the_reach_disk_keeps_every_reachable_point(tmp_path):
         assert b.sets[-1].area < a.sets[-1].area  # the margins reach beyond the disk: clipping trims them
 
 
+WORKER = """
+import sys, numpy as np, reach
+human = reach.RationalIrrationalHuman(sigma={sigma}, speed={speed})
+pred = reach.CachedBAFRSPredictor(human, cache_dir=sys.argv[1], belief_intervals=3, **{opts!r})
+counts = pred.build(np.array({times!r}))
+print(counts["built"] + counts["disk"])
+"""
+
+
+def test_processes_share_one_folder(tmp_path):
+    """Two processes building the same table into one folder at once both finish, and leave only whole files
+    that a third reads without a warning."""
+    code = WORKER.format(sigma=SIGMA, speed=SPEED, opts=OPTS, times=TIMES.tolist())
+    env = {**os.environ, "PYTHONPATH": os.path.dirname(os.path.dirname(os.path.abspath(__file__)))}
+    folder = str(tmp_path / "shared")
+    procs = [subprocess.Popen([sys.executable, "-c", code, folder], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env=env) for _ in range(2)]
+    outs = [p.communicate(timeout=600) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], [o[1][-2000:] for o in outs]
+    assert [o[0].strip() for o in outs] == ["3", "3"]
+    human = reach.RationalIrrationalHuman(sigma=SIGMA, speed=SPEED)
+    reader = CachedBAFRSPredictor(human, cache_dir=folder, belief_intervals=3, **OPTS)
+    assert not list(reader.table_dir(TIMES).glob("*.tmp"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert reader.build(TIMES)["disk"] == 3
+
+
 def test_predict_many_matches_single_predictions(tmp_path):
     pred = make(tmp_path)
     pos = [(0.0, 0.0), (3.0, -1.0), (-2.0, 4.0)]
