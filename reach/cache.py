@@ -11,14 +11,14 @@ P(rational) in [0, 1] and answers every prediction by a lookup and a rigid motio
 the box [p - hw, p + hw] of every belief p in [a, b]. A reachable set grows with its initial set, so the entry's
 set contains the set a direct `reach.BAFRSPredictor` solve gives for any belief of the interval. The discrete
 solver keeps that order only approximately: its WENO5 derivatives are not a monotone scheme, and the entry's zero
-level set was measured up to 0.19 cells inside the direct one on some beliefs (0.16 cells at the recorded benchmark's
-settings; the first-order monotone scheme keeps the order exactly). Each entry is therefore grown by
+level set was measured up to 0.19 cells inside the direct one on some beliefs (0.16 cells at the recorded
+benchmark's settings; the first-order monotone scheme keeps the order exactly). Each entry is therefore grown by
 `containment_margin` (default half a cell) beyond the direct predictor's own margin.
 
-Tables live on disk, one `.npz` file per entry (the polygons as WKB bytes, never pickled), in a folder named by
-the SHA-256 of every parameter that changes the sets (`cache_key`), under `default_cache_dir()`. Files are written
-to a temporary name and renamed (`os.replace`), so processes of a sweep can share one folder; a file that cannot be
-read or does not match its key is rebuilt.
+Tables live on disk (`reach.cache_store`), one `.npz` file per entry (the polygons as WKB bytes, never pickled),
+in a folder named by the SHA-256 of every parameter that changes the sets (`cache_key`), under
+`default_cache_dir()`. Files are written to a temporary name and renamed (`os.replace`), so processes of a sweep
+can share one folder; a file that cannot be read or does not match its key is rebuilt.
 """
 from __future__ import annotations
 
@@ -172,9 +172,7 @@ class CachedBAFRSPredictor:
     def _solve_entry(self, rel: np.ndarray, i: int) -> list:
         """The canonical sets (origin, heading 0) of entry i at relative times rel: T shapely geometries."""
         mid = 0.5 * (self.edges[i] + self.edges[i + 1])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ReachWarning)  # an entry's fallback is reported when it is used
-            occ = self._entry_solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
+        occ = self._entry_solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
         sets = grow(occ.sets, self.containment_margin)
         if self.clip_to_reach:
             radii = self.direct.r0 + self.direct.human.speed * rel
