@@ -31,19 +31,6 @@ from .cache import CachedBAFRSPredictor, bafrs_predictor, default_cache_dir, is_
 
 __all__ += ["CachedBAFRSPredictor", "bafrs_predictor", "default_cache_dir", "is_symmetric"]
 
-# reach.analysis imports scipy.optimize (about 0.5 s): its names are loaded on first use
-_LAZY = {"analyze_belief_times": "analysis", "belief_time_closed_form": "analysis", "BeliefTimes": "analysis",
-         "ClosedFormTimes": "analysis"}
-__all__ += list(_LAZY)
+from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief_time_closed_form
 
-
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    if name in ("analysis", "analysis_plots"):
-        import importlib
-        return importlib.import_module(f".{name}", __name__)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ += ["analyze_belief_times", "belief_time_closed_form", "BeliefTimes", "ClosedFormTimes"]
