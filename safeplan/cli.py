@@ -336,11 +336,11 @@ def cmd_list(args) -> int:
 
 
 def cmd_check(args) -> int:
-    from .scenario import load_scenario
+    from .scenario import check_scenario
     bad = 0
     for f in args.files:
         try:
-            s = load_scenario(f)
+            s = check_scenario(f)   # also builds every predictor, planner and person, as `run` would
             print(f"{s.source}: ok ({len(s.humans)} humans, {len(s.world.obstacles)} obstacles, "
                   f"{s.predictor.kind} + {s.planner.kind})")
         except SafeplanError as exc:

@@ -5,8 +5,16 @@ class SafeplanError(ValueError):
     """Bad input to a `safeplan` function."""
 
 
-class ScenarioError(SafeplanError):
+class ConfigError(SafeplanError):
+    """A configuration file (TOML) that cannot be used; the message names the file, the key and the problem."""
+
+
+class ScenarioError(ConfigError):
     """A scenario file that cannot be used; the message names the file, the key and the problem."""
+
+
+class EpisodeError(SafeplanError):
+    """An episode log that cannot be read; the message names the file and what is wrong."""
 
 
 class PlannerError(SafeplanError):

@@ -1,0 +1,132 @@
+"""The full check of a scenario (`safeplan check`): everything `run` builds before its first step is built here.
+
+`load_scenario` checks the file's own keys; the keyword arguments of `[predictor.<kind>]` and
+`[planner.<kind>]` are passed on to the predictor and planner classes, which check them when they are built.
+`check_scenario` therefore builds, with the same functions `simulate` uses (`safeplan.simulate.build_predictor`,
+`build_planner`, `safeplan.agents.make_agents`), every person's model, belief tracker and predictor of every
+kind, the planner of every kind and the simulated people, so that a scenario it accepts is one `run` starts
+with any `--predictor` / `--planner`. A failure raises `ScenarioError` naming the file and the key: an option
+name the class does not take (with the closest one it does), or the option whose value the class refuses
+(found by building with that option alone).
+"""
+from __future__ import annotations
+
+import inspect
+from dataclasses import replace
+
+from ..config import did_you_mean
+from ..errors import SafeplanError, ScenarioError
+from .spec import PLANNER_KINDS, PREDICTOR_KINDS, Scenario
+
+#: Constructor arguments the scenario sets itself (not options of [predictor.<kind>] / [planner.<kind>]).
+_SET_BY_SCENARIO = {"self", "human", "model", "speed", "gamma", "r0", "initial_radius", "robot"}
+
+
+def _predictor_class(kind: str):
+    import reach
+    return {"bafrs": reach.BAFRSPredictor, "bayes": reach.BayesPredictor, "frs": reach.FullFRSPredictor}[kind]
+
+
+def _planner_class(kind: str):
+    from .. import planners
+    return {"nlp": planners.NLPPlanner, "spline": planners.SplinePlanner}[kind]
+
+
+def _check_option_names(source: str, table: str, cls, opts: dict):
+    """Raise for an option that is not a keyword argument of cls (unless cls takes **kwargs)."""
+    params = inspect.signature(cls).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    names = [n for n in params if n not in _SET_BY_SCENARIO]
+    for key in opts:
+        if key not in params or key in _SET_BY_SCENARIO:
+            raise ScenarioError(f"{source}: {table}.{key}: unknown option of {cls.__module__.split('.')[0]}."
+                                f"{cls.__name__}{did_you_mean(key, names)}")
+
+
+def _message(exc: Exception, table: str) -> str:
+    msg = str(exc)
+    return msg[len(table) + 2:] if msg.startswith(table + ": ") else msg
+
+
+def _build_or_explain(source: str, table: str, build, opts: dict, scene_key: str, what: str):
+    """build(opts); on failure, the option that fails alone names the key (else `scene_key`)."""
+    try:
+        return build(opts)
+    except (ValueError, TypeError) as exc:
+        first = exc
+    for key, value in opts.items():
+        try:
+            build({key: value})
+        except (ValueError, TypeError) as exc:
+            raise ScenarioError(f"{source}: {table}.{key}: {_message(exc, table)} ({what})") from None
+    raise ScenarioError(f"{source}: {scene_key}: {_message(first, table)} ({what})") from None
+
+
+def _check_predictors(sc: Scenario, models):
+    cfg = sc.predictor
+    from ..simulate import build_predictor
+    for kind in PREDICTOR_KINDS:
+        table = f"predictor.{kind}"
+        opts = cfg.kwargs(kind)
+        _check_option_names(sc.source, table, _predictor_class(kind), opts)
+        used = "the scenario's predictor" if kind == cfg.kind else f"used with --predictor {kind}"
+        for i, (h, model) in enumerate(zip(sc.humans, models)):
+            def build(o, model=model, kind=kind):
+                return build_predictor(replace(cfg, options={**cfg.options, kind: o}), model, kind)
+            _build_or_explain(sc.source, table, build, opts, "predictor",
+                              f"{used}, for humans[{i}] {h.name!r}")
+
+
+def _check_planners(sc: Scenario):
+    from ..simulate import build_planner
+    for kind in PLANNER_KINDS:
+        table = f"planner.{kind}"
+        opts = sc.planner.kwargs(kind)
+        _check_option_names(sc.source, table, _planner_class(kind), opts)
+        used = "the scenario's planner" if kind == sc.planner.kind else f"used with --planner {kind}"
+
+        def build(o, kind=kind):
+            return build_planner(replace(sc, planner=replace(sc.planner, options={**sc.planner.options,
+                                                                                  kind: o})), kind)
+        _build_or_explain(sc.source, table, build, opts, "planner", used)
+
+
+def check_scenario(scenario) -> Scenario:
+    """Load (if given a path, shipped name or dict) and fully check a scenario; see the module docstring.
+
+    Parameters
+    ----------
+    scenario : Scenario, str, Path or dict
+        The scenario, a scenario file or shipped name, or a dict in the file layout.
+
+    Returns the `Scenario`; raises `ScenarioError` naming the file and the key of the first problem.
+    """
+    import reach
+
+    from ..agents import make_agents
+    from .files import load_scenario
+    from .read import scenario_from_dict
+
+    if isinstance(scenario, dict):
+        sc = scenario_from_dict(scenario)
+    elif isinstance(scenario, Scenario):
+        sc = scenario
+    else:
+        sc = load_scenario(scenario)
+    models = []
+    for i, h in enumerate(sc.humans):
+        try:
+            m = h.model.build()
+            reach.BeliefTracker(m, h.model.prior, gamma=sc.predictor.gamma)
+        except (ValueError, TypeError) as exc:
+            raise ScenarioError(f"{sc.source}: humans[{i}].model: {exc}") from None
+        models.append(m)
+    _check_predictors(sc, models)
+    _check_planners(sc)
+    t_end = sc.run.duration + max(sc.predictor.horizon, sc.planner.horizon) + 1.0
+    try:
+        make_agents(sc.humans, sc.world, t_end, sc.run.seed)
+    except SafeplanError as exc:
+        raise ScenarioError(f"{sc.source}: humans: {exc}") from None
+    return sc
