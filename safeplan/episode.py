@@ -19,6 +19,7 @@ extension `Infinity` / `NaN`, which Python reads back.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +28,7 @@ import shapely
 
 from reach import Occupancy
 
-from .errors import SafeplanError
+from .errors import EpisodeError, SafeplanError
 
 FORMAT_VERSION = 1
 
@@ -164,21 +165,36 @@ class Episode:
                 "outcome": _jsonable(self.outcome), "info": _jsonable(self.info)}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Episode":
-        if d.get("format") != "safeplan-episode":
-            raise SafeplanError("not a safeplan episode (the 'format' field is missing or different)")
-        if int(d.get("version", 0)) > FORMAT_VERSION:
-            raise SafeplanError(f"episode format version {d['version']} is newer than this safeplan's "
-                                f"({FORMAT_VERSION})")
-        arrays = {k: np.asarray(d[k], dtype=bool if k == "human_active" else float) for k in _ARRAYS}
-        n_h = len(d["human_names"])
-        arrays["human_positions"] = arrays["human_positions"].reshape(n_h, -1, 2)
-        arrays["human_active"] = arrays["human_active"].reshape(n_h, -1)
-        arrays["controls"] = arrays["controls"].reshape(-1, 2)
-        arrays["states"] = arrays["states"].reshape(-1, 4)
-        return cls(scenario=d["scenario"], predictor=d["predictor"], planner=d["planner"], seed=int(d["seed"]),
-                   human_names=list(d["human_names"]), steps=[Step.from_dict(s) for s in d["steps"]],
-                   outcome=dict(d["outcome"]), info=dict(d.get("info", {})), **arrays)
+    def from_dict(cls, d: dict, source: str = "<dict>") -> "Episode":
+        """The episode of a dict written by `to_dict`; `source` names it in errors.
+
+        Raises `EpisodeError` naming the source and the missing or malformed field."""
+        if not isinstance(d, dict) or d.get("format") != "safeplan-episode":
+            raise EpisodeError(f"{source}: not a safeplan episode (the 'format' field is missing or different)")
+        try:
+            version = int(d.get("version", 0))
+        except (TypeError, ValueError):
+            raise EpisodeError(f"{source}: version: must be an integer, got {d.get('version')!r}") from None
+        if version > FORMAT_VERSION:
+            raise EpisodeError(f"{source}: episode format version {version} is newer than this safeplan's "
+                               f"({FORMAT_VERSION})")
+        missing = [k for k in ("scenario", "predictor", "planner", "seed", "human_names", "steps", "outcome",
+                               *_ARRAYS) if k not in d]
+        if missing:
+            raise EpisodeError(f"{source}: not a complete safeplan episode: missing {', '.join(missing)}")
+        try:
+            arrays = {k: np.asarray(d[k], dtype=bool if k == "human_active" else float) for k in _ARRAYS}
+            n_h = len(d["human_names"])
+            arrays["human_positions"] = arrays["human_positions"].reshape(n_h, -1, 2)
+            arrays["human_active"] = arrays["human_active"].reshape(n_h, -1)
+            arrays["controls"] = arrays["controls"].reshape(-1, 2)
+            arrays["states"] = arrays["states"].reshape(-1, 4)
+            return cls(scenario=d["scenario"], predictor=d["predictor"], planner=d["planner"], seed=int(d["seed"]),
+                       human_names=list(d["human_names"]), steps=[Step.from_dict(s) for s in d["steps"]],
+                       outcome=dict(d["outcome"]), info=dict(d.get("info", {})), **arrays)
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            what = f"missing field {exc}" if isinstance(exc, KeyError) else str(exc)
+            raise EpisodeError(f"{source}: a malformed safeplan episode ({what})") from None
 
     def save(self, path) -> Path:
         """Write the episode to `path` (.json or .npz); returns the path."""
@@ -194,17 +210,44 @@ class Episode:
 
     @classmethod
     def load(cls, path) -> "Episode":
-        """Read an episode written by `save` (.json or .npz; no pickle)."""
+        """Read an episode written by `save` (.json or .npz; no pickle).
+
+        Raises `EpisodeError` naming the file for a missing or unreadable file, a cut or invalid JSON document
+        (with its line and column), an npz without the episode's `meta` entry or arrays, or a malformed field."""
         p = Path(path)
+        if p.suffix not in (".json", ".npz"):
+            raise EpisodeError(f"{p}: an episode file ends in .json or .npz, not {p.suffix or 'no extension'!r}")
+        if p.is_dir():
+            raise EpisodeError(f"{p}: is a directory, not an episode file")
+        if not p.is_file():
+            raise EpisodeError(f"{p}: no such episode file")
         if p.suffix == ".json":
-            return cls.from_dict(json.loads(p.read_text()))
-        if p.suffix == ".npz":
+            try:
+                d = json.loads(p.read_bytes())
+            except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+                where = f" at line {exc.lineno} column {exc.colno}" if isinstance(exc, json.JSONDecodeError) else ""
+                raise EpisodeError(f"{p}: not a complete JSON episode (cut or corrupted{where}: "
+                                   f"{getattr(exc, 'msg', exc)})") from None
+            except OSError as exc:
+                raise EpisodeError(f"{p}: cannot be read: {exc.strerror or exc}") from None
+            return cls.from_dict(d, source=str(p))
+        try:
             with np.load(p, allow_pickle=False) as z:
+                names = set(z.files)
+                missing = [k for k in ("meta", *_ARRAYS) if k not in names]
+                if missing:
+                    raise EpisodeError(f"{p}: not a safeplan episode: the npz has no "
+                                       f"{', '.join(map(repr, missing))} entr{'y' if len(missing) == 1 else 'ies'}")
                 d = json.loads(str(z["meta"]))
                 for k in _ARRAYS:
                     d[k] = z[k]
-            return cls.from_dict(d)
-        raise SafeplanError(f"{p}: an episode file ends in .json or .npz, not {p.suffix or 'no extension'!r}")
+        except EpisodeError:
+            raise
+        except json.JSONDecodeError as exc:
+            raise EpisodeError(f"{p}: the npz's 'meta' entry is not valid JSON ({exc.msg})") from None
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise EpisodeError(f"{p}: not a readable npz episode (cut or corrupted: {exc})") from None
+        return cls.from_dict(d, source=str(p))
 
 
 def _occupancy_to_dict(occ: Occupancy) -> dict:

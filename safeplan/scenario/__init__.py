@@ -58,7 +58,7 @@ File format (every key; see `scenarios/*.toml` for complete examples, and docs/g
                                           #   horizon = {nlp = 3.0, spline = 1.5}
     step = 0.25                           # s between predicted sets
     gamma = 1.0                           # observation rate of the belief (1/s), tracker and BA-FRS alike
-    r0 = 0.1                              # initial disk around the measured position (m)
+    r0 = 0.15                             # initial disk around the measured position (m), >= cell / sqrt(2)
     calibration = "calib.toml"            # optional: a calibration TOML file (relative to this file); None
     clip_to_reach = true                  # intersect every set with the disk r0 + v (t - t_k): the exact full
                                           #   FRS at the model's speed v (trims grid margins beyond it)

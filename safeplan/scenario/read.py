@@ -153,7 +153,7 @@ def read_predictor(t: Table, base: Path) -> PredictorConfig:
                   "must lie in (0, horizon] s")
     p = PredictorConfig(kind=kind, horizon=horizon, step=step, horizons=horizons,
                         gamma=t.take("gamma", "float", 1.0, nonneg, "must be non-negative (1/s)"),
-                        r0=t.take("r0", "float", 0.1, positive, "must be positive (m)"),
+                        r0=t.take("r0", "float", 0.15, positive, "must be positive (m)"),
                         clip_to_reach=t.take("clip_to_reach", "bool", True),
                         calibration=_calibration(t, base),
                         options=_options(t, PREDICTOR_KINDS))

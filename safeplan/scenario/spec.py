@@ -138,7 +138,7 @@ class PredictorConfig:
     horizon: float = 1.5
     step: float = 0.25
     gamma: float = 1.0
-    r0: float = 0.1
+    r0: float = 0.15
     options: dict = field(default_factory=dict)   # kind -> keyword arguments of its constructor
     clip_to_reach: bool = True
     horizons: dict = field(default_factory=dict)  # planner kind -> seconds, when they differ

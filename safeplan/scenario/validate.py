@@ -14,7 +14,7 @@ from __future__ import annotations
 import inspect
 from dataclasses import replace
 
-from ..config import did_you_mean
+from ..config import describe, did_you_mean, is_number
 from ..errors import SafeplanError, ScenarioError
 from .spec import PLANNER_KINDS, PREDICTOR_KINDS, Scenario
 
@@ -33,15 +33,20 @@ def _planner_class(kind: str):
 
 
 def _check_option_names(source: str, table: str, cls, opts: dict):
-    """Raise for an option that is not a keyword argument of cls (unless cls takes **kwargs)."""
+    """Raise for an option that is not a keyword argument of cls (unless cls takes **kwargs), or that is not a
+    number where the argument's default is one."""
     params = inspect.signature(cls).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return
     names = [n for n in params if n not in _SET_BY_SCENARIO]
-    for key in opts:
+    for key, value in opts.items():
         if key not in params or key in _SET_BY_SCENARIO:
             raise ScenarioError(f"{source}: {table}.{key}: unknown option of {cls.__module__.split('.')[0]}."
                                 f"{cls.__name__}{did_you_mean(key, names)}")
+        default = params[key].default
+        if is_number(default) and not is_number(value):
+            raise ScenarioError(f"{source}: {table}.{key}: must be a number (default {default!r}), "
+                                f"got {describe(value)}")
 
 
 def _message(exc: Exception, table: str) -> str:
@@ -60,7 +65,17 @@ def _build_or_explain(source: str, table: str, build, opts: dict, scene_key: str
             build({key: value})
         except (ValueError, TypeError) as exc:
             raise ScenarioError(f"{source}: {table}.{key}: {_message(exc, table)} ({what})") from None
-    raise ScenarioError(f"{source}: {scene_key}: {_message(first, table)} ({what})") from None
+    msg = _message(first, table)
+    key = scene_key(msg) if callable(scene_key) else scene_key
+    raise ScenarioError(f"{source}: {key}: {msg} ({what})") from None
+
+
+def _scenario_key(msg: str) -> str:
+    """The scenario-level key a predictor's complaint is about when no option alone causes it."""
+    for word, key in (("r0", "predictor.r0"), ("initial_radius", "predictor.r0"), ("gamma", "predictor.gamma")):
+        if word in msg:
+            return key
+    return "predictor"
 
 
 def _check_predictors(sc: Scenario, models):
@@ -74,7 +89,7 @@ def _check_predictors(sc: Scenario, models):
         for i, (h, model) in enumerate(zip(sc.humans, models)):
             def build(o, model=model, kind=kind):
                 return build_predictor(replace(cfg, options={**cfg.options, kind: o}), model, kind)
-            _build_or_explain(sc.source, table, build, opts, "predictor",
+            _build_or_explain(sc.source, table, build, opts, _scenario_key,
                               f"{used}, for humans[{i}] {h.name!r}")
 
 
