@@ -122,6 +122,24 @@ def test_check_names_scenario_keys_the_options_clash_with(tmp_path):
     assert "predictor.r0:" in msg and "half the diagonal" in msg
 
 
+def test_check_refuses_a_planner_horizon_too_short_for_the_nlp_planner(tmp_path):
+    # the file's own rule (horizon >= 2 dt) accepts 0.25 s, but the NLP planner needs 5 control points
+    p = write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 0.25\ndt = 0.05\nreplan = 0.25\n")
+    sc = load_scenario(p)
+    with pytest.raises(ValueError):
+        build_planner(sc, "nlp")
+    msg = check_error(p)
+    assert "planner.horizon:" in msg and "n_control_points" in msg
+
+
+def test_check_refuses_a_planner_horizon_that_is_not_a_multiple_of_dt(tmp_path):
+    p = write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 1.05\ndt = 0.1\n")
+    with pytest.raises(ValueError):
+        build_planner(load_scenario(p), "spline")
+    msg = check_error(p)
+    assert "planner.horizon:" in msg and "multiple" in msg
+
+
 def test_defaults_pass_check_and_build(tmp_path, capsys):
     p = write(tmp_path, MINIMAL)
     sc = check_scenario(p)

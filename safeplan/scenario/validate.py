@@ -93,6 +93,14 @@ def _check_predictors(sc: Scenario, models):
                               f"{used}, for humans[{i}] {h.name!r}")
 
 
+def _planner_key(msg: str) -> str:
+    """The scenario-level key a planner's complaint is about when no option alone causes it (its number of
+    control points follows from the horizon)."""
+    if "horizon" in msg or "n_control_points" in msg:
+        return "planner.horizon"
+    return "planner.dt" if "dt" in msg else "planner"
+
+
 def _check_planners(sc: Scenario):
     from ..simulate import build_planner
     for kind in PLANNER_KINDS:
@@ -104,7 +112,8 @@ def _check_planners(sc: Scenario):
         def build(o, kind=kind):
             return build_planner(replace(sc, planner=replace(sc.planner, options={**sc.planner.options,
                                                                                   kind: o})), kind)
-        _build_or_explain(sc.source, table, build, opts, "planner", used)
+        _build_or_explain(sc.source, table, build, opts, _planner_key,
+                          f"{used}, with planner.horizon = {sc.planner.horizon:g} s, dt = {sc.planner.dt:g} s")
 
 
 def check_scenario(scenario) -> Scenario:
