@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 import math
+import re
+import warnings
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 from safeplan import recorded
 from safeplan.scenario import scenario_from_dict
-
 
 
 def test_time_steps_follow_frame_ids_and_biwi_eth_is_slower():
@@ -94,11 +96,6 @@ def test_a_short_recorded_episode_scores_coverage(windows):
 
 
 # -- the parser: every bad row is refused naming the file and the line -----------------------------------------
-
-import re  # noqa: E402
-import warnings  # noqa: E402
-
-from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
 
 GOOD_ROWS = ["10\t1.0\t0.0\t0.0", "20\t1.0\t0.5\t0.0", "30\t1.0\t1.0\t0.0",
              "10\t2.0\t3.0\t3.0", "20\t2.0\t3.0\t3.4", "30\t2.0\t3.0\t3.8"]
