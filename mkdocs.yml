@@ -67,7 +67,7 @@ nav:
       - Scenario files: guide/scenarios.md
       - Sweeps: guide/sweeps.md
       - Recorded pedestrians: guide/recorded.md
-      # - Prediction cache: guide/prediction_cache.md   (added with the cache branch)
+      - Prediction cache: guide/prediction_cache.md
       # - Predicting real people: guide/real_people.md  (added with the online branch)
   - Notebooks:
       - Prediction analysis: notebooks/prediction_analysis.ipynb
