@@ -81,8 +81,13 @@ class CachedBAFRSPredictor:
         (the clip of `safeplan.simulate.clip_to_reach`, done once per entry instead of once per prediction).
     cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps them in memory only.
 
-    Raises ModelError for a model without the symmetry (use `reach.BAFRSPredictor` for those).
+    Raises
+    ------
+    ModelError
+        For a model without the symmetry (use `reach.BAFRSPredictor` for those).
 
+    Notes
+    -----
     Guarantee: the set returned for belief p contains the set `reach.BAFRSPredictor` returns for p at the origin
     with heading 0: its entry starts from a larger belief box and is grown by `containment_margin`. At other
     positions and headings it is that set moved rigidly, as the true reachable set moves; a direct solve there
