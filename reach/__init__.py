@@ -2,12 +2,13 @@
 
 `reach` never imports `safeplan`; its hand-over to planners is `reach.Occupancy`.
 """
-from .errors import GridError, ModelError, OccupancyError, ReachError, ReachWarning, SettingsError
+from .errors import (GridError, ModelError, OccupancyError, ReachError, ReachWarning, SettingsError,
+                     TruncatedPredictionError)
 from .grid import Grid
 from .occupancy import Occupancy, contour_set
 
 __all__ = ["Grid", "Occupancy", "contour_set", "ReachError", "GridError", "SettingsError", "OccupancyError",
-           "ModelError", "ReachWarning"]
+           "ModelError", "ReachWarning", "TruncatedPredictionError"]
 from .solver import Settings, Solution, solve, default_margin
 from .systems import ConstantSpeedHuman, DubinsCar, System
 

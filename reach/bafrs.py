@@ -24,8 +24,8 @@ from numba import njit, prange
 
 from .beliefs import validate_belief
 from .errors import GridError, ModelError, ReachWarning
-from .grid import Grid
-from .occupancy import Occupancy
+from .grid import Grid, check_memory, solve_bytes
+from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
@@ -262,16 +262,26 @@ class BAFRSSystem(System):
 
 
 def _check_times(times):
-    t = np.asarray(times, dtype=float).reshape(-1)
-    if len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise ModelError(f"prediction times must be at least two strictly increasing numbers, got {times}")
+    """Prediction times (s) as a float64 (T,) array: one flat sequence of at least two finite, strictly
+    increasing numbers (the first is the time of the measurement); ModelError naming the value otherwise."""
+    try:
+        t = np.asarray(times, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"prediction times must be a sequence of numbers (seconds), got {times!r}") from None
+    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ModelError(f"prediction times must be one flat sequence of at least two finite, strictly increasing "
+                         f"numbers (seconds), got {times!r}")
     return t
 
 
 def _check_position(position):
-    x = np.asarray(position, dtype=float).reshape(-1)
+    """A position as a float64 (2,) array of finite metres; ModelError naming the value otherwise."""
+    try:
+        x = np.asarray(position, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"position must be two finite coordinates (metres), got {position!r}") from None
     if x.shape != (2,) or not np.all(np.isfinite(x)):
-        raise ModelError(f"position must be two finite coordinates (metres), got {position}")
+        raise ModelError(f"position must be two finite coordinates (metres), got {position!r}")
     return x
 
 
@@ -304,12 +314,16 @@ class BAFRSPredictor:
     current belief; belief offsets are scaled to metres by `belief_scale` (m per unit of probability,
     default: one belief cell to one position cell). The occupancy is projected onto (x, y) by a minimum
     over the belief axes and buffered outward by `margin` (m; default `reach.default_margin`: one xy cell).
+    on_edge: when that projection reaches the edge of the (x, y) grid (within `reach.occupancy.EDGE_CELLS`
+    cells), "raise" (default) a `reach.TruncatedPredictionError` naming the time and the grid, or "mark" the
+    occupancy `truncated_from` that time; the automatic window is padded so that it never happens there.
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
-                 belief_scale: float | None = None, margin: float | None = None):
+                 belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise"):
+        self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
         if not (np.isfinite(delta) and delta >= 0):
@@ -342,7 +356,7 @@ class BAFRSPredictor:
                 raise GridError(f"position {tuple(position)} is outside the predictor's grid "
                                 f"x in [{self.grid.lo[0]}, {self.grid.hi[0]}], y in [{self.grid.lo[1]}, {self.grid.hi[1]}]")
             return self.grid
-        hw = self.r0 + float(self.human.speed) * horizon + self.pad
+        hw = self.r0 + float(self.human.speed) * horizon + window_pad(self.pad, self.cell)
         xs = window_axis(position[0], hw, self.cell)
         ys = window_axis(position[1], hw, self.cell)
         nb = self.belief_cells
@@ -377,10 +391,25 @@ class BAFRSPredictor:
     def solve(self, position, belief, times):
         """The joint-space solution (reach.Solution over (x, y, P...)) on relative times."""
         x = _check_position(position)
-        b = validate_belief(np.asarray(belief, dtype=float).reshape(-1), self.K)
+        try:
+            b = np.asarray(belief, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"belief must be {self.K} probabilities, got {belief!r}") from None
+        if b.ndim != 1:
+            raise ModelError(f"belief must be one vector of {self.K} probabilities, got {belief!r}")
+        b = validate_belief(b, self.K)
         t = _check_times(times)
         t0 = _time.perf_counter()
-        grid = self.grid_for(x, t[-1] - t[0])
+        horizon = t[-1] - t[0]
+        if self.grid is None:  # the window's size, checked before it is built
+            n_xy = (2 * (self.r0 + float(self.human.speed) * horizon + window_pad(self.pad, self.cell)) / self.cell
+                    + 3) ** 2
+            check_memory(8.0 * n_xy * self.belief_cells ** (self.K - 1),
+                         f"the window of a {horizon:g} s BA-FRS prediction (one float64 array)")
+        grid = self.grid_for(x, horizon)
+        # the solver's arrays, and the per-(x, y) heading likelihood tables (float64 and float32, twice each)
+        check_memory(solve_bytes(grid, len(t)) + 24.0 * grid.shape[0] * grid.shape[1] * self.K * self.n_headings,
+                     f"a BA-FRS prediction over {horizon:g} s on {grid}")
         system = self.system_for(grid)
         t1 = _time.perf_counter()
         sol = solve(system, grid, self.initial_values(grid, x, b), t - t[0], self.settings)
@@ -392,10 +421,12 @@ class BAFRSPredictor:
     def predict(self, position, belief, times) -> Occupancy:
         """Occupancy over (x, y) at the absolute `times` (s) of a person measured at `position` at times[0]."""
         sol = self.solve(position, belief, times)
-        t = np.asarray(times, dtype=float)
+        t = _check_times(times)
         t2 = _time.perf_counter()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
+        # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
+        edge = Occupancy.first_edge_time(sol.grid, t, sol.values, dims=(0, 1))
         empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
         if empty:
             # no state of the BA-FRS survives (e.g. no heading is δ-likely there): the person is still somewhere,
@@ -409,7 +440,7 @@ class BAFRSPredictor:
                           f"δ = {self.delta}); the full FRS is used there", ReachWarning, stacklevel=2)
         self.last_timing["contour"] = _time.perf_counter() - t2
         self.last_timing["empty_times_replaced"] = len(empty)
-        return occ
+        return apply_edge_policy(occ, edge, sol.grid, self.on_edge, repr(self))
 
     def __repr__(self):
         return f"BAFRSPredictor({self.human!r}, delta={self.delta}, gamma={self.gamma})"

@@ -10,6 +10,11 @@ output time between two steps is a partial move of the earlier step's distributi
 
 The set at a time is the smallest one holding `mass` of the probability: {p >= ε}, ε the cell value at which
 the mass of the cells sorted by decreasing value first reaches `mass`, outlined by `reach.contour_set`.
+
+The grid ends the computation: probability that moves off it is lost. A set is cut by the grid from the first
+output time at which it comes within `reach.occupancy.EDGE_CELLS` cells of the grid's edge or more than
+`LOST_MASS_TOL` of the probability has left the grid; `on_edge` then raises or marks, as for the other
+predictors.
 """
 from __future__ import annotations
 
@@ -20,14 +25,17 @@ import warnings
 import numpy as np
 from numba import njit
 
+from .bafrs import _check_position, _check_times
 from .beliefs import validate_belief
-from .errors import GridError, ModelError
-from .grid import Grid
-from .models import TWO_PI, HumanModel, as_positions
+from .errors import GridError, ModelError, ReachWarning
+from .grid import Grid, check_memory
+from .models import TWO_PI, HumanModel
 from .montecarlo import DEFAULT_HEADING_DT
-from .occupancy import Occupancy, contour_set
+from .occupancy import Occupancy, apply_edge_policy, check_on_edge, contour_set, window_pad
 
 _TIME_TOL = 1e-9
+#: Probability (of a total of one) that may leave the grid before a prediction counts as cut by its edge.
+LOST_MASS_TOL = 1e-6
 
 
 @njit(cache=True)
@@ -110,12 +118,15 @@ class BayesPredictor:
     centred on the person (half-width initial_radius + speed * horizon + margin, spacing `cell` m, the person
     on its centre point); dt: the heading redraw period (s); n_headings: headings per cell (default: enough
     for the model's narrowest density and for the ring of radius v dt to be finer than half a cell);
-    initial_radius: the start is uniform on this disk (m), 0 for a point mass.
+    initial_radius: the start is uniform on this disk (m), 0 for a point mass. on_edge: when a set reaches the
+    grid's edge or probability leaves the grid (see the module docstring), "raise" (default) a
+    `reach.TruncatedPredictionError` naming the time and the grid, or "mark" the occupancy `truncated_from`
+    that time; the automatic window is padded so that it never happens there.
     """
 
     def __init__(self, human: HumanModel, mass: float = 0.95, grid: Grid | None = None, cell: float = 0.025,
                  margin: float = 0.25, dt: float = DEFAULT_HEADING_DT, n_headings: int | None = None,
-                 initial_radius: float = 0.1):
+                 initial_radius: float = 0.1, on_edge: str = "raise"):
         if not isinstance(human, HumanModel):
             raise ModelError(f"human must be a HumanModel, got {human!r}")
         if not (np.ndim(mass) == 0 and np.isfinite(mass) and 0 < mass < 1):
@@ -130,6 +141,7 @@ class BayesPredictor:
                 raise ModelError(f"{name} must be finite and non-negative (m), got {value!r}")
         if n_headings is not None and (not isinstance(n_headings, (int, np.integer)) or n_headings < 8):
             raise ModelError(f"n_headings must be an integer >= 8, got {n_headings!r}")
+        self.on_edge = check_on_edge(on_edge)
         self.human = human
         self.mass = float(mass)
         self.grid = grid
@@ -151,8 +163,10 @@ class BayesPredictor:
             if not self.grid.contains_point(position):
                 raise GridError(f"position {position.tolist()} is outside the predictor's grid {self.grid}")
             return self.grid
-        half = self.initial_radius + self.human.speed * horizon + self.margin
+        half = self.initial_radius + self.human.speed * horizon + window_pad(self.margin, self.cell)
         n_half = max(3, int(math.ceil(half / self.cell)))
+        check_memory(8.0 * (2 * n_half + 1) ** 2, f"the window of a {horizon:g} s Bayesian prediction "
+                                                   f"(one float64 array)")
         extent = n_half * self.cell
         return Grid(tuple(position - extent), tuple(position + extent), (2 * n_half + 1, 2 * n_half + 1))
 
@@ -185,16 +199,16 @@ class BayesPredictor:
         return out
 
     def _check_inputs(self, position, belief, times):
-        pos = as_positions(position, "position")
-        if len(pos) != 1:
-            raise ModelError(f"position must be one (x, y) point, got {np.asarray(position).tolist()}")
-        b = validate_belief(belief, self.human.n_lambda)
+        """(position (2,), belief (K,), times (T,)) checked as for the other predictors: ModelError otherwise."""
+        pos = _check_position(position)
+        try:
+            b = np.asarray(belief, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"belief must be {self.human.n_lambda} probabilities, got {belief!r}") from None
         if b.ndim != 1:
-            raise ModelError(f"belief must be one vector of {self.human.n_lambda} entries, got shape {b.shape}")
-        t = np.asarray(times, dtype=float).reshape(-1)
-        if len(t) < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-            raise ModelError(f"times must be finite and strictly increasing (seconds), got {times!r}")
-        return pos[0], b, t
+            raise ModelError(f"belief must be one vector of {self.human.n_lambda} entries, got {belief!r}")
+        b = validate_belief(b, self.human.n_lambda)
+        return pos, b, _check_times(times)
 
     # -- the distribution -------------------------------------------------------------------------------------
     def distribution(self, position, belief, times):
@@ -202,17 +216,26 @@ class BayesPredictor:
 
         probs[k] is the probability mass of each grid cell at times[k] (density = probs / cell area), the belief
         mixture of per_lambda, the distribution given each λ. times are absolute seconds; the prediction
-        starts at times[0] from `position` (metres).
+        starts at times[0] from `position` (metres). Warns (ReachWarning) when more than LOST_MASS_TOL of the
+        probability left the grid.
         """
+        grid, probs, per_lambda, lost = self._distribution(position, belief, times)
+        if np.any(lost > LOST_MASS_TOL):
+            warnings.warn(f"BayesPredictor: up to {float(np.max(lost)):.3g} of the probability left the grid "
+                          f"{grid}", ReachWarning, stacklevel=2)
+        return grid, probs, per_lambda
+
+    def _distribution(self, position, belief, times):
+        """distribution(...) and the probability lost off the grid by each time (T,)."""
         pos, b, t = self._check_inputs(position, belief, times)
         horizon = float(t[-1] - t[0])
         grid = self._grid_for(pos, horizon)
+        n_h = self._headings_count(grid.spacing)
+        check_memory(8.0 * grid.size * self.human.n_lambda * (len(t) + n_h + 2) + 8.0 * grid.size * (len(t) + 4),
+                     f"a Bayesian prediction over {horizon:g} s with {n_h} headings on {grid}")
         per_lambda, lost = self._propagate(grid, pos, t)
         probs = np.tensordot(b, per_lambda, axes=(0, 0))
-        if self.grid is not None and np.any(b @ lost > 1e-9):
-            warnings.warn(f"BayesPredictor: up to {float(np.max(b @ lost)):.3g} of the probability left the grid "
-                          f"{grid}", stacklevel=2)
-        return grid, probs, per_lambda
+        return grid, probs, per_lambda, b @ lost
 
     def _propagate(self, grid: Grid, pos: np.ndarray, t: np.ndarray):
         """Per-λ distributions at the times (K, T, nx, ny) and the mass lost off the grid (K, T)."""
@@ -271,16 +294,20 @@ class BayesPredictor:
     # -- the sets ---------------------------------------------------------------------------------------------
     def predict(self, position, belief, times) -> Occupancy:
         """The smallest sets holding `mass` of the predicted distribution at each time, as a `reach.Occupancy`."""
-        grid, probs, _ = self.distribution(position, belief, times)
+        grid, probs, _, lost = self._distribution(position, belief, times)
+        t = _check_times(times)
         t0 = time.perf_counter()
         x, y = grid.axes
-        sets = []
-        for p in probs:
-            eps = mass_threshold(p, self.mass)
-            sets.append(contour_set(x, y, eps - p, level=0.0))
-        occupancy = Occupancy(np.asarray(times, dtype=float).reshape(-1), sets)
+        eps = np.array([mass_threshold(p, self.mass) for p in probs])
+        sets = [contour_set(x, y, e - p, level=0.0) for e, p in zip(eps, probs)]
+        occupancy = Occupancy(t, sets)
         self.last_timing["t_contour"] = time.perf_counter() - t0
-        return occupancy
+        self.last_timing["lost_mass"] = float(np.max(lost))
+        # cut by the grid: the set comes near its edge, or probability has left it
+        near = Occupancy.first_edge_time(grid, t, eps[:, None, None] - probs, dims=(0, 1))
+        gone = np.flatnonzero(lost > LOST_MASS_TOL)
+        cuts = [c for c in (near, float(t[gone[0]]) if len(gone) else None) if c is not None]
+        return apply_edge_policy(occupancy, min(cuts) if cuts else None, grid, self.on_edge, repr(self))
 
     def thresholds(self, position, belief, times) -> np.ndarray:
         """ε per time (T,): the cell probability bounding each set (density = ε / cell area)."""

@@ -23,3 +23,16 @@ class ModelError(ReachError):
 
 class ReachWarning(UserWarning):
     """A result that is computed but may not be what was meant (for example a set that vanished numerically)."""
+
+
+class TruncatedPredictionError(GridError):
+    """A predicted set reached the edge of the grid it was computed on, so the person may be outside it.
+
+    `time` (s) is the first output time at which the set came within `reach.occupancy.EDGE_CELLS` cells of the
+    boundary of the (x, y) grid; `bounds` = (xmin, ymin, xmax, ymax) of that grid (m).
+    """
+
+    def __init__(self, message: str, time: float, bounds: tuple):
+        super().__init__(message)
+        self.time = float(time)
+        self.bounds = tuple(float(b) for b in bounds)

@@ -7,8 +7,8 @@ import numpy as np
 
 from .bafrs import _check_position, _check_times, check_initial_radius, window_axis
 from .errors import GridError, ModelError
-from .grid import Grid
-from .occupancy import Occupancy
+from .grid import Grid, check_memory, solve_bytes
+from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
 from .solver import Settings, default_margin, solve
 from .systems import ConstantSpeedHuman
 
@@ -20,10 +20,15 @@ class FullFRSPredictor:
     person (or on `grid`), from a disk of radius r0 (m), in tube mode (for a free heading the set at t equals
     the tube), buffered by `margin` (m; default `reach.default_margin` for tube mode: half a cell). Its exact answer is the disk of radius
     r0 + speed (t - t0).
+
+    on_edge: what to do when the set reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells),
+    where the person may be outside it: "raise" (default) a `reach.TruncatedPredictionError` naming the time
+    and the grid, or "mark" the occupancy `truncated_from` that time. The automatic window is padded so that
+    it never happens there.
     """
 
     def __init__(self, speed: float, r0: float = 0.1, cell: float = 0.1, pad: float = 0.5, grid: Grid | None = None,
-                 settings: Settings | None = None, margin: float | None = None):
+                 settings: Settings | None = None, margin: float | None = None, on_edge: str = "raise"):
         if not (np.isfinite(speed) and speed > 0):
             raise ModelError(f"speed must be positive (m/s), got {speed}")
         if not (np.isfinite(r0) and r0 > 0):
@@ -31,6 +36,9 @@ class FullFRSPredictor:
         if not (np.isfinite(cell) and cell > 0):
             raise ModelError(f"cell must be positive (m), got {cell}")
         check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
+        if not (np.isfinite(pad) and pad >= 0):
+            raise ModelError(f"pad must be finite and non-negative (m), got {pad}")
+        self.on_edge = check_on_edge(on_edge)
         self.speed, self.r0, self.cell, self.pad = float(speed), float(r0), float(cell), float(pad)
         self.grid = grid
         self.system = ConstantSpeedHuman(self.speed)
@@ -44,9 +52,11 @@ class FullFRSPredictor:
             if not self.grid.contains_point(position, dims=(0, 1)):
                 raise GridError(f"position {tuple(position)} is outside the predictor's grid")
             return self.grid
-        hw = self.r0 + self.speed * horizon + self.pad
+        hw = self.r0 + self.speed * horizon + window_pad(self.pad, self.cell)
         xs = window_axis(position[0], hw, self.cell)
         ys = window_axis(position[1], hw, self.cell)
+        check_memory(8.0 * xs[2] * ys[2], f"the {xs[2]} x {ys[2]} window of a {horizon:g} s full-FRS prediction "
+                                          f"(one float64 array)")
         return Grid((xs[0], ys[0]), (xs[1], ys[1]), (xs[2], ys[2]))
 
     def predict(self, position, belief=None, times=None) -> Occupancy:
@@ -55,13 +65,15 @@ class FullFRSPredictor:
         t = _check_times(times)
         t0 = _time.perf_counter()
         grid = self.grid_for(x, t[-1] - t[0])
+        check_memory(solve_bytes(grid, len(t)), f"a full-FRS prediction over {t[-1] - t[0]:g} s on {grid}")
         sol = solve(self.system, grid, grid.ball(x, self.r0, dims=(0, 1)), t - t[0], self.settings)
         t1 = _time.perf_counter()
         margin = default_margin(grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(grid, t, sol.values, dims=(0, 1), margin=margin)
         self.last_solution = sol
         self.last_timing = {"solve": t1 - t0, "contour": _time.perf_counter() - t1, **sol.stats}
-        return occ
+        edge = Occupancy.first_edge_time(grid, t, sol.values, dims=(0, 1))
+        return apply_edge_policy(occ, edge, grid, self.on_edge, repr(self))
 
     def __repr__(self):
         return f"FullFRSPredictor(speed={self.speed}, r0={self.r0})"

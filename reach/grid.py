@@ -1,12 +1,32 @@
 """Uniform N-D grids with optional periodic axes, and signed-distance initial values on them."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
 from .errors import GridError
+
+#: The most memory (bytes) a computation on a grid may ask for: a grid whose single float64 array over all its
+#: points would need more, or a prediction whose arrays together would (`check_memory`), is refused with a
+#: GridError before anything is allocated. Set `reach.grid.MEMORY_LIMIT_BYTES` to allow more.
+MEMORY_LIMIT_BYTES = 2 * 1024 ** 3
+
+
+def check_memory(n_bytes: float, what: str) -> None:
+    """Raise GridError when `n_bytes` (an estimate of what `what` would allocate) exceeds MEMORY_LIMIT_BYTES."""
+    if not n_bytes <= MEMORY_LIMIT_BYTES:
+        raise GridError(f"{what} would need {n_bytes / 1024 ** 3:.3g} GiB, more than the limit "
+                        f"reach.grid.MEMORY_LIMIT_BYTES = {MEMORY_LIMIT_BYTES / 1024 ** 3:.3g} GiB "
+                        f"(shorten the horizon, coarsen the grid, or raise the limit)")
+
+
+def solve_bytes(grid: "Grid", n_times: int) -> float:
+    """An estimate (bytes) of what `reach.solve` allocates on `grid` for `n_times` output times: the output
+    (n_times arrays) and about 3 ndim + 4 work arrays (padded values, gradients, dissipation), float64."""
+    return 8.0 * grid.size * (int(n_times) + 3 * grid.ndim + 4)
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +68,7 @@ class Grid:
                 raise GridError(f"axis {i}: need finite lo < hi, got lo={lo[i]}, hi={hi[i]}")
             if shape[i] < 5:
                 raise GridError(f"axis {i}: need at least 5 points (the WENO5 stencil), got {shape[i]}")
+        check_memory(8.0 * math.prod(shape), f"a grid of shape {shape} over lo={lo}, hi={hi} (one float64 array)")
         object.__setattr__(self, "lo", lo)
         object.__setattr__(self, "hi", hi)
         object.__setattr__(self, "shape", shape)

@@ -147,7 +147,10 @@ def _check_positive(name: str, value) -> np.ndarray:
 
 def as_positions(positions, name: str = "positions") -> np.ndarray:
     """Positions as a float64 array of shape (M, 2) (a single (2,) point becomes (1, 2)); NaN -> ModelError."""
-    pos = np.asarray(positions, dtype=float)
+    try:
+        pos = np.asarray(positions, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be numbers of shape (M, 2) or (2,), got {positions!r}") from None
     if pos.ndim == 1:
         pos = pos.reshape(1, -1)
     if pos.ndim != 2 or pos.shape[1] != 2:
@@ -159,7 +162,10 @@ def as_positions(positions, name: str = "positions") -> np.ndarray:
 
 def as_headings(headings, name: str = "headings") -> np.ndarray:
     """Headings as a float64 1-D array (radians); NaN -> ModelError."""
-    h = np.asarray(headings, dtype=float).reshape(-1)
+    try:
+        h = np.asarray(headings, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be numbers (radians), got {headings!r}") from None
     if not np.all(np.isfinite(h)):
         raise ModelError(f"{name} must be finite, got {headings!r}")
     return h
@@ -246,13 +252,21 @@ class GoalDirectedHuman(HumanModel):
     """
 
     def __init__(self, goals, speed: float = 0.6, sigma=math.pi / 4):
-        goals_arr = np.asarray(goals, dtype=float)
+        try:
+            goals_arr = np.asarray(goals, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(f"goals must be numbers of shape (K, 2), got {goals!r}") from None
         if goals_arr.ndim != 2 or goals_arr.shape[1] != 2:
             raise ModelError(f"goals must have shape (K, 2), got shape {np.shape(goals)}")
         if len(goals_arr) < 2:
             raise ModelError(f"a goal-directed model needs at least two goals, got {len(goals_arr)}")
         if not np.all(np.isfinite(goals_arr)):
             raise ModelError(f"goals must be finite, got {goals!r}")
+        gap = np.hypot(*(goals_arr[:, None, :] - goals_arr[None, :, :]).transpose(2, 0, 1))
+        i, j = np.nonzero(np.triu(gap <= AT_GOAL_TOLERANCE, k=1))
+        if len(i):
+            raise ModelError(f"goals {i[0]} and {j[0]} are the same point {goals_arr[i[0]].tolist()}: two hypotheses "
+                             f"no observation can tell apart; give distinct goals")
         self.goals = goals_arr
         self.speed = float(_check_positive("speed", speed))
         sig = _check_positive("sigma", sigma)

@@ -1,7 +1,9 @@
 """Time-indexed occupancy sets: the hand-over from a predictor to a planner.
 
 An `Occupancy` holds increasing times (seconds, world clock) and one shapely geometry per time
-(Polygon or MultiPolygon, holes allowed, possibly empty), in metres in the world frame.
+(Polygon or MultiPolygon, holes allowed, possibly empty), in metres in the world frame, and `truncated_from`:
+None, or the first time (s) from which its sets were cut by the edge of the grid they were computed on (they
+may then be smaller than where the person can be, so they are not safe to plan against from that time on).
 """
 from __future__ import annotations
 
@@ -13,9 +15,12 @@ from contourpy import FillType, contour_generator
 from shapely.geometry import MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .errors import OccupancyError
+from .errors import OccupancyError, SettingsError, TruncatedPredictionError
 
 _TIME_TOL = 1e-9
+#: A predicted set counts as reaching the edge of its grid when a grid node at most this many cells from the
+#: boundary of the (x, y) grid lies in the set (periodic axes have no edge).
+EDGE_CELLS = 2
 
 
 def _as_polygonal(geom: BaseGeometry) -> BaseGeometry:
@@ -35,9 +40,10 @@ class Occupancy:
 
     `at(t)` returns the set at an output time, and between two output times the union of the two
     neighbouring sets (conservative for sets that move or grow continuously between them).
+    `truncated_from` (s, or None): the sets from that time on were cut by a grid edge (see `is_truncated_by`).
     """
 
-    def __init__(self, times, sets):
+    def __init__(self, times, sets, truncated_from: float | None = None):
         times = np.asarray(times, dtype=float).reshape(-1)
         sets = list(sets)
         if len(times) != len(sets):
@@ -51,6 +57,15 @@ class Occupancy:
         for i, g in enumerate(sets):
             if not isinstance(g, BaseGeometry):
                 raise OccupancyError(f"set {i} is a {type(g).__name__}, not a shapely geometry")
+        if truncated_from is not None:
+            try:
+                truncated_from = float(truncated_from)
+            except (TypeError, ValueError):
+                raise OccupancyError(f"truncated_from must be a time in seconds or None, got {truncated_from!r}") \
+                    from None
+            if not np.isfinite(truncated_from):
+                raise OccupancyError(f"truncated_from must be finite, got {truncated_from!r}")
+        self.truncated_from = truncated_from
         self.times = times
         self.sets = [_as_polygonal(shapely.make_valid(g)) if not g.is_valid else _as_polygonal(g) for g in sets]
         self._between = lru_cache(maxsize=256)(self._union_pair)
@@ -84,6 +99,26 @@ class Occupancy:
         if margin > 0 or simplify > 0:
             sets = [_grow(g, margin + simplify, simplify) for g in sets]
         return cls(times, sets)
+
+    @classmethod
+    def first_edge_time(cls, grid, times, values, dims=(0, 1), level: float = 0.0,
+                        cells: int = EDGE_CELLS) -> float | None:
+        """The first of `times` (s) at which {z : V(t, z) <= level}, projected onto axes `dims`, reaches the edge
+        of the grid (a node within `cells` cells of a non-periodic end of a `dims` axis lies in it), or None.
+
+        `values` has shape (T, *grid.shape); the other axes (beliefs) are minimised over and are no edge.
+        """
+        hit = edge_contact(grid, values, dims, level, cells)
+        k = np.flatnonzero(hit)
+        return float(np.asarray(times, dtype=float).reshape(-1)[k[0]]) if len(k) else None
+
+    def replace_sets(self, sets) -> "Occupancy":
+        """A new occupancy on the same times with other `sets` (one per time), keeping `truncated_from`."""
+        return Occupancy(self.times, sets, self.truncated_from)
+
+    def is_truncated_by(self, t: float) -> bool:
+        """Whether the sets were cut by a grid edge at some time up to t (s): `truncated_from` <= t."""
+        return self.truncated_from is not None and self.truncated_from <= float(t) + _TIME_TOL
 
     @classmethod
     def from_disks(cls, times, centers, radii) -> "Occupancy":
@@ -152,16 +187,22 @@ class Occupancy:
 
     def buffer(self, distance: float) -> "Occupancy":
         """Every set grown by `distance` metres (a robot radius, a safety margin)."""
-        return Occupancy(self.times, [g.buffer(distance) if not g.is_empty else g for g in self.sets])
+        return Occupancy(self.times, [g.buffer(distance) if not g.is_empty else g for g in self.sets],
+                         self.truncated_from)
 
     def shifted_time(self, dt: float) -> "Occupancy":
-        return Occupancy(self.times + dt, self.sets)
+        """The same sets `dt` seconds later (`truncated_from` shifted with them)."""
+        cut = None if self.truncated_from is None else self.truncated_from + dt
+        return Occupancy(self.times + dt, self.sets, cut)
 
     def union(self, other: "Occupancy") -> "Occupancy":
-        """Pointwise union with another occupancy on the same times."""
+        """Pointwise union with another occupancy on the same times; truncated from the earlier of the two
+        `truncated_from` (a union is only as complete as its least complete part)."""
         if len(other.times) != len(self.times) or not np.allclose(other.times, self.times):
             raise OccupancyError("union needs occupancies on the same times")
-        return Occupancy(self.times, [_as_polygonal(shapely.union(a, b)) for a, b in zip(self.sets, other.sets)])
+        cuts = [c for c in (self.truncated_from, other.truncated_from) if c is not None]
+        return Occupancy(self.times, [_as_polygonal(shapely.union(a, b)) for a, b in zip(self.sets, other.sets)],
+                         min(cuts) if cuts else None)
 
     def bounds(self) -> tuple:
         """(xmin, ymin, xmax, ymax) over all times."""
@@ -174,16 +215,80 @@ class Occupancy:
         return len(self.times)
 
     def __repr__(self):
-        return f"Occupancy({len(self.times)} times in [{self.t_start:g}, {self.t_end:g}] s)"
+        cut = "" if self.truncated_from is None else f", truncated from {self.truncated_from:g} s"
+        return f"Occupancy({len(self.times)} times in [{self.t_start:g}, {self.t_end:g}] s{cut})"
 
     # -- serialisation (no pickle) --------------------------------------------------------------
     def to_dict(self) -> dict:
-        """A JSON-ready dict: times and WKT strings."""
-        return {"times": self.times.tolist(), "wkt": [g.wkt for g in self.sets]}
+        """A JSON-ready dict: times, WKT strings and truncated_from (None when not truncated)."""
+        return {"times": self.times.tolist(), "wkt": [g.wkt for g in self.sets], "truncated_from": self.truncated_from}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Occupancy":
-        return cls(d["times"], [shapely.from_wkt(w) for w in d["wkt"]])
+        """The inverse of `to_dict` (a dict without "truncated_from" is not truncated)."""
+        return cls(d["times"], [shapely.from_wkt(w) for w in d["wkt"]], d.get("truncated_from"))
+
+
+def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDGE_CELLS) -> np.ndarray:
+    """Per time, whether {V <= level} reaches the edge of the grid over axes `dims`: (T,) bool.
+
+    values (T, *grid.shape). A time counts when any node at most `cells` cells from a non-periodic end of one of
+    the `dims` axes has V <= level (for every value of the other axes). Such a set may have been cut by the
+    grid: the level-set solution is not a prediction beyond the grid, so the true set may extend past it.
+    """
+    values = np.asarray(values)
+    if values.ndim != grid.ndim + 1 or values.shape[1:] != tuple(grid.shape):
+        raise OccupancyError(f"values of shape {values.shape} do not match a grid of shape {grid.shape}")
+    cells = int(cells)
+    hit = np.zeros(values.shape[0], dtype=bool)
+    for d in dims:
+        if grid.periodic[d]:
+            continue
+        n = grid.shape[d]
+        band = np.r_[0:min(cells + 1, n), max(n - cells - 1, 0):n]
+        sub = np.take(values, band, axis=d + 1)
+        hit |= (sub <= level).reshape(values.shape[0], -1).any(axis=1)
+    return hit
+
+
+def window_pad(pad: float, cell: float) -> float:
+    """The pad (m) an automatic window adds around the farthest reachable point: `pad`, but at least
+    EDGE_CELLS + 1/2 cells of size `cell` (m), so that a set reaching no farther than that point never comes
+    within EDGE_CELLS cells of the window's edge."""
+    return max(float(pad), (EDGE_CELLS + 0.5) * float(cell))
+
+
+#: What a predictor may do when its set reaches the edge of its grid (see `apply_edge_policy`).
+ON_EDGE_CHOICES = ("raise", "mark")
+
+
+def check_on_edge(on_edge) -> str:
+    """`on_edge` checked: "raise" or "mark"; SettingsError otherwise."""
+    if on_edge not in ON_EDGE_CHOICES:
+        raise SettingsError(f"on_edge must be one of {ON_EDGE_CHOICES}, got {on_edge!r}")
+    return on_edge
+
+
+def apply_edge_policy(occupancy: "Occupancy", edge_time: float | None, grid, on_edge: str,
+                      who: str) -> "Occupancy":
+    """Apply a predictor's `on_edge` choice to its `occupancy` whose set first reached the grid's edge at
+    `edge_time` (s; None: never).
+
+    "raise": a TruncatedPredictionError naming the time and the (x, y) bounds of `grid` (its axes 0 and 1);
+    "mark": the occupancy with `truncated_from` = the earlier of `edge_time` and its own `truncated_from`.
+    """
+    if edge_time is None:
+        return occupancy
+    bounds = (grid.lo[0], grid.lo[1], grid.hi[0], grid.hi[1])
+    if on_edge == "raise":
+        raise TruncatedPredictionError(
+            f"{who}: the predicted set reaches the edge of its grid x in [{bounds[0]:g}, {bounds[2]:g}] m, "
+            f"y in [{bounds[1]:g}, {bounds[3]:g}] m at t = {edge_time:g} s (within {EDGE_CELLS} cells of it), so "
+            f"the person may be outside it from then on; use a larger grid (or the automatic window, grid=None), "
+            f"or pass on_edge='mark' to get the occupancy marked truncated_from = {edge_time:g} s",
+            edge_time, bounds)
+    cut = edge_time if occupancy.truncated_from is None else min(edge_time, occupancy.truncated_from)
+    return occupancy.__class__(occupancy.times, occupancy.sets, cut)
 
 
 def _grow(g: BaseGeometry, distance: float, simplify: float) -> BaseGeometry:
