@@ -98,6 +98,14 @@ def relative_motion(times, states, controls, human_times, human_positions, human
     return grid, rel, sag, present
 
 
+def _present_at(t: float, human_times, human_active) -> bool:
+    """Whether the person is present at time t (s) (always, when there is no presence record)."""
+    if human_active is None:
+        return True
+    return bool(np.interp(t, np.asarray(human_times, dtype=float), np.asarray(human_active, dtype=float))
+                >= 1.0 - 1e-9)
+
+
 def _segment_min(p, q):
     """Minimum over tau in [0, 1] of |p + tau (q - p)| for rows p, q (N, 2): (distance (N,), tau (N,))."""
     d = q - p
@@ -112,8 +120,8 @@ def min_distance(times, states, controls, human_times, human_positions, human_ac
     bound, and when it happens; (inf, nan) if the person is never present."""
     grid, rel, sag, present = relative_motion(times, states, controls, human_times, human_positions,
                                               human_active, t_end)
-    if len(grid) < 2:
-        if len(grid) == 1 and (human_active is None or present.size == 0):
+    if len(grid) < 2:  # a log of one time (an episode that ended at its start): the distance then
+        if len(grid) == 1 and _present_at(grid[0], human_times, human_active):
             return float(np.hypot(*rel[0])), float(grid[0])
         return math.inf, math.nan
     dist, tau = _segment_min(rel[:-1], rel[1:])
@@ -129,7 +137,9 @@ def first_time_within(times, states, controls, human_times, human_positions, dis
     """The first time (s) the centre-to-centre distance drops below `distance` (continuous), or None."""
     grid, rel, sag, present = relative_motion(times, states, controls, human_times, human_positions,
                                               human_active, t_end)
-    if len(grid) < 2:
+    if len(grid) < 2:  # a log of one time (an episode that ended at its start): within then, or never
+        if len(grid) == 1 and _present_at(grid[0], human_times, human_active) and np.hypot(*rel[0]) < distance:
+            return float(grid[0])
         return None
     dist, _ = _segment_min(rel[:-1], rel[1:])
     hit = np.flatnonzero(present & (dist - sag < distance))

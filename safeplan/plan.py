@@ -8,7 +8,9 @@ check verifies precisely what the robot will do when it executes the plan open l
 Time beyond an occupancy's range: a plan may look further ahead than a prediction reaches. Before
 `occ.t_start` the first set is used and after `occ.t_end` the last set is held (for a growing prediction
 that is the largest set it produced; a planner cannot know more than that). Between output times
-`Occupancy.at` gives the union of the two neighbouring sets.
+`Occupancy.at` gives the union of the two neighbouring sets. An occupancy truncated by its grid's edge
+(`truncated_from` at or before the horizon's end) is never planned against: the plan is the braking plan with
+status `unsafe_prediction`.
 """
 from __future__ import annotations
 
@@ -38,6 +40,9 @@ class PlanStatus(str, Enum):
     GOAL_BLOCKED = "goal_blocked"  # the goal lies inside a static obstacle; this is the braking plan
     INFEASIBLE = "infeasible"      # nothing verified safe exists here (e.g. the robot already overlaps a set);
                                    # the trajectory is the braking plan and it is NOT collision-free
+    UNSAFE_PREDICTION = "unsafe_prediction"  # a person's occupancy is truncated (cut by its grid's edge) at a
+                                   # time inside the horizon, so no plan can be verified against it; the
+                                   # trajectory is the braking plan, checked only against the cut sets
 
     def __str__(self) -> str:
         return self.value
@@ -170,6 +175,17 @@ def make_problem(robot: DubinsCar, state, goal, obstacles=(), humans=(), t0: flo
         raise PlannerError(f"t0 must be finite, got {t0!r}")
     union = shapely.union_all(obstacles) if obstacles else Polygon()
     return Problem(x, g, obstacles, union, humans, t0)
+
+
+def truncated_predictions(problem: Problem, t_end: float) -> str:
+    """Why the problem's occupancies cannot be planned against up to `t_end` (s): the people whose occupancy is
+    truncated (`reach.Occupancy.truncated_from`) at or before t_end; "" when there are none."""
+    cut = [f"human {i} (from t = {h.truncated_from:g} s)" for i, h in enumerate(problem.humans)
+           if h.is_truncated_by(t_end)]
+    if not cut:
+        return ""
+    return ("the predicted occupancy of " + ", ".join(cut) + " is truncated by its grid's edge inside the horizon "
+            f"ending at t = {t_end:g} s (the person may be outside it): no plan can be verified safe")
 
 
 def set_at(occ: Occupancy, t: float) -> BaseGeometry:
@@ -448,6 +464,11 @@ class Planner(abc.ABC):
         started = time.perf_counter()
         problem = make_problem(self.robot, state, goal, obstacles, humans, t0)
         times = self.plan_times(problem.t0)
+        truncated = truncated_predictions(problem, times[-1])
+        if truncated:
+            self._rejected(problem)
+            return braking_plan(self.robot, problem, times, self.brake_decel, truncated, started, planner=self.name,
+                                status=PlanStatus.UNSAFE_PREDICTION)
         overlap = start_overlaps(self.robot, problem)
         if overlap:
             self._rejected(problem)
