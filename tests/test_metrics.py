@@ -151,3 +151,37 @@ def test_tables_render():
     text = metrics.format_table([row])
     assert "| a" in text and "yes" in text and "9.12" in text and "-" in text
     assert "time_to_goal (s)" in metrics.transpose_table([row], ["a"])
+
+
+# -- an episode that ends at its first logged time (issue 10, item 1) ---------------------------------------------
+
+def test_a_log_of_one_time_is_scored_at_that_time():
+    t, s, u = np.array([0.0]), np.array([[3.0, 0.0, math.pi, 0.0]]), np.zeros((0, 2))
+    on, off = still((3.1, 0.0), [0.0, 1.0]), still((5.0, 0.0), [0.0, 1.0])
+    assert metrics.first_time_within(t, s, u, *on, 0.4) == 0.0
+    assert metrics.first_time_within(t, s, u, *off, 0.4) is None
+    assert metrics.min_distance(t, s, u, *on) == (pytest.approx(0.1), 0.0)
+    # a person not present at that time is neither near nor far
+    absent = np.array([0.0, 0.0])
+    assert metrics.first_time_within(t, s, u, *on, 0.4, human_active=absent) is None
+    assert metrics.min_distance(t, s, u, *on, human_active=absent)[0] == math.inf
+    # a robot starting on its goal has reached it at t = 0
+    assert metrics.goal_time(t, s, u, (3.2, 0.0), 0.3) == 0.0
+
+
+def test_a_contact_at_the_start_is_a_collision_in_every_metric(tmp_path):
+    from safeplan.scenario import find_scenario
+    from safeplan.simulate import simulate
+    text = find_scenario("misspecified_goal").read_text()
+    assert "start = [0.0, 0.0]" in text
+    path = tmp_path / "on_the_robot.toml"
+    path.write_text(text.replace("start = [0.0, 0.0]", "start = [3.0, 0.0]"))   # the person on the robot
+    episode = simulate(path, predictor="frs", duration=1.0)
+    assert episode.outcome["end_reason"] == "collision"
+    assert episode.outcome["collisions"][0]["time"] == 0.0
+    m = metrics.compute_metrics(episode)
+    assert m["collision"] is True and m["success"] is False
+    assert m["per_human"]["walker"]["first_collision_time"] == 0.0
+    # robot and person both at (3, 0), radii 0.2 each
+    assert m["min_distance"] == pytest.approx(0.0, abs=1e-9)
+    assert m["min_clearance"] == pytest.approx(-0.4, abs=1e-9)
