@@ -36,6 +36,9 @@ from .occupancy import Occupancy, apply_edge_policy, check_on_edge, contour_set,
 _TIME_TOL = 1e-9
 #: Probability (of a total of one) that may leave the grid before a prediction counts as cut by its edge.
 LOST_MASS_TOL = 1e-6
+#: Cells by which the smallest `mass` set may reach beyond the reachable disk r0 + v t (bilinear splatting of the
+#: start and of each move; measured: at most 1.6 cells at 0.1 m cells, 0.4 at 0.05 m, 0.3 at 0.025 m).
+SPLAT_SPREAD = 2.0
 
 
 @njit(cache=True)
@@ -163,7 +166,8 @@ class BayesPredictor:
             if not self.grid.contains_point(position):
                 raise GridError(f"position {position.tolist()} is outside the predictor's grid {self.grid}")
             return self.grid
-        half = self.initial_radius + self.human.speed * horizon + window_pad(self.margin, self.cell)
+        # bilinear splatting spreads the smallest `mass` set up to about two cells beyond the reachable disk
+        half = self.initial_radius + self.human.speed * horizon + window_pad(self.margin, self.cell, SPLAT_SPREAD)
         n_half = max(3, int(math.ceil(half / self.cell)))
         check_memory(8.0 * (2 * n_half + 1) ** 2, f"the window of a {horizon:g} s Bayesian prediction "
                                                    f"(one float64 array)")

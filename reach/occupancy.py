@@ -251,11 +251,11 @@ def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDG
     return hit
 
 
-def window_pad(pad: float, cell: float) -> float:
+def window_pad(pad: float, cell: float, spread_cells: float = 0.0) -> float:
     """The pad (m) an automatic window adds around the farthest reachable point: `pad`, but at least
-    EDGE_CELLS + 1/2 cells of size `cell` (m), so that a set reaching no farther than that point never comes
-    within EDGE_CELLS cells of the window's edge."""
-    return max(float(pad), (EDGE_CELLS + 0.5) * float(cell))
+    EDGE_CELLS + 1/2 + `spread_cells` cells of size `cell` (m), so that a set reaching no farther than
+    `spread_cells` cells beyond that point never comes within EDGE_CELLS cells of the window's edge."""
+    return max(float(pad), (EDGE_CELLS + 0.5 + float(spread_cells)) * float(cell))
 
 
 #: What a predictor may do when its set reaches the edge of its grid (see `apply_edge_policy`).
