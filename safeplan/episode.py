@@ -209,12 +209,13 @@ class Episode:
 
 def _occupancy_to_dict(occ: Occupancy) -> dict:
     """Times and hex WKB of each set: exact (WKT, as in Occupancy.to_dict, rounds the coordinates)."""
-    return {"times": occ.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in occ.sets]}
+    return {"times": occ.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in occ.sets],
+            "truncated_from": occ.truncated_from}
 
 
 def _occupancy_from_dict(d: dict) -> Occupancy:
     if "wkb" in d:
-        return Occupancy(d["times"], [shapely.from_wkb(w) for w in d["wkb"]])
+        return Occupancy(d["times"], [shapely.from_wkb(w) for w in d["wkb"]], d.get("truncated_from"))
     return Occupancy.from_dict(d)
 
 

@@ -206,3 +206,13 @@ def test_planners_plan_when_the_cut_is_beyond_the_horizon(planner):
     planner.reset()
     plan = planner.plan([0, 0, 0, 0], [2.0, 0.0], humans=[far_person(3.5)])   # the horizon ends at 3.0 s
     assert plan.ok and plan.status == PlanStatus.OK
+
+
+def test_an_episode_log_keeps_the_mark():
+    import json
+
+    from safeplan.episode import _occupancy_from_dict, _occupancy_to_dict
+    cut = far_person(1.5)
+    back = _occupancy_from_dict(json.loads(json.dumps(_occupancy_to_dict(cut))))
+    assert back.truncated_from == 1.5
+    assert _occupancy_from_dict(json.loads(json.dumps(_occupancy_to_dict(far_person(None))))).truncated_from is None
