@@ -316,7 +316,8 @@ class BAFRSPredictor:
     over the belief axes and buffered outward by `margin` (m; default `reach.default_margin`: one xy cell).
     on_edge: when that projection reaches the edge of the (x, y) grid (within `reach.occupancy.EDGE_CELLS`
     cells), "raise" (default) a `reach.TruncatedPredictionError` naming the time and the grid, or "mark" the
-    occupancy `truncated_from` that time; the automatic window is padded so that it never happens there.
+    occupancy `truncated_from` that time. The automatic window's pad is at least EDGE_CELLS + 1/2 cells,
+    so that it never happens there.
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,

@@ -118,8 +118,9 @@ class BayesPredictor:
     `mass` of the predicted position distribution, and `distribution(...)` for the distribution itself.
 
     human: a `HumanModel`; mass in (0, 1); grid: a 2-D `reach.Grid` in world metres, or None for a window
-    centred on the person (half-width initial_radius + speed * horizon + margin, spacing `cell` m, the person
-    on its centre point); dt: the heading redraw period (s); n_headings: headings per cell (default: enough
+    centred on the person (half-width initial_radius + speed * horizon + margin, the margin at least
+    EDGE_CELLS + 1/2 + SPLAT_SPREAD cells, spacing `cell` m, the person on its centre point); dt: the
+    heading redraw period (s); n_headings: headings per cell (default: enough
     for the model's narrowest density and for the ring of radius v dt to be finer than half a cell);
     initial_radius: the start is uniform on this disk (m), 0 for a point mass. on_edge: when a set reaches the
     grid's edge or probability leaves the grid (see the module docstring), "raise" (default) a
