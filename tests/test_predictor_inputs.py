@@ -127,8 +127,10 @@ def time_grids(draw, max_horizon=2.0):
     return (t0 + np.concatenate([[0.0], np.cumsum(gaps)])).tolist()
 
 
-anything = st.one_of(st.none(), st.text(max_size=3), finite, st.lists(st.one_of(finite, st.just(math.nan)), max_size=4),
-                     st.lists(st.lists(finite, max_size=3), max_size=3))
+# junk of every shape (small numbers, so that a junk list that happens to be valid times stays a cheap solve)
+small = st.floats(-3, 3, allow_nan=False)
+anything = st.one_of(st.none(), st.text(max_size=3), small, st.lists(st.one_of(small, st.just(math.nan)), max_size=4),
+                     st.lists(st.lists(small, max_size=3), max_size=3))
 
 
 def predict_or_our_error(pred, position, belief, times):
