@@ -76,14 +76,48 @@ def _parse(text: str):
 
 
 def read_results(path) -> list:
-    """The rows of a results CSV (or of OUT/results.csv for a folder), values typed (None for empty cells)."""
+    """The rows of a results CSV (or of OUT/results.csv for a folder), values typed (None for empty cells).
+
+    Only complete rows are returned (`safeplan.sweep.row_problem`), each episode once (its first row); a row
+    left out is reported with a warning naming its line."""
+    import warnings
+
+    from .sweep.results import RESULTS_FILE, row_problem
     p = Path(path)
     if p.is_dir():
-        p = p / "results.csv"
+        p = p / RESULTS_FILE
     if not p.is_file():
         raise SafeplanError(f"{p}: no results file (run `safeplan sweep` first)")
+    rows, seen, skipped = [], set(), []
     with open(p, newline="") as f:
-        return [{k: _parse(v or "") for k, v in row.items()} for row in csv.DictReader(f)]
+        reader = csv.reader(f)
+        header = next(reader, None) or []
+        for fields in reader:
+            if not fields:
+                continue
+            problem = row_problem(fields, header)
+            if problem is None and fields[0] in seen:
+                problem = f"a second row of episode {fields[0]}"
+            if problem is not None:
+                skipped.append(f"line {reader.line_num}: {problem}")
+                continue
+            seen.add(fields[0])
+            rows.append({k: _parse(v) for k, v in zip(header, fields)})
+    if skipped:
+        warnings.warn(f"{p}: {len(skipped)} rows left out ({'; '.join(skipped[:5])})", stacklevel=2)
+    return rows
+
+
+def summary_files(scenarios, axes) -> list:
+    """Every file (relative to OUT) `write_summary` may write for a sweep of these scenario labels and axis
+    columns: summary.csv, summary.md and the figures."""
+    names = ["summary.csv", "summary.md", "figures/rates.png", "figures/recorded.png"]
+    names += [_figure_name(s, x) for s in scenarios for x in ("delta", "prior") if x in axes]
+    return names
+
+
+def _figure_name(scenario: str, axis: str) -> str:
+    return f"figures/{scenario}_vs_{axis}.png"
 
 
 def axis_columns(out) -> list:
@@ -516,7 +550,7 @@ def write_summary(out, figures: bool = True) -> dict:
         for s in scenarios:
             for x in ("delta", "prior"):
                 if x in axes:
-                    p = plot_against(rows, x, s, fig_dir / f"{s}_vs_{x}.png")
+                    p = plot_against(rows, x, s, out / _figure_name(s, x))
                     if p:
                         made.append(p)
         p = plot_recorded(rows, fig_dir / "recorded.png")
