@@ -16,12 +16,15 @@ import argparse
 import hashlib
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
 from .errors import SafeplanError
-from .sweep import add_sweep_parser
+from .sweep import SweepError, add_sweep_parser, check_writable, sigterm_as_interrupt
+from .sweep.command import exit_quietly_on_broken_pipe
+from .sweep.options import nonnegative_int, positive_float, positive_int
 
 MANIFEST = ".safeplan-files.json"
 
@@ -85,7 +88,17 @@ class OutputDir:
         if clash:
             raise CLIError("refusing to overwrite files that safeplan did not write here (or that changed since): "
                            + ", ".join(clash) + "; pass --force to overwrite them, or choose another --out")
-        self.path.mkdir(parents=True, exist_ok=True)
+        try:
+            self.path.mkdir(parents=True, exist_ok=True)
+            check_writable(self.path)
+        except OSError as exc:
+            raise CLIError(f"--out {self.path}: cannot create the folder ({exc.strerror or exc})") from None
+        except SweepError as exc:
+            raise CLIError(str(exc)) from None
+        for n in names:
+            p = self.path / n
+            if p.exists() and not os.access(p, os.W_OK):
+                raise CLIError(f"--out {self.path}: {p} cannot be overwritten (no write permission)")
 
     def file(self, name: str) -> Path:
         return self.path / name
@@ -167,14 +180,6 @@ def cmd_run(args) -> int:
     return 0
 
 
-def _one(job):
-    """Run one episode of a sweep (in this or a worker process): returns (key, metrics, episode or None)."""
-    from .simulate import simulate
-    sc, pred, plan, seed, keep = job
-    ep = simulate(sc, predictor=pred, planner=plan, seed=seed)
-    return (pred, plan, seed), ep.metrics(), (ep if keep else None)
-
-
 def _aggregate(results, predictors, planners) -> list:
     import numpy as np
     from .metrics import METRICS
@@ -198,75 +203,66 @@ def _aggregate(results, predictors, planners) -> list:
     return rows
 
 
-def run_sweep(scenario, predictors, planners, seeds, jobs: int = 1, keep: bool = False, progress: bool = True):
-    """Every (predictor, planner, seed) episode of a scenario; returns {(pred, plan, seed): metrics} and the
-    episodes (when keep). jobs > 1 runs them in a process pool."""
-    from tqdm.auto import tqdm
-    todo = [(scenario, p, q, s, keep) for q in planners for p in predictors for s in seeds]
-    results, episodes = {}, {}
-    bar = tqdm(total=len(todo), desc=f"{scenario.name}", unit="episode", disable=not progress)
-    try:
-        if jobs > 1:
-            from concurrent.futures import ProcessPoolExecutor, as_completed
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futs = [pool.submit(_one, j) for j in todo]
-                for f in as_completed(futs):
-                    key, m, ep = f.result()
-                    results[key], episodes[key] = m, ep
-                    bar.update(1)
-        else:
-            for j in todo:
-                bar.set_postfix_str(f"{j[1]} + {j[2]}, seed {j[3]}")
-                key, m, ep = _one(j)
-                results[key], episodes[key] = m, ep
-                bar.update(1)
-    finally:
-        bar.close()
-    return results, episodes
+def compare_sweep(scenario, predictors, planners, seeds, duration=None):
+    """The sweep of `safeplan compare`: one scenario (a shipped name or a file), every predictor with every
+    planner and seed, optionally a duration."""
+    from .scenario import find_scenario
+    from .sweep import sweep_from_dict
+    path = find_scenario(scenario)
+    raw = {"name": Path(path).stem, "scenarios": [{"file": str(Path(path).resolve())}],
+           "axes": {"predictor": list(predictors), "planner": list(planners), "seed": list(seeds)}}
+    if duration is not None:
+        raw["set"] = {"run.duration": float(duration)}
+    return sweep_from_dict(raw, source=f"safeplan compare {scenario}", base=Path(path).parent)
 
 
 def cmd_compare(args) -> int:
-    from .metrics import format_table
-    from .scenario import load_scenario
-    sc = load_scenario(args.scenario)
-    if args.duration is not None:
-        sc = sc.with_options(duration=args.duration)
+    from .metrics import METRICS, format_table
+    from .sweep import collect_rows
     seeds = list(range(args.seed, args.seed + args.seeds))
+    sweep = compare_sweep(args.scenario, args.predictors, args.planners, seeds, args.duration)
+    name = sweep.name
     out = None
     if args.out:
         out = OutputDir(args.out, args.force)
         out.claim(["compare.json", "compare.md"] + [f"comparison_{q}.png" for q in args.planners])
-    _say(f"safeplan compare: {sc.name}, predictors {args.predictors} x planners {args.planners} x seeds {seeds}",
+    _say(f"safeplan compare: {name}, predictors {args.predictors} x planners {args.planners} x seeds {seeds}",
          args.json)
-    results, episodes = run_sweep(sc, args.predictors, args.planners, seeds, args.jobs, keep=out is not None,
-                                  progress=not args.no_progress)
+    rows_of = collect_rows(sweep, workers=args.jobs, progress=not args.no_progress,
+                           keep=lambda e: out is not None and e.seed == seeds[0])
+    failed = [r for r in rows_of if r.get("status") != "ok"]
+    for r in failed:
+        _say(f"safeplan compare: {r['predictor']} + {r['planner']}, seed {r['seed']} failed: {r.get('error')}")
+    results = {(r["predictor"], r["planner"], r["seed"]): {m: r.get(m) for m, _ in METRICS}
+               for r in rows_of if r.get("status") == "ok"}
+    episodes = {(r["predictor"], r["planner"], r["seed"]): r.get("_episode") for r in rows_of}
     rows = _aggregate(results, args.predictors, args.planners)
     cols = ["label", "episodes", "success", "collision", "time_to_goal", "path_length", "min_distance",
             "time_in_personal_space", "jerk", "step_time_mean", "step_time_max", "coverage", "conservativeness"]
-    table = format_table(rows, cols)
+    table = format_table(rows, cols) if rows else "(no episode finished)"
     per_episode = [{"predictor": k[0], "planner": k[1], "seed": k[2], **_jsonable_metrics(m)}
                    for k, m in sorted(results.items())]
     if args.json:
-        print(json.dumps({"scenario": sc.name, "seeds": seeds, "rows": _jsonable_metrics({"r": rows})["r"],
+        print(json.dumps({"scenario": name, "seeds": seeds, "rows": _jsonable_metrics({"r": rows})["r"],
                           "episodes": per_episode}))
     else:
-        print(f"{sc.name}: mean over seeds {seeds} (success and collision: counts; *_max: the max)")
+        print(f"{name}: mean over seeds {seeds} (success and collision: counts; *_max: the max)")
         print(table)
     if out is not None:
         import matplotlib
         matplotlib.use("Agg", force=False)
         from . import plots
         written = [out.file("compare.json"), out.file("compare.md")]
-        out.file("compare.json").write_text(json.dumps({"scenario": sc.name, "seeds": seeds,
+        out.file("compare.json").write_text(json.dumps({"scenario": name, "seeds": seeds,
                                                          "rows": rows, "episodes": per_episode}, indent=1))
-        out.file("compare.md").write_text(f"# {sc.name}\n\nmean over seeds {seeds}\n\n{table}\n")
+        out.file("compare.md").write_text(f"# {name}\n\nmean over seeds {seeds}\n\n{table}\n")
         for q in args.planners:
-            eps = [episodes[(p, q, seeds[0])] for p in args.predictors if (p, q, seeds[0]) in episodes]
+            eps = [episodes[(p, q, seeds[0])] for p in args.predictors if episodes.get((p, q, seeds[0]))]
             if eps:
                 written.append(plots.save_figure(plots.plot_comparison(eps), out.file(f"comparison_{q}.png")))
         out.record(*written)
         _say("wrote " + ", ".join(str(p) for p in written), args.json)
-    return 0
+    return 1 if failed else 0
 
 
 DEMO_TEXT = """
@@ -365,7 +361,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--out", default="out", help="output folder (default: out)")
     d.add_argument("--force", action="store_true", help="overwrite existing files of the same names")
     d.add_argument("--no-animate", action="store_true", help="skip the GIF (saves ~10 s)")
-    d.add_argument("--duration", type=float, help="shorten the episodes (s) for a quick look")
+    d.add_argument("--duration", type=positive_float, help="shorten the episodes (s, > 0) for a quick look")
     d.add_argument("--no-progress", action="store_true", help="no progress bars")
     d.set_defaults(func=cmd_demo)
 
@@ -376,8 +372,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scenario file or shipped name (default: misspecified_goal)")
     r.add_argument("--predictor", choices=["bafrs", "bayes", "frs"], help="override the scenario's predictor")
     r.add_argument("--planner", choices=["nlp", "spline"], help="override the scenario's planner")
-    r.add_argument("--seed", type=int, help="override the scenario's seed (the simulated people's randomness)")
-    r.add_argument("--duration", type=float, help="override the scenario's duration (s)")
+    r.add_argument("--seed", type=nonnegative_int, help="override the scenario's seed (>= 0; the simulated people's "
+                   "randomness)")
+    r.add_argument("--duration", type=positive_float, help="override the scenario's duration (s, > 0)")
     r.add_argument("--out", help="output folder (default: out/<scenario>-<predictor>-<planner>-s<seed>)")
     r.add_argument("--animate", action="store_true", help="also write animation.gif")
     r.add_argument("--json", action="store_true", help="print one JSON object of the metrics (and nothing else "
@@ -393,10 +390,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("scenario", help="scenario file or shipped name")
     c.add_argument("--predictors", nargs="+", choices=["bafrs", "bayes", "frs"], default=["bafrs", "bayes", "frs"])
     c.add_argument("--planners", nargs="+", choices=["nlp", "spline"], default=["nlp", "spline"])
-    c.add_argument("--seeds", type=int, default=1, help="number of seeds (default 1)")
-    c.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
-    c.add_argument("--duration", type=float, help="override the scenario's duration (s)")
-    c.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    c.add_argument("--seeds", type=positive_int, default=1, help="number of seeds, at least 1 (default 1)")
+    c.add_argument("--seed", type=nonnegative_int, default=0, help="first seed, >= 0 (default 0)")
+    c.add_argument("--duration", type=positive_float, help="override the scenario's duration (s, > 0)")
+    c.add_argument("--jobs", type=positive_int, default=1, help="worker processes, at least 1 (default 1: in this "
+                   "process)")
     c.add_argument("--out", help="also write compare.json, compare.md and one figure per planner here")
     c.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     c.add_argument("--force", action="store_true", help="overwrite existing files of the same names")
@@ -413,13 +411,21 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """The `safeplan` command: returns the exit status (0 ok, 1 some episode failed, 2 bad input or usage,
+    130 interrupted by SIGINT or SIGTERM)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
-        parser.print_help()
-        return 0
+        parser.print_help(sys.stderr)
+        print("safeplan: error: a COMMAND is required", file=sys.stderr)
+        return 2
     try:
-        return int(args.func(args) or 0)
+        with sigterm_as_interrupt():
+            code = int(args.func(args) or 0)
+            sys.stdout.flush()
+        return code
+    except BrokenPipeError:       # `safeplan ... | head`: the reader left; not an error of ours
+        return exit_quietly_on_broken_pipe()
     except SafeplanError as exc:
         print(f"safeplan: error: {exc}", file=sys.stderr)
         return 2

@@ -141,9 +141,12 @@ def test_out_folder_is_never_overwritten(tmp_path):
     (tmp_path / "notes.txt").write_text("keep me\n")
     with pytest.raises(SweepError, match="--out is not empty; add --resume .* or --force"):
         prepare_out(tmp_path)
-    prepare_out(tmp_path, force=True)
-    assert not (tmp_path / "results.csv").exists()
+    # no manifest: nothing here was written by a sweep, so --force removes nothing and refuses to write over it
+    with pytest.raises(SweepError, match=r"refusing to overwrite .*results\.csv: not written by this sweep"):
+        prepare_out(tmp_path, force=True, will_write=["results.csv"])
+    assert (tmp_path / "results.csv").read_text() == "mine\n"
     assert (tmp_path / "notes.txt").read_text() == "keep me\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt", "results.csv"]   # no lock left behind
 
 
 # -- running -------------------------------------------------------------------------------------------------
@@ -220,9 +223,13 @@ def test_a_row_cut_short_by_a_kill_is_dropped(local_run, tmp_path):
 
 
 def test_results_of_another_sweep_are_not_mixed_in(tmp_path):
-    (tmp_path / "results.csv").write_text("episode_id,something_else\nabc,1\n")
+    sweep = load_sweep(TINY)
+    with prepare_out(tmp_path, sweep) as folder:       # a folder of this sweep (its manifest) ...
+        folder.record("results.csv")
+    (tmp_path / "results.csv").write_text("episode_id,something_else\nabc,1\n")   # ... with another table
     with pytest.raises(SweepError, match="columns differ"):
-        run_sweep(load_sweep(TINY), tmp_path, resume=True, progress=False)
+        run_sweep(sweep, tmp_path, resume=True, progress=False)
+    assert (tmp_path / "results.csv").read_text() == "episode_id,something_else\nabc,1\n"
 
 
 def test_command_line(tmp_path, capsys):
