@@ -225,6 +225,7 @@ def _validate(episodes, sources: dict, path: str):
         where = f"{path}: scenario {spec.scenario!r} ({src.origin})"
         if spec.overrides:
             where += " with " + ", ".join(f"{k} = {json.dumps(v, default=str)}" for k, v in spec.overrides)
+        _check_kinds(spec.overrides, src.data, where)
         try:
             job = spec.job(sources)
         except ValueError as exc:
@@ -243,3 +244,18 @@ def _validate(episodes, sources: dict, path: str):
         if unknown:
             raise SweepError(f"{where}: planner.{spec.planner}.{unknown[0]}: not an option of the {spec.planner} "
                              f"planner (options: {', '.join(sorted(planner_params[spec.planner] - {'self'}))})")
+
+
+def _check_kinds(overrides, data: dict, where: str):
+    """SweepError for a true/false value where the scenario (or the predictor's default) has a number: TOML
+    booleans are not numbers, though Python would take them as 1 and 0."""
+    from .grid import _default
+    from .keys import get_key, parse_key
+    for key, value in overrides:
+        current = get_key(data, parse_key(key))
+        if current is None:
+            current = _default(key)
+        number = isinstance(current, (int, float)) and not isinstance(current, bool)
+        flags = [value] if not isinstance(value, list) else value
+        if number and any(isinstance(v, bool) for v in flags):
+            raise SweepError(f"{where}: {key}: must be a number, got {json.dumps(value)} (a boolean)")

@@ -73,38 +73,21 @@ def scan_results(results: Path, columns: list, rejected_to: Path | None = None) 
     if not results.exists() or results.stat().st_size == 0:
         return ResultsScan()
     text = results.read_bytes().decode("utf-8", errors="replace")
-    lines = re.split(r"(?<=\n)", text)
+    lines = re.split(r"(?<=\n)", text)          # a row is one line (RowWriter keeps line breaks out of cells)
     if lines and lines[-1] == "":
         lines.pop()
-    reader = csv.reader(iter(lines), strict=False)
-    try:
-        header = next(reader)
-    except (StopIteration, csv.Error):
-        header = []
+    header = _fields(lines[0]) if lines else []
     if header != columns:
         raise SweepError(f"{results}: its columns differ from this sweep's (it was written by another sweep "
                          f"file); choose another --out, or --force to start again")
     scan = ResultsScan()
     kept = [lines[0]]
     first_line: dict = {}
-    start = reader.line_num
-    while True:
-        try:
-            fields = next(reader)
-        except StopIteration:
-            break
-        except csv.Error as exc:
-            fields, problem = None, f"not CSV ({exc})"
-        else:
-            problem = None
-        end = reader.line_num
-        raw = "".join(lines[start:end])
-        line_no = start + 1
-        start = end
-        if fields == [] and raw.strip() == "":
+    for line_no, raw in enumerate(lines[1:], start=2):
+        if raw.strip() == "":
             continue
-        if problem is None:
-            problem = row_problem(fields, columns)
+        fields = _fields(raw)
+        problem = "not CSV" if fields is None else row_problem(fields, columns)
         if problem is None and not raw.endswith("\n"):
             problem = "cut short (no end of line)"
         if problem is None:
@@ -122,6 +105,15 @@ def scan_results(results: Path, columns: list, rejected_to: Path | None = None) 
         _move_rejected(results, kept, scan.rejected, header,
                        Path(rejected_to) if rejected_to else results.with_name(REJECTED_FILE))
     return scan
+
+
+def _fields(line: str) -> list | None:
+    """The fields of one CSV line, None if it is not one (an open quote)."""
+    try:
+        rows = list(csv.reader([line.rstrip("\r\n")], strict=True))
+    except csv.Error:
+        return None
+    return rows[0] if rows else []
 
 
 def read_done(results: Path, columns: list) -> set:
@@ -166,6 +158,8 @@ class RowWriter:
 def _cell(v):
     if v is None:
         return ""
+    if isinstance(v, str) and ("\n" in v or "\r" in v):
+        return v.replace("\r\n", " ").replace("\n", " ").replace("\r", " ")   # one row, one line
     if isinstance(v, float) and not math.isfinite(v):
         return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
     return v
