@@ -5,7 +5,11 @@ import sys
 
 import pytest
 
+from pathlib import Path
+
 from safeplan.cli import MANIFEST, main
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(capsys, *argv):
@@ -15,26 +19,113 @@ def run(capsys, *argv):
 
 
 def test_help_is_there_for_a_newcomer(capsys):
-    for argv in ([], ["run", "--help"], ["compare", "--help"], ["demo", "--help"]):
-        with pytest.raises(SystemExit) if argv else _nothing():
+    for argv in (["run", "--help"], ["compare", "--help"], ["demo", "--help"], ["sweep", "--help"]):
+        with pytest.raises(SystemExit) as info:
             main(argv)
-        out = capsys.readouterr().out
-        assert "usage" in out.lower() or "COMMAND" in out
-    main([])
-    assert "demo" in capsys.readouterr().out
-
-
-class _nothing:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *a):
-        return False
+        assert info.value.code == 0
+        assert "usage" in capsys.readouterr().out.lower()
+    # no command: the help, on stderr, and exit status 2, as argparse does for any missing argument
+    assert main([]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "demo" in err and "COMMAND" in err and "a COMMAND is required" in err
 
 
 def test_python_dash_m(tmp_path):
     r = subprocess.run([sys.executable, "-m", "safeplan", "run", "--help"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "--predictor" in r.stdout and "examples" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "safeplan"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "usage" in r.stderr.lower() and r.stdout == ""
+
+
+TINY = str(ROOT / "sweeps" / "tiny.toml")
+BAD_OPTIONS = [
+    (["sweep", TINY, "--threads", "-3"], "--threads", "-3"),
+    (["sweep", TINY, "--threads", "0"], "--threads", "0"),
+    (["sweep", TINY, "--workers", "0"], "--workers", "0"),
+    (["sweep", TINY, "--workers", "two"], "--workers", "'two'"),
+    (["sweep", TINY, "--limit", "0"], "--limit", "0"),
+    (["sweep", TINY, "--limit", "-1"], "--limit", "-1"),
+    (["sweep", TINY, "--scheduler", "notanaddress"], "--scheduler", "'notanaddress'"),
+    (["sweep", TINY, "--resume", "--force"], "--force", "--resume"),
+    (["compare", "misspecified_goal", "--jobs", "0"], "--jobs", "0"),
+    (["compare", "misspecified_goal", "--seeds", "0"], "--seeds", "0"),
+    (["compare", "misspecified_goal", "--seeds", "-2"], "--seeds", "-2"),
+    (["compare", "misspecified_goal", "--seed", "-1"], "--seed", "-1"),
+    (["compare", "misspecified_goal", "--duration", "0"], "--duration", "0"),
+    (["run", "--seed", "-1"], "--seed", "-1"),
+    (["run", "--duration", "-2"], "--duration", "-2"),
+    (["run", "--duration", "nan"], "--duration", "nan"),
+    (["demo", "--duration", "0"], "--duration", "0"),
+]
+
+
+@pytest.mark.parametrize("argv, option, value", BAD_OPTIONS, ids=[" ".join(a[:1] + a[-2:]) for a, _, _ in BAD_OPTIONS])
+def test_numeric_options_are_checked_before_anything_runs(tmp_path, capsys, argv, option, value):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit) as info:
+        main(argv + ["--out", str(out)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage:" in err and option in err and value in err, err
+    assert "Traceback" not in err and not out.exists()
+
+
+@pytest.fixture
+def readonly_dir(tmp_path):
+    """A folder nobody can create files in (chmod, or `chattr +i` where the tests run as root)."""
+    d = tmp_path / "readonly"
+    d.mkdir()
+    d.chmod(0o555)
+    immutable = False
+    if _writable(d):
+        immutable = subprocess.run(["chattr", "+i", str(d)], capture_output=True).returncode == 0
+    try:
+        if _writable(d):
+            pytest.skip("cannot make a read-only folder here")
+        yield d
+    finally:
+        if immutable:
+            subprocess.run(["chattr", "-i", str(d)], capture_output=True)
+        d.chmod(0o755)
+
+
+def _writable(d):
+    try:
+        (d / ".probe").write_text("")
+    except OSError:
+        return False
+    (d / ".probe").unlink()
+    return True
+
+
+@pytest.mark.parametrize("argv", [["run", "--duration", "1"], ["demo", "--duration", "1", "--no-animate"],
+                                  ["compare", "misspecified_goal", "--duration", "1"], ["sweep", TINY]],
+                         ids=["run", "demo", "compare", "sweep"])
+@pytest.mark.parametrize("where", ["folder", "subfolder"])
+def test_a_read_only_out_fails_before_simulating(readonly_dir, capsys, monkeypatch, argv, where):
+    def no_simulation(*a, **k):
+        raise AssertionError("simulated before checking --out")
+    monkeypatch.setattr(sys.modules["safeplan.simulate"], "simulate", no_simulation)
+    out = readonly_dir if where == "folder" else readonly_dir / "new"
+    code, _, err = run(capsys, *argv, "--out", str(out), "--no-progress")
+    assert code == 2, err
+    assert str(out) in err and ("cannot write there" in err or "cannot create the folder" in err), err
+    assert "Traceback" not in err and "simulated before" not in err
+
+
+def test_compare_gives_the_metrics_of_run(tmp_path, capsys):
+    """compare runs on the sweep machinery; `run` calls the closed loop directly: same episode, same metrics."""
+    code, stdout, err = run(capsys, "compare", "misspecified_goal", "--predictors", "frs", "--planners", "spline",
+                            "--seed", "3", "--duration", "1", "--json", "--no-progress")
+    assert code == 0, err
+    (episode,) = json.loads(stdout)["episodes"]
+    code, stdout, err = run(capsys, "run", "misspecified_goal", "--predictor", "frs", "--planner", "spline",
+                            "--seed", "3", "--duration", "1", "--json", "--out", str(tmp_path / "r"))
+    assert code == 0, err
+    single = json.loads(stdout)
+    for name in ("min_distance", "path_length", "steps", "coverage", "success", "collision"):
+        assert episode[name] == single[name], name
+    assert episode["seed"] == single["seed"] == 3 and episode["steps"] >= 1
 
 
 def test_run_writes_table_figures_and_log(tmp_path, capsys):
