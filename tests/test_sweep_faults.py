@@ -82,7 +82,7 @@ def test_force_removes_only_the_files_the_sweep_wrote(small_run, tmp_path):
         (out / name).write_bytes(data)
     with prepare_out(out, load_sweep(small_run[0]), force=True) as folder:
         left = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()}
-        assert left == set(mine) | {MANIFEST_FILE, LOCK_FILE}     # every file of the sweep gone, none of mine
+        assert left == set(mine) | {LOCK_FILE}       # every file of the sweep gone (its manifest too), none of mine
         assert folder.manifest["files"] == []
     # the whole command: the user's files survive a forced rerun, byte for byte
     run = run_sweep(load_sweep(small_run[0]), out, workers=1, force=True, progress=False)
@@ -342,6 +342,16 @@ def test_bad_run_options_fail_before_anything_is_written(tmp_path, kwargs, probl
     with pytest.raises(SweepError, match=problem.replace("[", r"\[")):
         run_sweep(load_sweep(TINY), out, progress=False, **kwargs)
     assert not out.exists()
+
+
+def test_an_unreachable_scheduler_leaves_no_trace(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import safeplan.sweep.runner as runner
+    monkeypatch.setattr(runner, "CONNECT_TIMEOUT", "1s")
+    out = tmp_path / "out"
+    with pytest.raises(SweepError, match=r"--scheduler tcp://127\.0\.0\.1:9: cannot connect to the Dask scheduler"):
+        run_sweep(load_sweep(TINY), out, scheduler="tcp://127.0.0.1:9", progress=False)
+    assert not out.exists()                 # a later run without --resume is not refused
 
 
 @pytest.mark.parametrize("address", ["tcp://127.0.0.1:8786", "tcp://scheduler-1.lab.example:8786", "host:8786",

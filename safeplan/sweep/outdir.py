@@ -137,14 +137,14 @@ class FolderLock:
 class OutputFolder:
     """An output folder held by this sweep (see the module docstring); a context manager that releases the lock."""
 
-    def __init__(self, path: Path, lock: FolderLock, manifest: dict):
-        self.path, self.lock, self.manifest = path, lock, manifest
+    def __init__(self, path: Path, lock: FolderLock, manifest: dict, created: bool = False):
+        self.path, self.lock, self.manifest, self.created = path, lock, manifest, created
 
     def record(self, *names) -> None:
-        """Add files (paths relative to the folder) to the manifest before they are written."""
+        """Add files (paths relative to the folder) to the manifest, and save it, before they are written."""
         files = self.manifest.setdefault("files", [])
         new = [str(n) for n in names if str(n) not in files]
-        if new:
+        if new or not (self.path / MANIFEST_FILE).exists():
             files.extend(new)
             self.save()
 
@@ -154,7 +154,10 @@ class OutputFolder:
         os.replace(tmp, self.path / MANIFEST_FILE)
 
     def release(self) -> None:
+        """Remove the lock; a folder this sweep created and left empty (nothing ran) goes too."""
         self.lock.release()
+        if self.created and self.path.is_dir() and not any(self.path.iterdir()):
+            self.path.rmdir()
 
     def __enter__(self):
         return self
@@ -209,9 +212,8 @@ def prepare_out(out, sweep=None, resume: bool = False, force: bool = False, will
     lock = FolderLock.acquire(out / LOCK_FILE)
     try:
         folder = _claim(out, sweep, resume, force, will_write)
-        folder.lock = lock
-        folder.save()
-        return folder
+        folder.lock, folder.created = lock, created
+        return folder                              # the manifest is saved with the first file recorded
     except BaseException:
         lock.release()
         if created and not any(out.iterdir()):

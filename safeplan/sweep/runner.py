@@ -25,6 +25,8 @@ from .spec import EpisodeSpec, Sweep, SweepError
 from .worker import init_local_worker, run_episode, thread_env
 
 SWEEP_COPY = "sweep.toml"
+#: How long to try reaching a Dask scheduler before giving up (distributed's duration syntax).
+CONNECT_TIMEOUT = "20s"
 
 
 @dataclass
@@ -221,7 +223,7 @@ def _executor(workers: int | None, scheduler, threads: int | None):
             raise SweepError("--scheduler needs dask.distributed: pip install 'safeplan[cluster]'") from None
         own = not hasattr(scheduler, "get_executor")
         try:
-            client = Client(scheduler, timeout="20s") if own else scheduler
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT) if own else scheduler
         except (OSError, TimeoutError, ValueError) as exc:
             raise SweepError(f"--scheduler {scheduler}: cannot connect to the Dask scheduler ({exc})") from None
         try:
