@@ -426,10 +426,36 @@ def _raw(axes: dict) -> dict:
     return {"set": dict(COARSE), "scenarios": [{"file": str(SCENARIO)}], "axes": axes}
 
 
+def _toml(value) -> str:
+    """`value` as a TOML value (inline tables and arrays)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):     # JSON's escapes are TOML's, but for characters beyond the BMP and DEL
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    return "{" + ", ".join(f"{json.dumps(k)} = {_toml(v)}" for k, v in value.items()) + "}"
+
+
+def _sweep_file(raw: dict) -> Path:
+    """A sweep file on disk holding `raw` (every top-level key as `key = value`)."""
+    import tempfile
+    fd, name = tempfile.mkstemp(suffix=".toml", prefix="random-sweep-")
+    with os.fdopen(fd, "w") as f:
+        f.write("".join(f"{json.dumps(k)} = {_toml(v)}\n" for k, v in raw.items()))
+    return Path(name)
+
+
 @settings(max_examples=60, deadline=None)
 @given(axes=VALID_AXES)
 def test_valid_random_sweep_files_load_and_expand(axes):
-    sweep = sweep_from_dict(_raw(axes), source="random.toml", base=ROOT)
+    f = _sweep_file(_raw(axes))
+    try:
+        sweep = load_sweep(f)
+    finally:
+        f.unlink()
     ids = [e.episode_id for e in sweep.episodes]
     assert len(ids) == len(set(ids)) >= 1
     assert {e.predictor for e in sweep.episodes} == set(axes["predictor"])
@@ -457,11 +483,14 @@ def test_invalid_random_values_give_a_sweep_error_naming_the_key(data, axes):
         raw["axes"].pop({"run.duration": "duration"}.get(key, key), None)    # an axis would replace it
     else:
         raw[key] = value
+    f = _sweep_file(raw)
     try:
-        sweep_from_dict(raw, source="random.toml", base=ROOT)
+        load_sweep(f)
     except SweepError as exc:
         message = str(exc)
     else:
         raise AssertionError(f"accepted {where} {key} = {value!r}")
-    assert message.startswith("random.toml: ")
+    finally:
+        f.unlink()
+    assert message.startswith(f"{f}: ")                   # the file, then the key
     assert key in message or ALIAS_KEYS.get(key, key) in message, message
