@@ -158,7 +158,7 @@ def cmd_compare(args) -> int:
     from .sweep import collect_rows
     seeds = list(range(args.seed, args.seed + args.seeds))
     sweep = compare_sweep(args.scenario, args.predictors, args.planners, seeds, args.duration)
-    name = sweep.name
+    name = next(iter(sweep.scenarios))     # the scenario's name
     out = None
     if args.out:
         out = OutputDir(args.out, args.force)
