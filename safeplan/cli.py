@@ -172,7 +172,9 @@ def cmd_compare(args) -> int:
         _say(f"safeplan compare: {r['predictor']} + {r['planner']}, seed {r['seed']} failed: {r.get('error')}")
     results = {(r["predictor"], r["planner"], r["seed"]): {m: r.get(m) for m, _ in METRICS}
                for r in rows_of if r.get("status") == "ok"}
-    episodes = {(r["predictor"], r["planner"], r["seed"]): r.get("_episode") for r in rows_of}
+    from .episode import Episode
+    episodes = {(r["predictor"], r["planner"], r["seed"]): Episode.from_dict(r["_episode"])
+                for r in rows_of if r.get("_episode")}
     rows = _aggregate(results, args.predictors, args.planners)
     cols = ["label", "episodes", "success", "collision", "time_to_goal", "path_length", "min_distance",
             "time_in_personal_space", "jerk", "step_time_mean", "step_time_max", "coverage", "conservativeness"]

@@ -195,3 +195,18 @@ def test_errors_are_one_line_with_exit_status(tmp_path, capsys):
     assert code == 1 and "misspecified_goal.toml: ok" in out
     code, out, _ = run(capsys, "list")
     assert code == 0 and "misspecified_goal" in out
+
+
+def test_compare_on_a_pool_gives_the_same_table_and_its_figure(tmp_path, capsys):
+    """--jobs 2 runs on the sweep's local pool; its episodes come back to draw the figure (an Episode's
+    occupancies do not pickle, so they travel as Episode.to_dict())."""
+    args = ["compare", "misspecified_goal", "--predictors", "frs", "bayes", "--planners", "spline", "--duration", "1",
+            "--json", "--no-progress"]
+    code, one, err = run(capsys, *args)
+    assert code == 0, err
+    code, two, err = run(capsys, *args, "--jobs", "2", "--out", str(tmp_path / "c"))
+    assert code == 0, err
+    clock = {f"{what}_time_{stat}" for what in ("planning", "prediction", "step") for stat in ("mean", "max")}
+    strip = lambda rows: [{k: v for k, v in r.items() if k not in clock} for r in rows]   # noqa: E731
+    assert strip(json.loads(one)["episodes"]) == strip(json.loads(two)["episodes"])
+    assert (tmp_path / "c" / "comparison_spline.png").stat().st_size > 1000

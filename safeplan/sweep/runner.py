@@ -144,7 +144,8 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
 def collect_rows(sweep: Sweep, workers: int = 1, threads: int | None = None, progress: bool = True,
                  keep=lambda spec: False) -> list:
     """Run every episode of `sweep` and return their rows (no output folder): in this process when workers
-    is 1, else on a local pool. keep(spec) -> True: that row also holds its Episode under "_episode"."""
+    is 1, else on a local pool. keep(spec) -> True: that row also holds its episode (`Episode.to_dict()`)
+    under "_episode"."""
     workers = check_count("--jobs", workers)
     threads = check_count("--threads", threads)
     n_threads = threads or (1 if workers > 1 else (os.cpu_count() or 1))   # in this process: its own threads

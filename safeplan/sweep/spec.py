@@ -58,7 +58,8 @@ class EpisodeSpec:
             keep_episode: bool = False) -> dict:
         """The picklable work item of `run_episode`: the scenario dict with the overrides applied.
 
-        keep_episode: the row also carries the `Episode` itself (key "_episode"; never written to a table)."""
+        keep_episode: the row also carries the episode as `Episode.to_dict()` (key "_episode"; never written to
+        a table)."""
         src = sources[self.scenario]
         data = copy.deepcopy(src.data)
         for key, value in self.overrides:

@@ -26,7 +26,8 @@ def run_episode(job: dict) -> dict:
     Returns
     -------
     dict : the row. An exception inside the episode gives a row with status "error" and the message instead
-    of raising. With job["keep_episode"] the row also holds the Episode under "_episode".
+    of raising. With job["keep_episode"] the row also holds the episode (`Episode.to_dict()`) under
+    "_episode".
     """
     t0, c0 = time.perf_counter(), time.process_time()
     _limit_threads(job.get("threads", 1))
@@ -60,7 +61,7 @@ def run_episode(job: dict) -> dict:
         if isinstance(v, (list, dict)):
             row[k] = json.dumps(v)
     if job.get("keep_episode") and row.get("status") == "ok":
-        row["_episode"] = episode
+        row["_episode"] = episode.to_dict()      # plain data: an Episode's occupancies do not pickle
     return row
 
 
