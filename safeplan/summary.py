@@ -82,27 +82,27 @@ def read_results(path) -> list:
     left out is reported with a warning naming its line."""
     import warnings
 
-    from .sweep.results import RESULTS_FILE, row_problem
+    from .sweep.results import RESULTS_FILE, line_fields, row_problem
     p = Path(path)
     if p.is_dir():
         p = p / RESULTS_FILE
     if not p.is_file():
         raise SafeplanError(f"{p}: no results file (run `safeplan sweep` first)")
     rows, seen, skipped = [], set(), []
-    with open(p, newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader, None) or []
-        for fields in reader:
-            if not fields:
-                continue
-            problem = row_problem(fields, header)
-            if problem is None and fields[0] in seen:
-                problem = f"a second row of episode {fields[0]}"
-            if problem is not None:
-                skipped.append(f"line {reader.line_num}: {problem}")
-                continue
-            seen.add(fields[0])
-            rows.append({k: _parse(v) for k, v in zip(header, fields)})
+    lines = p.read_text(errors="replace").splitlines()     # one row per line (see safeplan.sweep.results)
+    header = (line_fields(lines[0]) or []) if lines else []
+    for line_no, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        fields = line_fields(line)
+        problem = "not CSV" if fields is None else row_problem(fields, header)
+        if problem is None and fields[0] in seen:
+            problem = f"a second row of episode {fields[0]}"
+        if problem is not None:
+            skipped.append(f"line {line_no}: {problem}")
+            continue
+        seen.add(fields[0])
+        rows.append({k: _parse(v) for k, v in zip(header, fields)})
     if skipped:
         warnings.warn(f"{p}: {len(skipped)} rows left out ({'; '.join(skipped[:5])})", stacklevel=2)
     return rows

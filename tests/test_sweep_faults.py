@@ -54,7 +54,7 @@ def small_run(tmp_path_factory):
     base = tmp_path_factory.mktemp("small")
     f = write_sweep(base)
     out = base / "out"
-    run = run_sweep(load_sweep(f), out, workers=1, progress=False)
+    run = run_sweep(load_sweep(f), out, workers=1, progress=False, save_episodes=True)
     assert run.ran == 2 and run.errors == 0
     return f, out
 
@@ -76,6 +76,7 @@ def test_force_removes_only_the_files_the_sweep_wrote(small_run, tmp_path):
     out = copy_run(small_run, tmp_path)
     listed = read_manifest(out)["files"]
     assert {"results.csv", "summary.md", "figures/rates.png", "sweep.toml", "episodes.json"} <= set(listed)
+    assert len([n for n in listed if n.startswith("episodes/")]) == 2 and len(list(out.glob("episodes/*.npz"))) == 2
     mine = {"figures/my_plot.png": b"\x89PNG mine", "notes.txt": b"keep me", "data/raw.csv": b"1,2\n"}
     for name, data in mine.items():
         (out / name).parent.mkdir(parents=True, exist_ok=True)
@@ -83,6 +84,7 @@ def test_force_removes_only_the_files_the_sweep_wrote(small_run, tmp_path):
     with prepare_out(out, load_sweep(small_run[0]), force=True) as folder:
         left = {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()}
         assert left == set(mine) | {LOCK_FILE}       # every file of the sweep gone (its manifest too), none of mine
+        assert not (out / "episodes").exists() and (out / "figures").is_dir()   # emptied folders go, others stay
         assert folder.manifest["files"] == []
     # the whole command: the user's files survive a forced rerun, byte for byte
     run = run_sweep(load_sweep(small_run[0]), out, workers=1, force=True, progress=False)
@@ -225,6 +227,16 @@ def test_a_broken_row_in_the_middle_is_rerun_and_kept_aside(small_run, tmp_path)
     assert all(r["status"] == "ok" and isinstance(r["wall_time"], float) for r in rows)
     assert (out / REJECTED_FILE).read_text().splitlines()[1] == broken.rstrip("\r\n")
     assert REJECTED_FILE in read_manifest(out)["files"]
+
+
+def test_the_summary_reads_complete_rows_only(small_run, tmp_path):
+    lines = (small_run[1] / "results.csv").read_text().splitlines(keepends=True)
+    f = tmp_path / "results.csv"
+    quote = lines[1].index('"')                              # cut inside the quoted JSON column
+    f.write_text(lines[0] + lines[1][:quote + 3] + "\r\n" + lines[2] + lines[2])
+    with pytest.warns(UserWarning, match=r"2 rows left out \(line 2: (not CSV|\d+ fields)[^;]*; line 4: a second row"):
+        rows = read_results(f)
+    assert [r["episode_id"] for r in rows] == [next(csv.reader([lines[2]]))[0]]
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])

@@ -97,9 +97,14 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     add_sweep_parser(sub)
     args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    from .runner import sigterm_as_interrupt
     try:
-        code = args.handler(args)
-        sys.stdout.flush()
+        with sigterm_as_interrupt():
+            code = args.handler(args)
+            sys.stdout.flush()
         return code
     except BrokenPipeError:
         return exit_quietly_on_broken_pipe()
+    except KeyboardInterrupt:
+        print("safeplan sweep: interrupted", file=sys.stderr)
+        return 130

@@ -76,7 +76,7 @@ def scan_results(results: Path, columns: list, rejected_to: Path | None = None) 
     lines = re.split(r"(?<=\n)", text)          # a row is one line (RowWriter keeps line breaks out of cells)
     if lines and lines[-1] == "":
         lines.pop()
-    header = _fields(lines[0]) if lines else []
+    header = line_fields(lines[0]) if lines else []
     if header != columns:
         raise SweepError(f"{results}: its columns differ from this sweep's (it was written by another sweep "
                          f"file); choose another --out, or --force to start again")
@@ -86,7 +86,7 @@ def scan_results(results: Path, columns: list, rejected_to: Path | None = None) 
     for line_no, raw in enumerate(lines[1:], start=2):
         if raw.strip() == "":
             continue
-        fields = _fields(raw)
+        fields = line_fields(raw)
         problem = "not CSV" if fields is None else row_problem(fields, columns)
         if problem is None and not raw.endswith("\n"):
             problem = "cut short (no end of line)"
@@ -107,7 +107,7 @@ def scan_results(results: Path, columns: list, rejected_to: Path | None = None) 
     return scan
 
 
-def _fields(line: str) -> list | None:
+def line_fields(line: str) -> list | None:
     """The fields of one CSV line, None if it is not one (an open quote)."""
     try:
         rows = list(csv.reader([line.rstrip("\r\n")], strict=True))
