@@ -94,6 +94,19 @@ def test_force_removes_only_the_files_the_sweep_wrote(small_run, tmp_path):
     assert (out / "figures" / "rates.png").is_file() and len(read_results(out)) == 2
 
 
+def test_force_refuses_before_removing_anything_when_a_user_file_is_in_the_way(small_run, tmp_path):
+    out = copy_run(small_run, tmp_path)
+    (out / "summary.md").unlink()
+    (out / "summary.md").write_text("my own summary now\n")     # a user's file under a name the sweep writes ...
+    folder = json.loads((out / MANIFEST_FILE).read_text())
+    folder["files"].remove("summary.md")                       # ... that the manifest does not claim
+    (out / MANIFEST_FILE).write_text(json.dumps(folder))
+    before = snapshot(out)
+    with pytest.raises(SweepError, match=r"refusing to overwrite .*summary\.md"):
+        run_sweep(load_sweep(small_run[0]), out, force=True, progress=False)
+    assert snapshot(out) == before                             # the sweep's old results are still there too
+
+
 def test_force_without_a_manifest_removes_nothing_and_never_overwrites(tmp_path):
     out = tmp_path / "out"
     out.mkdir()

@@ -233,19 +233,18 @@ def _claim(out: Path, sweep, resume: bool, force: bool, will_write) -> OutputFol
     if resume and manifest is None and present:
         raise SweepError(f"{out}: --resume: this folder was not written by a sweep (it has no {MANIFEST_FILE}); "
                          f"nothing in it was changed. Choose another --out")
-    if not resume and present:
-        if not force:
-            raise SweepError(f"{out}: --out is not empty; add --resume to continue that sweep, or --force to "
-                             f"replace its results (or choose an empty folder)")
-        if manifest is not None:
-            _remove_listed(out, manifest)
-            manifest = None
+    if not resume and present and not force:
+        raise SweepError(f"{out}: --out is not empty; add --resume to continue that sweep, or --force to "
+                         f"replace its results (or choose an empty folder)")
     mine = set(manifest.get("files", [])) if manifest else set()
     foreign = [n for n in will_write if (out / n).exists() and str(n) not in mine]
-    if foreign:
+    if foreign:                                    # checked before --force removes anything
         raise SweepError(f"{out}: refusing to overwrite {', '.join(str(out / n) for n in foreign[:5])}: "
                          f"not written by this sweep (not in {MANIFEST_FILE}); move it away or choose another "
                          f"--out (--force removes only the files a sweep wrote)")
+    if force and manifest is not None:
+        _remove_listed(out, manifest)
+        manifest = None
     if manifest is None:
         manifest = {"format": MANIFEST_FORMAT, "sweep": getattr(sweep, "name", None),
                     "source": getattr(sweep, "path", None), "identity": identity, "files": []}
