@@ -50,6 +50,8 @@ def _proc_start(pid: int) -> str | None:
 
 def _alive(pid: int, start: str | None) -> bool:
     """Whether process `pid` runs on this host and is the one that started at `start` (not a reused pid)."""
+    if os.name == "nt":            # os.kill(pid, 0) would end the process there: assume it is alive
+        return True
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
