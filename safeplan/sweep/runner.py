@@ -91,9 +91,9 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
                      will_write=planned_files(sweep, save_episodes)) as folder:
         out = folder.path
         results = out / RESULTS_FILE
+        if resume and results.exists():
+            folder.record(REJECTED_FILE)         # listed first: the scan may move broken rows there
         scan = scan_results(results, columns) if resume else ResultsScan()
-        if scan.rejected:
-            folder.record(REJECTED_FILE)
         done = scan.done
         todo = sorted((e for e in sweep.episodes if e.episode_id not in done), key=_cost_rank)
         if limit is not None:
