@@ -61,11 +61,39 @@ def _cell(c, shape, start, gshape, baxes, K, P):
     return ix * gshape[1] + iy, g
 
 
+@njit(cache=True, inline="always")
+def _cell_at(g, gshape, baxes, K, P):
+    """Grid cell of flat (C-order) index g: fill P (K,) with its projected belief; return its xy flat index."""
+    nd = gshape.shape[0]
+    rem = g + 0
+    s = 0.0
+    ix = 0
+    iy = 0
+    for d in range(nd - 1, -1, -1):
+        i = rem % gshape[d]
+        rem = rem // gshape[d]
+        if d >= 2:
+            v = min(max(baxes[d - 2, i], 0.0), 1.0)
+            P[d - 2] = v
+            s += v
+        elif d == 1:
+            iy = i
+        else:
+            ix = i
+    if s > 1.0:
+        for k in range(K - 1):
+            P[k] /= s
+        s = 1.0
+    P[K - 1] = 1.0 - s
+    return ix * gshape[1] + iy
+
+
 _CHUNK = 64
 
 
-def _bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
-    """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,).
+def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
+    """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,);
+    or, when `cells` (int64 flat grid indices) is not empty, for those cells (the narrow band).
 
     Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
     ev (2, nh) = v_eff (cos u_j, sin u_j), all float32 (eight headings per SIMD lane group).
@@ -84,7 +112,10 @@ def _bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma,
         e0 = ev[0]
         e1 = ev[1]
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
-            q, g = _cell(c, shape, start, gshape, baxes, K, P)
+            if cells.shape[0] > 0:
+                q = _cell_at(cells[c], gshape, baxes, K, P)
+            else:
+                q, g = _cell(c, shape, start, gshape, baxes, K, P)
             Lq = Lc[q]
             Mq = Lm[q]
             px = np.float32(p[0, c])
@@ -256,9 +287,23 @@ class BAFRSSystem(System):
         kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
             else bafrs_hamiltonian_serial
         kernel(pf, np.array(bshape, dtype=np.int64), np.array([b.start for b in box], dtype=np.int64),
-               self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma,
+               _NO_CELLS, self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma,
                self.mix_rate, self.mix_ref, out)
         return out.reshape(bshape)
+
+    def hamiltonian_cells(self, grid, cells, t, p):
+        """H at the cells of flat grid indices `cells` (n,), costates p (ndim, n): (n,) (the narrow band)."""
+        out = np.empty(len(cells))
+        if len(cells) == 0:
+            return out
+        kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
+            else bafrs_hamiltonian_serial
+        kernel(p, self.shape_arr, self.shape_arr * 0, np.ascontiguousarray(cells, dtype=np.int64), self.shape_arr,
+               self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
+        return out
+
+
+_NO_CELLS = np.zeros(0, dtype=np.int64)
 
 
 def _check_times(times):

@@ -104,6 +104,52 @@ def _n_rows(bshape):
 
 # -- the kernels --------------------------------------------------------------------------------------
 @njit(cache=True, inline="always", error_model="numpy")
+def lf_row(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+    """`_lf_terms` for one run of `nin` cells along the last axis: padded flat index `base`, output offset `o`.
+
+    Shared by the box kernels (one run per row of the box) and the narrow-band kernels (`reach.narrowband`,
+    one run per segment of the band).
+    """
+    nd = strides.shape[0]
+    ds = diss[o:o + nin]
+    for j in range(nin):
+        ds[j] = 0.0
+    for d in range(nd):
+        pd = p[d, o:o + nin]
+        if not active[d]:
+            for j in range(nin):
+                pd[j] = 0.0
+            continue
+        s = strides[d]
+        inv = inv_dx[d]
+        ar = alpha_row[d]
+        al = alpha_c[d, 0:nin] if ar < 0 else alpha_f[ar, base:base + nin]
+        b = base - 3 * s
+        vm3 = V[b:b + nin]
+        vm2 = V[b + s:b + s + nin]
+        vm1 = V[b + 2 * s:b + 2 * s + nin]
+        v0 = V[base:base + nin]
+        vp1 = V[base + s:base + s + nin]
+        vp2 = V[base + 2 * s:base + 2 * s + nin]
+        vp3 = V[base + 3 * s:base + 3 * s + nin]
+        if scheme == 2:
+            for j in range(nin):
+                dl, dr = _weno5(vm3[j], vm2[j], vm1[j], v0[j], vp1[j], vp2[j], vp3[j], inv)
+                pd[j] = sign * 0.5 * (dl + dr)
+                ds[j] += 0.5 * al[j] * (dr - dl)
+        elif scheme == 1:
+            for j in range(nin):
+                dl, dr = _eno2(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
+                pd[j] = sign * 0.5 * (dl + dr)
+                ds[j] += 0.5 * al[j] * (dr - dl)
+        else:
+            for j in range(nin):
+                dl, dr = _first(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
+                pd[j] = sign * 0.5 * (dl + dr)
+                ds[j] += 0.5 * al[j] * (dr - dl)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
     """Costates and Lax-Friedrichs dissipation on the box, in one pass over the padded values.
 
@@ -119,43 +165,23 @@ def _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alp
     nin = bshape[nd - 1]
     for r in prange(_n_rows(bshape)):
         base = _row_base(r, strides, lo, bshape)
-        o = r * nin
-        ds = diss[o:o + nin]
+        lf_row(V, strides, base, r * nin, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def rk_row(V, base, o, nin, u0, h, diss, dt, a, tube):
+    """`_rk_update` for one run of `nin` cells: padded flat index `base`, offset `o` into u0, h and diss."""
+    b = 1.0 - a
+    v = V[base:base + nin]
+    u = u0[o:o + nin]
+    hh = h[o:o + nin]
+    ds = diss[o:o + nin]
+    if tube:
         for j in range(nin):
-            ds[j] = 0.0
-        for d in range(nd):
-            pd = p[d, o:o + nin]
-            if not active[d]:
-                for j in range(nin):
-                    pd[j] = 0.0
-                continue
-            s = strides[d]
-            inv = inv_dx[d]
-            ar = alpha_row[d]
-            al = alpha_c[d, 0:nin] if ar < 0 else alpha_f[ar, base:base + nin]
-            b = base - 3 * s
-            vm3 = V[b:b + nin]
-            vm2 = V[b + s:b + s + nin]
-            vm1 = V[b + 2 * s:b + 2 * s + nin]
-            v0 = V[base:base + nin]
-            vp1 = V[base + s:base + s + nin]
-            vp2 = V[base + 2 * s:base + 2 * s + nin]
-            vp3 = V[base + 3 * s:base + 3 * s + nin]
-            if scheme == 2:
-                for j in range(nin):
-                    dl, dr = _weno5(vm3[j], vm2[j], vm1[j], v0[j], vp1[j], vp2[j], vp3[j], inv)
-                    pd[j] = sign * 0.5 * (dl + dr)
-                    ds[j] += 0.5 * al[j] * (dr - dl)
-            elif scheme == 1:
-                for j in range(nin):
-                    dl, dr = _eno2(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
-                    pd[j] = sign * 0.5 * (dl + dr)
-                    ds[j] += 0.5 * al[j] * (dr - dl)
-            else:
-                for j in range(nin):
-                    dl, dr = _first(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
-                    pd[j] = sign * 0.5 * (dl + dr)
-                    ds[j] += 0.5 * al[j] * (dr - dl)
+            v[j] = min(a * u[j] + b * (v[j] + dt * (ds[j] - hh[j])), u[j])
+    else:
+        for j in range(nin):
+            v[j] = a * u[j] + b * (v[j] + dt * (ds[j] - hh[j]))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -163,20 +189,9 @@ def _rk_update(V, strides, lo, bshape, u0, h, diss, dt, a, tube):
     """V <- a u0 + (1 - a) (V + dt (diss - h)) on the box (in place); with `tube`, then V <- min(V, u0)."""
     nd = bshape.shape[0]
     nin = bshape[nd - 1]
-    b = 1.0 - a
     for r in prange(_n_rows(bshape)):
         base = _row_base(r, strides, lo, bshape)
-        o = r * nin
-        v = V[base:base + nin]
-        u = u0[o:o + nin]
-        hh = h[o:o + nin]
-        ds = diss[o:o + nin]
-        if tube:
-            for j in range(nin):
-                v[j] = min(a * u[j] + b * (v[j] + dt * (ds[j] - hh[j])), u[j])
-        else:
-            for j in range(nin):
-                v[j] = a * u[j] + b * (v[j] + dt * (ds[j] - hh[j]))
+        rk_row(V, base, r * nin, nin, u0, h, diss, dt, a, tube)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

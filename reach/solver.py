@@ -2,8 +2,10 @@
 
 Lax-Friedrichs numerical Hamiltonian (local or global dissipation), upwind derivatives
 (`reach.schemes`), TVD Runge-Kutta 1/2/3, a CFL time step that lands exactly on every output time,
-forward or backward, `set` or `tube` mode, and an active box: only the cells near the set are
-updated (the rest cannot change sign before the box grows to them).
+forward or backward, `set` or `tube` mode, and two ways of updating only the cells that matter: the
+active box (the bounding box of the set, widened by a margin; the rest cannot change sign before the box
+grows to them) and, with `Settings(band=w)`, the narrow band inside it (the cells within w cells of the zero
+level set, `reach.narrowband`).
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import numpy as np
 
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
+from .narrowband import Band
 from .occupancy import Occupancy
 from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_axis
 
@@ -45,6 +48,10 @@ class Settings:
     cell per step, so it never leaves the box; the frozen values outside it still leak in through the
     stencils: with 12 cells the growing disk's front moved by 0.02 cells at 201^2, with the default 20 the
     results equal the full grid's to 0.001 cells at 101^2 to 401^2).
+    band: None (update the whole active box) or a half-width w in cells: update only the cells within w cells
+    (in every axis) of a cell where V changes sign, inside the active box (the narrow-band method); at least
+    GHOST + 1 = 4. band_rebuild: steps between two rebuilds of the band (None: automatic, see
+    `band_rebuild_steps`). The box margin used with a band is at least w + 2 cells.
     """
 
     scheme: str = "weno5"
@@ -55,6 +62,8 @@ class Settings:
     dissipation: str = "local"
     active_box: bool = True
     box_margin: int = 20
+    band: int | None = None
+    band_rebuild: int | None = None
 
     def __post_init__(self):
         if self.scheme not in SCHEMES:
@@ -71,6 +80,24 @@ class Settings:
             raise SettingsError(f"unknown dissipation {self.dissipation!r}; choose 'local' or 'global'")
         if int(self.box_margin) < 2 * GHOST:
             raise SettingsError(f"box_margin must be at least {2 * GHOST} cells, got {self.box_margin}")
+        if self.band is not None and not (isinstance(self.band, (int, np.integer)) and self.band >= GHOST + 1):
+            raise SettingsError(f"band must be None or a whole number of cells >= {GHOST + 1}, got {self.band!r}")
+        if self.band_rebuild is not None and not (isinstance(self.band_rebuild, (int, np.integer))
+                                                  and self.band_rebuild >= 1):
+            raise SettingsError(f"band_rebuild must be None or a whole number of steps >= 1, got "
+                                f"{self.band_rebuild!r}")
+        if self.band is not None and not self.active_box:
+            raise SettingsError("band needs active_box=True (the band is searched inside the active box)")
+
+    def band_rebuild_steps(self) -> int:
+        """Steps between two rebuilds of the narrow band: `band_rebuild`, or by default the largest number of
+        steps over which the front (at most `cfl` cells per step along any axis) stays GHOST + 1 cells inside
+        the band: max(1, floor((band - GHOST - 1) / cfl))."""
+        if self.band is None:
+            return 0
+        if self.band_rebuild is not None:
+            return int(self.band_rebuild)
+        return max(1, int((self.band - GHOST - 1) / self.cfl))
 
 
 @dataclass
@@ -115,6 +142,24 @@ def default_margin(grid: Grid, dims=(0, 1), mode: str = "set") -> float:
     if mode not in ("set", "tube"):
         raise SettingsError(f"unknown mode {mode!r}; choose 'set' or 'tube'")
     return (1.0 if mode == "set" else 0.5) * float(max(grid.spacing[d] for d in dims))
+
+
+def hamiltonian_on_cells(system, grid: Grid, cells: np.ndarray, t: float, p: np.ndarray) -> np.ndarray:
+    """H at scattered cells for a system that only has `hamiltonian(grid, box, t, p)`.
+
+    cells (n,) flat C-order grid indices, p (ndim, n). The costates are scattered into their bounding box
+    (zeros elsewhere; H is evaluated pointwise), H is evaluated there and gathered back: (n,).
+    """
+    if len(cells) == 0:
+        return np.zeros(0)
+    idx = np.unravel_index(cells, grid.shape)
+    box = tuple(slice(int(i.min()), int(i.max()) + 1) for i in idx)
+    bshape = tuple(b.stop - b.start for b in box)
+    local = np.ravel_multi_index(tuple(i - b.start for i, b in zip(idx, box)), bshape)
+    pb = np.zeros((grid.ndim, int(np.prod(bshape))))
+    pb[:, local] = p
+    h = np.asarray(system.hamiltonian(grid, box, t, pb.reshape((grid.ndim,) + bshape)), dtype=float)
+    return np.broadcast_to(h, bshape).reshape(-1)[local]
 
 
 def _check_inputs(system, grid, initial_values, times):
@@ -172,6 +217,13 @@ class _Stepper:
         self.kernels = SERIAL
         self.stats = {"steps": 0, "stages": 0, "cells_updated": 0, "t_derivatives": 0.0, "t_hamiltonian": 0.0,
                       "t_other": 0.0}
+        self.band = None
+        if settings.band is not None:
+            self.band = Band(self.shape, grid.periodic, settings.band)
+            self.rebuild_every = settings.band_rebuild_steps()
+            self.steps_since_rebuild = 0
+            self.stats.update(band_rebuilds=0, t_band=0.0)
+            self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
 
     def _setup_alpha(self, alpha, use_global):
         """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
@@ -217,7 +269,7 @@ class _Stepper:
         if not self.kernels.box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
             self.box = None
             return
-        m = self.s.box_margin
+        m = self.s.box_margin if self.band is None else max(self.s.box_margin, self.s.band + 2)
         self.box = tuple(slice(0, n) if self.grid.periodic[d] else
                          slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
                          for d, n in enumerate(self.shape))
@@ -237,6 +289,8 @@ class _Stepper:
         for d in range(self.nd):
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
                 fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
+        if self.band is not None:
+            return self.band_stage(t, dt, a, u0, p, diss, last, t0)
         k.lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,
                    self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
         t1 = _time.perf_counter()
@@ -258,6 +312,34 @@ class _Stepper:
         st["t_other"] += _time.perf_counter() - t2
         st["stages"] += 1
         st["cells_updated"] += int(u0.shape[0])
+
+    def band_stage(self, t, dt, a, u0, p, diss, last, t0):
+        """`stage` on the narrow band: the same kernels' bodies on the band's segments."""
+        b = self.band
+        lf, rk, _ = b.kernels(self.kernels.parallel)
+        lf(self.Vf, self.strides, b.seg_base, b.seg_len, b.seg_off, self.inv_dx, self.scheme, self.sign,
+           self.active, self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
+        t1 = _time.perf_counter()
+        n = b.n_cells
+        if self.hamiltonian_cells is not None:
+            h = self.hamiltonian_cells(self.grid, b.cells, t, p)
+        else:
+            h = hamiltonian_on_cells(self.system, self.grid, b.cells, t, p)
+        h = np.asarray(h, dtype=float)
+        if h.shape != (n,) or not h.flags.c_contiguous:
+            try:
+                h = np.array(np.broadcast_to(h, (n,)), order="C")
+            except ValueError:
+                raise ReachError(f"{type(self.system).__name__}.hamiltonian_cells returned shape {h.shape} for "
+                                 f"{n} cells") from None
+        t2 = _time.perf_counter()
+        rk(self.Vf, b.seg_base, b.seg_len, b.seg_off, u0, h, diss, dt, a, last and self.s.mode == "tube")
+        st = self.stats
+        st["t_derivatives"] += t1 - t0
+        st["t_hamiltonian"] += t2 - t1
+        st["t_other"] += _time.perf_counter() - t2
+        st["stages"] += 1
+        st["cells_updated"] += n
 
     def step(self, t, t_stop):
         """One TVD Runge-Kutta step from t, no further than t_stop; returns the new time."""
@@ -282,8 +364,21 @@ class _Stepper:
         lo, bshape = self._box_arrays()
         n = int(np.prod(bshape))
         self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
-        u0 = np.empty(n)
-        self.kernels.box_gather(self.Vf, self.strides, lo, bshape, u0)
+        if self.band is not None:
+            tb = _time.perf_counter()
+            if self.steps_since_rebuild % self.rebuild_every == 0:
+                self.band.rebuild(self.Vf, self.strides, lo, bshape)
+                self.stats["band_rebuilds"] += 1
+            self.steps_since_rebuild += 1
+            n = self.band.n_cells
+            self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
+            u0 = np.empty(n)
+            b = self.band
+            b.kernels(self.kernels.parallel)[2](self.Vf, b.seg_base, b.seg_len, b.seg_off, u0)
+            self.stats["t_band"] += _time.perf_counter() - tb
+        else:
+            u0 = np.empty(n)
+            self.kernels.box_gather(self.Vf, self.strides, lo, bshape, u0)
         p = np.empty((self.nd, n))
         diss = np.empty(n)
         stages = _STAGES[self.s.integrator]

@@ -7,6 +7,9 @@ A system is a small class with
   is zero everywhere is one H does not depend on: the solver skips its derivatives and passes p_i = 0);
 - `hamiltonian(grid, box, t, p) -> H`: H(z, p) = max_u p . f(z, u) (or min_u with `control="min"`) for the
   cells of `box` (a tuple of slices into the grid), p of shape (ndim, *box_shape);
+- optionally `hamiltonian_cells(grid, cells, t, p) -> H (n,)`: the same at scattered cells (flat C-order grid
+  indices `cells` (n,), p of shape (ndim, n)), used by the narrow band; the base class evaluates it through
+  `hamiltonian` on the cells' bounding box;
 - where it has one, `optimal_control(z, p)`.
 Adding a system never means editing the solver.
 """
@@ -40,6 +43,12 @@ class System:
     def hamiltonian(self, grid, box, t, p):  # pragma: no cover - interface
         raise NotImplementedError
 
+    def hamiltonian_cells(self, grid, cells, t, p):
+        """H at the flat grid indices `cells` (n,) for costates p (ndim, n): (n,). Through `hamiltonian` on the
+        cells' bounding box unless a system overrides it."""
+        from .solver import hamiltonian_on_cells
+        return hamiltonian_on_cells(self, grid, cells, t, p)
+
 
 def _positive(name, value):
     value = float(value)
@@ -72,6 +81,9 @@ class ConstantSpeedHuman(System):
         np.sqrt(h, out=h)  # np.hypot is ~8x slower here, and |p| cannot overflow for level-set gradients
         h *= self.speed if self.control == "max" else -self.speed
         return h
+
+    def hamiltonian_cells(self, grid, cells, t, p):
+        return self.hamiltonian(grid, None, t, p)  # H does not depend on the position
 
     def optimal_control(self, z, p):
         """Heading (rad) of the extremal control for costate p (shape (..., >= 2))."""
@@ -108,6 +120,13 @@ class DubinsCar(System):
         a[1] = self.speed * np.abs(np.sin(th))
         a[2] = self.omega_max
         return a
+
+    def hamiltonian_cells(self, grid, cells, t, p):
+        inner = int(np.prod(grid.shape[3:]))
+        th = grid.axes[2][(np.asarray(cells) // inner) % grid.shape[2]]
+        drift = self.speed * (p[0] * np.cos(th) + p[1] * np.sin(th))
+        turn = self.omega_max * np.abs(p[2])
+        return drift + turn if self.control == "max" else drift - turn
 
     def hamiltonian(self, grid, box, t, p):
         th = self._theta(grid, box)

@@ -1,0 +1,231 @@
+"""The narrow band of the level-set solver: only the cells within a few cells of the zero level set are updated.
+
+The band is the set of cells within `width` cells (Chebyshev distance in index space, any dimension) of an
+interface cell, a cell whose sign of V differs from that of a neighbour along some axis. It is rebuilt from the
+current values every few steps (`reach.Settings.band_rebuild`), as in the narrow-band level-set method
+(Adalsteinsson and Sethian 1995): between two rebuilds the front moves by less than a cell per step, so it
+stays well inside the band, and the cells outside keep their last values. A forward or backward reachable set
+has a Hamiltonian homogeneous of degree one in p, so V is constant along the characteristics and a value away
+from the front never reaches it; only the scheme's stencils (three cells for WENO5) read frozen values, which
+is why the band is a few cells wider than the stencil.
+
+The band is stored as runs ("segments") of consecutive cells along the last, contiguous axis: segment s starts at
+flat index `seg_base[s]` of the padded value array, holds `seg_len[s]` cells, and its cells are entries
+`seg_off[s] .. seg_off[s] + seg_len[s]` of the compact work arrays (costates, dissipation, Hamiltonian).
+`cells` holds the flat (unpadded, C-order) grid index of every band cell, for the systems' Hamiltonians.
+The kernels reuse the one-run bodies of `reach.schemes`, so every scheme and dimension is compiled once.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .schemes import GHOST, lf_row, rk_row
+
+_SERIAL = dict(cache=True, error_model="numpy")
+_PARALLEL = dict(cache=True, error_model="numpy", parallel=True)
+
+
+@njit(**_SERIAL)
+def build_band(V, strides, lo, bshape, gshape, periodic, width, mark, line, seg_base, seg_len, seg_off, cells):
+    """Find the band inside the box (lo, bshape) of the padded flat values V; return (n_segments, n_cells).
+
+    strides (ndim,): strides of the padded array in elements; gshape (ndim,): the unpadded grid shape;
+    periodic (ndim,) bool: axes that wrap (the box spans them whole); width: band half-width in cells;
+    mark, line (uint8, >= box cells) and the int64 arrays seg_base, seg_len, seg_off, cells (>= box cells):
+    work arrays, filled with the segments and the band's grid indices. The box is handled as a C-order block:
+    along axis d, a line is `n = bshape[d]` slabs of `L = prod(bshape[d+1:])` contiguous cells, so every loop
+    below runs over contiguous memory without a division per cell.
+    """
+    nd = bshape.shape[0]
+    nbox = 1
+    for d in range(nd):
+        nbox *= bshape[d]
+    nin = bshape[nd - 1]
+    nrow = nbox // nin
+    gstr = np.empty(nd, dtype=np.int64)
+    gacc = 1
+    for d in range(nd - 1, -1, -1):
+        gstr[d] = gacc
+        gacc *= gshape[d]
+    rbase = np.empty(nrow, dtype=np.int64)  # padded flat index of each box row's first cell
+    gbase = np.empty(nrow, dtype=np.int64)  # its grid flat index
+    for r in range(nrow):
+        rem = r
+        pb = lo[nd - 1] + GHOST
+        gb = lo[nd - 1]
+        for d in range(nd - 2, -1, -1):
+            i = rem % bshape[d]
+            rem = rem // bshape[d]
+            pb += (lo[d] + GHOST + i) * strides[d]
+            gb += (lo[d] + i) * gstr[d]
+        rbase[r] = pb
+        gbase[r] = gb
+    # line <- 1 where V <= 0; mark <- 1 at both cells of every neighbour pair of different signs
+    for r in range(nrow):
+        pb = rbase[r]
+        o = r * nin
+        for j in range(nin):
+            line[o + j] = 1 if V[pb + j] <= 0.0 else 0
+    for c in range(nbox):
+        mark[c] = 0
+    L = nbox
+    for d in range(nd):
+        n = bshape[d]
+        L //= n
+        wrap = periodic[d] and n == gshape[d]
+        nout = nbox // (n * L)
+        for ob in range(nout):
+            o = ob * n * L
+            for i in range(n if wrap else n - 1):
+                a = o + i * L
+                b = o + ((i + 1) % n) * L
+                for j in range(L):
+                    if line[a + j] != line[b + j]:
+                        mark[a + j] = 1
+                        mark[b + j] = 1
+    # dilate by `width` along each axis in turn (a Chebyshev ball is the product of intervals): a cell is in
+    # when a marked cell is at most `width` slabs before or after it; line holds the result of the axis
+    L = nbox
+    for d in range(nd):
+        n = bshape[d]
+        L //= n
+        wrap = periodic[d] and n == gshape[d]
+        nout = nbox // (n * L)
+        last = np.empty(L, dtype=np.int64)
+        for ob in range(nout):
+            o = ob * n * L
+            for j in range(L):
+                last[j] = -(1 << 40)
+            for i in range(-n if wrap else 0, n):  # forward: the nearest marked slab at or before i
+                a = o + (i % n) * L
+                for j in range(L):
+                    if mark[a + j] == 1:
+                        last[j] = i
+                if i >= 0:
+                    for j in range(L):
+                        line[a + j] = 1 if i - last[j] <= width else 0
+            for j in range(L):
+                last[j] = 1 << 40
+            for i in range(2 * n - 1 if wrap else n - 1, -1, -1):  # backward: at or after i
+                a = o + (i % n) * L
+                for j in range(L):
+                    if mark[a + j] == 1:
+                        last[j] = i
+                if i < n:
+                    for j in range(L):
+                        if last[j] - i <= width:
+                            line[a + j] = 1
+        for c in range(nbox):
+            mark[c] = line[c]
+    # runs along the last axis
+    ns = 0
+    nc = 0
+    for r in range(nrow):
+        c0 = r * nin
+        j = 0
+        while j < nin:
+            if mark[c0 + j] == 0:
+                j += 1
+                continue
+            j0 = j
+            while j < nin and mark[c0 + j] == 1:
+                cells[nc + j - j0] = gbase[r] + j
+                j += 1
+            seg_base[ns] = rbase[r] + j0
+            seg_len[ns] = j - j0
+            seg_off[ns] = nc
+            nc += j - j0
+            ns += 1
+    return ns, nc
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
+                   alpha_f, p, diss):
+    for s in prange(seg_base.shape[0]):
+        lf_row(V, strides, seg_base[s], seg_off[s], seg_len[s], inv_dx, scheme, sign, active, alpha_c, alpha_row,
+               alpha_f, p, diss)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _band_rk_update(V, seg_base, seg_len, seg_off, u0, h, diss, dt, a, tube):
+    for s in prange(seg_base.shape[0]):
+        rk_row(V, seg_base[s], seg_off[s], seg_len[s], u0, h, diss, dt, a, tube)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _band_gather(V, seg_base, seg_len, seg_off, out):
+    for s in prange(seg_base.shape[0]):
+        b, o, n = seg_base[s], seg_off[s], seg_len[s]
+        out[o:o + n] = V[b:b + n]
+
+
+@njit(**_SERIAL)
+def band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
+                  alpha_f, p, diss):
+    """`reach.schemes.lf_terms` on the band's segments: p (ndim, ncells), diss (ncells,)."""
+    _band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
+                   alpha_f, p, diss)
+
+
+@njit(**_PARALLEL)
+def band_lf_terms_parallel(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c,
+                           alpha_row, alpha_f, p, diss):
+    _band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
+                   alpha_f, p, diss)
+
+
+@njit(**_SERIAL)
+def band_rk_update(V, seg_base, seg_len, seg_off, u0, h, diss, dt, a, tube):
+    """`reach.schemes.rk_update` on the band's segments (in place)."""
+    _band_rk_update(V, seg_base, seg_len, seg_off, u0, h, diss, dt, a, tube)
+
+
+@njit(**_PARALLEL)
+def band_rk_update_parallel(V, seg_base, seg_len, seg_off, u0, h, diss, dt, a, tube):
+    _band_rk_update(V, seg_base, seg_len, seg_off, u0, h, diss, dt, a, tube)
+
+
+@njit(**_SERIAL)
+def band_gather(V, seg_base, seg_len, seg_off, out):
+    """out (ncells,) <- the band's values."""
+    _band_gather(V, seg_base, seg_len, seg_off, out)
+
+
+@njit(**_PARALLEL)
+def band_gather_parallel(V, seg_base, seg_len, seg_off, out):
+    _band_gather(V, seg_base, seg_len, seg_off, out)
+
+
+class Band:
+    """The current narrow band of one solve: its segments, its cells' grid indices and its work arrays."""
+
+    def __init__(self, grid_shape, periodic, width: int):
+        self.gshape = np.array(grid_shape, dtype=np.int64)
+        self.periodic = np.array(periodic, dtype=np.bool_)
+        self.width = int(width)
+        n = int(np.prod(grid_shape))
+        self.mark = np.zeros(n, dtype=np.uint8)
+        self.line = np.zeros(n, dtype=np.uint8)
+        self._base = np.zeros(n, dtype=np.int64)
+        self._len = np.zeros(n, dtype=np.int64)
+        self._off = np.zeros(n, dtype=np.int64)
+        self._cells = np.zeros(n, dtype=np.int64)
+        self.n_cells = 0
+        self.rebuilds = 0
+
+    def rebuild(self, Vf, strides, lo, bshape):
+        """Recompute the band inside the box (lo, bshape) from the padded flat values Vf."""
+        ns, nc = build_band(Vf, strides, lo, bshape, self.gshape, self.periodic, self.width, self.mark, self.line,
+                            self._base, self._len, self._off, self._cells)
+        self.seg_base, self.seg_len, self.seg_off = self._base[:ns], self._len[:ns], self._off[:ns]
+        self.cells = self._cells[:nc]
+        self.n_cells = int(nc)
+        self.rebuilds += 1
+
+    def kernels(self, parallel: bool):
+        """(lf_terms, rk_update, gather) on the band, serial or parallel."""
+        if parallel:
+            return band_lf_terms_parallel, band_rk_update_parallel, band_gather_parallel
+        return band_lf_terms, band_rk_update, band_gather
