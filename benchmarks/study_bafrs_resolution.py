@@ -6,6 +6,12 @@ reference that the configuration misses (worst over time) and how far the refere
 of it (m). Also the share of Monte-Carlo δ-likely paths' points inside (reach.sample_delta_likely_paths).
 
     python benchmarks/study_bafrs_resolution.py [--json] [--quick]
+    python benchmarks/study_bafrs_resolution.py --tightness [--json] [--quick]
+
+With --tightness: the occupancy area of the predictor's configurations on the tightness case (goals (2.5, 1) and
+(2.5, -2), sigma pi/5, speed 0.6 m/s, δ 0.15, prior (0.7, 0.3), 1.2 s) against converged raw references (margin
+0, finest xy cell and belief resolution with the thinnest belief interval), with the references' own
+convergence (area and symmetric difference to the next coarser one).
 """
 from __future__ import annotations
 
@@ -30,10 +36,77 @@ def sticks_out(ref, occ) -> float:
     return float(shapely.distance(occ, shapely.points(pts)).max())
 
 
+TIGHT_TIMES = np.linspace(0.0, 1.2, 13)
+
+
+def tightness_human():
+    return reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
+
+
+def tightness_case(cell, belief_cells, halfwidth, band=8, clip=True, margin=None, pad=0.3):
+    """The tightness case's (occupancy, raw set at T, CPU seconds) for one configuration."""
+    pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, cell=cell, belief_cells=belief_cells,
+                                belief_halfwidth=halfwidth, pad=pad, clip=clip, margin=margin,
+                                settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=max(8, band + 2),
+                                                        band=band))
+    c0 = time.process_time()
+    occ = pred.predict((0.0, 0.0), (0.7, 0.3), TIGHT_TIMES)
+    cpu = time.process_time() - c0
+    sol = pred.last_solution
+    raw = reach.Occupancy.from_values(sol.grid, TIGHT_TIMES, sol.values, margin=0.0)
+    return occ, raw.sets[-1], cpu
+
+
+def tightness(args):
+    refs = [(0.05, 81, 0.1), (0.05, 161, 0.05)] if args.quick else [(0.05, 81, 0.1), (0.05, 161, 0.05),
+                                                                    (0.025, 81, 0.1), (0.025, 161, 0.05)]
+    rows = []
+    prev = None
+    for cell, nb, hw in refs:
+        _, raw, cpu = tightness_case(cell, nb, hw, band=10)
+        rows.append({"config": f"reference cell {cell} belief {nb} +-{hw}", "raw_area_T_m2": float(raw.area),
+                     "occupancy_area_T_m2": float("nan"),
+                     "sym_diff_to_previous_m2": float(raw.symmetric_difference(prev).area) if prev else float("nan"),
+                     "cpu_s": cpu})
+        prev = raw
+        print(rows[-1], file=sys.stderr, flush=True)
+    ref_area = float(prev.area)
+    configs = [("former default (box, no clip)", dict(cell=0.1, belief_cells=41, halfwidth=0.2, clip=False, band=None)),
+               ("default (band 6, clipped)", dict(cell=0.1, belief_cells=41, halfwidth=0.2, band=6)),
+               ("interval +-0.1", dict(cell=0.1, belief_cells=41, halfwidth=0.1, band=6)),
+               ("cell 0.05", dict(cell=0.05, belief_cells=41, halfwidth=0.2, band=6))]
+    for name, kw in configs:
+        band = kw.pop("band")
+        if band is None:
+            pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, belief_cells=kw["belief_cells"],
+                                        belief_halfwidth=kw["halfwidth"], cell=kw["cell"], clip=kw["clip"],
+                                        settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=8))
+            c0 = time.process_time()
+            occ = pred.predict((0.0, 0.0), (0.7, 0.3), TIGHT_TIMES)
+            cpu = time.process_time() - c0
+            sol = pred.last_solution
+            raw = reach.Occupancy.from_values(sol.grid, TIGHT_TIMES, sol.values, margin=0.0).sets[-1]
+        else:
+            occ, raw, cpu = tightness_case(kw["cell"], kw["belief_cells"], kw["halfwidth"], band=band, pad=0.5,
+                                           clip=kw.get("clip", True))
+        rows.append({"config": name, "raw_area_T_m2": float(raw.area), "occupancy_area_T_m2": float(occ.sets[-1].area),
+                     "sym_diff_to_previous_m2": float("nan"), "cpu_s": cpu,
+                     "ratio_to_reference": float(occ.sets[-1].area) / ref_area})
+        print(rows[-1], file=sys.stderr, flush=True)
+    for r in rows:
+        r.setdefault("ratio_to_reference", float("nan"))
+    emit("BA-FRS tightness: occupancy area at T = 1.2 s vs converged raw references", rows, args.json,
+         meta={"goals": "(2.5, 1), (2.5, -2)", "sigma": "pi/5", "delta": 0.15, "prior": 0.7, "horizon_s": 1.2,
+               "reference_raw_area_m2": ref_area})
+
+
 def main(argv=None):
     ap = parser(__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one case (prior 0.8, δ 0.2) and fewer configurations")
+    ap.add_argument("--tightness", action="store_true", help="the tightness study instead (see above)")
     args = ap.parse_args(argv)
+    if args.tightness:
+        return tightness(args)
     human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     cases = [(0.8, 0.2)] if args.quick else [(0.9, 0.2), (0.8, 0.05), (0.5, 0.1)]
     configs = [(41, 0.1), (41, 0.2), (81, 0.1)] if args.quick else [(21, 0.1), (41, 0.1), (41, 0.15), (41, 0.2),

@@ -14,8 +14,9 @@ from .systems import ConstantSpeedHuman, DubinsCar, System
 __all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCar"]
 from .bafrs import BAFRSPredictor, BAFRSSystem
 from .frs import FullFRSPredictor
+from .reach_disk import clip_to_reach, reach_disk
 
-__all__ += ["BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor"]
+__all__ += ["BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor", "reach_disk", "clip_to_reach"]
 from .models import GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
 from .beliefs import (BeliefTracker, IntrinsicChange, MixingToward, bayes_update, belief_flow, belief_rate,
                       observation_flow, posterior_table, validate_belief)

@@ -26,6 +26,7 @@ from .beliefs import validate_belief
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid
 from .occupancy import Occupancy
+from .reach_disk import clip_to_reach
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
@@ -338,6 +339,12 @@ def window_axis(center: float, half_width: float, cell: float):
     return lo, hi, n
 
 
+# Narrow-band half-width (cells) of the predictors' default settings: on the paper grid its sets differ from the
+# full grid's by 0.034 cells, as the former default (active box, margin 8) does by 0.033 cells, for two thirds of
+# the cell updates (benchmarks/bench_predict.py; tests/test_narrowband.py).
+DEFAULT_BAND = 6
+
+
 class BAFRSPredictor:
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
@@ -349,12 +356,16 @@ class BAFRSPredictor:
     current belief; belief offsets are scaled to metres by `belief_scale` (m per unit of probability,
     default: one belief cell to one position cell). The occupancy is projected onto (x, y) by a minimum
     over the belief axes and buffered outward by `margin` (m; default `reach.default_margin`: one xy cell).
+    With `clip` (default) every set is then intersected with the exact full FRS, the disk of radius
+    r0 + speed (t - t0) around the measurement (`reach.clip_to_reach`): it removes no reachable position, only
+    the margin where the set reaches that disk. The default settings update a narrow band of
+    `DEFAULT_BAND` cells around the zero level set (`reach.Settings(band=...)`).
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
-                 belief_scale: float | None = None, margin: float | None = None):
+                 belief_scale: float | None = None, margin: float | None = None, clip: bool = True):
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
         if not (np.isfinite(delta) and delta >= 0):
@@ -374,7 +385,8 @@ class BAFRSPredictor:
         self.belief_halfwidth = float(belief_halfwidth)
         self.n_headings, self.intrinsic = int(n_headings), intrinsic
         self.settings = settings or Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local",
-                                             box_margin=8)
+                                             box_margin=8, band=DEFAULT_BAND)
+        self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.last_solution = None
         self.last_timing = {}
@@ -452,6 +464,8 @@ class BAFRSPredictor:
             occ = Occupancy(t, sets)
             warnings.warn(f"BA-FRS empty at {len(empty)} of {len(t) - 1} prediction times (no δ-likely heading, "
                           f"δ = {self.delta}); the full FRS is used there", ReachWarning, stacklevel=2)
+        if self.clip:  # the exact full FRS: removes nothing reachable
+            occ = clip_to_reach(occ, _check_position(position), self.r0, float(self.human.speed))
         self.last_timing["contour"] = _time.perf_counter() - t2
         self.last_timing["empty_times_replaced"] = len(empty)
         return occ

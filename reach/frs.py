@@ -9,6 +9,7 @@ from .bafrs import _check_position, _check_times, check_initial_radius, window_a
 from .errors import GridError, ModelError
 from .grid import Grid
 from .occupancy import Occupancy
+from .reach_disk import clip_to_reach
 from .solver import Settings, default_margin, solve
 from .systems import ConstantSpeedHuman
 
@@ -19,11 +20,11 @@ class FullFRSPredictor:
     The belief is ignored. Solved with the level-set solver on a window of spacing `cell` (m) around the
     person (or on `grid`), from a disk of radius r0 (m), in tube mode (for a free heading the set at t equals
     the tube), buffered by `margin` (m; default `reach.default_margin` for tube mode: half a cell). Its exact answer is the disk of radius
-    r0 + speed (t - t0).
+    r0 + speed (t - t0); with `clip` (default) every set is intersected with that disk (`reach.clip_to_reach`).
     """
 
     def __init__(self, speed: float, r0: float = 0.1, cell: float = 0.1, pad: float = 0.5, grid: Grid | None = None,
-                 settings: Settings | None = None, margin: float | None = None):
+                 settings: Settings | None = None, margin: float | None = None, clip: bool = True):
         if not (np.isfinite(speed) and speed > 0):
             raise ModelError(f"speed must be positive (m/s), got {speed}")
         if not (np.isfinite(r0) and r0 > 0):
@@ -36,6 +37,7 @@ class FullFRSPredictor:
         self.system = ConstantSpeedHuman(self.speed)
         self.settings = settings or Settings(scheme="weno5", integrator="rk3", mode="tube")
         self.margin = margin
+        self.clip = bool(clip)
         self.last_timing = {}
         self.last_solution = None
 
@@ -59,6 +61,8 @@ class FullFRSPredictor:
         t1 = _time.perf_counter()
         margin = default_margin(grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(grid, t, sol.values, dims=(0, 1), margin=margin)
+        if self.clip:
+            occ = clip_to_reach(occ, x, self.r0, self.speed)
         self.last_solution = sol
         self.last_timing = {"solve": t1 - t0, "contour": _time.perf_counter() - t1, **sol.stats}
         return occ

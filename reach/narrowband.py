@@ -140,6 +140,69 @@ def build_band(V, strides, lo, bshape, gshape, periodic, width, mark, line, seg_
     return ns, nc
 
 
+@njit(**_SERIAL)
+def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark):
+    """Overwrite the GHOST cells beyond every end of the band along every axis by linear extrapolation.
+
+    Along each axis, where a run of band cells ends, the next GHOST cells outside the band (the cells its
+    stencils read) get e + k slope, e the end cell's value and slope = copysign(|e - f|, e) from its neighbour
+    f inside the band: the boundary condition of the grid's edges (`reach.schemes.fill_ghosts_axis`), which
+    never makes a zero crossing. Without it the stencils would read values frozen since the band left them,
+    whose growing jump to the band's values leaks into the band through the dissipation.
+    mark (uint8, box cells, C order): 1 for the band's cells (as left by `build_band`).
+    """
+    nd = bshape.shape[0]
+    nbox = 1
+    for d in range(nd):
+        nbox *= bshape[d]
+    L = nbox
+    for d in range(nd):
+        n = bshape[d]
+        L //= n
+        s = strides[d]
+        wrap = periodic[d] and n == gshape[d]
+        nout = nbox // (n * L)
+        for ob in range(nout):
+            for j in range(L):
+                c0 = ob * n * L + j
+                # padded flat index of the line's first cell
+                p0 = 0
+                rem = c0
+                for e in range(nd - 1, -1, -1):
+                    i = rem % bshape[e]
+                    rem = rem // bshape[e]
+                    p0 += (lo[e] + GHOST + i) * strides[e]
+                for i in range(n):
+                    if mark[c0 + i * L] == 0:
+                        continue
+                    after = i + 1 < n and mark[c0 + (i + 1) * L] == 1
+                    before = i > 0 and mark[c0 + (i - 1) * L] == 1
+                    if not after:  # the run ends at i: extrapolate forward
+                        e0 = V[p0 + i * s]
+                        f0 = V[p0 + (i - 1) * s] if before else e0
+                        slope = abs(e0 - f0) if e0 >= 0.0 else -abs(e0 - f0)
+                        for k in range(1, GHOST + 1):
+                            ii = i + k
+                            if ii < n:
+                                if mark[c0 + ii * L] == 1:
+                                    break
+                            elif wrap or lo[d] + ii >= gshape[d] + GHOST:
+                                break
+                            V[p0 + ii * s] = e0 + k * slope
+                    if not before:  # the run starts at i: extrapolate backward
+                        e0 = V[p0 + i * s]
+                        f0 = V[p0 + (i + 1) * s] if after else e0
+                        slope = abs(e0 - f0) if e0 >= 0.0 else -abs(e0 - f0)
+                        for k in range(1, GHOST + 1):
+                            ii = i - k
+                            if ii >= 0:
+                                if mark[c0 + ii * L] == 1:
+                                    break
+                            elif wrap or lo[d] + ii < -GHOST:
+                                break
+                            V[p0 + ii * s] = e0 + k * slope
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
                    alpha_f, p, diss):
@@ -221,8 +284,13 @@ class Band:
                             self._base, self._len, self._off, self._cells)
         self.seg_base, self.seg_len, self.seg_off = self._base[:ns], self._len[:ns], self._off[:ns]
         self.cells = self._cells[:nc]
+        self.lo, self.bshape = lo.copy(), bshape.copy()  # the box that `mark` is laid out on
         self.n_cells = int(nc)
         self.rebuilds += 1
+
+    def extrapolate(self, Vf, strides):
+        """Refresh the cells beyond the band's ends that its stencils read (`extrapolate_band_edges`)."""
+        extrapolate_band_edges(Vf, strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark)
 
     def kernels(self, parallel: bool):
         """(lf_terms, rk_update, gather) on the band, serial or parallel."""

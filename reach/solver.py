@@ -286,6 +286,8 @@ class _Stepper:
         t0 = _time.perf_counter()
         box = self.box
         k = self.kernels
+        if self.band is not None:
+            self.band.extrapolate(self.Vf, self.strides)
         for d in range(self.nd):
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
                 fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
