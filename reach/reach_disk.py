@@ -30,7 +30,8 @@ def reach_disk(center, radius: float, quad_segs: int = 32):
         raise ModelError(f"center must be two finite coordinates (m), got {center}")
     if not (np.isfinite(radius) and radius >= 0):
         raise ModelError(f"radius must be a non-negative number of metres, got {radius}")
-    r = max(float(radius), 1e-12) / math.cos(math.pi / (4 * int(quad_segs)))
+    # (1 + 1e-9): the circle's tangent points are strictly inside, whatever the rounding of the vertices
+    r = max(float(radius), 1e-12) / math.cos(math.pi / (4 * int(quad_segs))) * (1.0 + 1e-9)
     return shapely.Point(float(c[0]), float(c[1])).buffer(r, quad_segs=int(quad_segs))
 
 

@@ -132,9 +132,12 @@ def test_biased_toward_likelier_goal(human):
     assert abs(_upper_over_lower(sym) - 1.0) < 0.02          # symmetric goals, symmetric prior
     mild = reach.BAFRSPredictor(human, delta=0.2).predict((0.0, 0.0), (0.9, 0.1), TIMES).sets[-1]
     strong = reach.BAFRSPredictor(human, delta=0.3).predict((0.0, 0.0), (0.8, 0.2), TIMES).sets[-1]
+    # (the sets are clipped to the exact full-FRS disk, which trims the margin most at the front, toward the
+    # likelier goal: 1.24 and 1.83 here against 1.28 and 2.18 unclipped)
     assert _upper_over_lower(mild) > 1.15
-    assert _upper_over_lower(strong) > 2.0
-    assert strong.centroid.x > 0.3 and strong.centroid.y > 0.2
+    assert _upper_over_lower(strong) > 1.6
+    assert _upper_over_lower(strong) > _upper_over_lower(mild) + 0.3
+    assert strong.centroid.x > 0.3 and strong.centroid.y > 0.15
 
 
 def test_prediction_is_translation_invariant():

@@ -15,10 +15,15 @@ def human():
 
 @pytest.mark.parametrize("prior", [0.5, 0.9])
 def test_bafrs_at_small_delta_contains_bayes_set(human, prior):
-    """With a correct prior, the BA-FRS at a small δ holds the Bayesian 95 % set at every time."""
+    """With a correct prior, the BA-FRS at a small δ holds the Bayesian 95 % set at every time.
+
+    Both within the exact full FRS (the disk r0 + v t, to which the BA-FRS is clipped): the Bayesian grid's
+    numerical spread puts a little mass beyond it, where no person starting in the initial disk can be.
+    """
     belief = (prior, 1 - prior)
     ba = reach.BAFRSPredictor(human, delta=0.05).predict((0.0, 0.0), belief, TIMES)
-    by = reach.BayesPredictor(human, mass=0.95).predict((0.0, 0.0), belief, TIMES)
+    by = reach.clip_to_reach(reach.BayesPredictor(human, mass=0.95, initial_radius=0.1).predict(
+        (0.0, 0.0), belief, TIMES), (0.0, 0.0), 0.1, human.speed)
     for k in range(1, len(TIMES)):
         b = by.sets[k]
         assert b.difference(ba.sets[k]).area <= 1e-3 * max(b.area, 1e-9), f"t = {TIMES[k]}"

@@ -1,0 +1,143 @@
+"""The narrow band (reach.Settings(band=w)) against the full grid, and the band itself against scipy's dilation.
+
+The full-grid solve (active_box=False) is the independent reference: the band may only change which cells are
+updated, so its zero level set must match the full grid's to a small fraction of a cell.
+"""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy import ndimage
+
+import reach
+from reach import ConstantSpeedHuman, DubinsCar, Grid, Occupancy, Settings, SettingsError, solve
+from reach.narrowband import Band
+from reach.schemes import GHOST
+from reach.solver import _Stepper
+
+TIMES = np.linspace(0.0, 2.0, 21)
+
+
+def front_shift_cells(grid, times, a, b, dims=(0, 1)):
+    """Largest Hausdorff distance (in cells) between the raw zero level sets of two solutions, over the times."""
+    A = Occupancy.from_values(grid, times, a, dims=dims, margin=0.0)
+    B = Occupancy.from_values(grid, times, b, dims=dims, margin=0.0)
+    return max(A.sets[k].hausdorff_distance(B.sets[k]) for k in range(1, len(times))) / grid.spacing[dims[0]]
+
+
+@pytest.mark.parametrize("mode", ["set", "tube"])
+def test_growing_disk_band_matches_the_full_grid(mode):
+    grid = Grid((-5, -5), (5, 5), (101, 101))
+    l0 = grid.ball((0, 0), 0.1)
+    full = solve(ConstantSpeedHuman(1.0), grid, l0, TIMES, Settings(mode=mode, active_box=False))
+    band = solve(ConstantSpeedHuman(1.0), grid, l0, TIMES, Settings(mode=mode, band=12, box_margin=20))
+    assert band.stats["band_rebuilds"] > 0
+    assert band.stats["cells_updated"] < 0.5 * full.stats["cells_updated"]
+    assert front_shift_cells(grid, TIMES, full.values, band.values) <= 0.01
+
+
+def test_dubins_band_on_a_periodic_axis_matches_the_full_grid():
+    """The band wraps around the periodic heading axis (a set spanning every heading)."""
+    grid = Grid((-3, -3, -np.pi), (3, 3, np.pi), (61, 61, 41), periodic=(2,))
+    l0 = grid.ball((0, 0), 0.5, dims=(0, 1))
+    times = np.linspace(0.0, 1.0, 6)
+    full = solve(DubinsCar(1.0, 1.0), grid, l0, times, Settings(active_box=False))
+    band = solve(DubinsCar(1.0, 1.0), grid, l0, times, Settings(band=8))
+    assert front_shift_cells(grid, times, full.values, band.values) <= 0.01
+
+
+def test_bafrs_band_matches_the_full_grid():
+    """The BA-FRS on the default window: the predictor's band against the full grid (and against the active
+    box, the former default)."""
+    human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
+    times = np.linspace(0.0, 1.5, 16)
+    out = {}
+    for name, kw in {"full": dict(active_box=False), "box": dict(), "band": dict(band=reach.bafrs.DEFAULT_BAND),
+                     "wide": dict(band=8)}.items():
+        pred = reach.BAFRSPredictor(human, delta=0.1, settings=Settings(integrator="rk2", box_margin=8, **kw))
+        out[name] = pred.solve((0.0, 0.0), (0.5, 0.5), times)
+    grid = out["full"].grid
+    band = front_shift_cells(grid, times, out["full"].values, out["band"].values)
+    box = front_shift_cells(grid, times, out["full"].values, out["box"].values)
+    assert band <= max(box, 0.02), (band, box)
+    assert front_shift_cells(grid, times, out["full"].values, out["wide"].values) <= 0.015
+    assert out["band"].stats["cells_updated"] < out["box"].stats["cells_updated"]
+
+
+def test_translation_system_without_hamiltonian_cells_uses_the_bounding_box():
+    """A system defined outside the package with only `hamiltonian(grid, box, t, p)` (not subclassing
+    reach.System) is exact on the band too: V(t, z) = l(z - c t)."""
+    class Drift:
+        def dissipation(self, grid):
+            return np.array([0.5, 0.25]).reshape(2, 1, 1)
+
+        def hamiltonian(self, grid, box, t, p):
+            return 0.5 * p[0] + 0.25 * p[1]
+
+    grid = Grid((-2, -2), (2, 2), (81, 81))
+    times = np.linspace(0.0, 1.0, 6)
+    full = solve(Drift(), grid, grid.ball((0, 0), 0.5), times, Settings(active_box=False))
+    band = solve(Drift(), grid, grid.ball((0, 0), 0.5), times, Settings(band=8))
+    assert front_shift_cells(grid, times, full.values, band.values) <= 0.01
+    X, Y = np.meshgrid(*grid.axes, indexing="ij")
+    exact = np.hypot(X - 0.5, Y - 0.25) - 0.5  # l(z - c t) at t = 1
+    near = np.abs(exact) < 0.1
+    assert np.max(np.abs(band.values[-1][near] - exact[near])) < 0.1 * grid.spacing[0]
+
+
+def _reference_band(V, width, periodic):
+    """Cells within `width` (Chebyshev, index space) of a pair of axis neighbours of different signs."""
+    neg = V <= 0
+    inter = np.zeros_like(neg)
+    for d in range(V.ndim):
+        a = np.moveaxis(neg, d, 0)
+        i = np.moveaxis(inter, d, 0)
+        diff = a[1:] != a[:-1]
+        i[1:] |= diff
+        i[:-1] |= diff
+        if periodic[d]:
+            w = a[0] != a[-1]
+            i[0] |= w
+            i[-1] |= w
+    mode = ["wrap" if p else "constant" for p in periodic]
+    out = inter.copy()
+    for d in range(V.ndim):  # separable dilation, wrapping on periodic axes
+        size = [1] * V.ndim
+        size[d] = 2 * width + 1
+        out = ndimage.maximum_filter(out.astype(np.uint8), size=size, mode=mode[d]).astype(bool)
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 4), st.integers(4, 7), st.integers(0, 2 ** 31 - 1), st.booleans())
+def test_band_cells_are_the_dilated_interface(ndim, width, seed, periodic_last):
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(n) for n in rng.integers(5, 12, ndim))
+    periodic = (False,) * (ndim - 1) + (periodic_last,)
+    V = rng.normal(size=shape) + 0.7  # scattered negative cells: many interfaces
+    padded = np.zeros(tuple(n + 2 * GHOST for n in shape))
+    padded[tuple(slice(GHOST, GHOST + n) for n in shape)] = V
+    strides = np.array([s // 8 for s in padded.strides], dtype=np.int64)
+    band = Band(shape, periodic, width)
+    band.rebuild(padded.reshape(-1), strides, np.zeros(ndim, dtype=np.int64), np.array(shape, dtype=np.int64))
+    got = np.zeros(int(np.prod(shape)), dtype=bool)
+    got[band.cells] = True
+    np.testing.assert_array_equal(got.reshape(shape), _reference_band(V, width, periodic))
+    # the segments address the same cells in the padded array
+    vals = np.concatenate([padded.reshape(-1)[b:b + n] for b, n in zip(band.seg_base, band.seg_len)]) \
+        if len(band.seg_base) else np.zeros(0)
+    np.testing.assert_array_equal(vals, V.reshape(-1)[band.cells])
+
+
+@pytest.mark.parametrize("kw,words", [(dict(band=3), "band"), (dict(band=2.5), "band"),
+                                      (dict(band=6, band_rebuild=0), "band_rebuild"),
+                                      (dict(band=6, active_box=False), "active_box")])
+def test_bad_band_settings(kw, words):
+    with pytest.raises(SettingsError, match=words):
+        Settings(**kw)
+
+
+def test_rebuild_interval_keeps_the_front_inside_the_band():
+    assert Settings(band=6, cfl=0.75).band_rebuild_steps() == 2
+    assert Settings(band=4).band_rebuild_steps() == 1
+    assert Settings(band=6, band_rebuild=5).band_rebuild_steps() == 5
+    assert Settings().band_rebuild_steps() == 0
