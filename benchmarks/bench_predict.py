@@ -2,8 +2,11 @@
 
 Two goals (2, 2), (2, -2), sigma pi/4, speed 0.6 m/s, prior (0.5, 0.5), delta 0.1, horizon 1.5 s,
 16 output times; on the paper's grid 81 x 81 x 41 over [-4, 4]^2 x [0, 1] and on the default window
-that follows the person. Reports the median time per prediction with its split (setup, derivatives,
-Hamiltonian, other solver work, contouring), the solver's step count and the peak memory of a fresh process.
+that follows the person, each with the active box (the former default, `Settings(band=None)`) and with the
+narrow band (the default, `Settings(band=6)`), in the same run. Reports the median wall and CPU time per
+prediction with its split (derivatives, Hamiltonian, band rebuilds, other solver work, contouring; wall times
+of the last run), the solver's step count and cell updates, the final area and the peak memory of a fresh
+process.
 
     python benchmarks/bench_predict.py [--json] [--repeats 5]
 """
@@ -26,12 +29,18 @@ TIMES = np.linspace(0.0, 1.5, 16)
 PAPER_GRID = dict(lo=(-4.0, -4.0, 0.0), hi=(4.0, 4.0, 1.0), shape=(81, 81, 41))
 
 
+CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band", "bafrs-window-box", "bafrs-window-band", "frs-window")
+
+
 def make(case: str):
     human = GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
-    if case == "bafrs-paper-grid":
-        return reach.BAFRSPredictor(human, delta=0.1, grid=reach.Grid(**PAPER_GRID))
-    if case == "bafrs-window":
-        return reach.BAFRSPredictor(human, delta=0.1)
+    band = None if case.endswith("-box") else reach.bafrs.DEFAULT_BAND
+    settings = reach.Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local", box_margin=8,
+                              band=band)
+    if case.startswith("bafrs-paper-grid"):
+        return reach.BAFRSPredictor(human, delta=0.1, grid=reach.Grid(**PAPER_GRID), settings=settings)
+    if case.startswith("bafrs-window"):
+        return reach.BAFRSPredictor(human, delta=0.1, settings=settings)
     if case == "frs-window":
         return reach.FullFRSPredictor(speed=0.6)
     raise ValueError(case)
@@ -49,19 +58,22 @@ def peak_memory_mb(case: str) -> float:
 def main(argv=None):
     args = parser(__doc__.splitlines()[0]).parse_args(argv)
     rows = []
-    for case in ("bafrs-paper-grid", "bafrs-window", "frs-window"):
+    for case in CASES:
         pred = make(case)
         med, _, occ = median_time(lambda: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES), args.repeats)
+        cpus = []
+        for _ in range(args.repeats):
+            c0 = time.process_time()
+            pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
+            cpus.append(time.process_time() - c0)
         tm = dict(pred.last_timing)
-        c0 = time.process_time()
-        pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
-        cpu = time.process_time() - c0
         rows.append({
             "case": case,
             "median_s": med,
-            "cpu_s": cpu,
+            "cpu_median_s": float(np.median(cpus)),
             "derivatives_s": tm.get("t_derivatives", float("nan")),
             "hamiltonian_s": tm.get("t_hamiltonian", float("nan")),
+            "band_s": tm.get("t_band", 0.0),
             "other_s": tm.get("t_other", float("nan")),
             "contour_s": tm.get("contour", float("nan")),
             "steps": tm.get("steps", 0),

@@ -6,6 +6,9 @@
 - prior_delta_grid.png: priors {0.5, 0.9} x δ {0.05, 0.1, 0.2} at T = 1.5 s;
 - bafrs_3d.png: the joint (x, y, P(g1)) BA-FRS and its projections over 3 s (prior 0.8, δ = 0.3).
 The person starts at the origin, goals (2, 2) and (2, -2), sigma pi/4, speed 0.6 m/s, r0 0.2 m as in the paper.
+Every set is drawn within the exact full FRS, the disk r0 + v t around the person (`reach.clip_to_reach`): the
+HJ predictors clip to it by default and the Bayesian sets are clipped here, so no set sticks out of the full FRS
+by a grid margin or by the Bayesian grid's numerical spread.
 """
 import argparse
 import os
@@ -18,6 +21,19 @@ from reach import plots
 GOALS = [(2.0, 2.0), (2.0, -2.0)]
 
 
+class ClippedBayes:
+    """A `reach.BayesPredictor` whose sets are intersected with the exact full FRS of its own start: the disk
+    initial_radius + v t."""
+
+    def __init__(self, human, mass=0.95):
+        self.inner = reach.BayesPredictor(human, mass=mass)
+        self.r0, self.speed = float(self.inner.initial_radius), float(human.speed)
+
+    def predict(self, position, belief, times):
+        occ = self.inner.predict(position, belief, times)
+        return reach.clip_to_reach(occ, position, self.r0, self.speed)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="figures", help="folder for the PNG files (created if missing)")
@@ -28,11 +44,11 @@ def main(argv=None):
     r0 = 0.2
     frs = reach.FullFRSPredictor(speed=0.6, r0=r0).predict((0.0, 0.0), None, times)
     bafrs = reach.BAFRSPredictor(human, delta=0.2, r0=r0).predict((0.0, 0.0), (0.5, 0.5), times)
-    bayes = reach.BayesPredictor(human, mass=0.95).predict((0.0, 0.0), (0.5, 0.5), times)
+    bayes = ClippedBayes(human).predict((0.0, 0.0), (0.5, 0.5), times)
     plots.plot_comparison({"frs": frs, "bafrs": bafrs, "bayes": bayes}, 1.5, goals=GOALS,
                           extent=(-1.5, 2.5, -2.0, 2.0), path=os.path.join(args.out, "front.png"))
     plots.plot_prior_delta_grid(lambda d: reach.BAFRSPredictor(human, delta=d, r0=r0),
-                                lambda: reach.BayesPredictor(human, mass=0.95), frs, times=times, goals=GOALS,
+                                lambda: ClippedBayes(human), frs, times=times, goals=GOALS,
                                 path=os.path.join(args.out, "prior_delta_grid.png"))
     pred = reach.BAFRSPredictor(human, delta=0.3, r0=r0)
     sol = pred.solve((0.0, 0.0), (0.8, 0.2), np.linspace(0.0, 3.0, 7))
