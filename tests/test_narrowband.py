@@ -141,3 +141,28 @@ def test_rebuild_interval_keeps_the_front_inside_the_band():
     assert Settings(band=4).band_rebuild_steps() == 1
     assert Settings(band=6, band_rebuild=5).band_rebuild_steps() == 5
     assert Settings().band_rebuild_steps() == 0
+
+
+def test_parallel_band_kernels_give_the_serial_results(monkeypatch):
+    """Bands of at least reach.solver.PARALLEL_MIN_CELLS cells use the parallel kernels: same numbers."""
+    import reach.solver
+    grid = Grid((-2, -2, -np.pi), (2, 2, np.pi), (31, 31, 16), periodic=(2,))
+    l0 = np.maximum(grid.ball((0, 0), 0.4, dims=(0, 1)), grid.box([-0.5], [0.5], dims=(2,)))
+    for mode in ("set", "tube"):
+        serial = solve(DubinsCar(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode, band=5))
+        monkeypatch.setattr(reach.solver, "PARALLEL_MIN_CELLS", 0)
+        parallel = solve(DubinsCar(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode, band=5))
+        monkeypatch.undo()
+        np.testing.assert_allclose(parallel.values, serial.values, rtol=0, atol=1e-12)
+
+
+def test_band_never_adds_a_zero_crossing_outside_the_band():
+    """The edge extrapolation keeps every cell's sign where the band does not reach: the far field of a disk
+    stays positive and its centre negative however long the solve."""
+    grid = Grid((-5, -5), (5, 5), (101, 101))
+    sol = solve(ConstantSpeedHuman(1.0), grid, grid.ball((0, 0), 1.0), [0.0, 0.5, 1.0, 2.0], Settings(band=4))
+    X, Y = np.meshgrid(*grid.axes, indexing="ij")
+    R = np.hypot(X, Y)
+    for k, t in enumerate([0.0, 0.5, 1.0, 2.0]):
+        assert np.all(sol.values[k][R > 1.0 + t + 0.2] > 0)
+        assert np.all(sol.values[k][R < 1.0 + t - 0.2] < 0)
