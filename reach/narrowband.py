@@ -4,10 +4,13 @@ The band is the set of cells within `width` cells (Chebyshev distance in index s
 interface cell, a cell whose sign of V differs from that of a neighbour along some axis. It is rebuilt from the
 current values every few steps (`reach.Settings.band_rebuild`), as in the narrow-band level-set method
 (Adalsteinsson and Sethian 1995): between two rebuilds the front moves by less than a cell per step, so it
-stays well inside the band, and the cells outside keep their last values. A forward or backward reachable set
-has a Hamiltonian homogeneous of degree one in p, so V is constant along the characteristics and a value away
-from the front never reaches it; only the scheme's stencils (three cells for WENO5) read frozen values, which
-is why the band is a few cells wider than the stencil.
+stays well inside the band, and the cells outside keep their last values, except the GHOST cells beyond each
+end of the band along each axis (the cells its stencils read), which are refreshed by sign-preserving linear
+extrapolation at every stage (`extrapolate_band_edges`). A forward or backward reachable set has a Hamiltonian
+homogeneous of degree one in p, so V is constant along the characteristics and a value away from the front
+never reaches it in the exact equation; the scheme's stencils and dissipation carry information a few cells per
+step, which is why the band is a few cells wider than the stencil (measured against the full grid in
+tests/test_narrowband.py and the solver guide).
 
 The band is stored as runs ("segments") of consecutive cells along the last, contiguous axis: segment s starts at
 flat index `seg_base[s]` of the padded value array, holds `seg_len[s]` cells, and its cells are entries
