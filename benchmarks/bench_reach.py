@@ -3,6 +3,7 @@
     python benchmarks/bench_reach.py                 # table of all problems, 5 runs each
     python benchmarks/bench_reach.py --runs 9 --json results.json
     python benchmarks/bench_reach.py --problems disk2d-201 --no-subprocess
+    python benchmarks/bench_reach.py --bands none 12 --no-subprocess   # active box and narrow band, same run
 
 Problems (WENO5 + RK3, CFL 0.75, local Lax-Friedrichs, to t = 2 s with 21 output times):
 - disk2d-101, disk2d-201: speed 1 m/s from a disk of radius 0.1 m on [-5, 5]^2; the exact set is the disk of
@@ -101,10 +102,10 @@ def disk_accuracy(grid, times, values, exact, margin):
     return dict(contains=contains, excess_cells=excess / h, lag_cells=lag / h, iou_raw=float(iou))
 
 
-def time_solves(name, runs, mode="set"):
+def time_solves(name, runs, mode="set", band=None):
     import reach
     system, grid, l0, times, exact = problem(name)
-    settings = reach.Settings(scheme="weno5", integrator="rk3", mode=mode)
+    settings = reach.Settings(scheme="weno5", integrator="rk3", mode=mode, band=band)
     sol = reach.solve(system, grid, l0, times, settings)  # warm-up (cache load)
     walls, cpus = [], []
     for _ in range(runs):
@@ -112,7 +113,7 @@ def time_solves(name, runs, mode="set"):
         sol = reach.solve(system, grid, l0, times, settings)
         walls.append(time.perf_counter() - t0)
         cpus.append(time.process_time() - c0)
-    out = dict(problem=name, mode=mode, runs=runs, median_s=statistics.median(walls), min_s=min(walls),
+    out = dict(problem=name, mode=mode, band=band if band is not None else "box", runs=runs, median_s=statistics.median(walls), min_s=min(walls),
                cpu_median_s=statistics.median(cpus),
                steps=sol.stats["steps"], cells_updated=sol.stats["cells_updated"],
                ns_per_cell_stage=1e9 * statistics.median(walls) / max(sol.stats["cells_updated"], 1))
@@ -183,7 +184,7 @@ def machine():
 
 
 def fmt_table(rows):
-    head = ("| problem | mode | median s | min s | CPU s | steps | ns/cell-stage | first call s (process) "
+    head = ("| problem | mode | band | median s | min s | CPU s | steps | ns/cell-stage | first call s (process) "
             "| peak RSS MB "
             "| solve alloc MB | contains | excess cells | raw lag cells | raw IoU |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
@@ -194,7 +195,7 @@ def fmt_table(rows):
                 return "n/a"
             return format(v, spec) if not isinstance(v, bool) else ("yes" if v else "NO")
         first = "n/a" if "first_call_s" not in r else f"{r['first_call_s']:.2f} ({r['first_call_process_wall_s']:.2f})"
-        lines.append(f"| {r['problem']} | {r['mode']} | {f('median_s')} | {f('min_s')} | {f('cpu_median_s')} | "
+        lines.append(f"| {r['problem']} | {r['mode']} | {r.get('band', 'box')} | {f('median_s')} | {f('min_s')} | {f('cpu_median_s')} | "
                      f"{r['steps']} | "
                      f"{f('ns_per_cell_stage', '.1f')} | {first} | {f('rss_peak_mb', '.0f')} | "
                      f"{f('solve_alloc_peak_mb', '.0f')} | {f('contains')} | {f('excess_cells', '.2f')} | "
@@ -207,19 +208,23 @@ def main(argv=None):
     ap.add_argument("--problems", nargs="+", default=list(PROBLEMS), choices=PROBLEMS)
     ap.add_argument("--modes", nargs="+", default=["set", "tube"], choices=["set", "tube"])
     ap.add_argument("--runs", type=int, default=5, help="timed solves per problem (median reported)")
+    ap.add_argument("--bands", nargs="+", default=["none"],
+                    help="narrow-band half-widths in cells to run, 'none' for the active box (default: none)")
     ap.add_argument("--no-subprocess", action="store_true", help="skip the fresh-process first-call and memory runs")
     ap.add_argument("--json", nargs="?", const="-", metavar="PATH",
                     help="write the results as JSON to PATH (or to stdout without a path)")
     args = ap.parse_args(argv)
+    bands = [None if b.lower() == "none" else int(b) for b in args.bands]
     rows = []
     for name in args.problems:
         for mode in args.modes:
-            row = time_solves(name, args.runs, mode)
-            if not args.no_subprocess and mode == args.modes[0]:
-                row.update(first_call(name, mode=mode))
-            rows.append(row)
-            if args.json != "-":
-                print(f"  {name} {mode}: {row['median_s']:.3f} s", file=sys.stderr)
+            for band in bands:
+                row = time_solves(name, args.runs, mode, band)
+                if not args.no_subprocess and mode == args.modes[0] and band is None:
+                    row.update(first_call(name, mode=mode))
+                rows.append(row)
+                if args.json != "-":
+                    print(f"  {name} {mode} {row['band']}: {row['median_s']:.3f} s", file=sys.stderr)
     result = dict(machine=machine(), settings="weno5 + rk3, cfl 0.75, local LF, t = 0..2 s, 21 output times",
                   rows=rows)
     if args.json == "-":
