@@ -26,6 +26,7 @@ from .beliefs import validate_belief
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
+from .reach_disk import clip_to_reach
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
@@ -61,11 +62,39 @@ def _cell(c, shape, start, gshape, baxes, K, P):
     return ix * gshape[1] + iy, g
 
 
+@njit(cache=True, inline="always")
+def _cell_at(g, gshape, baxes, K, P):
+    """Grid cell of flat (C-order) index g: fill P (K,) with its projected belief; return its xy flat index."""
+    nd = gshape.shape[0]
+    rem = g + 0
+    s = 0.0
+    ix = 0
+    iy = 0
+    for d in range(nd - 1, -1, -1):
+        i = rem % gshape[d]
+        rem = rem // gshape[d]
+        if d >= 2:
+            v = min(max(baxes[d - 2, i], 0.0), 1.0)
+            P[d - 2] = v
+            s += v
+        elif d == 1:
+            iy = i
+        else:
+            ix = i
+    if s > 1.0:
+        for k in range(K - 1):
+            P[k] /= s
+        s = 1.0
+    P[K - 1] = 1.0 - s
+    return ix * gshape[1] + iy
+
+
 _CHUNK = 64
 
 
-def _bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
-    """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,).
+def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
+    """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,);
+    or, when `cells` (int64 flat grid indices) is not empty, for those cells (the narrow band).
 
     Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
     ev (2, nh) = v_eff (cos u_j, sin u_j), all float32 (eight headings per SIMD lane group).
@@ -84,7 +113,10 @@ def _bafrs_hamiltonian(p, shape, start, gshape, baxes, Lc, Lm, ev, delta, gamma,
         e0 = ev[0]
         e1 = ev[1]
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
-            q, g = _cell(c, shape, start, gshape, baxes, K, P)
+            if cells.shape[0] > 0:
+                q = _cell_at(cells[c], gshape, baxes, K, P)
+            else:
+                q, g = _cell(c, shape, start, gshape, baxes, K, P)
             Lq = Lc[q]
             Mq = Lm[q]
             px = np.float32(p[0, c])
@@ -256,9 +288,23 @@ class BAFRSSystem(System):
         kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
             else bafrs_hamiltonian_serial
         kernel(pf, np.array(bshape, dtype=np.int64), np.array([b.start for b in box], dtype=np.int64),
-               self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma,
+               _NO_CELLS, self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma,
                self.mix_rate, self.mix_ref, out)
         return out.reshape(bshape)
+
+    def hamiltonian_cells(self, grid, cells, t, p):
+        """H at the cells of flat grid indices `cells` (n,), costates p (ndim, n): (n,) (the narrow band)."""
+        out = np.empty(len(cells))
+        if len(cells) == 0:
+            return out
+        kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
+            else bafrs_hamiltonian_serial
+        kernel(p, self.shape_arr, self.shape_arr * 0, np.ascontiguousarray(cells, dtype=np.int64), self.shape_arr,
+               self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
+        return out
+
+
+_NO_CELLS = np.zeros(0, dtype=np.int64)
 
 
 def _check_times(times):
@@ -303,6 +349,12 @@ def window_axis(center: float, half_width: float, cell: float):
     return lo, hi, n
 
 
+# Narrow-band half-width (cells) of the predictors' default settings: on the paper grid its sets differ from the
+# full grid's by 0.034 cells, as the former default (active box, margin 8) does by 0.033 cells, for two thirds of
+# the cell updates (benchmarks/bench_predict.py; tests/test_narrowband.py).
+DEFAULT_BAND = 6
+
+
 class BAFRSPredictor:
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
@@ -318,12 +370,17 @@ class BAFRSPredictor:
     cells), "raise" (default) a `reach.TruncatedPredictionError` naming the time and the grid, or "mark" the
     occupancy `truncated_from` that time. The automatic window's pad is at least EDGE_CELLS + 1/2 cells,
     so that it never happens there.
+    With `clip` (default) every set is then intersected with the exact full FRS, the disk of radius
+    r0 + speed (t - t0) around the measurement (`reach.clip_to_reach`): it removes no reachable position, only
+    the margin where the set reaches that disk. The default settings update a narrow band of
+    `DEFAULT_BAND` cells around the zero level set (`reach.Settings(band=...)`).
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
-                 belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise"):
+                 belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
+                 clip: bool = True):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
@@ -344,7 +401,8 @@ class BAFRSPredictor:
         self.belief_halfwidth = float(belief_halfwidth)
         self.n_headings, self.intrinsic = int(n_headings), intrinsic
         self.settings = settings or Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local",
-                                             box_margin=8)
+                                             box_margin=8, band=DEFAULT_BAND)
+        self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.last_solution = None
         self.last_timing = {}
@@ -439,6 +497,8 @@ class BAFRSPredictor:
             occ = Occupancy(t, sets)
             warnings.warn(f"BA-FRS empty at {len(empty)} of {len(t) - 1} prediction times (no δ-likely heading, "
                           f"δ = {self.delta}); the full FRS is used there", ReachWarning, stacklevel=2)
+        if self.clip:  # the exact full FRS: removes nothing reachable
+            occ = clip_to_reach(occ, _check_position(position), self.r0, float(self.human.speed))
         self.last_timing["contour"] = _time.perf_counter() - t2
         self.last_timing["empty_times_replaced"] = len(empty)
         return apply_edge_policy(occ, edge, sol.grid, self.on_edge, repr(self))

@@ -216,3 +216,11 @@ def test_an_episode_log_keeps_the_mark():
     back = _occupancy_from_dict(json.loads(json.dumps(_occupancy_to_dict(cut))))
     assert back.truncated_from == 1.5
     assert _occupancy_from_dict(json.loads(json.dumps(_occupancy_to_dict(far_person(None))))).truncated_from is None
+
+
+def test_clip_to_reach_keeps_the_truncation_mark():
+    occ = reach.Occupancy(np.array([0.0, 1.0]), [Point(0, 0).buffer(0.2), Point(0, 0).buffer(2.0)],
+                          truncated_from=1.0)
+    clipped = reach.clip_to_reach(occ, (0.0, 0.0), 0.2, 0.6)
+    assert clipped.truncated_from == 1.0
+    assert clipped.at(1.0).area < occ.at(1.0).area
