@@ -22,7 +22,7 @@ import numpy as np
 import shapely
 from numba import njit, prange
 
-from .beliefs import validate_belief
+from .beliefs import MixingToward, validate_belief
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
@@ -261,7 +261,10 @@ class BAFRSSystem(System):
         self.Lm = np.ascontiguousarray(np.transpose(_window_max(human, self.headings, pos, L), (0, 2, 1)))
         self.baxes = np.ascontiguousarray(np.stack(grid.axes[2:], 0)) if K > 1 else np.zeros((1, 1))
         if intrinsic is not None:
-            self.mix_rate = float(intrinsic.rate)
+            if not isinstance(intrinsic, MixingToward):
+                raise ModelError(f"the BA-FRS supports intrinsic=None or a reach.MixingToward (k(P) = rate (ref - P)), "
+                                 f"got {intrinsic!r}")
+            self.mix_rate = float(intrinsic.mixing_rate)
             self.mix_ref = np.ascontiguousarray(np.asarray(intrinsic.reference, dtype=float)[:K])
         else:
             self.mix_rate, self.mix_ref = 0.0, np.zeros(K)

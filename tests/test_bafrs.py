@@ -205,3 +205,27 @@ def test_no_likely_heading_allows_every_heading(human):
         # the exact full FRS, less a tenth of a cell (the scheme's lag beyond the margin)
         disk = shapely.Point(0.0, 0.0).buffer(0.1 + 0.6 * TIMES[k] - 0.01)
         assert occ.sets[k].contains(disk)
+
+
+def test_mixing_toward_a_uniform_belief_holds_the_monte_carlo_paths():
+    """k(P) = rate (ref - P) with no observations (gamma 0): the belief relaxes from certainty in goal 1 toward
+    (0.5, 0.5) as 0.5 + 0.5 exp(-rate t); every δ-likely path of that belief stays inside, and the mixing changes
+    the set (the arc toward goal 1 narrows, one toward goal 2 opens once P_2 max density passes δ)."""
+    human = reach.GoalDirectedHuman([(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 8)
+    times = np.linspace(0.0, 1.5, 7)
+    mix = reach.MixingToward((0.5, 0.5), rate=1.0)
+    common = dict(delta=0.3, gamma=0.0, cell=0.1, belief_cells=21, r0=0.15)
+    plain = reach.BAFRSPredictor(human, **common).predict((0.0, 0.0), (1.0, 0.0), times)
+    mixed = reach.BAFRSPredictor(human, intrinsic=mix, **common).predict((0.0, 0.0), (1.0, 0.0), times)
+    pos, bel = reach.sample_delta_likely_paths(human, (0.0, 0.0), (1.0, 0.0), times, 0.3, gamma=0.0, n=300,
+                                               rng=np.random.default_rng(0), intrinsic=mix)
+    assert np.allclose(bel[:, -1, 0], 0.5 + 0.5 * np.exp(-1.5), atol=1e-6)
+    for k, t in enumerate(times):
+        assert np.mean(shapely.contains(mixed.at(t), shapely.points(pos[:, k]))) >= 0.99
+    assert mixed.at(1.5).symmetric_difference(plain.at(1.5)).area > 0.1
+
+
+def test_an_intrinsic_change_the_kernel_cannot_represent_is_refused():
+    human = reach.GoalDirectedHuman([(2.0, 2.0), (2.0, -2.0)])
+    with pytest.raises(reach.ModelError, match="MixingToward"):
+        reach.BAFRSPredictor(human, delta=0.1, intrinsic=object()).predict((0, 0), (0.5, 0.5), [0.0, 0.5])
