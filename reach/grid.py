@@ -35,6 +35,31 @@ class Grid:
 
     Non-periodic axes include both ends (spacing (hi - lo) / (n - 1)); a periodic axis of period
     hi - lo has n points lo + i (hi - lo) / n, so hi itself is the same point as lo.
+
+    Parameters
+    ----------
+    lo : sequence of float, shape (ndim,)
+        Lower corner of the box, in the units of each axis (m for positions, rad for a heading, 1 for a
+        belief). A scalar gives a 1-D grid.
+    hi : sequence of float, shape (ndim,)
+        Upper corner of the box; every ``hi[i] > lo[i]``, both finite.
+    shape : sequence of int, shape (ndim,)
+        Number of points per axis, at least 5 each (the WENO5 stencil).
+    periodic : bool, sequence of bool or sequence of int, optional
+        Which axes are periodic (period ``hi - lo``): one bool for all axes, one bool per axis, or the
+        indices of the periodic axes. Default: none.
+
+    Raises
+    ------
+    GridError
+        When the lengths differ, an axis has ``lo >= hi``, a non-finite end or fewer than 5 points, a periodic
+        axis index is out of range, or one float64 array over the grid would exceed
+        ``reach.grid.MEMORY_LIMIT_BYTES``.
+
+    Notes
+    -----
+    The grid is immutable; ``lo``, ``hi``, ``shape`` and ``periodic`` are stored as tuples (``periodic`` as
+    one bool per axis).
     """
 
     lo: tuple
@@ -76,29 +101,39 @@ class Grid:
 
     @property
     def ndim(self) -> int:
+        """Number of axes."""
         return len(self.shape)
 
     @cached_property
     def spacing(self) -> np.ndarray:
-        """Grid spacing per axis, shape (ndim,)."""
+        """Grid spacing per axis, shape (ndim,), in the units of each axis: (hi - lo) / (n - 1), or (hi - lo) / n on a
+        periodic axis."""
         return np.array([(h - l) / (n if p else n - 1)
                          for l, h, n, p in zip(self.lo, self.hi, self.shape, self.periodic)])
 
     @cached_property
     def axes(self) -> tuple:
-        """Coordinates along each axis: a tuple of ndim 1-D arrays."""
+        """Coordinates along each axis: a tuple of ndim 1-D arrays, axis i of shape (shape[i],)."""
         return tuple(l + d * np.arange(n) for l, d, n in zip(self.lo, self.spacing, self.shape))
 
     @property
     def size(self) -> int:
+        """Number of grid points, prod(shape)."""
         return int(np.prod(self.shape))
 
     def mesh(self) -> tuple:
-        """Coordinates of every grid point: ndim arrays of the grid's shape (indexing 'ij')."""
+        """Coordinates of every grid point.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ndim arrays, each of the grid's shape (indexing 'ij'): element i holds coordinate i of every point.
+        """
         return tuple(np.meshgrid(*self.axes, indexing="ij"))
 
     @cached_property
     def periodic_mask(self) -> np.ndarray:
+        """Which axes are periodic, bool array of shape (ndim,)."""
         return np.array(self.periodic, dtype=np.bool_)
 
     def _diff(self, axis: int, c: float) -> np.ndarray:
@@ -123,7 +158,27 @@ class Grid:
     def ball(self, center, radius: float, dims=None) -> np.ndarray:
         """Signed distance to the ball |z[dims] - center| <= radius (a cylinder over the other axes).
 
-        Returns an array of the grid's shape: negative inside, in the units of the chosen axes.
+        Distances along a periodic axis are taken the short way round.
+
+        Parameters
+        ----------
+        center : array_like, shape (k,)
+            Center of the ball over the axes `dims`, in their units (e.g. m).
+        radius : float
+            Radius, > 0, in the units of the chosen axes.
+        dims : sequence of int, optional
+            The k axes the ball lives in. Default: the first k axes, k = len(center).
+
+        Returns
+        -------
+        numpy.ndarray
+            Array of the grid's shape: negative inside, zero on the sphere, positive outside, in the units of
+            the chosen axes.
+
+        Raises
+        ------
+        GridError
+            When `center` is not finite, `radius` is not positive, or `dims` does not match `center` or the grid.
         """
         center = np.atleast_1d(np.asarray(center, dtype=float))
         if not np.all(np.isfinite(center)):
@@ -137,7 +192,27 @@ class Grid:
         return np.broadcast_to(np.sqrt(sq) - radius, self.shape).copy()
 
     def box(self, lo, hi, dims=None) -> np.ndarray:
-        """Exact signed distance to the box lo <= z[dims] <= hi (extended along the other axes)."""
+        """Exact signed distance to the box lo <= z[dims] <= hi (extended along the other axes).
+
+        Parameters
+        ----------
+        lo : array_like, shape (k,)
+            Lower corner of the box over the axes `dims`, in their units.
+        hi : array_like, shape (k,)
+            Upper corner; every ``hi > lo``, all finite.
+        dims : sequence of int, optional
+            The k axes the box lives in. Default: the first k axes, k = len(lo).
+
+        Returns
+        -------
+        numpy.ndarray
+            Array of the grid's shape: negative inside, positive outside, in the units of the chosen axes.
+
+        Raises
+        ------
+        GridError
+            When `lo` and `hi` differ in length, are not finite or not ordered, or `dims` does not match them.
+        """
         lo = np.atleast_1d(np.asarray(lo, dtype=float))
         hi = np.atleast_1d(np.asarray(hi, dtype=float))
         if lo.shape != hi.shape or np.any(hi <= lo) or not np.all(np.isfinite(np.r_[lo, hi])):
@@ -154,7 +229,23 @@ class Grid:
         return np.broadcast_to(sd, self.shape).copy()
 
     def index_of(self, point) -> tuple:
-        """Nearest grid index of a point; raises GridError when it lies outside a non-periodic axis."""
+        """Nearest grid index of a point.
+
+        Parameters
+        ----------
+        point : array_like, shape (ndim,)
+            A point in the grid's coordinates; wrapped on periodic axes.
+
+        Returns
+        -------
+        tuple of int
+            The index (one int per axis) of the nearest grid point.
+
+        Raises
+        ------
+        GridError
+            When `point` has the wrong number of coordinates or lies outside a non-periodic axis.
+        """
         point = np.atleast_1d(np.asarray(point, dtype=float))
         if point.shape != (self.ndim,):
             raise GridError(f"point {point} has {point.size} coordinates for a {self.ndim}-D grid")
@@ -167,19 +258,54 @@ class Grid:
         return tuple(idx)
 
     def contains_point(self, point, dims=None) -> bool:
-        """Whether a point (over `dims`, default all) lies inside the grid's box."""
+        """Whether a point lies inside the grid's box (periodic axes contain every value).
+
+        Parameters
+        ----------
+        point : array_like, shape (k,)
+            Coordinates over the axes `dims`.
+        dims : sequence of int, optional
+            The k axes the coordinates refer to. Default: the first k axes.
+
+        Returns
+        -------
+        bool
+            True when lo[d] <= point <= hi[d] on every non-periodic axis d in `dims`.
+        """
         point = np.atleast_1d(np.asarray(point, dtype=float))
         dims = self._dims(dims, len(point))
         return all(self.periodic[d] or (self.lo[d] <= x <= self.hi[d]) for d, x in zip(dims, point))
 
     def sub(self, dims) -> "Grid":
-        """The grid restricted to some axes."""
+        """The grid restricted to some axes.
+
+        Parameters
+        ----------
+        dims : sequence of int
+            The axes to keep, in the order wanted.
+
+        Returns
+        -------
+        Grid
+            A grid over those axes with their lo, hi, shape and periodicity.
+        """
         dims = tuple(dims)
         return Grid(tuple(self.lo[d] for d in dims), tuple(self.hi[d] for d in dims),
                     tuple(self.shape[d] for d in dims), tuple(self.periodic[d] for d in dims))
 
     def shifted(self, offset) -> "Grid":
-        """The same grid translated by `offset` (one value per axis)."""
+        """The same grid translated by `offset`.
+
+        Parameters
+        ----------
+        offset : array_like, shape (ndim,)
+            Translation per axis, in the units of each axis.
+
+        Returns
+        -------
+        Grid
+            A grid with lo + offset, hi + offset and the same shape and periodicity.
+        """
         offset = np.asarray(offset, dtype=float)
         return Grid(tuple(np.asarray(self.lo) + offset), tuple(np.asarray(self.hi) + offset), self.shape, self.periodic)
 

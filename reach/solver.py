@@ -40,18 +40,40 @@ _STAGES = {"rk1": ((0.0, 0.0),), "euler": ((0.0, 0.0),),
 class Settings:
     """Numerical settings of `solve` (immutable).
 
-    scheme: "first", "eno2" or "weno5"; integrator: "rk1", "rk2" or "rk3" (TVD Runge-Kutta);
-    cfl in (0, 1]; mode: "set" (the set at exactly t) or "tube" (reached by time t: V only decreases);
-    direction: "forward" (reachable from the initial set) or "backward" (can reach it);
-    dissipation: "local" (per-cell bounds from the system) or "global" (their maximum over the grid);
-    active_box: update only a box around {V <= 0} widened by `box_margin` cells (the front moves less than a
-    cell per step, so it never leaves the box; the frozen values outside it still leak in through the
-    stencils: with 12 cells the growing disk's front moved by 0.02 cells at 201^2, with the default 20 the
-    results equal the full grid's to 0.001 cells at 101^2 to 401^2).
-    band: None (update the whole active box) or a half-width w in cells: update only the cells within w cells
-    (in every axis) of a cell where V changes sign, inside the active box (the narrow-band method); at least
-    GHOST + 1 = 4. band_rebuild: steps between two rebuilds of the band (None: automatic, see
-    `band_rebuild_steps`). The box margin used with a band is at least w + 2 cells.
+    Parameters
+    ----------
+    scheme : {"weno5", "eno2", "first"}
+        Upwind approximation of the spatial derivatives (order 5, 2 or 1).
+    integrator : {"rk3", "rk2", "rk1"}
+        TVD Runge-Kutta time integrator of that order ("euler" is an alias of "rk1").
+    cfl : float
+        CFL number in (0, 1]: each step is cfl / max(sum_i alpha_i / dx_i) seconds, alpha_i the dissipation
+        bounds (units of axis i per s).
+    mode : {"set", "tube"}
+        "set": the set at exactly t; "tube": the set reached by time t (V only decreases).
+    direction : {"forward", "backward"}
+        "forward": reachable from the initial set; "backward": can reach the target set.
+    dissipation : {"local", "global"}
+        Lax-Friedrichs bounds per cell from the system, or their maximum over the grid.
+    active_box : bool
+        Update only a box around {V <= 0} widened by `box_margin` cells. The front moves less than a cell
+        per step, so it never leaves the box.
+    box_margin : int
+        Widening of the active box, in cells, at least 2 GHOST = 6. The frozen values outside the box still
+        leak in through the stencils: with 12 cells the growing disk's front moved by 0.02 cells at 201^2;
+        with the default 20 the results equal the full grid's to 0.001 cells at 101^2 to 401^2.
+    band : int or None
+        None (update the whole active box) or a half-width w in cells, at least GHOST + 1 = 4: update only the
+        cells within w cells (in every axis) of a cell where V changes sign, inside the active box (the
+        narrow-band method). The box margin used with a band is at least w + 2 cells. Needs
+        ``active_box=True``.
+    band_rebuild : int or None
+        Steps between two rebuilds of the band, >= 1; None: automatic, see `band_rebuild_steps`.
+
+    Raises
+    ------
+    SettingsError
+        When a value is not one of those allowed (the message names it).
     """
 
     scheme: str = "weno5"
@@ -90,9 +112,15 @@ class Settings:
             raise SettingsError("band needs active_box=True (the band is searched inside the active box)")
 
     def band_rebuild_steps(self) -> int:
-        """Steps between two rebuilds of the narrow band: `band_rebuild`, or by default the largest number of
-        steps over which the front (at most `cfl` cells per step along any axis) stays GHOST + 1 cells inside
-        the band: max(1, floor((band - GHOST - 1) / cfl))."""
+        """Steps between two rebuilds of the narrow band.
+
+        Returns
+        -------
+        int
+            `band_rebuild` when given; otherwise the largest number of steps over which the front (at most
+            `cfl` cells per step along any axis) stays GHOST + 1 cells inside the band:
+            max(1, floor((band - GHOST - 1) / cfl)). 0 when there is no band.
+        """
         if self.band is None:
             return 0
         if self.band_rebuild is not None:
@@ -102,7 +130,23 @@ class Settings:
 
 @dataclass
 class Solution:
-    """Values V(t_k, z) at the output times: `times` (T,), `values` (T, *grid.shape), and solver stats."""
+    """Values V(t_k, z) at the output times, as returned by `solve`.
+
+    Parameters
+    ----------
+    grid : Grid
+        The grid the values live on.
+    times : numpy.ndarray, shape (T,)
+        Output times, s, strictly increasing.
+    values : numpy.ndarray, shape (T, *grid.shape)
+        V at each output time; the set at time ``times[k]`` is {values[k] <= 0}.
+    settings : Settings
+        The settings of the solve.
+    stats : dict
+        Solver statistics: "steps", "stages", "cells_updated" (counts), "wall", "t_derivatives",
+        "t_hamiltonian", "t_other" (s of wall time); with a band also "band_rebuilds" and "t_band"; "empty_from"
+        (s) when the set vanished.
+    """
 
     grid: Grid
     times: np.ndarray
@@ -113,17 +157,45 @@ class Solution:
     def occupancy(self, dims=(0, 1), margin: float | None = None, level: float = 0.0) -> Occupancy:
         """The sets {V <= level} projected onto `dims` (min over the other axes) as a `reach.Occupancy`.
 
-        `margin` (units of the chosen axes) buffers every set outward; by default `default_margin`: one
-        cell of the two axes in set mode, half a cell in tube mode, which keeps the occupancy a superset of
-        the exact set in the analytic tests (the schemes shrink a front by a fraction of a cell; contour
-        chords cut the rest). `margin=0` gives the raw zero level set.
+        Parameters
+        ----------
+        dims : tuple of int
+            The two axes to project onto (default the first two, x and y in m).
+        margin : float, optional
+            Outward buffer of every set, in the units of the chosen axes (m). Default `default_margin`: one
+            cell of the two axes in set mode, half a cell in tube mode, which keeps the occupancy a superset of
+            the exact set in the analytic tests (the schemes shrink a front by a fraction of a cell; contour
+            chords cut the rest). ``margin=0`` gives the raw zero level set.
+        level : float
+            The level whose sublevel set is taken (units of V).
+
+        Returns
+        -------
+        Occupancy
+            One polygon set per output time in `times`.
         """
         if margin is None:
             margin = default_margin(self.grid, dims, self.settings.mode)
         return Occupancy.from_values(self.grid, self.times, self.values, dims=dims, level=level, margin=margin)
 
     def at(self, t: float) -> np.ndarray:
-        """Values at an output time t."""
+        """Values at an output time.
+
+        Parameters
+        ----------
+        t : float
+            One of the output times `times`, s (matched to 1e-9 s).
+
+        Returns
+        -------
+        numpy.ndarray
+            V at t, of the grid's shape (a view into `values`).
+
+        Raises
+        ------
+        ReachError
+            When t is not an output time.
+        """
         i = int(np.argmin(np.abs(self.times - t)))
         if abs(self.times[i] - t) > 1e-9:
             raise ReachError(f"{t} is not an output time; output times are {self.times}")
@@ -131,9 +203,30 @@ class Solution:
 
 
 def default_margin(grid: Grid, dims=(0, 1), mode: str = "set") -> float:
-    """The outward buffer (same units as the axes) that `Solution.occupancy` applies by default.
+    """The outward buffer that `Solution.occupancy` applies by default.
 
-    One grid cell (the largest spacing of the two axes) for `mode="set"`, half a cell for `mode="tube"`.
+    Parameters
+    ----------
+    grid : Grid
+        The grid of the solve.
+    dims : tuple of int
+        The axes the occupancy is projected onto.
+    mode : {"set", "tube"}
+        The solve's `Settings.mode`.
+
+    Returns
+    -------
+    float
+        One grid cell (the largest spacing of the axes `dims`) for ``mode="set"``, half a cell for
+        ``mode="tube"``, in the units of those axes (m).
+
+    Raises
+    ------
+    SettingsError
+        When `mode` is neither "set" nor "tube".
+
+    Notes
+    -----
     Measured on the growing disk (r0 = 0.1, to t = 2 s, WENO5 + RK3): the raw zero level set lags the exact
     front by at most 0.60 cells (set) / 0.34 cells (tube) at 101^2 and 0.21 / 0.14 cells at 201^2, so these
     margins contain the exact set on both grids and exceed it by at most one cell (see the README, section "Accuracy").
@@ -393,10 +486,39 @@ class _Stepper:
 def solve(system, grid: Grid, initial_values, times, settings: Settings | None = None) -> Solution:
     """Solve D_t V + H(z, grad V) = 0 from V(times[0]) = initial_values and return V at every output time.
 
-    system: a `reach.systems.System`; grid: a `reach.Grid`; initial_values: array of grid.shape (the
-    initial or target set is {V <= 0}, e.g. a signed distance); times: strictly increasing seconds
-    (for backward problems, time elapsed backward from the target). Returns a `Solution` with
-    values of shape (len(times), *grid.shape).
+    Parameters
+    ----------
+    system : System
+        The dynamics: a `reach.System` (its `hamiltonian` and `dissipation` on `grid`).
+    grid : Grid
+        The grid the values live on.
+    initial_values : array_like, shape grid.shape
+        V at times[0], finite; the initial (forward) or target (backward) set is {V <= 0}, e.g. a signed
+        distance from `Grid.ball` or `Grid.box`.
+    times : array_like, shape (T,)
+        Output times, s, strictly increasing, T >= 1; for backward problems, time elapsed backward from the
+        target. The time step lands exactly on every one of them.
+    settings : Settings, optional
+        Numerical settings; default ``Settings()`` (WENO5, RK3, CFL 0.75, set mode, forward, active box).
+
+    Returns
+    -------
+    Solution
+        The values, of shape (T, *grid.shape), with ``values[0] = initial_values``, and solver statistics.
+
+    Raises
+    ------
+    ReachError
+        When the grid, initial values or times are malformed, the system's dissipation bounds do not fit the
+        grid or are negative, or the solution becomes NaN or infinite.
+    SettingsError
+        When `settings` is not a `reach.Settings`.
+
+    Warns
+    -----
+    ReachWarning
+        When the set {V <= 0} vanishes after the first step (a set a cell or two wide erased by the
+        dissipation in set mode).
     """
     settings = settings or Settings()
     if not isinstance(settings, Settings):
