@@ -227,8 +227,30 @@ def _window_max(model, headings, positions, L):
 class BAFRSSystem(System):
     """The joint (position, belief) dynamics of a person under δ-likely headings, on a given grid.
 
-    grid axes: (h_x, h_y, P_1, ..., P_{K-1}); per-cell likelihoods are computed once here, so a new
-    belief, δ or grid never recompiles the kernels.
+    Per-cell likelihoods are computed once here, so a new belief, δ or grid never recompiles the kernels.
+
+    Parameters
+    ----------
+    human : HumanModel
+        The person's heading model with K = `human.n_lambda` hypotheses and a speed (m/s).
+    grid : Grid
+        The (K + 1)-D grid with axes (h_x, h_y, P_1, ..., P_{K-1}): position in m, then the first K - 1
+        probabilities of the belief (all belief axes with the same number of points).
+    delta : float
+        Density threshold δ >= 0, 1/rad: the allowed headings are those whose predicted density is at least δ.
+    gamma : float
+        Observation rate γ >= 0, 1/s (the Bayesian belief update's rate).
+    n_headings : int
+        Number of headings sampled on [-π, π), at least 8.
+    intrinsic : MixingToward, optional
+        An intrinsic belief change (its `rate`, 1/s, and `reference` belief); default none.
+
+    Raises
+    ------
+    GridError
+        When the grid's dimension does not match K or the belief axes differ in size.
+    ModelError
+        When `delta`, `gamma` or `n_headings` is out of range.
     """
 
     def __init__(self, human, grid: Grid, delta: float, gamma: float = 1.0, n_headings: int = 72,
@@ -293,7 +315,24 @@ class BAFRSSystem(System):
         return out.reshape(bshape)
 
     def hamiltonian_cells(self, grid, cells, t, p):
-        """H at the cells of flat grid indices `cells` (n,), costates p (ndim, n): (n,) (the narrow band)."""
+        """The Hamiltonian at scattered cells (the narrow band).
+
+        Parameters
+        ----------
+        grid : Grid
+            The system's grid.
+        cells : numpy.ndarray of int64, shape (n,)
+            Flat (C-order) grid indices.
+        t : float
+            Time, s (the dynamics are time-invariant).
+        p : numpy.ndarray, shape (ndim, n)
+            Costates (gradients of V) at those cells.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            H(z, p) at each cell.
+        """
         out = np.empty(len(cells))
         if len(cells) == 0:
             return out
@@ -358,22 +397,64 @@ DEFAULT_BAND = 6
 class BAFRSPredictor:
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
-    human: a `reach.HumanModel` (K hypotheses); delta: density threshold in 1/rad (δ = 0 gives the full FRS);
-    gamma: observation rate (1/s). The grid: by default a window of spacing `cell` (m) centred on the
-    person, of half-width r0 + speed * horizon + `pad` (m), times `belief_cells` points per belief axis over
-    [0, 1]; or pass `grid` (x, y, P_1..P_{K-1}) in world coordinates. The initial set is the disk of radius
-    r0 (m) around the measured position times the belief box of half-width `belief_halfwidth` around the
-    current belief; belief offsets are scaled to metres by `belief_scale` (m per unit of probability,
-    default: one belief cell to one position cell). The occupancy is projected onto (x, y) by a minimum
-    over the belief axes and buffered outward by `margin` (m; default `reach.default_margin`: one xy cell).
-    on_edge: when that projection reaches the edge of the (x, y) grid (within `reach.occupancy.EDGE_CELLS`
-    cells), "raise" (default) a `reach.TruncatedPredictionError` naming the time and the grid, or "mark" the
-    occupancy `truncated_from` that time. The automatic window's pad is at least EDGE_CELLS + 1/2 cells,
-    so that it never happens there.
-    With `clip` (default) every set is then intersected with the exact full FRS, the disk of radius
-    r0 + speed (t - t0) around the measurement (`reach.clip_to_reach`): it removes no reachable position, only
-    the margin where the set reaches that disk. The default settings update a narrow band of
-    `DEFAULT_BAND` cells around the zero level set (`reach.Settings(band=...)`).
+    Parameters
+    ----------
+    human : HumanModel
+        The person's heading model (K = `human.n_lambda` hypotheses, speed in m/s).
+    delta : float
+        Density threshold δ >= 0, 1/rad (δ = 0 gives the full FRS).
+    gamma : float
+        Observation rate γ >= 0, 1/s.
+    grid : Grid, optional
+        A fixed (x, y, P_1..P_{K-1}) grid in world coordinates (m, then probabilities). Default: for each
+        prediction a window of spacing `cell` centred on the person, of half-width
+        r0 + speed * horizon + `pad`, times `belief_cells` points per belief axis over [0, 1].
+    cell : float
+        Spacing of the automatic window, m, > 0.
+    pad : float
+        Extra half-width of the automatic window, m; at least EDGE_CELLS + 1/2 cells are used, so the
+        prediction never reaches the window's edge.
+    belief_cells : int
+        Points per belief axis of the automatic window, >= 5.
+    r0 : float
+        Radius of the initial disk around the measured position, m, > 0, at least half a cell's diagonal.
+    belief_halfwidth : float
+        Half-width of the initial belief box around the current belief (probability), > 0.
+    n_headings : int
+        Headings sampled on [-π, π), >= 8.
+    intrinsic : MixingToward, optional
+        An intrinsic belief change; default none.
+    settings : Settings, optional
+        Solver settings. Default: WENO5, RK2, set mode, local dissipation, box margin 8 and a narrow band of
+        `DEFAULT_BAND` cells around the zero level set.
+    belief_scale : float, optional
+        m per unit of probability by which belief offsets are scaled in the initial values; default one belief
+        cell to one position cell.
+    margin : float, optional
+        Outward buffer of every set, m; default `reach.default_margin` (one xy cell).
+    on_edge : {"raise", "mark"}
+        When the (x, y) projection reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells):
+        raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy
+        `truncated_from` that time.
+    clip : bool
+        Intersect every set with the exact full FRS, the disk of radius r0 + speed (t - t0) around the
+        measurement (`reach.clip_to_reach`): it removes no reachable position, only the margin where the set
+        reaches that disk.
+
+    Raises
+    ------
+    ModelError
+        When `human` is not a reach human model, or a number is out of range (the message names it).
+    GridError
+        When `r0` is too small for the grid spacing.
+
+    Notes
+    -----
+    The initial set is the disk of radius r0 around the measured position times the belief box of
+    half-width `belief_halfwidth` around the current belief. The occupancy is the projection onto (x, y) by a
+    minimum over the belief axes, buffered outward by `margin`. At a time where the BA-FRS is empty (no
+    δ-likely heading) the full FRS disk is used instead, with a `reach.ReachWarning`: the answer is never
+    empty.
     """
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
@@ -409,7 +490,25 @@ class BAFRSPredictor:
         self._system_cache = {}
 
     def grid_for(self, position, horizon: float) -> Grid:
-        """The (x, y, belief...) grid used for a prediction from `position` over `horizon` seconds."""
+        """The (x, y, belief...) grid used for a prediction.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Measured position (x, y), m.
+        horizon : float
+            Prediction horizon, s.
+
+        Returns
+        -------
+        Grid
+            The fixed `grid` when one was given, otherwise the automatic window around `position`.
+
+        Raises
+        ------
+        GridError
+            When `position` lies outside the fixed grid.
+        """
         if self.grid is not None:
             if not self.grid.contains_point(position, dims=(0, 1)):
                 raise GridError(f"position {tuple(position)} is outside the predictor's grid "
@@ -433,7 +532,23 @@ class BAFRSPredictor:
         return sys_
 
     def initial_values(self, grid: Grid, position, belief) -> np.ndarray:
-        """max(disk signed distance (m), scaled belief-box signed distance): negative inside the initial set."""
+        """The initial values of a prediction: negative inside the initial set.
+
+        Parameters
+        ----------
+        grid : Grid
+            The prediction's grid (from `grid_for`).
+        position : array_like, shape (2,)
+            Measured position, m.
+        belief : numpy.ndarray, shape (K,)
+            Current belief over the hypotheses.
+
+        Returns
+        -------
+        numpy.ndarray
+            Array of the grid's shape: max(signed distance to the disk of radius r0 (m), signed distance to the
+            belief box scaled by `belief_scale`).
+        """
         disk = grid.ball(position, self.r0, dims=(0, 1))
         if self.K == 1:
             return disk
@@ -448,7 +563,30 @@ class BAFRSPredictor:
         return np.maximum(disk, box)
 
     def solve(self, position, belief, times):
-        """The joint-space solution (reach.Solution over (x, y, P...)) on relative times."""
+        """The joint-space solution over (x, y, P_1..P_{K-1}).
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Measured position (x, y), m.
+        belief : array_like, shape (K,)
+            Current belief (non-negative, summing to 1).
+        times : array_like, shape (T,)
+            Absolute prediction times, s, strictly increasing, T >= 2; times[0] is the time of the measurement.
+
+        Returns
+        -------
+        Solution
+            Values of shape (T, *grid.shape) on the relative times times - times[0]; also kept in
+            `last_solution` (and timings in `last_timing`).
+
+        Raises
+        ------
+        ModelError
+            When the position, belief or times are malformed.
+        GridError
+            When the position lies outside a fixed grid or the arrays would exceed the memory limit.
+        """
         x = _check_position(position)
         try:
             b = np.asarray(belief, dtype=float)
@@ -478,7 +616,36 @@ class BAFRSPredictor:
         return sol
 
     def predict(self, position, belief, times) -> Occupancy:
-        """Occupancy over (x, y) at the absolute `times` (s) of a person measured at `position` at times[0]."""
+        """Where the person can be at each time under δ-likely headings.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position (x, y) measured at times[0], m.
+        belief : array_like, shape (K,)
+            Current belief over the K hypotheses (non-negative, summing to 1).
+        times : array_like, shape (T,)
+            Absolute times, s, strictly increasing, T >= 2; times[0] is the time of the measurement.
+
+        Returns
+        -------
+        Occupancy
+            One (x, y) polygon set (m) per time, never empty, containing the disk of radius r0 at times[0].
+
+        Raises
+        ------
+        ModelError
+            When the position, belief or times are malformed.
+        GridError
+            When the position lies outside a fixed grid or the arrays would exceed the memory limit.
+        TruncatedPredictionError
+            With ``on_edge="raise"``, when a set reaches the edge of the grid.
+
+        Warns
+        -----
+        ReachWarning
+            When the BA-FRS is empty at some time and the full FRS disk is used there.
+        """
         sol = self.solve(position, belief, times)
         t = _check_times(times)
         t2 = _time.perf_counter()

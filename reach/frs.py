@@ -17,15 +17,39 @@ from .systems import ConstantSpeedHuman
 class FullFRSPredictor:
     """Every position reachable at `speed` (m/s) in any heading: `predict(position, belief, times) -> Occupancy`.
 
-    The belief is ignored. Solved with the level-set solver on a window of spacing `cell` (m) around the
-    person (or on `grid`), from a disk of radius r0 (m), in tube mode (for a free heading the set at t equals
-    the tube), buffered by `margin` (m; default `reach.default_margin` for tube mode: half a cell). Its exact answer is the disk of radius
-    r0 + speed (t - t0); with `clip` (default) every set is intersected with that disk (`reach.clip_to_reach`).
+    The belief is ignored. Solved with the level-set solver on a window around the person (or on `grid`),
+    from a disk of radius r0, in tube mode (for a free heading the set at t equals the tube). Its exact answer
+    is the disk of radius r0 + speed (t - t0).
 
-    on_edge: what to do when the set reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells),
-    where the person may be outside it: "raise" (default) a `reach.TruncatedPredictionError` naming the time
-    and the grid, or "mark" the occupancy `truncated_from` that time. The automatic window is padded so that
-    it never happens there.
+    Parameters
+    ----------
+    speed : float
+        The person's maximum speed, m/s, > 0.
+    r0 : float
+        Radius of the initial disk around the measured position, m, > 0, at least half a cell's diagonal.
+    cell : float
+        Spacing of the automatic window, m, > 0.
+    pad : float
+        Extra half-width of the automatic window, m, >= 0 (it is padded so that the set never reaches its edge).
+    grid : Grid, optional
+        A fixed 2-D (x, y) grid in world coordinates (m); default an automatic window per prediction.
+    settings : Settings, optional
+        Solver settings; default WENO5, RK3, tube mode.
+    margin : float, optional
+        Outward buffer of every set, m; default `reach.default_margin` for tube mode (half a cell).
+    on_edge : {"raise", "mark"}
+        When the set reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells), where the person
+        may be outside it: raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the
+        occupancy `truncated_from` that time.
+    clip : bool
+        Intersect every set with the exact disk (`reach.clip_to_reach`).
+
+    Raises
+    ------
+    ModelError
+        When `speed`, `r0`, `cell` or `pad` is out of range.
+    GridError
+        When `r0` is too small for the grid spacing.
     """
 
     def __init__(self, speed: float, r0: float = 0.1, cell: float = 0.1, pad: float = 0.5, grid: Grid | None = None,
@@ -51,6 +75,25 @@ class FullFRSPredictor:
         self.last_solution = None
 
     def grid_for(self, position, horizon: float) -> Grid:
+        """The (x, y) grid used for a prediction.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Measured position (x, y), m.
+        horizon : float
+            Prediction horizon, s.
+
+        Returns
+        -------
+        Grid
+            The fixed `grid` when one was given, otherwise the automatic window around `position`.
+
+        Raises
+        ------
+        GridError
+            When `position` lies outside the fixed grid or the window would exceed the memory limit.
+        """
         if self.grid is not None:
             if not self.grid.contains_point(position, dims=(0, 1)):
                 raise GridError(f"position {tuple(position)} is outside the predictor's grid")
@@ -63,7 +106,31 @@ class FullFRSPredictor:
         return Grid((xs[0], ys[0]), (xs[1], ys[1]), (xs[2], ys[2]))
 
     def predict(self, position, belief=None, times=None) -> Occupancy:
-        """Occupancy over (x, y) at the absolute `times` (s) of a person measured at `position` at times[0]."""
+        """Every position the person can reach by each time.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position (x, y) measured at times[0], m.
+        belief : object, optional
+            Ignored (accepted so that every predictor has the same call).
+        times : array_like, shape (T,)
+            Absolute times, s, strictly increasing, T >= 2; times[0] is the time of the measurement.
+
+        Returns
+        -------
+        Occupancy
+            One (x, y) polygon set (m) per time, containing the disk of radius r0 + speed (t - times[0]).
+
+        Raises
+        ------
+        ModelError
+            When the position or times are malformed.
+        GridError
+            When the position lies outside a fixed grid or the arrays would exceed the memory limit.
+        TruncatedPredictionError
+            With ``on_edge="raise"``, when a set reaches the edge of the grid.
+        """
         x = _check_position(position)
         t = _check_times(times)
         t0 = _time.perf_counter()
