@@ -98,11 +98,21 @@ def _splat_points(px, py, w, x0, y0, dx, dy, out):
 
 
 def mass_threshold(probs, mass: float) -> float:
-    """ε such that {probs >= ε} is the smallest set of cells holding `mass` (of a total of one): the value at
-    which the cumulative sum of the values sorted in decreasing order first reaches `mass`.
+    """ε such that {probs >= ε} is the smallest set of cells holding `mass` (of a total of one).
 
-    If the cells hold less than `mass` in total (mass left the grid), ε is the smallest positive value (the
-    whole support).
+    Parameters
+    ----------
+    probs : array_like
+        Probability of each cell (any shape), non-negative, summing to at most one.
+    mass : float
+        The probability the set must hold, in (0, 1).
+
+    Returns
+    -------
+    float
+        The value at which the cumulative sum of the values sorted in decreasing order first reaches `mass`.
+        If the cells hold less than `mass` in total (mass left the grid), the smallest positive value (the
+        whole support); 0 when no value is positive.
     """
     p = np.sort(np.asarray(probs, dtype=float).ravel())[::-1]
     cum = np.cumsum(p)
@@ -117,15 +127,43 @@ class BayesPredictor:
     """The Bayesian predictor: `predict(position, belief, times) -> reach.Occupancy` of the smallest sets holding
     `mass` of the predicted position distribution, and `distribution(...)` for the distribution itself.
 
-    human: a `HumanModel`; mass in (0, 1); grid: a 2-D `reach.Grid` in world metres, or None for a window
-    centred on the person (half-width initial_radius + speed * horizon + margin, the margin at least
-    EDGE_CELLS + 1/2 + SPLAT_SPREAD cells, spacing `cell` m, the person on its centre point); dt: the
-    heading redraw period (s); n_headings: headings per cell (default: enough
-    for the model's narrowest density and for the ring of radius v dt to be finer than half a cell);
-    initial_radius: the start is uniform on this disk (m), 0 for a point mass. on_edge: when a set reaches the
-    grid's edge or probability leaves the grid (see the module docstring), "raise" (default) a
-    `reach.TruncatedPredictionError` naming the time and the grid, or "mark" the occupancy `truncated_from`
-    that time; the automatic window is padded so that it never happens there.
+    Parameters
+    ----------
+    human : HumanModel
+        The person's heading model (K hypotheses, speed in m/s).
+    mass : float
+        Probability each predicted set holds, in (0, 1).
+    grid : Grid, optional
+        A non-periodic 2-D (x, y) grid in world coordinates, m. Default: a window centred on the person (on its
+        centre point) of spacing `cell` and half-width initial_radius + speed * horizon + margin.
+    cell : float
+        Spacing of the automatic window, m, > 0.
+    margin : float
+        Extra half-width of the automatic window, m, >= 0; at least EDGE_CELLS + 1/2 + SPLAT_SPREAD cells are
+        used, so the window's edge is never reached.
+    dt : float
+        Heading redraw period, s, > 0.
+    n_headings : int, optional
+        Headings per cell, >= 8. Default: enough for the model's narrowest density and for the ring of radius
+        v dt to be finer than half a cell.
+    initial_radius : float
+        The start is uniform on the disk of this radius around the measured position, m; 0 for a point mass.
+    on_edge : {"raise", "mark"}
+        When a set reaches the grid's edge or probability leaves the grid: raise a
+        `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy `truncated_from`
+        that time.
+
+    Raises
+    ------
+    ModelError
+        When `human` is not a `HumanModel` or a number is out of range (the message names it).
+    GridError
+        When `grid` is not a non-periodic 2-D `reach.Grid`.
+
+    Notes
+    -----
+    The sets hold `mass` of the predicted distribution: unlike the reachability predictors, they are not
+    guaranteed to contain every reachable position.
     """
 
     def __init__(self, human: HumanModel, mass: float = 0.95, grid: Grid | None = None, cell: float = 0.025,
@@ -217,12 +255,36 @@ class BayesPredictor:
 
     # -- the distribution -------------------------------------------------------------------------------------
     def distribution(self, position, belief, times):
-        """The predicted position distribution: (grid, probs (T, nx, ny), per_lambda (K, T, nx, ny)).
+        """The predicted position distribution.
 
-        probs[k] is the probability mass of each grid cell at times[k] (density = probs / cell area), the belief
-        mixture of per_lambda, the distribution given each λ. times are absolute seconds; the prediction
-        starts at times[0] from `position` (metres). Warns (ReachWarning) when more than LOST_MASS_TOL of the
-        probability left the grid.
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position (x, y) measured at times[0], m.
+        belief : array_like, shape (K,)
+            Current belief over the hypotheses (non-negative, summing to 1).
+        times : array_like, shape (T,)
+            Absolute times, s, strictly increasing; the prediction starts at times[0].
+
+        Returns
+        -------
+        grid : Grid
+            The (x, y) grid of the distribution.
+        probs : numpy.ndarray, shape (T, nx, ny)
+            probs[k] is the probability mass of each grid cell at times[k] (density = probs / cell area, 1/m^2),
+            the belief mixture of `per_lambda`.
+        per_lambda : numpy.ndarray, shape (K, T, nx, ny)
+            The distribution given each hypothesis λ.
+
+        Raises
+        ------
+        ModelError
+            When the position, belief or times are malformed.
+
+        Warns
+        -----
+        ReachWarning
+            When more than LOST_MASS_TOL of the probability left the grid.
         """
         grid, probs, per_lambda, lost = self._distribution(position, belief, times)
         if np.any(lost > LOST_MASS_TOL):
@@ -298,7 +360,29 @@ class BayesPredictor:
 
     # -- the sets ---------------------------------------------------------------------------------------------
     def predict(self, position, belief, times) -> Occupancy:
-        """The smallest sets holding `mass` of the predicted distribution at each time, as a `reach.Occupancy`."""
+        """The smallest sets holding `mass` of the predicted distribution at each time.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position (x, y) measured at times[0], m.
+        belief : array_like, shape (K,)
+            Current belief over the K hypotheses (non-negative, summing to 1).
+        times : array_like, shape (T,)
+            Absolute times, s, strictly increasing; times[0] is the time of the measurement.
+
+        Returns
+        -------
+        Occupancy
+            One (x, y) polygon set (m) per time: the cells whose probability is at least `mass_threshold`.
+
+        Raises
+        ------
+        ModelError
+            When the position, belief or times are malformed.
+        TruncatedPredictionError
+            With ``on_edge="raise"``, when a set reaches the grid's edge or probability leaves the grid.
+        """
         grid, probs, _, lost = self._distribution(position, belief, times)
         t = _check_times(times)
         t0 = time.perf_counter()
@@ -315,6 +399,21 @@ class BayesPredictor:
         return apply_edge_policy(occupancy, min(cuts) if cuts else None, grid, self.on_edge, repr(self))
 
     def thresholds(self, position, belief, times) -> np.ndarray:
-        """ε per time (T,): the cell probability bounding each set (density = ε / cell area)."""
+        """The cell probability bounding each predicted set.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position (x, y) measured at times[0], m.
+        belief : array_like, shape (K,)
+            Current belief over the hypotheses.
+        times : array_like, shape (T,)
+            Absolute times, s, strictly increasing.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T,)
+            ε per time (a probability per cell; density = ε / cell area, 1/m^2).
+        """
         _, probs, _ = self.distribution(position, belief, times)
         return np.array([mass_threshold(p, self.mass) for p in probs])
