@@ -21,7 +21,18 @@ AT_GOAL_TOLERANCE = 1e-9
 
 
 def wrap_angle(angle):
-    """Angle(s) wrapped to [-pi, pi) (radians), same shape as the input."""
+    """Angle(s) wrapped to [-pi, pi).
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angles, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        The angles wrapped to [-pi, pi), rad, of the input's shape (a 0-d array for a scalar).
+    """
     return np.mod(np.asarray(angle, dtype=float) + math.pi, TWO_PI) - math.pi
 
 
@@ -110,11 +121,25 @@ def _wn_pairs(headings, mu, sigma, n_wraps, out):
 
 
 def wrapped_normal_pdf(diff, sigma, n_wraps: int | None = None) -> np.ndarray:
-    """Density (1/rad) of the wrapped normal WN(0, sigma^2) at angular offsets `diff` (radians).
+    """Density of the wrapped normal WN(0, sigma^2) at angular offsets.
 
-    `sigma` broadcasts against `diff` (a per-goal sigma on the last axis, say). The sum over 2 pi shifts uses
-    `wraps_needed(max sigma)` terms on each side unless `n_wraps` is given. (Plain numpy; the models use the
-    equivalent compiled kernels.)
+    Parameters
+    ----------
+    diff : array_like
+        Angular offsets, rad.
+    sigma : float or array_like
+        Standard deviation, rad, > 0; broadcasts against `diff` (a per-goal sigma on the last axis, say).
+    n_wraps : int, optional
+        Number of 2 pi shifts summed on each side; default `wraps_needed(max sigma)` (exact to ~1e-17).
+
+    Returns
+    -------
+    numpy.ndarray
+        The density, 1/rad, of the broadcast shape of `diff` and `sigma`.
+
+    Notes
+    -----
+    Plain numpy; the models use the equivalent compiled kernels.
     """
     d = wrap_angle(diff)
     sigma = np.asarray(sigma, dtype=float)
@@ -185,7 +210,25 @@ class HumanModel:
     min_angular_scale: float | None = None
 
     def likelihood(self, headings, positions) -> np.ndarray:
-        """P(u | x; λ) in 1/rad for every heading and position: headings (H,), positions (M, 2) -> (M, H, K)."""
+        """P(u | x; λ) for every heading and position, 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (H,)
+            Headings u, rad, measured from +x counter-clockwise.
+        positions : array_like, shape (M, 2) or (2,)
+            Positions x, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, H, K)
+            The density of each heading at each position under each hypothesis λ, 1/rad.
+
+        Raises
+        ------
+        ModelError
+            When the headings or positions are not finite numbers of those shapes.
+        """
         h = as_headings(headings)
         pos = as_positions(positions)
         out = np.empty((len(pos), len(h), self.n_lambda))
@@ -194,31 +237,120 @@ class HumanModel:
         return out
 
     def likelihood_at(self, headings, positions) -> np.ndarray:
-        """P(u_n | x_n; λ) for paired headings (N,) and positions (N, 2) -> (N, K), 1/rad."""
+        """P(u_n | x_n; λ) for paired headings and positions, 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (N,)
+            Headings u_n, rad.
+        positions : array_like, shape (N, 2)
+            Positions x_n, m, one per heading.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, K)
+            The density of heading n at position n under each hypothesis λ, 1/rad.
+
+        Raises
+        ------
+        ModelError
+            When the inputs are not finite or their lengths differ.
+        """
         raise NotImplementedError
 
     def mean_headings(self, positions) -> np.ndarray:
-        """The mode heading of each λ at each position, (M, 2) -> (M, K) radians (nan where there is none)."""
+        """The mode heading of each λ at each position.
+
+        Parameters
+        ----------
+        positions : array_like, shape (M, 2) or (2,)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, K)
+            Mode headings, rad, in [-π, π); nan where there is none (a uniform density).
+        """
         raise NotImplementedError
 
     def sample_headings(self, positions, lams, rng) -> np.ndarray:
-        """One heading drawn from P(. | x_n; λ_n) for each path: positions (N, 2), lams (N,) ints -> (N,) radians."""
+        """One heading drawn from P(. | x_n; λ_n) for each path.
+
+        Parameters
+        ----------
+        positions : array_like, shape (N, 2)
+            Positions, m.
+        lams : array_like of int, shape (N,) or scalar
+            Hypothesis index of each path, in [0, K).
+        rng : numpy.random.Generator
+            Random number generator.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            Headings, rad, in [-π, π).
+
+        Raises
+        ------
+        ModelError
+            When a λ is not an integer in [0, K) or the positions are malformed.
+        """
         raise NotImplementedError
 
     def sample_heading(self, position, lam, rng) -> float:
-        """One heading (radians, in [-pi, pi)) drawn from P(. | position; λ = lam)."""
+        """One heading drawn from P(. | position; λ = lam).
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position, m.
+        lam : int
+            Hypothesis index in [0, K).
+        rng : numpy.random.Generator
+            Random number generator.
+
+        Returns
+        -------
+        float
+            A heading, rad, in [-π, π).
+
+        Raises
+        ------
+        ModelError
+            When `lam` is not an integer in [0, K).
+        """
         lam = self._check_lambda(lam)
         return float(self.sample_headings(as_positions(position), np.array([lam]), rng)[0])
 
     def curvature_bounds(self):
-        """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x (1/rad^3), shape (K,); None if unknown.
+        """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x.
 
         `reach.controls` uses it to find every allowed arc narrower than its heading samples.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K,), or None
+            The bounds, 1/rad^3; None if unknown.
         """
         return None
 
     def mixture_density(self, headings, positions, belief) -> np.ndarray:
-        """sum_λ P(λ) P(u | x; λ) in 1/rad: headings (H,), positions (M, 2), belief (K,) or (M, K) -> (M, H)."""
+        """The belief mixture sum_λ P(λ) P(u | x; λ), 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (H,)
+            Headings, rad.
+        positions : array_like, shape (M, 2) or (2,)
+            Positions, m.
+        belief : array_like, shape (K,) or (M, K)
+            One belief for all positions, or one per position.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, H)
+            The mixture density of each heading at each position, 1/rad.
+        """
         lik = self.likelihood(headings, positions)
         b = np.asarray(belief, dtype=float)
         if b.ndim == 1:
@@ -246,9 +378,26 @@ class HumanModel:
 class GoalDirectedHuman(HumanModel):
     """λ is one of K >= 2 goals; the heading is drawn from WN(mu_i(x), sigma_i^2), mu_i = atan2(g_i - x).
 
-    goals (K, 2) metres; speed (m/s); sigma (radians) a scalar or one value per goal. At a position on a goal
-    (closer than 1e-9 m) the direction to it is undefined and that goal's heading density is uniform, 1/(2 pi)
-    (the person has arrived and may turn any way); `mean_headings` gives nan there.
+    Parameters
+    ----------
+    goals : array_like, shape (K, 2)
+        The K >= 2 distinct goals, m; hypothesis λ = i is "walking to goals[i]".
+    speed : float
+        Walking speed, m/s, > 0.
+    sigma : float or array_like, shape (K,)
+        Standard deviation of the heading around the direction to the goal, rad, > 0: one for all goals or
+        one per goal.
+
+    Raises
+    ------
+    ModelError
+        When the goals are not K >= 2 distinct finite points, or `speed` or `sigma` is not positive.
+
+    Notes
+    -----
+    At a position on a goal (closer than 1e-9 m) the direction to it is undefined and that goal's heading
+    density is uniform, 1/(2 pi) (the person has arrived and may turn any way); `mean_headings` gives nan
+    there. `labels` names each goal; `min_angular_scale` is the smallest sigma.
     """
 
     def __init__(self, goals, speed: float = 0.6, sigma=math.pi / 4):
@@ -289,6 +438,25 @@ class GoalDirectedHuman(HumanModel):
         return np.arctan2(dy, dx), at_goal
 
     def likelihood(self, headings, positions) -> np.ndarray:
+        """P(u | x; λ) for every heading and position, 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (H,)
+            Headings u, rad, measured from +x counter-clockwise.
+        positions : array_like, shape (M, 2) or (2,)
+            Positions x, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, H, K)
+            The density of each heading at each position under each hypothesis λ, 1/rad.
+
+        Raises
+        ------
+        ModelError
+            When the headings or positions are not finite numbers of those shapes.
+        """
         h = as_headings(headings)
         pos = as_positions(positions)
         mu, at_goal = self._means(pos)
@@ -299,6 +467,25 @@ class GoalDirectedHuman(HumanModel):
         return dens
 
     def likelihood_at(self, headings, positions) -> np.ndarray:
+        """P(u_n | x_n; λ) for paired headings and positions, 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (N,)
+            Headings u_n, rad.
+        positions : array_like, shape (N, 2)
+            Positions x_n, m, one per heading.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, K)
+            The density of heading n at position n under each hypothesis λ, 1/rad.
+
+        Raises
+        ------
+        ModelError
+            When the inputs are not finite or their lengths differ.
+        """
         h = as_headings(headings)
         pos = as_positions(positions)
         if len(pos) != len(h):
@@ -311,13 +498,55 @@ class GoalDirectedHuman(HumanModel):
         return dens
 
     def curvature_bounds(self):
+        """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x.
+
+        `reach.controls` uses it to find every allowed arc narrower than its heading samples.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K,), or None
+            The bounds, 1/rad^3; None if unknown.
+        """
         return np.array([wrapped_normal_curvature_bound(s) for s in self.sigma])
 
     def mean_headings(self, positions) -> np.ndarray:
+        """The mode heading of each λ at each position.
+
+        Parameters
+        ----------
+        positions : array_like, shape (M, 2) or (2,)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, K)
+            Mode headings, rad, in [-π, π); nan where there is none (a uniform density).
+        """
         mu, at_goal = self._means(as_positions(positions))
         return np.where(at_goal, np.nan, mu)
 
     def sample_headings(self, positions, lams, rng) -> np.ndarray:
+        """One heading drawn from P(. | x_n; λ_n) for each path.
+
+        Parameters
+        ----------
+        positions : array_like, shape (N, 2)
+            Positions, m.
+        lams : array_like of int, shape (N,) or scalar
+            Hypothesis index of each path, in [0, K).
+        rng : numpy.random.Generator
+            Random number generator.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            Headings, rad, in [-π, π).
+
+        Raises
+        ------
+        ModelError
+            When a λ is not an integer in [0, K) or the positions are malformed.
+        """
         pos = as_positions(positions)
         lam = self._check_lambdas(lams, len(pos))
         mu, at_goal = self._means(pos)
@@ -332,8 +561,25 @@ class GoalDirectedHuman(HumanModel):
 class RationalIrrationalHuman(HumanModel):
     """λ = 0 "rational": heading ~ WN(u*, sigma^2); λ = 1 "irrational": heading uniform, 1/(2 pi).
 
-    The nominal heading u* is a fixed angle (`nominal_heading`, radians) or, if `goal` = (gx, gy) is given,
-    the direction from x toward that goal (uniform at the goal itself). Belief order: (P(λ=0), P(λ=1)).
+    Parameters
+    ----------
+    sigma : float
+        Standard deviation of the rational heading around u*, rad, > 0.
+    speed : float
+        Walking speed, m/s, > 0.
+    nominal_heading : float
+        The fixed nominal heading u*, rad (used when no `goal` is given).
+    goal : array_like, shape (2,), optional
+        A goal (gx, gy), m: u* is then the direction from x toward it (uniform at the goal itself).
+
+    Raises
+    ------
+    ModelError
+        When `sigma` or `speed` is not a positive scalar, or `goal` / `nominal_heading` is not finite.
+
+    Notes
+    -----
+    Belief order: (P(λ=0), P(λ=1)); `labels` is ("rational", "irrational").
     """
 
     def __init__(self, sigma: float = 0.1, speed: float = 0.6, nominal_heading: float = 0.0, goal=None):
@@ -370,6 +616,25 @@ class RationalIrrationalHuman(HumanModel):
         return np.arctan2(dy, dx), np.hypot(dx, dy) <= AT_GOAL_TOLERANCE
 
     def likelihood(self, headings, positions) -> np.ndarray:
+        """P(u | x; λ) for every heading and position, 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (H,)
+            Headings u, rad, measured from +x counter-clockwise.
+        positions : array_like, shape (M, 2) or (2,)
+            Positions x, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, H, K)
+            The density of each heading at each position under each hypothesis λ, 1/rad.
+
+        Raises
+        ------
+        ModelError
+            When the headings or positions are not finite numbers of those shapes.
+        """
         h = as_headings(headings)
         pos = as_positions(positions)
         mu, undefined = self._nominal(pos)
@@ -381,6 +646,25 @@ class RationalIrrationalHuman(HumanModel):
         return out
 
     def likelihood_at(self, headings, positions) -> np.ndarray:
+        """P(u_n | x_n; λ) for paired headings and positions, 1/rad.
+
+        Parameters
+        ----------
+        headings : array_like, shape (N,)
+            Headings u_n, rad.
+        positions : array_like, shape (N, 2)
+            Positions x_n, m, one per heading.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, K)
+            The density of heading n at position n under each hypothesis λ, 1/rad.
+
+        Raises
+        ------
+        ModelError
+            When the inputs are not finite or their lengths differ.
+        """
         h = as_headings(headings)
         pos = as_positions(positions)
         if len(pos) != len(h):
@@ -394,13 +678,55 @@ class RationalIrrationalHuman(HumanModel):
         return out
 
     def curvature_bounds(self):
+        """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x.
+
+        `reach.controls` uses it to find every allowed arc narrower than its heading samples.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K,), or None
+            The bounds, 1/rad^3; None if unknown.
+        """
         return np.array([wrapped_normal_curvature_bound(self.sigma), 0.0])
 
     def mean_headings(self, positions) -> np.ndarray:
+        """The mode heading of each λ at each position.
+
+        Parameters
+        ----------
+        positions : array_like, shape (M, 2) or (2,)
+            Positions, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M, K)
+            Mode headings, rad, in [-π, π); nan where there is none (a uniform density).
+        """
         mu, undefined = self._nominal(as_positions(positions))
         return np.stack([np.where(undefined, np.nan, mu), np.full(len(mu), np.nan)], axis=1)
 
     def sample_headings(self, positions, lams, rng) -> np.ndarray:
+        """One heading drawn from P(. | x_n; λ_n) for each path.
+
+        Parameters
+        ----------
+        positions : array_like, shape (N, 2)
+            Positions, m.
+        lams : array_like of int, shape (N,) or scalar
+            Hypothesis index of each path, in [0, K).
+        rng : numpy.random.Generator
+            Random number generator.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N,)
+            Headings, rad, in [-π, π).
+
+        Raises
+        ------
+        ModelError
+            When a λ is not an integer in [0, K) or the positions are malformed.
+        """
         pos = as_positions(positions)
         lam = self._check_lambdas(lams, len(pos))
         mu, undefined = self._nominal(pos)
