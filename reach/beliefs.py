@@ -24,10 +24,28 @@ BELIEF_SUM_TOL = 1e-6
 
 
 def validate_belief(belief, n_lambda: int, name: str = "belief") -> np.ndarray:
-    """The belief as float64 of shape (..., K), checked: finite, non-negative, each row summing to one within 1e-6.
+    """The belief checked: finite, non-negative, each row summing to one within 1e-6.
 
-    Rows are renormalised exactly (tiny negative rounding errors above -1e-12 are clipped to zero).
-    Raises ModelError naming the belief otherwise.
+    Parameters
+    ----------
+    belief : array_like, shape (..., K)
+        One or more beliefs over K hypotheses.
+    n_lambda : int
+        K, the number of hypotheses.
+    name : str
+        What to call the belief in the error message.
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., K)
+        The belief as float64, each row renormalised exactly (tiny negative rounding errors above -1e-12 are
+        clipped to zero).
+
+    Raises
+    ------
+    ModelError
+        Naming the belief, when it has the wrong length, is not finite, has negative entries or does not sum
+        to one.
     """
     b = np.asarray(belief, dtype=float)
     if b.ndim == 0 or b.shape[-1] != n_lambda:
@@ -73,11 +91,30 @@ def _paired(model: HumanModel, belief, heading, position):
 
 
 def bayes_update(model: HumanModel, belief, heading, position) -> np.ndarray:
-    """Posterior P+(λ) after observing `heading` (radians) at `position` (metres) under `model`.
+    """Posterior P+(λ) after observing a heading at a position under `model`.
 
-    Scalar heading, (2,) position and (K,) belief give (K,); headings (N,), positions (N, 2) and/or beliefs
-    (N, K) are paired element-wise (broadcasting size-1 inputs) and give (N, K). If every hypothesis gives
-    the heading zero density the belief is returned unchanged.
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    belief : array_like, shape (K,) or (N, K)
+        Prior belief(s).
+    heading : float or array_like, shape (N,)
+        Observed heading(s), rad.
+    position : array_like, shape (2,) or (N, 2)
+        Position(s) of the observation, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (K,) or (N, K)
+        P+(λ) ∝ P(u | x; λ) P(λ): (K,) for a scalar heading, (2,) position and (K,) belief; otherwise the
+        inputs are paired element-wise (broadcasting size-1 inputs) and give (N, K). If every hypothesis gives
+        the heading zero density the belief is returned unchanged.
+
+    Raises
+    ------
+    ModelError
+        When a belief is invalid or the inputs do not pair up.
     """
     b, lik, scalar = _paired(model, belief, heading, position)
     post = _posterior_from_likelihood(b, lik)
@@ -85,7 +122,24 @@ def bayes_update(model: HumanModel, belief, heading, position) -> np.ndarray:
 
 
 def posterior_table(model: HumanModel, beliefs, headings, positions) -> np.ndarray:
-    """P+(λ) for every position and every heading: beliefs (K,) or (M, K), headings (H,), positions (M, 2) -> (M, H, K)."""
+    """P+(λ) for every position and every heading.
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    beliefs : array_like, shape (K,) or (M, K)
+        One prior for all positions, or one per position.
+    headings : array_like, shape (H,)
+        Headings, rad.
+    positions : array_like, shape (M, 2)
+        Positions, m.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, H, K)
+        The posterior after observing each heading at each position.
+    """
     lik = model.likelihood(headings, positions)
     b = validate_belief(beliefs, model.n_lambda)
     b = b[None, None, :] if b.ndim == 1 else b[:, None, :]
@@ -96,11 +150,35 @@ class IntrinsicChange:
     """k(P): an intrinsic drift of the belief (λ itself may change). Subclasses give `rate` and may give `flow`."""
 
     def rate(self, belief: np.ndarray) -> np.ndarray:
-        """dP/dt from the intrinsic change alone, shape of `belief` (..., K), 1/s."""
+        """dP/dt from the intrinsic change alone.
+
+        Parameters
+        ----------
+        belief : numpy.ndarray, shape (..., K)
+            Belief(s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., K)
+            k(P), 1/s.
+        """
         raise NotImplementedError
 
     def flow(self, belief: np.ndarray, dt: float) -> np.ndarray:
-        """The belief after `dt` seconds of dP/dt = k(P) alone (default: 8 RK4 steps)."""
+        """The belief after `dt` seconds of dP/dt = k(P) alone (default: 8 RK4 steps).
+
+        Parameters
+        ----------
+        belief : numpy.ndarray, shape (..., K)
+            Belief(s) at the start.
+        dt : float
+            Duration, s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., K)
+            The belief(s) after `dt`.
+        """
         p = np.asarray(belief, dtype=float)
         h = dt / 8
         for _ in range(8):
@@ -113,7 +191,20 @@ class IntrinsicChange:
 
 
 class MixingToward(IntrinsicChange):
-    """k(P) = rate (reference - P): λ is redrawn from `reference` at `rate` (1/s). Exact flow: exponential relaxation."""
+    """k(P) = rate (reference - P): λ is redrawn from `reference` at `rate` (1/s). Exact flow: exponential relaxation.
+
+    Parameters
+    ----------
+    reference : array_like, shape (K,)
+        The belief λ is redrawn from (non-negative, summing to 1).
+    rate : float
+        Redraw rate, 1/s, >= 0 (stored as `mixing_rate`).
+
+    Raises
+    ------
+    ModelError
+        When `reference` is not a belief or `rate` is negative or not finite.
+    """
 
     def __init__(self, reference, rate: float):
         ref = np.asarray(reference, dtype=float)
@@ -145,7 +236,33 @@ def _check_intrinsic(intrinsic, n_lambda: int):
 
 def belief_rate(model: HumanModel, belief, heading, position, gamma: float = 1.0,
                 intrinsic: IntrinsicChange | None = None) -> np.ndarray:
-    """dP/dt = gamma (P+ - P) + k(P) (1/s) for the observed heading at position; shapes as in `bayes_update`."""
+    """dP/dt = gamma (P+ - P) + k(P) for the observed heading at a position.
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    belief : array_like, shape (K,) or (N, K)
+        Belief(s).
+    heading : float or array_like, shape (N,)
+        Observed heading(s), rad.
+    position : array_like, shape (2,) or (N, 2)
+        Position(s), m.
+    gamma : float
+        Observation rate, 1/s, >= 0.
+    intrinsic : IntrinsicChange, optional
+        Intrinsic change k(P); default none.
+
+    Returns
+    -------
+    numpy.ndarray, shape (K,) or (N, K)
+        dP/dt, 1/s; shapes as in `bayes_update`.
+
+    Raises
+    ------
+    ModelError
+        When `gamma`, `intrinsic` or a belief is invalid.
+    """
     gamma = _check_gamma(gamma)
     intrinsic = _check_intrinsic(intrinsic, model.n_lambda)
     b, lik, scalar = _paired(model, belief, heading, position)
@@ -167,9 +284,24 @@ def _logsumexp_and_mean(log_p: np.ndarray, s: np.ndarray, lik: np.ndarray):
 
 
 def observation_flow(belief, likelihoods, gamma_dt) -> np.ndarray:
-    """Exact solution after time t of dP/dt = gamma (P+ - P) with fixed likelihoods L: beliefs (N, K) -> (N, K).
+    """Exact solution after time t of dP/dt = gamma (P+ - P) with fixed likelihoods L.
 
-    `likelihoods` (N, K) are P(u|x;λ) of the held heading and position, `gamma_dt` = gamma t (scalar or (N,)).
+    Parameters
+    ----------
+    belief : array_like, shape (N, K) or (K,)
+        Beliefs at time 0.
+    likelihoods : array_like, shape (N, K) or (K,)
+        P(u|x;λ) of the held heading and position, 1/rad.
+    gamma_dt : float or array_like, shape (N,)
+        gamma t (dimensionless).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, K)
+        The beliefs at time t.
+
+    Notes
+    -----
     P(t) = softmax(log P(0) + s L), with s >= 0 the root of log sum_λ P_λ(0) exp(s L_λ) = gamma t, found by
     Newton's method from the right (the left side is convex and increasing in s, so the iterates decrease
     monotonically to the root). Rows whose likelihoods all vanish on the belief's support are kept.
@@ -218,7 +350,36 @@ def belief_flow(model: HumanModel, belief, heading, position, dt: float, gamma: 
     """The belief after `dt` seconds of dP/dt = gamma (P+ - P) + k(P) with the heading and position held fixed.
 
     Exact when k = 0 (`observation_flow`); otherwise Strang splitting (half k, full observation, half k) on
-    substeps of at most `max_substep` seconds. Shapes as in `bayes_update`.
+    substeps of at most `max_substep` seconds.
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    belief : array_like, shape (K,) or (N, K)
+        Belief(s) at the start.
+    heading : float or array_like, shape (N,)
+        Held heading(s), rad.
+    position : array_like, shape (2,) or (N, 2)
+        Held position(s), m.
+    dt : float
+        Duration, s, >= 0.
+    gamma : float
+        Observation rate, 1/s, >= 0.
+    intrinsic : IntrinsicChange, optional
+        Intrinsic change k(P); default none.
+    max_substep : float
+        Longest splitting substep, s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (K,) or (N, K)
+        The belief(s) after `dt`; shapes as in `bayes_update`.
+
+    Raises
+    ------
+    ModelError
+        When `dt`, `gamma`, `intrinsic` or a belief is invalid.
     """
     gamma = _check_gamma(gamma)
     intrinsic = _check_intrinsic(intrinsic, model.n_lambda)
@@ -243,9 +404,25 @@ def belief_flow(model: HumanModel, belief, heading, position, dt: float, gamma: 
 class BeliefTracker:
     """Follows the belief along an observed path (the closed loop's estimator).
 
-    mode "continuous" (default) integrates dP/dt = gamma (P+ - P) + k(P) over each observation's duration dt
-    with the heading and position held fixed (`belief_flow`, exact for k = 0); mode "bayes" applies one
-    discrete Bayes update per observation (dt then only drives k).
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    prior : array_like, shape (K,)
+        The initial belief (non-negative, summing to 1).
+    gamma : float
+        Observation rate, 1/s, >= 0.
+    intrinsic : IntrinsicChange, optional
+        Intrinsic change k(P) of the belief; default none.
+    mode : {"continuous", "bayes"}
+        "continuous" integrates dP/dt = gamma (P+ - P) + k(P) over each observation's duration dt with the
+        heading and position held fixed (`belief_flow`, exact for k = 0); "bayes" applies one discrete Bayes
+        update per observation (dt then only drives k).
+
+    Raises
+    ------
+    ModelError
+        When `model` is not a `HumanModel`, `mode` is unknown, or `prior`, `gamma` or `intrinsic` is invalid.
     """
 
     def __init__(self, model: HumanModel, prior, gamma: float = 1.0, intrinsic: IntrinsicChange | None = None,
@@ -264,14 +441,41 @@ class BeliefTracker:
 
     @property
     def belief(self) -> np.ndarray:
-        """The current belief (K,) (a copy)."""
+        """The current belief, shape (K,) (a copy)."""
         return self._belief.copy()
 
     def reset(self, prior) -> None:
+        """Restart from a new belief.
+
+        Parameters
+        ----------
+        prior : array_like, shape (K,)
+            The new belief.
+
+        Raises
+        ------
+        ModelError
+            When `prior` is not a belief of K entries.
+        """
         self._belief = validate_belief(prior, self.model.n_lambda, "prior")
 
     def observe(self, position, heading, dt: float) -> np.ndarray:
-        """Take in one observation: the person at `position` (m) walked with `heading` (rad) for `dt` s; returns the belief."""
+        """Take in one observation: the person at `position` walked with `heading` for `dt`.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position of the observation, m.
+        heading : float
+            Observed heading, rad.
+        dt : float
+            How long the heading was held, s, >= 0.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K,)
+            The updated belief (a copy).
+        """
         if self.mode == "continuous":
             self._belief = belief_flow(self.model, self._belief, heading, position, dt, self.gamma, self.intrinsic)
         else:
@@ -281,10 +485,29 @@ class BeliefTracker:
         return self.belief
 
     def observe_track(self, positions, times, min_step: float = 1e-6) -> np.ndarray:
-        """Observe a recorded track: positions (T, 2) m at times (T,) s; returns the beliefs (T, K) after each point.
+        """Observe a recorded track.
 
         The heading of each segment is atan2 of its displacement, observed at the segment's start; a segment
-        shorter than `min_step` metres carries no heading, so only k acts on it.
+        shorter than `min_step` carries no heading, so only k acts on it.
+
+        Parameters
+        ----------
+        positions : array_like, shape (T, 2)
+            Positions along the track, m.
+        times : array_like, shape (T,)
+            Their times, s, non-decreasing.
+        min_step : float
+            Shortest segment that carries a heading, m.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T, K)
+            The belief after each point (row 0 is the belief before the track).
+
+        Raises
+        ------
+        ModelError
+            When the positions are malformed or the times are not T finite non-decreasing values.
         """
         pos = as_positions(positions)
         t = np.asarray(times, dtype=float).reshape(-1)
