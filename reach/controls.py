@@ -177,10 +177,17 @@ def _bisect(dens: _CellDensities, rows, lo, hi, lo_allowed, tol: float, max_iter
 
 @dataclass(frozen=True)
 class ArcSet:
-    """Unions of arcs for M cells: `starts`, `ends` (M, A) radians, nan in unused slots.
+    """Unions of arcs for M cells.
 
     Each arc runs counter-clockwise from start (in [-pi, pi)) to end (start < end <= start + 2 pi); the arcs of
     a cell are disjoint and sorted by start; a full circle is the single arc (-pi, pi).
+
+    Parameters
+    ----------
+    starts : numpy.ndarray, shape (M, A)
+        Arc starts, rad; nan in unused slots.
+    ends : numpy.ndarray, shape (M, A)
+        Arc ends, rad; nan in unused slots.
     """
 
     starts: np.ndarray
@@ -188,33 +195,64 @@ class ArcSet:
 
     @property
     def n_cells(self) -> int:
+        """Number of cells M."""
         return self.starts.shape[0]
 
     @property
     def counts(self) -> np.ndarray:
-        """Number of arcs per cell, (M,)."""
+        """Number of arcs per cell, int array of shape (M,)."""
         return np.sum(np.isfinite(self.starts), axis=1)
 
     @property
     def lengths(self) -> np.ndarray:
-        """Arc lengths (M, A) radians, 0 in unused slots."""
+        """Arc lengths, shape (M, A), rad; 0 in unused slots."""
         return np.nan_to_num(self.ends - self.starts, nan=0.0)
 
     @property
     def measure(self) -> np.ndarray:
-        """Total allowed angle per cell (M,), radians in [0, 2 pi]."""
+        """Total allowed angle per cell, shape (M,), rad in [0, 2 pi]."""
         return self.lengths.sum(axis=1)
 
     def subset(self, rows) -> "ArcSet":
-        """The arcs of some cells (an index array or mask)."""
+        """The arcs of some cells.
+
+        Parameters
+        ----------
+        rows : array_like of int or bool
+            An index array or a mask of shape (M,).
+
+        Returns
+        -------
+        ArcSet
+            The selected rows.
+        """
         return ArcSet(self.starts[rows], self.ends[rows])
 
     def to_lists(self) -> list:
-        """One list of (start, end) tuples per cell."""
+        """The arcs as plain lists.
+
+        Returns
+        -------
+        list of list of tuple of float
+            One list of (start, end) tuples (rad) per cell.
+        """
         return [[(float(s), float(e)) for s, e in zip(rs, re) if np.isfinite(s)] for rs, re in zip(self.starts, self.ends)]
 
     def contains(self, headings, tol: float = 0.0) -> np.ndarray:
-        """Whether headings lie in the set (within tol radians): headings (N,) shared or (M, N) per cell -> (M, N)."""
+        """Whether headings lie in the set.
+
+        Parameters
+        ----------
+        headings : array_like, shape (N,) or (M, N)
+            Headings, rad: shared by all cells, or one row per cell.
+        tol : float
+            Tolerance, rad: each arc is widened by `tol` at both ends.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (M, N)
+            True where heading n lies in the arcs of cell m.
+        """
         u = np.asarray(headings, dtype=float)
         if u.ndim == 1:
             u = np.broadcast_to(u, (self.n_cells, len(u)))
@@ -224,10 +262,22 @@ class ArcSet:
         return np.any(inside, axis=2)
 
     def sample_uniform(self, rng, margin: float = 0.0) -> np.ndarray:
-        """One heading per cell drawn uniformly on the set shrunk by `margin` radians at each arc end, (M,).
+        """One heading per cell drawn uniformly on the set shrunk by `margin` at each arc end.
 
         Arcs no wider than 2 margin contribute their midpoint with weight zero unless every arc is that narrow,
-        in which case the widest arc's midpoint is returned; nan for a cell without arcs.
+        in which case the widest arc's midpoint is returned.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Random number generator.
+        margin : float
+            Shrinkage at each arc end, rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M,)
+            Headings, rad, in [-pi, pi); nan for a cell without arcs.
         """
         length = self.lengths
         full = length >= TWO_PI - 1e-12
@@ -251,8 +301,21 @@ class ArcSet:
         return wrap_angle(out)
 
     def edges(self, margin: float = 0.0):
-        """Arc ends moved `margin` radians inward: (lower (M, A), upper (M, A)); an arc narrower than 2 margin gives
-        its midpoint twice; a full circle and unused slots give nan."""
+        """Arc ends moved `margin` inward.
+
+        Parameters
+        ----------
+        margin : float
+            Inward move, rad.
+
+        Returns
+        -------
+        lower : numpy.ndarray, shape (M, A)
+            Moved starts, rad.
+        upper : numpy.ndarray, shape (M, A)
+            Moved ends, rad. An arc narrower than 2 margin gives its midpoint twice; a full circle and unused
+            slots give nan.
+        """
         length = self.lengths
         full = length >= TWO_PI - 1e-12
         m = np.minimum(margin, 0.5 * length)
@@ -261,9 +324,20 @@ class ArcSet:
         return lower, upper
 
     def project(self, headings, margin: float = 0.0) -> np.ndarray:
-        """The heading nearest to each given heading (M,) in the set shrunk by `margin`; nan where the set is empty.
+        """The heading nearest to each given heading in the set shrunk by `margin`.
 
-        A heading already inside the shrunk set is returned unchanged (wrapped to [-pi, pi)).
+        Parameters
+        ----------
+        headings : array_like, shape (M,)
+            One heading per cell, rad.
+        margin : float
+            Shrinkage at each arc end, rad.
+
+        Returns
+        -------
+        numpy.ndarray, shape (M,)
+            Headings, rad, in [-pi, pi): a heading already inside the shrunk set unchanged, otherwise the nearest
+            shrunk arc end; nan where the set is empty.
         """
         u = wrap_angle(headings)
         lower, upper = self.edges(margin)
@@ -476,13 +550,41 @@ def default_samples(model: HumanModel, per_scale: float = 2.0, lowest: int = 72,
 
 def allowed_arcs(density, delta: float, belief=None, position=None, *, n_samples: int = 720, tol: float = 1e-10,
                  refine_peaks: bool = True) -> list:
-    """The arcs where a heading density is >= δ (1/rad): a list of disjoint (start, end) radians, sorted by start.
+    """The arcs where a heading density is >= δ.
 
-    `density` is a callable mapping headings (H,) to densities (H,), or a `HumanModel` together with `belief`
-    (K,) and `position` (2,) (the mixture sum_λ P(λ) P(u | x; λ)). The density is sampled on `n_samples`
-    headings, each crossing of δ is refined with brentq to `tol` radians, and arcs narrower than a sample are
-    searched around the model's modes (and, for a model, wherever its curvature bound allows one to hide).
-    Arc convention: see the module docstring; [] when nothing is allowed, [(-pi, pi)] when everything is.
+    The density is sampled on `n_samples` headings, each crossing of δ is refined with brentq to `tol`, and arcs
+    narrower than a sample are searched around the model's modes (and, for a model, wherever its curvature
+    bound allows one to hide).
+
+    Parameters
+    ----------
+    density : callable or HumanModel
+        A callable mapping headings (H,) in rad to densities (H,) in 1/rad, or a `HumanModel` (whose mixture
+        sum_λ P(λ) P(u | x; λ) is used, with `belief` and `position`).
+    delta : float
+        Threshold δ >= 0, 1/rad.
+    belief : array_like, shape (K,), optional
+        The belief, needed with a model.
+    position : array_like, shape (2,), optional
+        The position, m, needed with a model.
+    n_samples : int
+        Headings sampled on the circle.
+    tol : float
+        Accuracy of each arc end, rad.
+    refine_peaks : bool
+        Search for arcs narrower than a sample.
+
+    Returns
+    -------
+    list of tuple of float
+        Disjoint (start, end) arcs, rad, sorted by start (convention: see `ArcSet`); [] when nothing is
+        allowed, [(-pi, pi)] when everything is.
+
+    Raises
+    ------
+    ModelError
+        When `density` is neither a callable nor a model, a model comes without a belief and one position, or
+        `delta` or `n_samples` is invalid.
     """
     delta = _check_delta(delta)
     n_samples = _check_samples(n_samples)
@@ -502,11 +604,38 @@ def allowed_arcs(density, delta: float, belief=None, position=None, *, n_samples
 
 def allowed_arcs_many(model: HumanModel, beliefs, positions, delta: float, *, n_samples: int = 360,
                       tol: float = 1e-10, refine_peaks: bool = True) -> ArcSet:
-    """The allowed arcs of M cells at once: beliefs (K,) or (M, K), positions (M, 2) -> `ArcSet` (M rows).
+    """The allowed arcs of M cells at once.
 
     Vectorised over cells: the mixture density is sampled on `n_samples` shared headings, crossings are refined
-    by bisection to `tol` radians (the reported end is the one just outside the set), hidden narrow arcs are
-    found from the model's curvature bound when `refine_peaks`.
+    by bisection to `tol` (the reported end is the one just outside the set), hidden narrow arcs are found from
+    the model's curvature bound when `refine_peaks`.
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    beliefs : array_like, shape (K,) or (M, K)
+        One belief for all cells, or one per cell.
+    positions : array_like, shape (M, 2)
+        Cell positions, m.
+    delta : float
+        Threshold δ >= 0, 1/rad.
+    n_samples : int
+        Shared headings sampled on the circle.
+    tol : float
+        Accuracy of each arc end, rad.
+    refine_peaks : bool
+        Search for arcs narrower than a sample.
+
+    Returns
+    -------
+    ArcSet
+        M rows: the arcs where the mixture density is >= δ.
+
+    Raises
+    ------
+    ModelError
+        When `delta`, `n_samples`, the beliefs or the positions are invalid.
     """
     delta = _check_delta(delta)
     n_samples = _check_samples(n_samples)
@@ -522,13 +651,42 @@ def sample_headings(n_headings: int, offset: float = -math.pi) -> np.ndarray:
 
 def allowed_mask(model: HumanModel, beliefs, positions, delta: float, n_headings: int = 64,
                  offset: float = -math.pi) -> np.ndarray:
-    """Boolean (M, H): heading sample u_j = offset + 2 pi j / H is allowed at cell m when the true allowed set of
-    the cell meets [u_j - pi/H, u_j + pi/H] (the set dilated by half a sample on each side, never smaller).
+    """Which heading samples are allowed at each cell, the allowed set dilated by half a sample (never smaller).
 
+    Heading sample u_j = offset + 2 pi j / H is allowed at cell m when the true allowed set of the cell
+    {u : sum_λ P(λ) P(u | x; λ) >= δ} meets [u_j - pi/H, u_j + pi/H].
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses).
+    beliefs : array_like, shape (K,) or (M, K)
+        One belief for all cells, or one per cell.
+    positions : array_like, shape (M, 2) or (2,)
+        Cell positions, m (one position may be shared by all beliefs).
+    delta : float
+        Threshold δ >= 0, 1/rad.
+    n_headings : int
+        Number H of heading samples.
+    offset : float
+        The first heading sample, rad.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (M, H)
+        True where sample j is allowed at cell m.
+
+    Raises
+    ------
+    ModelError
+        When the positions and beliefs do not pair up, or `delta`, `n_headings` or a belief is invalid.
+
+    Notes
+    -----
     Evaluated exactly without root finding: the density is sampled at the headings and at the midpoints
     between them (the ends of every neighbourhood); a maximum above δ hiding strictly between two of those
     points is found by a golden-section search wherever the model's curvature bound allows one (without a
-    bound, around discrete local maxima and the model's modes). beliefs (K,) or (M, K), positions (M, 2).
+    bound, around discrete local maxima and the model's modes).
     """
     delta = _check_delta(delta)
     n_headings = _check_samples(n_headings, "n_headings")
