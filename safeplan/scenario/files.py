@@ -14,11 +14,30 @@ DEFAULT_SCENARIO = "misspecified_goal"
 
 
 def load_scenario(path) -> Scenario:
-    """Read and validate a scenario: a TOML file path, or the name of a shipped one (see `find_scenario`).
+    """Read and validate a scenario file.
 
-    Raises `ScenarioError` naming the file (and the line, for text that is not UTF-8 or not TOML; the key,
-    for a value that is wrong). The predictor and planner options are checked when they are built; see
-    `check_scenario` for the full check of `safeplan check`.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML file path, or the name of a shipped scenario (with or without .toml; see `find_scenario` and
+        `list_scenarios`).
+
+    Returns
+    -------
+    Scenario
+        The validated, frozen scenario; relative paths in it (replay tracks, calibration) are resolved against
+        the file's folder.
+
+    Raises
+    ------
+    ScenarioError
+        Naming the file (and the line, for text that is not UTF-8 or not TOML; the key, for a value that is
+        wrong), or when there is no such file.
+
+    Notes
+    -----
+    The predictor and planner options are checked when they are built; see `check_scenario` for the full
+    check of `safeplan check`.
     """
     p = find_scenario(path)
     data = read_toml(p, ScenarioError, "scenario")
@@ -26,9 +45,23 @@ def load_scenario(path) -> Scenario:
 
 
 def find_scenario(name_or_path) -> Path:
-    """A scenario file: an existing path, or a shipped scenario's name (with or without .toml) in SCENARIO_DIR.
+    """Find a scenario file.
 
-    Raises `ScenarioError` for a directory, or when there is no such file (listing the shipped scenarios)."""
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        An existing path, or a shipped scenario's name (with or without .toml) in SCENARIO_DIR.
+
+    Returns
+    -------
+    pathlib.Path
+        The file.
+
+    Raises
+    ------
+    ScenarioError
+        For a directory, or when there is no such file (listing the shipped scenarios).
+    """
     p = Path(name_or_path)
     if p.is_file():
         return p
@@ -44,7 +77,13 @@ def find_scenario(name_or_path) -> Path:
 
 
 def list_scenarios() -> list:
-    """Names of the shipped scenarios."""
+    """Names of the shipped scenarios.
+
+    Returns
+    -------
+    list of str
+        The file names without .toml in SCENARIO_DIR, sorted; [] when the folder is missing.
+    """
     if not SCENARIO_DIR.is_dir():
         return []
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.toml"))

@@ -182,7 +182,32 @@ class RunConfig:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One validated scenario. `with_options` gives a copy with another predictor, planner, seed or duration."""
+    """One validated scenario (frozen), as `load_scenario` returns it.
+
+    `with_options` gives a copy with another predictor, planner, seed or duration.
+
+    Parameters
+    ----------
+    name : str
+        Scenario name (default in a file: the file name).
+    description : str
+        Free text.
+    world : World
+        Bounds (xmin, ymin, xmax, ymax) in m, static obstacles, and whether the bounds are walls.
+    robot : RobotConfig
+        Start (x m, y m, heading rad), initial speed (m/s), goal (m), goal tolerance (m) and the DubinsCar
+        limits.
+    humans : tuple of HumanConfig
+        Each person: how they really walk and the model the robot predicts them with.
+    predictor : PredictorConfig
+        Predictor kind ("bafrs", "bayes" or "frs"), horizon and step (s), gamma (1/s), r0 (m) and options.
+    planner : PlannerConfig
+        Planner kind ("nlp" or "spline"), horizon, dt and replan period (s) and options.
+    run : RunConfig
+        Duration (s), seed, sensing period (s) and range (m), personal space (m), stop on collision.
+    source : str
+        Where the scenario came from (the file path, or "<dict>"), used in error messages.
+    """
 
     name: str
     description: str
@@ -196,7 +221,29 @@ class Scenario:
 
     def with_options(self, predictor: str | None = None, planner: str | None = None, seed: int | None = None,
                      duration: float | None = None) -> "Scenario":
-        """A copy with another predictor kind, planner kind, seed and/or duration (checked)."""
+        """A copy with another predictor kind, planner kind, seed and/or duration (checked).
+
+        Parameters
+        ----------
+        predictor : {"bafrs", "bayes", "frs"}, optional
+            Predictor kind; default unchanged.
+        planner : {"nlp", "spline"}, optional
+            Planner kind; default unchanged.
+        seed : int, optional
+            Seed of the simulated humans, >= 0; default unchanged.
+        duration : float, optional
+            Episode duration, s, > 0; default unchanged.
+
+        Returns
+        -------
+        Scenario
+            The modified copy (this scenario is not changed).
+
+        Raises
+        ------
+        ScenarioError
+            Naming the key, when a value is not allowed.
+        """
         out = self
         if predictor is not None:
             if predictor not in PREDICTOR_KINDS:
@@ -218,8 +265,14 @@ class Scenario:
         return out
 
     def to_dict(self) -> dict:
-        """A JSON- and TOML-ready dict in the file's own layout; `scenario_from_dict` reads it back (replay
-        tracks are inlined, so the dict is self-contained)."""
+        """The scenario as a dict in the file's own layout.
+
+        Returns
+        -------
+        dict
+            JSON- and TOML-ready; `scenario_from_dict` reads it back (replay tracks are inlined, so the dict is
+            self-contained).
+        """
         from .write import scenario_to_dict
         return scenario_to_dict(self)
 
