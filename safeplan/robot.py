@@ -50,8 +50,24 @@ def arc_displacement(heading, v, omega, duration):
 class DubinsCar:
     """A unicycle that only drives forward: speed v in [0, v_max] (m/s), |omega| <= omega_max (rad/s).
 
-    `radius` (m) is the disk footprint used by every collision check; `dt` (s) is the control period of
-    the real robot (the period at which a closed loop applies controls).
+    State (x, y, heading) in m, m, rad; controls (v, omega) in m/s, rad/s; x' = v cos(heading),
+    y' = v sin(heading), heading' = omega, integrated exactly under piecewise-constant controls.
+
+    Parameters
+    ----------
+    v_max : float
+        Top speed, m/s, > 0.
+    omega_max : float
+        Largest turn rate, rad/s, > 0.
+    radius : float
+        Radius of the disk footprint used by every collision check, m, >= 0.
+    dt : float
+        Control period of the real robot (the period at which a closed loop applies controls), s, > 0.
+
+    Raises
+    ------
+    PlannerError
+        When a value is not a finite number in range (the message names it).
     """
 
     v_max: float = 0.6
@@ -67,9 +83,24 @@ class DubinsCar:
 
     # -- validation -------------------------------------------------------------------------------
     def check_state(self, state, with_speed: bool = False) -> np.ndarray:
-        """`state` as a float array of shape (3,) = (x, y, heading), or (4,) with the speed when `with_speed`.
+        """A state, checked.
 
-        Raises PlannerError for a wrong shape, a non-finite entry or a speed outside [0, v_max].
+        Parameters
+        ----------
+        state : array_like, shape (3,) or (4,)
+            (x m, y m, heading rad), or (x, y, heading, speed m/s) when `with_speed`.
+        with_speed : bool
+            Whether the state carries the speed.
+
+        Returns
+        -------
+        numpy.ndarray, shape (3,) or (4,)
+            The state as a float64 copy.
+
+        Raises
+        ------
+        PlannerError
+            For a wrong shape, a non-finite entry or a speed outside [0, v_max].
         """
         n = 4 if with_speed else 3
         what = "(x, y, heading, speed)" if with_speed else "(x, y, heading)"
@@ -86,10 +117,24 @@ class DubinsCar:
         return arr.copy()
 
     def check_controls(self, controls, tol: float = 1e-9) -> np.ndarray:
-        """`controls` as a float array of shape (N, 2) = (v, omega) rows, checked against the limits.
+        """Controls, checked against the limits.
 
-        Raises PlannerError naming the first row that is not finite or is outside v in [0, v_max],
-        |omega| <= omega_max (a relative tolerance `tol` is allowed for rounding).
+        Parameters
+        ----------
+        controls : array_like, shape (N, 2) or (2,)
+            (v m/s, omega rad/s) rows; one row may be given as a (2,) array.
+        tol : float
+            Relative tolerance allowed on the limits for rounding.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, 2)
+            The controls as a float64 copy.
+
+        Raises
+        ------
+        PlannerError
+            Naming the first row that is not finite or is outside v in [0, v_max], |omega| <= omega_max.
         """
         try:
             arr = np.asarray(controls, dtype=float)
@@ -109,7 +154,18 @@ class DubinsCar:
         return arr.copy()
 
     def clip_controls(self, controls) -> np.ndarray:
-        """Controls (N, 2) clipped to v in [0, v_max], |omega| <= omega_max (a copy)."""
+        """Controls clipped to the limits.
+
+        Parameters
+        ----------
+        controls : array_like, shape (N, 2) or (2,)
+            (v m/s, omega rad/s) rows.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, 2)
+            A copy with v in [0, v_max] and |omega| <= omega_max.
+        """
         arr = np.array(controls, dtype=float).reshape(-1, 2)
         arr[:, 0] = np.clip(arr[:, 0], 0.0, self.v_max)
         arr[:, 1] = np.clip(arr[:, 1], -self.omega_max, self.omega_max)
@@ -117,7 +173,27 @@ class DubinsCar:
 
     # -- integration ------------------------------------------------------------------------------
     def step(self, state, control, duration: float | None = None) -> np.ndarray:
-        """The state (3,) after holding `control` = (v, omega) for `duration` seconds (default `dt`), exactly."""
+        """The state after holding one control, exactly.
+
+        Parameters
+        ----------
+        state : array_like, shape (3,)
+            (x m, y m, heading rad).
+        control : array_like, shape (2,)
+            (v m/s, omega rad/s), within the limits.
+        duration : float, optional
+            How long the control is held, s, >= 0; default `dt`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (3,)
+            The new (x, y, heading); the heading is not wrapped.
+
+        Raises
+        ------
+        PlannerError
+            When the state, control or duration is invalid.
+        """
         x = self.check_state(state)
         u = self.check_controls(control)[0]
         duration = self.dt if duration is None else _positive_finite("duration", duration, allow_zero=True)
@@ -125,10 +201,27 @@ class DubinsCar:
         return np.array([x[0] + dx, x[1] + dy, x[2] + dth])
 
     def rollout(self, state, controls, dt=None) -> np.ndarray:
-        """States (N+1, 3) reached by holding each of the N controls (v, omega) for its step, exactly.
+        """The states reached by holding each of N controls for its step, exactly.
 
-        `dt` is one step length in seconds (default `self.dt`) or an array of N step lengths.
-        Headings are not wrapped (they stay continuous along the trajectory).
+        Parameters
+        ----------
+        state : array_like, shape (3,)
+            Start (x m, y m, heading rad).
+        controls : array_like, shape (N, 2)
+            (v m/s, omega rad/s) rows, within the limits.
+        dt : float or array_like, shape (N,), optional
+            One step length for all controls or one per control, s, >= 0; default `self.dt`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (N+1, 3)
+            The start and the state after each step. Headings are not wrapped (they stay continuous along the
+            trajectory).
+
+        Raises
+        ------
+        PlannerError
+            When the state, controls or step lengths are invalid.
         """
         x0 = self.check_state(state)
         u = self.check_controls(controls)
@@ -138,7 +231,20 @@ class DubinsCar:
         return rollout_unchecked(x0, u, steps)
 
     def footprint(self, x: float, y: float):
-        """The robot's disk (a shapely Polygon) at position (x, y) metres."""
+        """The robot's disk at a position.
+
+        Parameters
+        ----------
+        x : float
+            Position, m.
+        y : float
+            Position, m.
+
+        Returns
+        -------
+        shapely.Polygon
+            The disk of radius `radius` (m) around (x, y), 32 segments per quarter circle.
+        """
         from shapely.geometry import Point
         return Point(float(x), float(y)).buffer(self.radius, quad_segs=32)
 
