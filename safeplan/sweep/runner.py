@@ -31,8 +31,29 @@ CONNECT_TIMEOUT = "20s"
 
 @dataclass
 class SweepRun:
-    """What `run_sweep` did: the output folder, episodes run / skipped (already done) / failed, wall time (s),
-    and the rows of results.csv that were rejected on resume ((line, reason, text), rerun)."""
+    """What `run_sweep` did.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder.
+    total : int
+        Episodes in the sweep.
+    ran : int
+        Episodes run in this call.
+    skipped : int
+        Episodes skipped because results.csv already had them (resume).
+    errors : int
+        Episodes that ran but failed (their row records the error).
+    wall_time : float
+        Wall time of the run, s.
+    interrupted : bool
+        Whether the run was stopped by SIGINT or SIGTERM (the rows written so far are kept).
+    rows : list
+        The result rows of the episodes run.
+    rejected : list
+        Rows of results.csv rejected on resume, as (line, reason, text) tuples; those episodes are rerun.
+    """
 
     out: Path
     total: int
@@ -46,6 +67,7 @@ class SweepRun:
 
     @property
     def episodes_per_minute(self) -> float:
+        """Episodes run per minute of wall time (nan when no time was measured)."""
         return 60.0 * self.ran / self.wall_time if self.wall_time > 0 else float("nan")
 
 
@@ -66,20 +88,43 @@ def run_sweep(sweep: Sweep, out, workers: int | None = None, scheduler: str | No
 
     Parameters
     ----------
-    sweep : from `load_sweep`.
-    out : the output folder (rules for an existing one: `safeplan.sweep.outdir`).
-    workers : local worker processes (default os.cpu_count()), at least 1.
-    scheduler : a Dask scheduler address instead of the local pool ("tcp://host:8786"), or a
-        `distributed.Client`.
-    resume, force : continue the same sweep in `out` / remove the files a sweep wrote there and start again.
-    threads : Numba threads per episode (default 1: one episode per core), at least 1.
-    save_episodes : also write OUT/episodes/<id>.npz (on a cluster the folder must be shared).
-    summary : write the summary tables and figures at the end.
-    limit : run at most this many of the missing episodes (at least 1; for trials).
+    sweep : Sweep
+        The sweep, from `load_sweep`.
+    out : str or os.PathLike
+        The output folder (rules for an existing one: `safeplan.sweep.outdir`).
+    workers : int, optional
+        Local worker processes, at least 1; default os.cpu_count().
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address instead of the local pool ("tcp://host:8786"), or a `distributed.Client`.
+    resume : bool
+        Continue the same sweep in `out`, skipping the episodes already in results.csv.
+    force : bool
+        Remove the files a sweep wrote in `out` and start again.
+    progress : bool
+        Show a progress bar (tqdm).
+    threads : int, optional
+        Numba threads per episode, at least 1; default 1 (one episode per core).
+    save_episodes : bool
+        Also write OUT/episodes/<id>.npz (on a cluster the folder must be shared).
+    summary : bool
+        Write the summary tables and figures at the end.
+    limit : int, optional
+        Run at most this many of the missing episodes (at least 1; for trials).
 
     Returns
     -------
-    SweepRun. Raises SweepError (before anything runs) for bad options or an output folder it must not touch.
+    SweepRun
+        What was run, skipped and rejected, and the wall time.
+
+    Raises
+    ------
+    SweepError
+        Before anything runs, for bad options or an output folder it must not touch; or when a worker process
+        dies (the rows written so far are kept, and ``resume=True`` finishes the sweep).
+
+    Notes
+    -----
+    SIGINT and SIGTERM stop the sweep and keep the rows written so far (`SweepRun.interrupted`).
     """
     workers = check_count("--workers", workers)
     threads = check_count("--threads", threads)
