@@ -44,13 +44,13 @@ class SweepRun:
     skipped : int
         Episodes skipped because results.csv already had them (resume).
     errors : int
-        Episodes that ran but failed (their row records the error).
+        Episodes run whose row's status is not "ok" (the row records what happened).
     wall_time : float
         Wall time of the run, s.
     interrupted : bool
         Whether the run was stopped by SIGINT or SIGTERM (the rows written so far are kept).
     rows : list
-        The result rows of the episodes run.
+        Result rows kept in memory (empty after `run_sweep`, which writes its rows to results.csv).
     rejected : list
         Rows of results.csv rejected on resume, as (line, reason, text) tuples; those episodes are rerun.
     """
