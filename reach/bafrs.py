@@ -292,10 +292,34 @@ class BAFRSSystem(System):
         self._alpha = None
 
     def check_grid(self, grid):
+        """Check that `grid` is the grid the system was built for.
+
+        Parameters
+        ----------
+        grid : Grid
+            The grid of a solve.
+
+        Raises
+        ------
+        GridError
+            When it is another grid (the likelihood tables are per cell of the system's grid).
+        """
         if grid is not self.grid and (grid.shape != self.grid.shape or grid.lo != self.grid.lo):
             raise GridError("a BAFRSSystem must be solved on the grid it was built for")
 
     def dissipation(self, grid):
+        """Per-cell bounds max over the allowed headings of |f_i(z, u)|, the Lax-Friedrichs dissipation.
+
+        Parameters
+        ----------
+        grid : Grid
+            The system's grid.
+
+        Returns
+        -------
+        numpy.ndarray, shape (ndim, *grid.shape)
+            Bounds per axis: m/s on the position axes, 1/s on the belief axes (computed once, then cached).
+        """
         if self._alpha is None:
             out = np.empty((grid.ndim, grid.size))
             bafrs_dissipation(self.shape_arr, self.baxes, self.Lc, self.Lm, self.ev, self.delta,
@@ -304,6 +328,24 @@ class BAFRSSystem(System):
         return self._alpha.reshape((grid.ndim,) + grid.shape)
 
     def hamiltonian(self, grid, box, t, p):
+        """The Hamiltonian H(z, p) on a box of cells.
+
+        Parameters
+        ----------
+        grid : Grid
+            The system's grid.
+        box : tuple of slice
+            The box of cells, one slice per axis.
+        t : float
+            Time, s (the dynamics are time-invariant).
+        p : numpy.ndarray, shape (ndim, *box_shape)
+            Costates (gradients of V) at the box's cells.
+
+        Returns
+        -------
+        numpy.ndarray, shape box_shape
+            H at each cell of the box.
+        """
         bshape = p.shape[1:]
         pf = np.ascontiguousarray(p.reshape(grid.ndim, -1))
         out = np.empty(pf.shape[1])
@@ -522,6 +564,18 @@ class BAFRSPredictor:
                     (xs[2], ys[2]) + (nb,) * (self.K - 1))
 
     def system_for(self, grid: Grid) -> BAFRSSystem:
+        """The BA-FRS system on a grid (cached for the last few grids).
+
+        Parameters
+        ----------
+        grid : Grid
+            A grid from `grid_for`.
+
+        Returns
+        -------
+        BAFRSSystem
+            The joint dynamics with this predictor's model, δ, γ, headings and intrinsic change.
+        """
         key = (grid.lo, grid.hi, grid.shape)
         sys_ = self._system_cache.get(key)
         if sys_ is None:

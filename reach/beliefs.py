@@ -217,9 +217,35 @@ class MixingToward(IntrinsicChange):
         return f"MixingToward(reference={self.reference.tolist()}, rate={self.mixing_rate:g})"
 
     def rate(self, belief):
+        """dP/dt = rate (reference - P).
+
+        Parameters
+        ----------
+        belief : numpy.ndarray, shape (..., K)
+            Belief(s).
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., K)
+            The intrinsic rate, 1/s.
+        """
         return self.mixing_rate * (self.reference - np.asarray(belief, dtype=float))
 
     def flow(self, belief, dt):
+        """The exact flow: reference + (P - reference) exp(-rate dt).
+
+        Parameters
+        ----------
+        belief : numpy.ndarray, shape (..., K)
+            Belief(s) at the start.
+        dt : float
+            Duration, s.
+
+        Returns
+        -------
+        numpy.ndarray, shape (..., K)
+            The belief(s) after `dt`.
+        """
         return self.reference + (np.asarray(belief, dtype=float) - self.reference) * math.exp(-self.mixing_rate * dt)
 
 
