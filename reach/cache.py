@@ -49,8 +49,18 @@ _MEMORY_MAX = 64
 
 
 def is_symmetric(human) -> bool:
-    """Whether a person model's BA-FRS is a rigid motion of one computed at the origin with heading 0: exactly
-    `reach.RationalIrrationalHuman` with a fixed nominal heading (not a goal)."""
+    """Whether a person model's BA-FRS is a rigid motion of one computed at the origin with heading 0.
+
+    Parameters
+    ----------
+    human : HumanModel
+        A person model.
+
+    Returns
+    -------
+    bool
+        True exactly for a `reach.RationalIrrationalHuman` with a fixed nominal heading (not a goal).
+    """
     return type(human) is RationalIrrationalHuman and human.goal is None
 
 
@@ -67,19 +77,46 @@ class CachedBAFRSPredictor:
 
     Parameters
     ----------
-    human: a `reach.RationalIrrationalHuman` with a fixed nominal heading (its `nominal_heading`, rad, is the
-        default heading of `predict`).
-    delta, gamma, cell, pad, belief_cells, r0, belief_halfwidth, n_headings, intrinsic, settings, belief_scale,
-        margin: as for `reach.BAFRSPredictor` (delta 1/rad, gamma 1/s, lengths in metres; intrinsic None or a
-        `reach.MixingToward`); there is no `grid`: the window follows the person.
-    belief_intervals: the number of equal intervals of P(rational) in [0, 1] in the table (default
-        belief_cells - 1, one per belief cell).
-    containment_margin: metres (default half a cell) by which every entry is grown to cover the solver's
-        departure from monotonicity (see the module docstring).
-    clip_to_reach: True intersects every entry with the disk of radius r0 + speed (t - t0) (a polygon
-        circumscribing it) where a person of that top speed can be at all: exact, so no true position is cut
-        (the clip of `safeplan.simulate.clip_to_reach`, done once per entry instead of once per prediction).
-    cache_dir: the folder of the tables (default `default_cache_dir()`); persist: False keeps them in memory only.
+    human : RationalIrrationalHuman
+        A model with a fixed nominal heading (its `nominal_heading`, rad, is the default heading of `predict`).
+    delta : float
+        Density threshold δ >= 0, 1/rad, as for `reach.BAFRSPredictor`.
+    gamma : float
+        Observation rate, 1/s.
+    cell : float
+        Spacing of the window, m (there is no `grid`: the window follows the person).
+    pad : float
+        Extra half-width of the window, m.
+    belief_cells : int
+        Points of the belief axis.
+    r0 : float
+        Radius of the initial disk, m.
+    belief_halfwidth : float
+        Half-width of the initial belief box (probability).
+    n_headings : int
+        Headings sampled on [-π, π).
+    intrinsic : MixingToward, optional
+        None or a `reach.MixingToward`.
+    settings : Settings, optional
+        Solver settings, as for `reach.BAFRSPredictor`.
+    belief_scale : float, optional
+        m per unit of probability in the initial values.
+    margin : float, optional
+        Outward buffer of every set, m.
+    belief_intervals : int, optional
+        The number of equal intervals of P(rational) in [0, 1] in the table, >= 1; default belief_cells - 1,
+        one per belief cell.
+    containment_margin : float, optional
+        Length, m (default half a cell), by which every entry is grown to cover the solver's departure from
+        monotonicity (see the module docstring).
+    clip_to_reach : bool
+        Intersect every entry with the disk of radius r0 + speed (t - t0) (a polygon circumscribing it) where a
+        person of that top speed can be at all: exact, so no true position is cut (the clip of
+        `safeplan.simulate.clip_to_reach`, done once per entry instead of once per prediction).
+    cache_dir : str or os.PathLike, optional
+        The folder of the tables; default `default_cache_dir()`.
+    persist : bool
+        False keeps the tables in memory only.
 
     Raises
     ------
@@ -148,13 +185,35 @@ class CachedBAFRSPredictor:
 
     @staticmethod
     def relative_times(times) -> np.ndarray:
-        """times - times[0], rounded to 1e-9 s (the times a table is solved on and keyed by)."""
+        """The times a table is solved on and keyed by.
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Absolute prediction times, s, strictly increasing.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T,)
+            times - times[0], s, rounded to 1e-9 s.
+        """
         t = _check_times(times)
         return np.round(t - t[0], TIME_DECIMALS)
 
     def cache_key(self, times) -> str:
-        """SHA-256 (hex) of every parameter that changes the sets, the prediction times relative to the first,
-        the table size, the library version and the source of the modules that compute the sets."""
+        """The key of the table for these prediction times.
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Prediction times, s (only times - times[0] matters).
+
+        Returns
+        -------
+        str
+            SHA-256 (hex) of every parameter that changes the sets, the prediction times relative to the first,
+            the table size, the library version and the source of the modules that compute the sets.
+        """
         rel = tuple(float(x) for x in self.relative_times(times))
         key = self._keys.get(rel)
         if key is None:
@@ -166,11 +225,33 @@ class CachedBAFRSPredictor:
         return key
 
     def table_dir(self, times) -> Path:
-        """The folder holding the table for these prediction times (one file per belief interval)."""
+        """The folder holding the table for these prediction times.
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Prediction times, s.
+
+        Returns
+        -------
+        pathlib.Path
+            cache_dir / "bafrs" / key, with one file per belief interval.
+        """
         return self.cache_dir / "bafrs" / self.cache_key(times)
 
     def entry_index(self, p_rational: float) -> int:
-        """The table interval [edges[i], edges[i + 1]] holding P(rational) = p_rational."""
+        """The table interval holding a belief.
+
+        Parameters
+        ----------
+        p_rational : float
+            P(rational), in [0, 1].
+
+        Returns
+        -------
+        int
+            i such that edges[i] <= p_rational <= edges[i + 1], in [0, belief_intervals).
+        """
         return int(min(max(int(math.floor(float(p_rational) * self.belief_intervals)), 0), self.belief_intervals - 1))
 
     # -- entries ---------------------------------------------------------------------------------------------
@@ -238,9 +319,20 @@ class CachedBAFRSPredictor:
                 self._warned_io = True
 
     def build(self, times, processes: int = 1) -> dict:
-        """Compute (or load) every entry of the table for these prediction times (s; only times - times[0]
-        matters). processes > 1 solves the missing entries in that many worker processes. Returns counts
-        {"memory", "disk", "built"} and "seconds" (wall time)."""
+        """Compute (or load) every entry of the table for these prediction times.
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Prediction times, s (only times - times[0] matters).
+        processes : int
+            Worker processes for the missing entries (> 1 solves them in parallel).
+
+        Returns
+        -------
+        dict
+            Entry counts "memory", "disk" and "built" (where each entry came from) and "seconds" (wall time, s).
+        """
         rel = self.relative_times(times)
         key = self.cache_key(times)
         t0 = _time.perf_counter()
@@ -276,11 +368,32 @@ class CachedBAFRSPredictor:
 
     # -- prediction ------------------------------------------------------------------------------------------
     def predict(self, position, belief, times, heading: float | None = None) -> Occupancy:
-        """Occupancy over (x, y) at the absolute `times` (s) of a person measured at `position` (m) at times[0]
-        with belief (P(rational), P(irrational)) and nominal heading `heading` (rad; default the model's).
+        """Where the person can be at each time, from the table.
 
         The table entry of the belief's interval (built on first use) is rotated by the heading about the
         origin and translated to the position.
+
+        Parameters
+        ----------
+        position : array_like, shape (2,)
+            Position (x, y) measured at times[0], m.
+        belief : array_like, shape (2,)
+            (P(rational), P(irrational)).
+        times : array_like, shape (T,)
+            Absolute times, s, strictly increasing, T >= 2.
+        heading : float, optional
+            Nominal heading, rad; default the model's.
+
+        Returns
+        -------
+        Occupancy
+            One (x, y) polygon set (m) per time, containing the set `reach.BAFRSPredictor` gives for this
+            belief (see the Notes of the class).
+
+        Raises
+        ------
+        ModelError
+            When the position, belief, times or heading is malformed.
         """
         t_start = _time.perf_counter()
         x = _check_position(position)
@@ -302,8 +415,24 @@ class CachedBAFRSPredictor:
         return occ
 
     def predict_many(self, positions, beliefs, times, headings=None) -> list:
-        """One Occupancy per person: positions (N, 2) m, beliefs (N, 2), shared times (s), headings (N,) rad
-        (default the model's for everyone)."""
+        """Predictions for several people at shared times.
+
+        Parameters
+        ----------
+        positions : array_like, shape (N, 2)
+            Measured positions, m.
+        beliefs : array_like, shape (N, 2)
+            (P(rational), P(irrational)) per person.
+        times : array_like, shape (T,)
+            Shared absolute times, s.
+        headings : array_like, shape (N,), optional
+            Nominal headings, rad; default the model's for everyone.
+
+        Returns
+        -------
+        list of Occupancy
+            One per person, as from `predict`.
+        """
         pos = np.asarray(positions, dtype=float).reshape(-1, 2)
         bel = np.asarray(beliefs, dtype=float).reshape(len(pos), 2)
         hs = [None] * len(pos) if headings is None else list(np.asarray(headings, dtype=float).reshape(len(pos)))
@@ -343,10 +472,27 @@ def rigid_motion(geoms, theta: float, offset) -> list:
 
 
 def bafrs_predictor(human, delta: float, cache: bool = True, **kwargs):
-    """The BA-FRS predictor for a person model: a `CachedBAFRSPredictor` when `cache` and the model has the
-    symmetry (`is_symmetric`), else a `reach.BAFRSPredictor` (which solves directly; its kernels compile once per
-    process, and new positions, beliefs or parameters never recompile them). kwargs go to the chosen class
-    (the cache-only ones, belief_intervals, cache_dir and persist, are dropped for a direct predictor)."""
+    """The BA-FRS predictor for a person model.
+
+    Parameters
+    ----------
+    human : HumanModel
+        The person model.
+    delta : float
+        Density threshold δ >= 0, 1/rad.
+    cache : bool
+        Use the symmetry cache when the model allows it.
+    **kwargs
+        Keyword arguments of the chosen class (the cache-only ones, belief_intervals, cache_dir and persist,
+        are dropped for a direct predictor; a `grid` selects the direct predictor).
+
+    Returns
+    -------
+    CachedBAFRSPredictor or BAFRSPredictor
+        A `CachedBAFRSPredictor` when `cache`, no `grid` is given and the model has the symmetry
+        (`is_symmetric`); else a `reach.BAFRSPredictor`, which solves directly (its kernels compile once per
+        process, and new positions, beliefs or parameters never recompile them).
+    """
     if cache and is_symmetric(human) and kwargs.get("grid") is None:
         kwargs.pop("grid", None)
         return CachedBAFRSPredictor(human, delta, **kwargs)

@@ -27,8 +27,13 @@ SOURCES = ("bafrs.py", "beliefs.py", "grid.py", "models.py", "occupancy.py", "sc
 
 
 def default_cache_dir() -> Path:
-    """The folder of the prediction tables: `$SAFEPLAN_CACHE`, else `$XDG_CACHE_HOME/safeplan`, else
-    `~/.cache/safeplan`."""
+    """The folder of the prediction tables.
+
+    Returns
+    -------
+    pathlib.Path
+        `$SAFEPLAN_CACHE`, else `$XDG_CACHE_HOME/safeplan`, else `~/.cache/safeplan`.
+    """
     env = os.environ.get("SAFEPLAN_CACHE")
     if env:
         return Path(env).expanduser()
