@@ -63,12 +63,43 @@ def initial_positions(position, n: int, radius: float, rng) -> np.ndarray:
 def sample_trajectories(model: HumanModel, position, belief, times, n: int = 1000, rng=None,
                         heading_resample_dt: float = DEFAULT_HEADING_DT, initial_radius: float = 0.0,
                         return_lambdas: bool = False):
-    """Paths of the model's own policy: positions (n, T, 2) in metres at `times` (s; times[0] is the start).
+    """Paths of the model's own policy.
 
-    `belief` is either an integer λ (every path uses it) or a belief (K,) from which each path draws its λ
-    once (a static λ). Each path draws a heading from P(. | x; λ) at times[0] + k heading_resample_dt and
-    holds it until the next draw. Starts at `position` (2,), or uniformly on a disk of `initial_radius` m.
-    With `return_lambdas`, returns (positions, lambdas (n,)).
+    Each path draws a heading from P(. | x; λ) at times[0] + k heading_resample_dt and holds it until the
+    next draw.
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses, speed in m/s).
+    position : array_like, shape (2,)
+        Start, m.
+    belief : int or array_like, shape (K,)
+        An integer λ (every path uses it) or a belief from which each path draws its λ once (a static λ).
+    times : array_like, shape (T,)
+        Output times, s, strictly increasing; times[0] is the start.
+    n : int
+        Number of paths.
+    rng : numpy.random.Generator or int, optional
+        Random number generator or seed.
+    heading_resample_dt : float
+        Period of the heading draws, s, > 0.
+    initial_radius : float
+        Starts uniformly on the disk of this radius around `position`, m; 0 starts every path at `position`.
+    return_lambdas : bool
+        Also return each path's λ.
+
+    Returns
+    -------
+    positions : numpy.ndarray, shape (n, T, 2)
+        Positions at `times`, m.
+    lambdas : numpy.ndarray of int, shape (n,)
+        Each path's hypothesis; only with `return_lambdas`.
+
+    Raises
+    ------
+    ModelError
+        When the model, belief, times or counts are invalid.
     """
     if not isinstance(model, HumanModel):
         raise ModelError(f"model must be a HumanModel, got {model!r}")
@@ -114,7 +145,7 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
                               switch_mean: float = 0.3, edge_margin: float = 0.005,
                               intrinsic: IntrinsicChange | None = None, initial_radius: float = 0.0,
                               return_info: bool = False):
-    """Paths whose heading is δ-likely under the current belief at every instant: (positions (n, T, 2), beliefs (n, T, K)).
+    """Paths whose heading is δ-likely under the current belief at every instant.
 
     Along each path the belief follows dP/dt = gamma (P+(u) - P) + k(P) exactly for the held heading over each
     substep (<= `substep` s), and the heading chosen at the start of a substep lies in the allowed arcs of the
@@ -136,11 +167,60 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
     density's peak, e.g. walking between two goals whose directions spread apart) a path cannot stay
     δ-likely: it is flagged invalid from then on, and stands still with its belief unchanged while no heading
     is allowed. Containment tests should use the valid paths: their held heading has density >= δ at the
-    start and at the end of every substep. `initial_radius` spreads the starts uniformly on a disk. With
-    `return_info`, also returns a dict: "strategy" (n,) names, "valid" (n,) bools, and "worst_end_ratio", the
-    smallest density / δ of a valid path's held heading at the end of a substep (>= 1). (Validity is checked
-    on the model's density itself, so an arc end found slightly wrong by the sampling cannot make a path
-    count as valid.)
+    start and at the end of every substep. (Validity is checked on the model's density itself, so an arc end
+    found slightly wrong by the sampling cannot make a path count as valid.)
+
+    Parameters
+    ----------
+    model : HumanModel
+        The heading model (K hypotheses, speed in m/s).
+    position : array_like, shape (2,)
+        Start, m.
+    belief : array_like, shape (K,)
+        Belief at the start.
+    times : array_like, shape (T,)
+        Output times, s, strictly increasing; times[0] is the start.
+    delta : float
+        Density threshold δ >= 0, 1/rad.
+    gamma : float
+        Observation rate, 1/s.
+    n : int
+        Number of paths.
+    rng : numpy.random.Generator or int, optional
+        Random number generator or seed.
+    substep : float
+        Longest substep, s.
+    n_samples : int, optional
+        Headings on which the allowed arcs are found; default `reach.controls.default_samples`.
+    strategies : dict, optional
+        Weights of the heading policies by name; default `DEFAULT_STRATEGIES`.
+    hold : float
+        Redraw period of the "uniform" policy, s.
+    switch_mean : float
+        Mean time between switches of the "switching" policy, s.
+    edge_margin : float
+        How far inside the arc ends a heading is chosen, rad.
+    intrinsic : IntrinsicChange, optional
+        Intrinsic change k(P) of the belief; default none.
+    initial_radius : float
+        Starts uniformly on the disk of this radius around `position`, m.
+    return_info : bool
+        Also return the info dict.
+
+    Returns
+    -------
+    positions : numpy.ndarray, shape (n, T, 2)
+        Positions at `times`, m.
+    beliefs : numpy.ndarray, shape (n, T, K)
+        Beliefs at `times`.
+    info : dict
+        Only with `return_info`: "strategy" (n,) names, "valid" (n,) bools, and "worst_end_ratio", the smallest
+        density / δ of a valid path's held heading at the end of a substep (>= 1).
+
+    Raises
+    ------
+    ModelError
+        When the model, belief, times, δ or another option is invalid.
     """
     if not isinstance(model, HumanModel):
         raise ModelError(f"model must be a HumanModel, got {model!r}")
