@@ -70,10 +70,34 @@ def position_independent(human, n_positions: int = 6, n_headings: int = 64) -> b
 class ClosedFormTimes:
     """The closed-form answer for a position-independent policy (`belief_time_closed_form`).
 
-    t_min / t_max (s, inf when never); heading_fast / heading_slow (rad): the most / least informative allowed
-    headings (constant over time); ratio_fast / ratio_slow: their likelihood ratios P(u|λ*) / P(u|λ');
-    arcs: the allowed headings {u : P(u|λ*) >= δ} as (start, end) arcs; reason_min / reason_max: why a time is
-    infinite (None when finite).
+    Parameters
+    ----------
+    t_min : float
+        Soonest time the belief P(λ*) reaches the target, s; inf when never.
+    t_max : float
+        Latest time it reaches the target, s; inf when it may never.
+    heading_fast : float
+        The most informative allowed heading (held constant), rad.
+    heading_slow : float
+        The least informative allowed heading, rad.
+    ratio_fast : float
+        Likelihood ratio P(u|λ*) / P(u|λ') of `heading_fast` (may be inf).
+    ratio_slow : float
+        Likelihood ratio of `heading_slow`.
+    arcs : tuple
+        The allowed headings {u : P(u|λ*) >= δ} as (start, end) arcs, rad.
+    prior : float
+        P(λ*) at the start.
+    target : float
+        The belief P(λ*) to reach.
+    gamma : float
+        Observation rate, 1/s.
+    delta : float
+        Density threshold δ, 1/rad.
+    reason_min : str or None
+        Why `t_min` is infinite (None when finite).
+    reason_max : str or None
+        Why `t_max` is infinite (None when finite).
     """
 
     t_min: float
@@ -91,12 +115,40 @@ class ClosedFormTimes:
     reason_max: str | None = None
 
     def travel_time(self, p0: float, p1: float, kind: str = "fast") -> float:
-        """Closed-form time from q = p0 to p1 under the fastest ("fast") or slowest ("slow") heading."""
+        """Closed-form time for q = P(λ*) to go from p0 to p1 under a constant heading.
+
+        Parameters
+        ----------
+        p0 : float
+            Start belief, in (0, 1).
+        p1 : float
+            End belief, > p0.
+        kind : {"fast", "slow"}
+            Hold the fastest or the slowest allowed heading.
+
+        Returns
+        -------
+        float
+            The time, s; inf when it is never reached.
+        """
         r = self.ratio_fast if kind == "fast" else self.ratio_slow
         return belief_travel_time(r, p0, p1, self.gamma)
 
     def belief_at(self, times, kind: str = "fast") -> np.ndarray:
-        """q(t) = P(λ*) at the given times (s) under the constant fastest / slowest heading (exact flow)."""
+        """q(t) = P(λ*) under a constant heading (exact flow).
+
+        Parameters
+        ----------
+        times : array_like, shape (T,)
+            Times since the start, s.
+        kind : {"fast", "slow"}
+            Hold the fastest or the slowest allowed heading.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T,)
+            The belief P(λ*) at each time.
+        """
         r = self.ratio_fast if kind == "fast" else self.ratio_slow
         t = np.asarray(times, dtype=float).reshape(-1)
         lik = np.array([1.0, 0.0]) if math.isinf(r) else np.array([r, 1.0])
@@ -243,10 +295,37 @@ def belief_time_closed_form(human, prior, true_lambda, delta, target, gamma: flo
                             n_samples: int = 720) -> ClosedFormTimes:
     """t_min and t_max in closed form for a policy that does not depend on the position.
 
-    human: a two-hypothesis model whose P(u | λ) does not depend on x (e.g. `RationalIrrationalHuman` with a
-    fixed nominal heading); prior ordered by λ; true_lambda: index or label of λ*; delta: density threshold
-    (1/rad) defining the allowed headings {u : P(u|λ*) >= δ}; target: the belief P(λ*) to reach; gamma: the
-    observation rate (1/s). With r(u) = P(u|λ*) / P(u|λ'), the belief q = P(λ*) moves as
+    Parameters
+    ----------
+    human : HumanModel
+        A two-hypothesis model whose P(u | λ) does not depend on x (e.g. `RationalIrrationalHuman` with a
+        fixed nominal heading).
+    prior : array_like, shape (2,)
+        The belief at the start, ordered by λ.
+    true_lambda : int or str
+        Index or label of the hypothesised truth λ*.
+    delta : float
+        Density threshold, 1/rad, defining the allowed headings {u : P(u|λ*) >= δ}.
+    target : float
+        The belief P(λ*) to reach, in (0, 1).
+    gamma : float
+        Observation rate, 1/s.
+    n_samples : int
+        Headings sampled to find the allowed arcs.
+
+    Returns
+    -------
+    ClosedFormTimes
+        t_min, t_max (s, inf when never, with the reason), the extremal headings and the allowed arcs.
+
+    Raises
+    ------
+    ModelError
+        When the model depends on the position (use `reach.analyze_belief_times`) or an argument is invalid.
+
+    Notes
+    -----
+    With r(u) = P(u|λ*) / P(u|λ'), the belief q = P(λ*) moves as
     q' = gamma q (1 - q) (r - 1) / (1 + (r - 1) q), which grows with r at every q, so the fastest sequence holds
     the allowed heading of largest r and the slowest the one of smallest r, and
     T = (1/gamma) [(logit target - logit q0) / (r - 1) + ln((1 - q0) / (1 - target))] (`belief_travel_time`).

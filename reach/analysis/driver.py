@@ -58,28 +58,67 @@ def analyze_belief_times(human, prior, true_lambda, delta: float, target: float,
                          monotone: bool = True) -> BeliefTimes:
     """How soon (t_min) and how late at most (t_max) the belief P(λ*) reaches `target`, with the sequences.
 
-    human: a two-hypothesis `reach` model; prior: (P(λ=0), P(λ=1)); true_lambda: index or label of the
-    hypothesised truth λ*; delta: density threshold (1/rad): the person shows only headings with
-    P(u | x; λ*) >= δ; target: the belief P(λ*) in (0, 1) to reach; gamma: observation rate (1/s).
+    Parameters
+    ----------
+    human : HumanModel
+        A two-hypothesis `reach` model.
+    prior : array_like, shape (2,)
+        (P(λ=0), P(λ=1)) at the start.
+    true_lambda : int or str
+        Index or label of the hypothesised truth λ*.
+    delta : float
+        Density threshold, 1/rad: the person shows only headings with P(u | x; λ*) >= δ.
+    target : float
+        The belief P(λ*) to reach, in (0, 1).
+    gamma : float
+        Observation rate, 1/s.
+    grid : Grid, optional
+        A 1-D grid over q (method "belief") or an (x, y, q) grid. Default: q in [0, 1] with `belief_cells`
+        points and, for "joint", an (x, y) window of spacing `cell` and half-width speed * horizon + `pad`
+        around `position`.
+    horizon : float, optional
+        How long to look, s (default 30 s for "belief", 6 s for "joint"); a time not reached by then is inf,
+        with the reason.
+    position : array_like, shape (2,)
+        Start of the person, m; used by "joint" only.
+    method : {"auto", "belief", "joint"}
+        "belief" (1-D in q = P(λ*), for a position-independent policy), "joint" ((x, y, q), the person
+        starting at `position`), or "auto" (belief when the policy does not depend on the position).
+    belief_cells : int, optional
+        Points of the default q axis (201 for "belief", 51 for "joint").
+    cell : float
+        Spacing of the default (x, y) window, m.
+    pad : float
+        Extra half-width of the default window, m.
+    output_dt : float, optional
+        Spacing of the output times whose crossings are interpolated, s (default 0.02 / 0.05 s).
+    settings : Settings, optional
+        Solver settings (scheme, integrator, cfl, dissipation; mode, direction and active box are set here:
+        "tube", "backward", off).
+    n_headings : int
+        Allowed heading samples per cell ("joint").
+    path_dt : float, optional
+        Step of the sequences, s (default 0.01 / 0.05 s; the heading is held over a step, the belief
+        integrated in log-odds, the hit time inside the last step in closed form).
+    n_snapshots : int
+        Stored value slices of a joint computation (1-D stores every output time).
+    monotone : bool
+        In the 1-D problem, bound the dissipation by the rate the value's monotonicity in q makes active (see
+        `BeliefSystem`; False gives the plain bound max(|f_fast|, |f_slow|), stiff for t_max).
 
-    method: "belief" (1-D in q = P(λ*), for a position-independent policy), "joint" ((x, y, q), the person
-    starting at `position`), or "auto" (belief when the policy does not depend on the position).
-    grid: a 1-D grid over q (method "belief") or an (x, y, q) grid; by default q in [0, 1] with `belief_cells`
-    points (201 for "belief", 51 for "joint") and, for "joint", an (x, y) window of spacing `cell` (m, default 0.2) and
-    half-width speed * horizon + `pad` around `position`. horizon (s): how long to look (default 30 s for
-    "belief", 6 s for "joint"); a time not reached by then is inf, with the reason.
-    output_dt: spacing (s) of the output times whose crossings are interpolated (0.02 / 0.05 s);
-    settings: solver settings (scheme, integrator, cfl, dissipation; mode, direction and active box are set here:
-    "tube", "backward", off);
-    n_headings: allowed heading samples per cell ("joint"); path_dt: step (s) of the sequences
-    (0.01 / 0.05 s; the heading is held over a step, the belief integrated in log-odds, the hit time inside the
-    last step in closed form); n_snapshots: stored value slices of a joint computation (1-D stores every output
-    time);
-    monotone: in the 1-D problem, bound the dissipation by the rate the value's monotonicity in q makes active
-    (see `BeliefSystem`; False gives the plain bound max(|f_fast|, |f_slow|), stiff for t_max).
-    position (m) is used by "joint" only.
+    Returns
+    -------
+    BeliefTimes
+        t_min and t_max (s), the sequences realising them, the value data and, for a position-independent
+        policy, the closed form (the HJ formulation: see the module docstring and the guide page "Prediction
+        analysis").
 
-    Returns a `BeliefTimes` (the HJ formulation: see the module docstring and the README, section "Prediction analysis").
+    Raises
+    ------
+    ModelError
+        When an argument is invalid, or method "belief" is asked for a position-dependent policy.
+    GridError
+        When the grid does not cover the prior and the target.
     """
     K, lam, b, q0, target, delta, gamma = _check_common(human, prior, true_lambda, delta, target, gamma)
     if method not in ("auto", "belief", "joint"):

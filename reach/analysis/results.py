@@ -60,10 +60,48 @@ class HJValues:
 class BeliefTimes:
     """The answer of `analyze_belief_times`.
 
-    t_min, t_max: seconds (inf where the target is not reached within the horizon; then reason_min / reason_max
-    say why, else they are None); fastest / slowest: the observation sequences realising them (`BeliefPath`);
-    values_fast / values_slow: the HJ value data (`HJValues`); closed_form: the closed-form answer when the policy
-    does not depend on the position (else None); method: "belief" (1-D in q) or "joint" ((x, y, q)).
+    Parameters
+    ----------
+    t_min : float
+        Soonest time the belief P(λ*) reaches the target, s; inf where it is not reached within the horizon.
+    t_max : float
+        Latest time, s; inf where it may not be reached within the horizon.
+    reason_min : str or None
+        Why `t_min` is infinite (None when finite).
+    reason_max : str or None
+        Why `t_max` is infinite (None when finite).
+    fastest : BeliefPath
+        The observation sequence realising `t_min`.
+    slowest : BeliefPath
+        The observation sequence realising `t_max`.
+    values_fast : HJValues
+        HJ value data of the t_min computation.
+    values_slow : HJValues
+        HJ value data of the t_max computation.
+    closed_form : ClosedFormTimes or None
+        The closed-form answer when the policy does not depend on the position.
+    method : str
+        "belief" (1-D in q) or "joint" ((x, y, q)).
+    true_lambda : int
+        Index of λ*.
+    label : str
+        Label of λ*.
+    prior : numpy.ndarray, shape (2,)
+        The belief at the start.
+    target : float
+        The belief P(λ*) to reach.
+    delta : float
+        Density threshold, 1/rad.
+    gamma : float
+        Observation rate, 1/s.
+    horizon : float
+        How long was looked, s.
+    position : numpy.ndarray, shape (2,)
+        Start of the person, m.
+    grid : Grid
+        The grid of the computation.
+    stats : dict
+        Timings (s: "setup_s", "solve_s", "paths_s", "wall_s") and solver steps.
     """
 
     t_min: float
@@ -88,12 +126,31 @@ class BeliefTimes:
     stats: dict = field(default_factory=dict)
 
     def plot(self, path=None, **kwargs):
-        """The belief over time along both sequences with the target line (`reach.analysis_plots.plot_belief_times`)."""
+        """The belief over time along both sequences with the target line.
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            Also save the figure there (PNG or any format matplotlib knows).
+        **kwargs
+            Passed to `reach.analysis_plots.plot_belief_times` (ax, headings, closed_form).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
         from ..analysis_plots import plot_belief_times
         return plot_belief_times(self, path=path, **kwargs)
 
     def summary(self) -> str:
-        """A few lines: the times, their sequences and (when there is one) the closed form."""
+        """A text summary.
+
+        Returns
+        -------
+        str
+            A few lines: the times, their sequences and (when there is one) the closed form.
+        """
         def fmt(t):
             return "inf" if not np.isfinite(t) else f"{t:.4g} s"
 
