@@ -93,9 +93,29 @@ def _step_index(episode, t):
 
 def plot_episode(episode, ax=None, predictions: str = "some", every: float = 1.0, legend: bool = True,
                  title: str | None = None):
-    """The trajectory figure: world, robot path (disks every `every` s, labelled with the time), people's true
-    paths over the episode, collisions (red), and predicted sets: "some" (the horizon's last set at a few
-    steps), "all" (every step), or "none". Returns the axes."""
+    """The trajectory figure: world, robot path, people's true paths over the episode, collisions (red) and
+    predicted sets.
+
+    Parameters
+    ----------
+    episode : Episode
+        The episode to draw.
+    ax : matplotlib.axes.Axes, optional
+        Draw on these axes; default a new figure.
+    predictions : {"some", "all", "none"}
+        Predicted sets to draw: the horizon's last set at a few steps, at every step, or none.
+    every : float
+        Period of the robot and people disks, s (labelled with the time every 2 s).
+    legend : bool
+        Draw a legend.
+    title : str, optional
+        Axes title; default the scenario, predictor, seed and outcome.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes drawn on (x and y in m).
+    """
     plt = _pyplot()
     if ax is None:
         _, ax = plt.subplots(figsize=(7, 5.5))
@@ -157,9 +177,25 @@ def plot_episode(episode, ax=None, predictions: str = "some", every: float = 1.0
 
 
 def plot_predictions(episode, human: int = 0, steps=None, ncols: int = 3):
-    """Predicted sets over time: one panel per chosen step (default: up to 6 evenly spaced), each with the sets
-    over the horizon coloured by their time, the person's true future positions at the same times (dots), and
-    the robot with its plan. Returns the figure."""
+    """Predicted sets over time: one panel per chosen step, each with the sets over the horizon coloured by
+    their time, the person's true future positions at the same times (dots), and the robot with its plan.
+
+    Parameters
+    ----------
+    episode : Episode
+        The episode to draw.
+    human : int
+        Index of the person.
+    steps : sequence of int, optional
+        Indices of the planning steps to draw; default up to 6 evenly spaced steps with a prediction.
+    ncols : int
+        Panels per row.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _pyplot()
     from matplotlib import cm
     chosen = [k for k, s in enumerate(episode.steps) if s.humans and s.humans[human].occupancy is not None]
@@ -210,7 +246,23 @@ def _look_ahead(episode, human: int) -> float:
 
 
 def plot_comparison(episodes, labels=None, predictions: str = "some"):
-    """Trajectory figures of several episodes side by side (same scenario). Returns the figure."""
+    """Trajectory figures of several episodes side by side (same scenario).
+
+    Parameters
+    ----------
+    episodes : sequence of Episode
+        The episodes, one panel each.
+    labels : sequence of str, optional
+        A first title line per panel (replacing the episode name and label); default the titles of
+        `plot_episode`.
+    predictions : {"some", "all", "none"}
+        Predicted sets to draw, as for `plot_episode`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     plt = _pyplot()
     n = len(episodes)
     fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 4.6), squeeze=False)
@@ -232,9 +284,29 @@ def save_figure(fig, path) -> Path:
 def animate_episode(episode, path=None, fps: int = 10, speedup: float = 2.0, human_trail: float = 3.0,
                     dpi: int = 80):
     """An animation of the episode: robot and people (disks, trails), the current plan, and the current step's
-    predicted set at the frame's time (and fainter, the sets over the rest of the horizon). Frames are `speedup`
-    / `fps` simulated seconds apart. With `path` it is written as a GIF (matplotlib's PillowWriter) or, for
-    `.mp4`, with ffmpeg when available. Returns the `FuncAnimation`."""
+    predicted set at the frame's time (and fainter, the sets over the rest of the horizon).
+
+    Parameters
+    ----------
+    episode : Episode
+        The episode to animate.
+    path : str or os.PathLike, optional
+        Write the animation there: a GIF (matplotlib's PillowWriter) or, for `.mp4`, with ffmpeg when
+        available.
+    fps : int
+        Frames per second of the output.
+    speedup : float
+        Simulated seconds per second of animation: frames are `speedup` / `fps` simulated seconds apart.
+    human_trail : float
+        Length of the people's trails, s.
+    dpi : int
+        Resolution of the written file.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        The animation.
+    """
     plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
