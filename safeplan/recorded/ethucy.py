@@ -40,8 +40,14 @@ class RecordingError(SafeplanError):
 
 
 def ethucy_dir() -> Path:
-    """The folder of the ETH/UCY text files: the copy shipped in the package (`safeplan/data/ethucy`, with the
-    credits in its README.md), or the folder named by the environment variable SAFEPLAN_ETHUCY if it is set."""
+    """The folder of the ETH/UCY text files.
+
+    Returns
+    -------
+    pathlib.Path
+        The folder named by the environment variable SAFEPLAN_ETHUCY if it is set, else the copy shipped in the
+        package (`safeplan/data/ethucy`, with the credits in its README.md).
+    """
     env = os.environ.get("SAFEPLAN_ETHUCY")
     if env:
         return Path(env)
@@ -154,29 +160,82 @@ def read_ethucy(path, frame_seconds: float) -> EthucyRows:
 
 @dataclass(frozen=True)
 class Track:
-    """One person's recorded path: id, times (K,) s, positions (K, 2) m (sorted by time, no gaps)."""
+    """One person's recorded path (sorted by time, no gaps).
+
+    Parameters
+    ----------
+    pid : str
+        Track id: the pedestrian id, with a suffix ".k" for the k-th piece of a track cut at a gap.
+    times : numpy.ndarray, shape (K,)
+        Times, s (recording clock), increasing.
+    positions : numpy.ndarray, shape (K, 2)
+        Positions, m.
+    """
 
     pid: str
     times: np.ndarray
     positions: np.ndarray
 
     def position_at(self, t) -> np.ndarray:
-        """Positions (T, 2) at times t (linear between samples; clamped outside the track)."""
+        """Positions at given times (linear between samples; clamped outside the track).
+
+        Parameters
+        ----------
+        t : float or array_like, shape (T,)
+            Times, s (recording clock).
+
+        Returns
+        -------
+        numpy.ndarray, shape (T, 2)
+            Positions, m.
+        """
         t = np.asarray(t, dtype=float).reshape(-1)
         return np.column_stack([np.interp(t, self.times, self.positions[:, k]) for k in range(2)])
 
     def present(self, t) -> np.ndarray:
+        """Whether the track covers given times.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s (recording clock).
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            times[0] <= t <= times[-1], of the shape of `t`.
+        """
         t = np.asarray(t, dtype=float)
         return (t >= self.times[0]) & (t <= self.times[-1])
 
     def speeds(self) -> np.ndarray:
-        """Speeds (K-1,) m/s between consecutive samples."""
+        """Speeds between consecutive samples.
+
+        Returns
+        -------
+        numpy.ndarray, shape (K-1,)
+            Speeds, m/s.
+        """
         return np.hypot(*np.diff(self.positions, axis=0).T) / np.diff(self.times)
 
 
 @dataclass(frozen=True)
 class Recording:
-    """A scene's tracks, its row step (s per 10 frame ids) and its extent (xmin, ymin, xmax, ymax) m."""
+    """A scene's recorded tracks, as `load_recording` returns them.
+
+    Parameters
+    ----------
+    scene : str
+        Scene name (one of SCENES).
+    path : str
+        The file read.
+    step : float
+        Seconds per 10 frame ids.
+    tracks : tuple of Track
+        The tracks of two or more rows.
+    extent : tuple of float
+        (xmin, ymin, xmax, ymax), m: the 2nd-98th percentile box of all positions.
+    """
 
     scene: str
     path: str
@@ -186,19 +245,47 @@ class Recording:
 
     @property
     def t_range(self) -> tuple:
+        """(first, last) time of any track, s (recording clock)."""
         return (min(float(t.times[0]) for t in self.tracks), max(float(t.times[-1]) for t in self.tracks))
 
     def speed_percentile(self, q: float) -> float:
-        """The q-th percentile (0-100) of all recorded step speeds (m/s)."""
+        """A percentile of all recorded step speeds.
+
+        Parameters
+        ----------
+        q : float
+            Percentile, 0-100.
+
+        Returns
+        -------
+        float
+            The q-th percentile of the speeds between consecutive samples of every track, m/s.
+        """
         return float(np.percentile(np.concatenate([t.speeds() for t in self.tracks if len(t.times) > 1]), q))
 
 
 @lru_cache(maxsize=16)
 def load_recording(scene: str, data: str | None = None) -> Recording:
-    """Read one ETH/UCY file (`scene` is its name without .txt, one of SCENES) into tracks.
+    """Read one ETH/UCY file into tracks (cached per scene and folder).
 
-    `data` is the folder of the files (default `ethucy_dir()`). Raises `RecordingError` naming the file and
-    line of any bad row (see `read_ethucy`), or when the scene has no track of two or more rows.
+    Parameters
+    ----------
+    scene : str
+        The file's name without .txt, one of SCENES.
+    data : str, optional
+        The folder of the files; default `ethucy_dir()`.
+
+    Returns
+    -------
+    Recording
+        The scene's tracks; a track is cut where one person's consecutive frames are more than MAX_GAP_STEPS
+        steps apart.
+
+    Raises
+    ------
+    RecordingError
+        For an unknown scene or a missing file, naming the file and line of any bad row (see `read_ethucy`), or
+        when the scene has no track of two or more rows.
     """
     if scene not in SCENES:
         raise RecordingError(f"scene {scene!r} is not one of {', '.join(SCENES)}")

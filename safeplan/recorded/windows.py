@@ -13,10 +13,31 @@ from .ethucy import SCENES, Recording, RecordingError, load_recording
 
 @dataclass(frozen=True)
 class Window:
-    """A chosen window: scene, start time t0 (s, recording clock), robot start (x, y, heading) and goal (x, y),
-    the people met on the straight path, the people included (track ids), how many more were left out (thinned),
-    and the scenario dict (`data`), its `label`
-    and the stable `key` of its source."""
+    """A chosen window of a recording and its scenario.
+
+    Parameters
+    ----------
+    scene : str
+        Scene name.
+    t0 : float
+        Start time, s (recording clock); the scenario's times are relative to it.
+    start : tuple of float
+        Robot start (x m, y m, heading rad).
+    goal : tuple of float
+        Robot goal (x, y), m.
+    met : int
+        People met on the straight path.
+    people : tuple of str
+        Track ids of the people included.
+    thinned : int
+        How many more people were left out (beyond `max_humans`).
+    data : dict
+        The scenario dict (`safeplan.scenario.scenario_from_dict` reads it).
+    label : str
+        A readable name of the window.
+    key : str
+        The stable key of its source (used in episode ids).
+    """
 
     scene: str
     t0: float
@@ -54,8 +75,41 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
                  approach_speed: float = 0.8, n_angles: int = 6, stride: float = 4.0, meet_distance: float = 1.0,
                  clear_start: float = 1.0, include_distance: float = 4.0, max_humans: int = 8,
                  dt: float = 0.2) -> list:
-    """The chosen windows of one recording (see the module docstring): a list of dicts with t0, start (x, y,
-    heading), goal, met, people (track ids), best first then by time."""
+    """The chosen windows of one recording (the procedure: see the `safeplan.recorded` package docstring).
+
+    Parameters
+    ----------
+    rec : Recording
+        The recording.
+    windows : int
+        Most windows to choose.
+    duration : float
+        Episode length, s.
+    path_length : float
+        Length of the robot's straight start-goal path, m.
+    approach_speed : float
+        The robot's cruise speed along the path when choosing, m/s.
+    n_angles : int
+        Path directions tried (both ways each).
+    stride : float
+        Spacing of the candidate start times, s.
+    meet_distance : float
+        Centre-to-centre distance below which a person meets the robot, m.
+    clear_start : float
+        Nobody may be this close to the start during the first second, m.
+    include_distance : float
+        People coming this close to the path are included, m.
+    max_humans : int
+        Most people included (the nearest to the path).
+    dt : float
+        Time step of the checks, s.
+
+    Returns
+    -------
+    list of dict
+        One dict per window with t0 (s), start (x, y, heading), goal (x, y), met, people (track ids) and
+        thinned, best first then by time; windows do not overlap in time.
+    """
     xmin, ymin, xmax, ymax = rec.extent
     t_lo, t_hi = rec.t_range
     candidates = []
@@ -119,17 +173,61 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
                      sensing_range: float = 5.0, max_humans: int = 6, include_distance: float = 4.0,
                      meet_distance: float = 1.0, stride: float = 4.0, n_angles: int = 6, delta: float = 0.1,
                      r0: float = 0.2) -> list:
-    """The scenarios of the benchmark: up to `windows` windows per scene (default all eight scenes).
+    """The scenarios of the benchmark: up to `windows` windows per scene.
 
-    robot_speed (m/s, the car's v_max; it cruises the path at 0.8 of it when choosing windows), omega_max (rad/s),
-    path_length (m): the robot's straight start-goal distance; duration (s): episode length; sigma (rad) and prior
-    (P(rational), P(irrational)): the rational / irrational model around the observed heading; model_speed (m/s,
-    or "pNN": that percentile of the scene's recorded speeds): the model's walking speed; sensing_range (m):
-    people farther from the robot are not predicted; delta (1/rad): the BA-FRS threshold, below the irrational
-    density 1/(2 pi) = 0.159 so that a person believed irrational may take any heading (at or above it no heading
-    would be allowed and the set would stop growing); r0 (m): the initial disk of every predictor, at least
-    cell / sqrt(2) so that it holds a grid node (reach's sets vanish otherwise). Every other setting is in the
-    scenario dict and can be changed with a sweep's `set`. Returns a list of `Window`.
+    Every setting not listed here is in the scenario dict and can be changed with a sweep's `set`.
+
+    Parameters
+    ----------
+    scenes : sequence of str, optional
+        Scene names (of SCENES); default all eight scenes.
+    windows : int
+        Most windows per scene.
+    duration : float
+        Episode length, s.
+    data : str, optional
+        The folder of the recordings; default `ethucy_dir()`.
+    robot_speed : float
+        The car's v_max, m/s; it cruises the path at 0.8 of it when choosing windows.
+    omega_max : float
+        The car's largest turn rate, rad/s.
+    path_length : float
+        The robot's straight start-goal distance, m.
+    sigma : float
+        Heading spread of the rational / irrational model around the observed heading, rad.
+    prior : tuple of float
+        (P(rational), P(irrational)).
+    model_speed : float or str
+        The model's walking speed, m/s, or "pNN": that percentile of the scene's recorded speeds.
+    sensing_range : float
+        People farther from the robot are not predicted, m.
+    max_humans : int
+        Most people per window.
+    include_distance : float
+        People coming this close to the path are included, m.
+    meet_distance : float
+        Distance below which a person meets the robot, m.
+    stride : float
+        Spacing of the candidate start times, s.
+    n_angles : int
+        Path directions tried.
+    delta : float
+        The BA-FRS threshold, 1/rad, below the irrational density 1/(2 pi) = 0.159 so that a person believed
+        irrational may take any heading (at or above it no heading would be allowed and the set would stop
+        growing).
+    r0 : float
+        The initial disk of every predictor, m, at least cell / sqrt(2) so that it holds a grid node (reach's
+        sets vanish otherwise).
+
+    Returns
+    -------
+    list of Window
+        The windows of every scene, with their scenario dicts.
+
+    Raises
+    ------
+    RecordingError
+        For an unknown scene, an unreadable recording, or an option out of range.
     """
     scenes = list(SCENES) if scenes is None else list(scenes)
     for s in scenes:
