@@ -27,10 +27,29 @@ def _parse(text: str):
 
 
 def read_results(path) -> list:
-    """The rows of a results CSV (or of OUT/results.csv for a folder), values typed (None for empty cells).
+    """The rows of a results CSV, values typed (None for empty cells).
 
-    Only complete rows are returned (`safeplan.sweep.row_problem`), each episode once (its first row); a row
-    left out is reported with a warning naming its line."""
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A results CSV, or a sweep's output folder (its results.csv is read).
+
+    Returns
+    -------
+    list of dict
+        One dict per complete row (`safeplan.sweep.row_problem`), column name to value, each episode once (its
+        first row).
+
+    Raises
+    ------
+    SafeplanError
+        When there is no results file.
+
+    Warns
+    -----
+    UserWarning
+        Naming the line of every row left out.
+    """
     import warnings
 
     from ..sweep.results import RESULTS_FILE, line_fields, row_problem

@@ -34,8 +34,23 @@ def t_quantile(p: float, dof: int) -> float:
 
 
 def mean_ci(values, level: float = 0.95, bounds=(-math.inf, math.inf)) -> dict:
-    """{'mean', 'lo', 'hi', 'n'} of the defined values: the mean with its Student t interval, cut to `bounds`
-    (the metric's range); lo = hi = None for n < 2, everything None for n = 0."""
+    """The mean of the defined values with its Student t interval.
+
+    Parameters
+    ----------
+    values : iterable of float or None
+        Values; None and nan are left out.
+    level : float
+        Confidence level of the interval, in (0, 1).
+    bounds : tuple of float
+        (low, high): the metric's range, to which the interval is cut.
+
+    Returns
+    -------
+    dict
+        {"mean", "lo", "hi", "n"}: lo = hi = None for n < 2 (or an infinite value), everything but n None for
+        n = 0.
+    """
     v = [float(x) for x in values if x is not None and not (isinstance(x, float) and math.isnan(x))]
     n = len(v)
     if n == 0:
@@ -49,7 +64,22 @@ def mean_ci(values, level: float = 0.95, bounds=(-math.inf, math.inf)) -> dict:
 
 
 def wilson_ci(k: int, n: int, level: float = 0.95) -> dict:
-    """{'mean', 'lo', 'hi', 'n'}: the share k / n with its Wilson score interval (None for n = 0)."""
+    """The share k / n with its Wilson score interval.
+
+    Parameters
+    ----------
+    k : int
+        Successes.
+    n : int
+        Trials.
+    level : float
+        Confidence level, in (0, 1).
+
+    Returns
+    -------
+    dict
+        {"mean", "lo", "hi", "n"} with mean = k / n and 0 <= lo <= mean <= hi <= 1; None values for n = 0.
+    """
     if n == 0:
         return {"mean": None, "lo": None, "hi": None, "n": 0}
     from scipy import stats
@@ -62,8 +92,26 @@ def wilson_ci(k: int, n: int, level: float = 0.95) -> dict:
 
 
 def summarize(rows, by, metrics=SUMMARY_METRICS, level: float = 0.95) -> list:
-    """One dict per group of `rows` (grouped by the columns `by`, in first-seen order): the group's values,
-    'episodes' (rows with status ok), 'errors', and per metric a dict {'mean', 'lo', 'hi', 'n'}."""
+    """Summary statistics per group of rows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Result rows (from `read_results`).
+    by : sequence of str
+        Columns to group by.
+    metrics : sequence of str
+        Metrics to summarise: rates get a Wilson interval, the others a Student t interval (time_to_goal over
+        the successful episodes only).
+    level : float
+        Confidence level, in (0, 1).
+
+    Returns
+    -------
+    list of dict
+        One dict per group, in first-seen order: the group's values of `by`, "episodes" (rows with status ok),
+        "errors", and per metric a dict {"mean", "lo", "hi", "n"}.
+    """
     groups: dict = {}
     for r in rows:
         key = tuple(json.dumps(r.get(c), sort_keys=True) for c in by)

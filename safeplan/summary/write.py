@@ -32,7 +32,25 @@ def summary_markdown(rows, axes, figures=()) -> str:
 
 
 def write_summary(out, figures: bool = True) -> dict:
-    """Write OUT/summary.csv, OUT/summary.md and OUT/figures/*.png from OUT/results.csv; returns their paths."""
+    """Write OUT/summary.csv, OUT/summary.md and OUT/figures/*.png from OUT/results.csv.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        A sweep's output folder.
+    figures : bool
+        Also draw the figures.
+
+    Returns
+    -------
+    dict
+        "csv" and "markdown" (paths), "figures" (list of paths) and "text" (the Markdown written).
+
+    Raises
+    ------
+    SafeplanError
+        When the folder has no results file.
+    """
     out = Path(out)
     rows = read_results(out)
     axes = axis_columns(out)
@@ -69,7 +87,27 @@ def write_summary(out, figures: bool = True) -> dict:
 
 
 def update_markdown(doc, text: str, figure_prefix: str = "") -> Path:
-    """Replace the text between BEGIN and END markers in `doc` with `text` (figure links prefixed)."""
+    """Replace the text between BEGIN and END markers in a Markdown file.
+
+    Parameters
+    ----------
+    doc : str or os.PathLike
+        The Markdown file; it must contain the BEGIN and END markers.
+    text : str
+        The new text between them.
+    figure_prefix : str
+        Replaces "figures/" at the start of every figure link in `text`.
+
+    Returns
+    -------
+    pathlib.Path
+        The file written (only the text between the markers changes).
+
+    Raises
+    ------
+    SafeplanError
+        When the file lacks the markers (nothing is written).
+    """
     doc = Path(doc)
     body = doc.read_text() if doc.exists() else ""
     if BEGIN not in body or END not in body:
