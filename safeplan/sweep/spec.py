@@ -73,9 +73,25 @@ class EpisodeSpec:
 
 @dataclass(frozen=True)
 class Sweep:
-    """A loaded sweep: its file, name, scenarios (label -> ScenarioSource), the episodes, the axis columns of
-    the results table (besides scenario, predictor, planner and seed), and its identity (see the module
-    docstring)."""
+    """A loaded sweep, as `load_sweep` returns it; ``len(sweep)`` is its number of episodes.
+
+    Parameters
+    ----------
+    path : str
+        The sweep file.
+    name : str
+        Sweep name.
+    description : str
+        Free text.
+    scenarios : dict
+        Scenario label -> `ScenarioSource`.
+    episodes : tuple of EpisodeSpec
+        Every episode, each with its stable id.
+    axis_columns : tuple of str
+        The axis columns of the results table (besides scenario, predictor, planner and seed).
+    identity : dict
+        What makes two sweeps the same for `resume` (see the `safeplan.sweep` package docstring).
+    """
 
     path: str
     name: str
@@ -100,7 +116,22 @@ class Sweep:
 
 
 def episode_id(source: str, overrides, seed: int) -> str:
-    """The stable id of an episode: 16 hex digits of SHA-1 over the scenario source, overrides and seed."""
+    """The stable id of an episode.
+
+    Parameters
+    ----------
+    source : str
+        The scenario's source: the path as written in the sweep file, or a recorded window's key.
+    overrides : iterable of (str, object)
+        The (dotted key, value) overrides applied to the scenario, in order.
+    seed : int
+        The episode's seed.
+
+    Returns
+    -------
+    str
+        16 hex digits of SHA-1 over the canonical JSON of the source, overrides and seed.
+    """
     text = json.dumps({"scenario": source, "overrides": [[k, v] for k, v in overrides], "seed": int(seed)},
                       sort_keys=True, separators=(",", ":"))
     return hashlib.sha1(text.encode()).hexdigest()[:16]
