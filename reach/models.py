@@ -199,9 +199,18 @@ def as_headings(headings, name: str = "headings") -> np.ndarray:
 class HumanModel:
     """Base class of a heading policy with K hypotheses λ (the interface the predictors rely on).
 
-    Attributes: `n_lambda` (K), `speed` (m/s), `labels` (one name per λ) and `min_angular_scale` (radians, the
-    narrowest feature of any heading density, used to choose heading resolutions; None if unknown).
     Subclasses implement `likelihood_at`, `likelihood`, `mean_headings` and `sample_headings`.
+
+    Attributes
+    ----------
+    n_lambda : int
+        K, the number of hypotheses.
+    speed : float
+        Walking speed, m/s.
+    labels : tuple of str
+        One name per λ.
+    min_angular_scale : float or None
+        The narrowest feature of any heading density, rad, used to choose heading resolutions; None if unknown.
     """
 
     n_lambda: int

@@ -229,7 +229,8 @@ def default_margin(grid: Grid, dims=(0, 1), mode: str = "set") -> float:
     -----
     Measured on the growing disk (r0 = 0.1, to t = 2 s, WENO5 + RK3): the raw zero level set lags the exact
     front by at most 0.60 cells (set) / 0.34 cells (tube) at 101^2 and 0.21 / 0.14 cells at 201^2, so these
-    margins contain the exact set on both grids and exceed it by at most one cell (see the README, section "Accuracy").
+    margins contain the exact set on both grids and exceed it by at most one cell (see the guide page
+    "The level-set solver", section "What the occupancy guarantees").
     Coarser grids, where the initial set spans less than a cell, can lag by more (1.4 / 0.6 cells at 51^2).
     """
     if mode not in ("set", "tube"):
