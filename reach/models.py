@@ -449,22 +449,7 @@ class GoalDirectedHuman(HumanModel):
     def likelihood(self, headings, positions) -> np.ndarray:
         """P(u | x; λ) for every heading and position, 1/rad.
 
-        Parameters
-        ----------
-        headings : array_like, shape (H,)
-            Headings u, rad, measured from +x counter-clockwise.
-        positions : array_like, shape (M, 2) or (2,)
-            Positions x, m.
-
-        Returns
-        -------
-        numpy.ndarray, shape (M, H, K)
-            The density of each heading at each position under each hypothesis λ, 1/rad.
-
-        Raises
-        ------
-        ModelError
-            When the headings or positions are not finite numbers of those shapes.
+        Parameters, units and shapes as in `HumanModel.likelihood`.
         """
         h = as_headings(headings)
         pos = as_positions(positions)
@@ -478,22 +463,7 @@ class GoalDirectedHuman(HumanModel):
     def likelihood_at(self, headings, positions) -> np.ndarray:
         """P(u_n | x_n; λ) for paired headings and positions, 1/rad.
 
-        Parameters
-        ----------
-        headings : array_like, shape (N,)
-            Headings u_n, rad.
-        positions : array_like, shape (N, 2)
-            Positions x_n, m, one per heading.
-
-        Returns
-        -------
-        numpy.ndarray, shape (N, K)
-            The density of heading n at position n under each hypothesis λ, 1/rad.
-
-        Raises
-        ------
-        ModelError
-            When the inputs are not finite or their lengths differ.
+        Parameters, units and shapes as in `HumanModel.likelihood_at`.
         """
         h = as_headings(headings)
         pos = as_positions(positions)
@@ -509,27 +479,14 @@ class GoalDirectedHuman(HumanModel):
     def curvature_bounds(self):
         """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x.
 
-        `reach.controls` uses it to find every allowed arc narrower than its heading samples.
-
-        Returns
-        -------
-        numpy.ndarray, shape (K,), or None
-            The bounds, 1/rad^3; None if unknown.
+        Parameters, units and shapes as in `HumanModel.curvature_bounds`.
         """
         return np.array([wrapped_normal_curvature_bound(s) for s in self.sigma])
 
     def mean_headings(self, positions) -> np.ndarray:
         """The mode heading of each λ at each position.
 
-        Parameters
-        ----------
-        positions : array_like, shape (M, 2) or (2,)
-            Positions, m.
-
-        Returns
-        -------
-        numpy.ndarray, shape (M, K)
-            Mode headings, rad, in [-π, π); nan where there is none (a uniform density).
+        Parameters, units and shapes as in `HumanModel.mean_headings`.
         """
         mu, at_goal = self._means(as_positions(positions))
         return np.where(at_goal, np.nan, mu)
@@ -537,24 +494,7 @@ class GoalDirectedHuman(HumanModel):
     def sample_headings(self, positions, lams, rng) -> np.ndarray:
         """One heading drawn from P(. | x_n; λ_n) for each path.
 
-        Parameters
-        ----------
-        positions : array_like, shape (N, 2)
-            Positions, m.
-        lams : array_like of int, shape (N,) or scalar
-            Hypothesis index of each path, in [0, K).
-        rng : numpy.random.Generator
-            Random number generator.
-
-        Returns
-        -------
-        numpy.ndarray, shape (N,)
-            Headings, rad, in [-π, π).
-
-        Raises
-        ------
-        ModelError
-            When a λ is not an integer in [0, K) or the positions are malformed.
+        Parameters, units and shapes as in `HumanModel.sample_headings`.
         """
         pos = as_positions(positions)
         lam = self._check_lambdas(lams, len(pos))
@@ -627,22 +567,7 @@ class RationalIrrationalHuman(HumanModel):
     def likelihood(self, headings, positions) -> np.ndarray:
         """P(u | x; λ) for every heading and position, 1/rad.
 
-        Parameters
-        ----------
-        headings : array_like, shape (H,)
-            Headings u, rad, measured from +x counter-clockwise.
-        positions : array_like, shape (M, 2) or (2,)
-            Positions x, m.
-
-        Returns
-        -------
-        numpy.ndarray, shape (M, H, K)
-            The density of each heading at each position under each hypothesis λ, 1/rad.
-
-        Raises
-        ------
-        ModelError
-            When the headings or positions are not finite numbers of those shapes.
+        Parameters, units and shapes as in `HumanModel.likelihood`.
         """
         h = as_headings(headings)
         pos = as_positions(positions)
@@ -657,22 +582,7 @@ class RationalIrrationalHuman(HumanModel):
     def likelihood_at(self, headings, positions) -> np.ndarray:
         """P(u_n | x_n; λ) for paired headings and positions, 1/rad.
 
-        Parameters
-        ----------
-        headings : array_like, shape (N,)
-            Headings u_n, rad.
-        positions : array_like, shape (N, 2)
-            Positions x_n, m, one per heading.
-
-        Returns
-        -------
-        numpy.ndarray, shape (N, K)
-            The density of heading n at position n under each hypothesis λ, 1/rad.
-
-        Raises
-        ------
-        ModelError
-            When the inputs are not finite or their lengths differ.
+        Parameters, units and shapes as in `HumanModel.likelihood_at`.
         """
         h = as_headings(headings)
         pos = as_positions(positions)
@@ -689,27 +599,14 @@ class RationalIrrationalHuman(HumanModel):
     def curvature_bounds(self):
         """Per λ, an upper bound of |d^2 P(u|x;λ) / du^2| over all u and x.
 
-        `reach.controls` uses it to find every allowed arc narrower than its heading samples.
-
-        Returns
-        -------
-        numpy.ndarray, shape (K,), or None
-            The bounds, 1/rad^3; None if unknown.
+        Parameters, units and shapes as in `HumanModel.curvature_bounds`.
         """
         return np.array([wrapped_normal_curvature_bound(self.sigma), 0.0])
 
     def mean_headings(self, positions) -> np.ndarray:
         """The mode heading of each λ at each position.
 
-        Parameters
-        ----------
-        positions : array_like, shape (M, 2) or (2,)
-            Positions, m.
-
-        Returns
-        -------
-        numpy.ndarray, shape (M, K)
-            Mode headings, rad, in [-π, π); nan where there is none (a uniform density).
+        Parameters, units and shapes as in `HumanModel.mean_headings`.
         """
         mu, undefined = self._nominal(as_positions(positions))
         return np.stack([np.where(undefined, np.nan, mu), np.full(len(mu), np.nan)], axis=1)
@@ -717,24 +614,7 @@ class RationalIrrationalHuman(HumanModel):
     def sample_headings(self, positions, lams, rng) -> np.ndarray:
         """One heading drawn from P(. | x_n; λ_n) for each path.
 
-        Parameters
-        ----------
-        positions : array_like, shape (N, 2)
-            Positions, m.
-        lams : array_like of int, shape (N,) or scalar
-            Hypothesis index of each path, in [0, K).
-        rng : numpy.random.Generator
-            Random number generator.
-
-        Returns
-        -------
-        numpy.ndarray, shape (N,)
-            Headings, rad, in [-π, π).
-
-        Raises
-        ------
-        ModelError
-            When a λ is not an integer in [0, K) or the positions are malformed.
+        Parameters, units and shapes as in `HumanModel.sample_headings`.
         """
         pos = as_positions(positions)
         lam = self._check_lambdas(lams, len(pos))
