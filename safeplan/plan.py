@@ -38,6 +38,9 @@ class PlanStatus(str, Enum):
     GOAL_BLOCKED = "goal_blocked"  # the goal lies inside a static obstacle; this is the braking plan
     INFEASIBLE = "infeasible"      # nothing verified safe exists here (e.g. the robot already overlaps a set);
                                    # the trajectory is the braking plan and it is NOT collision-free
+    EVASIVE = "evasive"            # the planner found nothing safe; this is the evasive plan (largest minimum
+                                   # clearance of a few simple motions, `planners.evasive`); collision_free says
+                                   # whether it is verified safe over the horizon
 
     def __str__(self) -> str:
         return self.value
@@ -393,7 +396,8 @@ class Planner(abc.ABC):
     (and optionally `_attempt_names`, `_accepted`, `_rejected`). `plan` does the rest the same way for
     every planner: validation, the impossible-start and blocked-goal checks, the attempts in order
     (status ok for the first, fallback for a later one), the exact check of each, and the braking plan
-    when none passes. A planner may also override `plan` entirely; the closed loop only calls `plan`.
+    when none passes (or the `fallback`'s plan, e.g. the evasive plan, when one is set). A planner may also
+    override `plan` entirely; the closed loop only calls `plan`.
     """
 
     name: str = "planner"
@@ -401,7 +405,9 @@ class Planner(abc.ABC):
     horizon: float
     dt: float
     brake_decel: float = 1.0
-
+    # what replaces braking when no attempt passes: an object with plan(problem, times, reason, started,
+    # iterations, planner_name, diagnostics) -> Plan (`planners.evasive.EvasiveFallback`); None brakes
+    fallback = None
 
     def _set_robot_and_horizon(self, robot, horizon: float, dt: float) -> None:
         """Validate and store the robot (default DubinsCar()), horizon and step (s) and n_steps = horizon / dt."""
@@ -492,5 +498,8 @@ class Planner(abc.ABC):
                             f"{plan.diagnostics['worst_set']} at t = {plan.diagnostics['worst_time']:.2f} s)")
         self._rejected(problem)
         reason = "no planner attempt gave a verified plan (" + "; ".join(failures) + ")"
+        if self.fallback is not None:
+            return self.fallback.plan(problem, times, reason, started, iterations, self.name,
+                                      diagnostics={"attempts": attempts_diag})
         return braking_plan(self.robot, problem, times, self.brake_decel, reason, started, iterations, self.name,
                             diagnostics={"attempts": attempts_diag})

@@ -65,6 +65,8 @@ from .bspline import ClampedCubic
 from .collision import CollisionModel
 from .geodesic import GoalGuide
 from .tracking import controls_through
+from .evasive import EvasiveFallback
+from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 
@@ -193,6 +195,9 @@ class NLPPlanner(Planner):
     acceleration, squared final speed when the goal is in reach); penalty: rho of the L1 slacks.
     tol: IPOPT's tolerance; warm_mu: its initial barrier parameter on warm starts. ipopt_options,
     warm_ipopt_options: extra IPOPT options (names without the "ipopt." prefix) for all / warm solves.
+    turn_first: add the attempt that turns toward the target first (`turning.turn_then`; the first attempt when
+    the target is behind the robot). evasive: when no attempt gives a verified plan, return the evasive plan
+    (`evasive.EvasiveFallback`) instead of braking.
     """
 
     name = "nlp"
@@ -203,8 +208,10 @@ class NLPPlanner(Planner):
                  warm_start: bool = True, max_iter: int = 80, warm_max_iter: int = 40, max_cpu_time: float = 10.0,
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
                  w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
-                 ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None):
+                 ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
+                 turn_first: bool = True, evasive: bool = True):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.turn_first = bool(turn_first)
         n_cp = int(round(self.horizon / 0.3)) + 3 if n_control_points is None else int(n_control_points)
         if n_cp < 5:
             raise PlannerError(f"n_control_points must be at least 5, got {n_control_points!r}")
@@ -242,6 +249,7 @@ class NLPPlanner(Planner):
         self.collision = CollisionModel(self.robot, self.horizon, self.dt, self.grid_size, self.obstacle_grid_size,
                                         self.human_speed, self.buffer)
         self._warm: dict | None = None
+        self.fallback = EvasiveFallback(self.robot, self.brake_decel) if evasive else None
         self._build()
 
     # -- the NLP, built once -------------------------------------------------------------------------------
@@ -431,9 +439,18 @@ class NLPPlanner(Planner):
                 "grid_time": grids.build_time}
 
     def _attempt_names(self, problem: Problem) -> tuple:
-        if self.warm_start and self._warm_usable(problem):
-            return ("warm", "cold", "cold_slow")
-        return ("cold", "cold_slow")
+        """warm (when usable), cold, cold_slow, and turn (`turning.turn_then`); turn comes first when the target
+        is behind the robot (more than `TURN_FIRST_BEARING` off the heading), where the spline, which leaves
+        along the heading, cannot converge, and is left out when turn_first is off."""
+        names = ("warm", "cold", "cold_slow") if self.warm_start and self._warm_usable(problem) else ("cold",
+                                                                                                    "cold_slow")
+        if not self.turn_first:
+            return names
+        target = self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
+                                   self.robot.v_max * self.horizon)
+        if abs(bearing_to(problem.state, target)) > TURN_FIRST_BEARING:
+            return ("turn",) + names
+        return names + ("turn",)
 
     def _warm_usable(self, problem: Problem) -> bool:
         if self._warm is None:
@@ -523,6 +540,10 @@ class NLPPlanner(Planner):
         return pts
 
     def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
+        if name == "turn":
+            return turn_then(self.robot, problem, times, ctx["target"], self.brake_decel,
+                             lambda sub, sub_times: self._attempt(sub, sub_times, "cold",
+                                                                  self._prepare(sub, sub_times)))
         started = time.perf_counter()
         guess_pos = self._guess_positions(problem, name, ctx["target"], ctx)
         points = self.basis.fit(self.sample_times, guess_pos, fixed_first=2, fixed=np.vstack([ctx["p0"], ctx["p1"]]))
@@ -586,7 +607,10 @@ class NLPPlanner(Planner):
 
     def _accepted(self, problem: Problem, times, attempt: Attempt, plan) -> None:
         d = attempt.diagnostics
-        self._warm = {"t0": problem.t0, "points": d["control_points"], "lam_g": d["lam_g"], "lam_x": d["lam_x"]}
+        if "control_points" not in d:  # a turn that took the whole horizon: nothing to shift
+            self._warm = None
+            return
+        self._warm = {"t0": d.get("turn_t0", problem.t0), "points": d["control_points"], "lam_g": d["lam_g"], "lam_x": d["lam_x"]}
 
     def _rejected(self, problem: Problem) -> None:
         self._warm = None

@@ -32,7 +32,9 @@ from ..plan import Attempt, Planner, Problem
 from ..robot import DubinsCar, _positive_finite
 from .collision import CollisionModel
 from .geodesic import GoalGuide
+from .evasive import EvasiveFallback
 from .tracking import controls_through
+from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
 
 def waypoint_grid(reach: float, n_distance: int, n_bearing: int, n_heading: int,
@@ -64,6 +66,9 @@ class SplinePlanner(Planner):
     (`collision.CollisionModel`). comfort (m): band beyond the required clearance in which the obstacle and
     prediction costs act. feasibility_samples: samples per candidate for the speed and turn-rate bounds.
     n_checked: how many of the best candidates are tried against the exact check before braking.
+    turn_first: add the attempt that turns toward the goal first (`turning.turn_then`; the first attempt when
+    the goal is behind the robot). evasive: when no attempt gives a verified plan, return the evasive plan
+    (`evasive.EvasiveFallback`) instead of braking.
     """
 
     name = "spline"
@@ -73,8 +78,10 @@ class SplinePlanner(Planner):
                  grid_size: int = 41, obstacle_grid_size: int = 81, human_speed: float = 0.6,
                  buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
-                 w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5):
+                 w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
+                 turn_first: bool = True, evasive: bool = True):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.turn_first = bool(turn_first)
         for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
                             ("feasibility_samples", feasibility_samples), ("n_checked", n_checked)):
             if int(value) != value or value < 2 - (name == "n_checked"):
@@ -105,6 +112,7 @@ class SplinePlanner(Planner):
                                               for v in self._speed_bins])
         self._duration_table = _DURATION_TABLES[key]  # (speed bins, M) shortest durations, s (inf: infeasible)
         self.guide = GoalGuide(self.robot.radius)
+        self.fallback = EvasiveFallback(self.robot, self.brake_decel) if evasive else None
 
     # -- the splines -----------------------------------------------------------------------------------------
     @staticmethod
@@ -189,8 +197,22 @@ class SplinePlanner(Planner):
         return {"grids": self.collision.grids(problem, times), "goal_distance": field, "ranked": None}
 
     def _attempt_names(self, problem: Problem) -> tuple:
-        """The best candidate, then (status fallback) the next best ones, each verified exactly."""
-        return tuple(f"rank {i}" for i in range(self.n_checked))
+        """The best candidate, then (status fallback) the next best ones, each verified exactly, and the turn
+        attempt (`turning.turn_then`: turn toward the goal on the spot, then the best candidate from there),
+        which comes first when the goal is behind the robot (more than `TURN_FIRST_BEARING` off the heading:
+        every candidate leaves along the heading) and is left out when turn_first is off."""
+        names = tuple(f"rank {i}" for i in range(self.n_checked))
+        if not self.turn_first:
+            return names
+        target = self._turn_target(problem)
+        if abs(bearing_to(problem.state, target)) > TURN_FIRST_BEARING:
+            return ("turn",) + names
+        return names + ("turn",)
+
+    def _turn_target(self, problem: Problem) -> np.ndarray:
+        """The point to turn toward: the goal, or the farthest visible point of the way around the obstacles."""
+        return self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
+                                 self.robot.v_max * self.horizon)
 
     def _rank(self, problem: Problem, ctx: dict) -> dict:
         """Score every candidate; returns the feasible ones ranked by cost (collision-free on the grids first)."""
@@ -241,6 +263,10 @@ class SplinePlanner(Planner):
                 "waypoints": waypoints, "n": n_candidates, "n_free": int(free.sum())}
 
     def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
+        if name == "turn":
+            return turn_then(self.robot, problem, times, self._turn_target(problem), self.brake_decel,
+                             lambda sub, sub_times: self._attempt(sub, sub_times, "rank 0",
+                                                                  self._prepare(sub, sub_times)))
         if ctx["ranked"] is None:
             ctx["ranked"] = self._rank(problem, ctx)
         ranked = ctx["ranked"]

@@ -1,0 +1,168 @@
+"""`EvasiveFallback`: when no verified plan toward the goal exists, the simple motion that keeps farthest from
+the predicted sets over the whole horizon, instead of braking where the robot stands.
+
+Candidates (piecewise-constant Dubins controls over the plan times, `EvasiveFallback.candidates`):
+- wait: the braking plan (brake at `brake_decel` along the heading, then stand);
+- arcs: hold (v, omega) over the whole horizon for v in `speeds` x v_max and omega in `turn_rates` x omega_max
+  (straight ahead and arcs to either side, at several speeds);
+- turn then drive: turn by each of `turn_angles` (left and right) and by the angle that points directly away
+  from each of the nearest people's sets now, braking while turning and then on the spot
+  (`turning.turn_controls`; a car with v >= 0 cannot reverse), then drive straight at `speeds` x v_max.
+
+Hard rejection: a candidate whose disk ever overlaps a static obstacle, or a set that holds at the start (each
+person's set at t0, taken as standing for the whole horizon), is dropped. Both tests are the exact check
+(`plan.check_trajectory`) against the union of those sets, so a kept candidate provably never enters them.
+
+Choice: the largest minimum clearance over the horizon to the predicted sets at their times (the exact
+check of the real problem), capped at `enough` metres; ties (every candidate at or beyond the cap, or the same
+clearance to 1 mm) go to braking, then to the one ending nearest the goal. Since braking is one of the
+candidates, the returned plan's clearance is at least the braking plan's whenever braking passes the hard
+rejection. Every candidate is screened at a coarse spacing (`screen_spacing`, still a lower bound on the
+clearance), and the best `n_refined` of them and braking are checked again at the planners' spacing.
+
+The result is the braking plan itself (status braking / infeasible, as without this fallback) when braking
+wins or every candidate is rejected, and otherwise a plan of status `PlanStatus.EVASIVE` whose
+`collision_free` says whether it is verified safe over the horizon.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from ..plan import (Plan, PlanStatus, Problem, braking_controls, braking_plan, build_plan, check_trajectory,
+                    set_at)
+from ..robot import DubinsCar, _positive_finite, rollout_unchecked, wrap_angle
+from .turning import turn_controls
+
+
+class EvasiveFallback:
+    """The evasive plan of the module docstring, for `robot` (a DubinsCar) braking at `brake_decel` m/s^2.
+
+    speeds: fractions of v_max to drive at; turn_rates: fractions of omega_max for the arcs; turn_angles: turns
+    (rad, both signs are used) before driving straight; n_away: how many of the nearest people give a "turn
+    directly away" candidate; enough: clearance (m) beyond which no candidate is preferred over another;
+    screen_spacing, spacing: path spacing (m) of the screening and of the final exact check; n_refined: how
+    many of the best screened candidates get the final check.
+    """
+
+    def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
+                 turn_rates=(-1.0, -0.5, 0.0, 0.5, 1.0), turn_angles=(0.25 * math.pi, 0.5 * math.pi,
+                                                                      0.75 * math.pi, math.pi),
+                 n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
+                 n_refined: int = 3):
+        self.robot = robot
+        self.brake_decel = float(brake_decel)
+        self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
+        self.turn_rates = tuple(float(np.clip(w, -1.0, 1.0)) for w in turn_rates)
+        self.turn_angles = tuple(float(a) for a in turn_angles)
+        self.n_away = int(n_away)
+        self.enough = _positive_finite("enough", enough, allow_zero=True)
+        self.screen_spacing = _positive_finite("screen_spacing", screen_spacing)
+        self.spacing = _positive_finite("spacing", spacing)
+        self.n_refined = max(1, int(n_refined))
+
+    # -- candidates ---------------------------------------------------------------------------------------
+    def _away_turns(self, problem: Problem) -> list:
+        """Turns (rad) that point the heading directly away from each of the `n_away` nearest sets at t0."""
+        p = shapely.points(problem.state[:2])
+        found = []
+        for occ in problem.humans:
+            g = set_at(occ, problem.t0)
+            if g.is_empty:
+                continue
+            near = shapely.get_coordinates(shapely.shortest_line(g, p))[0]
+            away = problem.state[:2] - near
+            if math.hypot(*away) < 1e-9:
+                away = problem.state[:2] - np.array(g.centroid.coords[0])
+            if math.hypot(*away) < 1e-9:
+                continue
+            found.append((float(shapely.distance(g, p)),
+                          float(wrap_angle(math.atan2(away[1], away[0]) - problem.state[2]))))
+        return [turn for _, turn in sorted(found)[:self.n_away]]
+
+    def candidates(self, problem: Problem, times) -> list:
+        """The candidate motions [(name, controls (N, 2))] for the plan times (N+1,) s; the first is braking."""
+        times = np.asarray(times, dtype=float)
+        n, dt = len(times) - 1, float(times[1] - times[0])
+        v0, r = float(problem.state[3]), self.robot
+        out = [("wait (brake)", braking_controls(v0, times, self.brake_decel))]
+        for f in self.speeds:
+            for w in self.turn_rates:
+                out.append((f"arc v={f * r.v_max:.2f} omega={w * r.omega_max:+.2f}",
+                            np.tile([f * r.v_max, w * r.omega_max], (n, 1))))
+        turns = [s * a for a in self.turn_angles for s in (1.0, -1.0) if not (s < 0 and abs(a - math.pi) < 1e-9)]
+        for turn, label in [(t, f"turn {math.degrees(t):+.0f} deg") for t in turns] + \
+                           [(t, f"turn away {math.degrees(t):+.0f} deg") for t in self._away_turns(problem)]:
+            prefix = turn_controls(r, v0, turn, dt, self.brake_decel)[:n]
+            for f in self.speeds:
+                drive = np.tile([f * r.v_max, 0.0], (n - len(prefix), 1))
+                out.append((f"{label}, then v={f * r.v_max:.2f}", np.vstack([prefix, drive])))
+        return out
+
+    # -- the choice -----------------------------------------------------------------------------------------
+    def _standing_problem(self, problem: Problem) -> Problem:
+        """The problem whose only obstacles are the static ones and every person's set at t0 (no people)."""
+        now = [set_at(occ, problem.t0) for occ in problem.humans]
+        parts = [g for g in now if not g.is_empty]
+        if not problem.obstacle_union.is_empty:
+            parts.append(problem.obstacle_union)
+        union = shapely.union_all(parts) if parts else Polygon()
+        return replace(problem, obstacle_union=union, humans=())
+
+    def _score(self, problem: Problem, standing: Problem, times, controls, spacing: float):
+        """(hard clearance to the standing sets, clearance over the horizon), metres, at `spacing`."""
+        hard = check_trajectory(self.robot, standing, times, controls, spacing=spacing).clearance
+        if hard < 0:
+            return hard, -math.inf
+        return hard, check_trajectory(self.robot, problem, times, controls, spacing=spacing).clearance
+
+    def plan(self, problem: Problem, times, reason: str, started: float, iterations: int = 0, planner: str = "",
+             diagnostics: dict | None = None) -> Plan:
+        """The evasive plan (module docstring) for `problem` over the plan times (N+1,) s; `reason` says why no
+        planner attempt passed and starts the message; started: perf_counter() at the start of the call."""
+        times = np.asarray(times, dtype=float)
+        cands = [(name, self.robot.clip_controls(u)) for name, u in self.candidates(problem, times)]
+        standing = self._standing_problem(problem)
+        screened = [self._score(problem, standing, times, u, self.screen_spacing) for _, u in cands]
+        goal_gap = []
+        for _, u in cands:
+            end = rollout_unchecked(problem.state[:3], u, np.diff(times))[-1, :2]
+            goal_gap.append(float(np.hypot(*(end - problem.goal))))
+
+        def rank_key(i, clearance):
+            return (-round(min(clearance, self.enough), 3), i != 0, goal_gap[i])
+
+        kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0]
+        best = sorted(kept, key=lambda i: rank_key(i, screened[i][1]))[:self.n_refined]
+        refined = {}
+        for i in sorted(set(best) | {0}):
+            hard, clear = self._score(problem, standing, times, cands[i][1], self.spacing)
+            if hard >= 0:
+                refined[i] = clear
+        diag = dict(diagnostics or {})
+        diag["evasive"] = {"candidates": len(cands), "rejected": len(cands) - len(kept),
+                           "screened_clearance": {cands[i][0]: screened[i][1] for i in kept}}
+        if not refined:
+            return braking_plan(self.robot, problem, times, self.brake_decel,
+                                f"{reason}; every evasive motion enters a static obstacle or a set that holds now",
+                                started, iterations, planner, diagnostics=diag)
+        choice = min(refined, key=lambda i: rank_key(i, refined[i]))
+        brake_note = (f"braking: {refined[0]:.3f} m" if 0 in refined
+                      else "braking enters a static obstacle or a set that holds now")
+        diag["evasive"].update(choice=cands[choice][0], braking_clearance=refined.get(0, -math.inf))
+        if choice == 0:
+            return braking_plan(self.robot, problem, times, self.brake_decel,
+                                f"{reason}; no evasive motion keeps more clearance than braking", started,
+                                iterations, planner, diagnostics=diag)
+        plan = build_plan(self.robot, problem, times, cands[choice][1], PlanStatus.EVASIVE, "", started,
+                          iterations, planner, diag, spacing=self.spacing)
+        verdict = ("collision-free" if plan.collision_free else
+                   f"NOT collision-free (against {plan.diagnostics['worst_set']} at "
+                   f"t = {plan.diagnostics['worst_time']:.2f} s)")
+        msg = (f"{reason}; evasive plan '{cands[choice][0]}': minimum clearance {plan.clearance:.3f} m over the "
+               f"horizon, {verdict} ({brake_note})")
+        return replace(plan, message=msg)
