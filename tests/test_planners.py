@@ -156,6 +156,35 @@ def test_plans_start_exactly_at_the_given_state(planner, speed):
         assert abs(np.hypot(*step) / planner.dt - speed) < 0.15
 
 
+@pytest.mark.parametrize("goal", [(5.0, 0.0), (5.0, 0.5), (100.0, 0.0)])
+def test_a_goal_behind_the_robot_in_free_space_gets_an_ok_plan(planner, goal):
+    """Issue 16: from (3, 0) heading west at 0.3 m/s, goals to the east. The plan turns toward the goal (on the
+    spot once stopped) and ends closer to it than the start and than braking (which drifts 0.045 m west)."""
+    state = np.array([3.0, 0.0, math.pi, 0.3])
+    plan = planner.plan(state, goal)
+    assert plan.ok, plan.message
+    start_gap = math.hypot(goal[0] - 3.0, goal[1])
+    end_gap = math.hypot(*(plan.states[-1, :2] - goal))
+    assert end_gap < start_gap - 0.1, (end_gap, start_gap)
+    assert abs(math.remainder(plan.states[-1, 2] - math.atan2(goal[1] - plan.states[-1, 1],
+                                                               goal[0] - plan.states[-1, 0]), 2 * math.pi)) < 1.0
+    ts, pos = executed(plan, plan.times[-1])
+    np.testing.assert_allclose(pos[0], state[:2])
+
+
+def test_a_goal_behind_the_robot_is_reached_in_the_receding_horizon(planner):
+    goal = np.array([5.0, 0.0])
+    plans, _, state = run(planner, [3.0, 0.0, math.pi, 0.3], goal, steps=24)
+    assert np.hypot(*(state[:2] - goal)) < 0.3, f"ended at {state}"
+    assert all(p.ok for p in plans), [(p.status, p.message) for p in plans if not p.ok]
+
+
+def test_without_the_turn_attempt_the_nlp_brakes_for_a_goal_behind():
+    """The failure of issue 16, kept as a regression guard of the attempt that fixes it."""
+    plan = NLPPlanner(ROBOT, turn_first=False, evasive=False).plan([3.0, 0.0, math.pi, 0.3], (5.0, 0.0))
+    assert plan.status == PlanStatus.BRAKING and "Maximum_Iterations_Exceeded" in plan.message
+
+
 # -- walls, moving and nonconvex sets -----------------------------------------------------------------------
 
 def test_passes_through_a_gap_in_a_wall(planner):
@@ -295,8 +324,12 @@ def test_unavoidable_collision_is_never_an_ok_plan(planner):
     times = np.arange(0, 6.01, 0.1)
     ring = [Point(0, 0).buffer(3.0).difference(Point(0, 0).buffer(max(0.05, 2.0 - 1.2 * t))) for t in times]
     plan = planner.plan([0, 0, 0, 0.5], (4, 0), humans=[Occupancy(times, ring)])
-    assert not plan.ok and not plan.safe and plan.status == PlanStatus.INFEASIBLE
+    assert not plan.ok and not plan.safe and plan.status in (PlanStatus.INFEASIBLE, PlanStatus.EVASIVE)
     assert "NOT collision-free" in plan.message
+    # the evasive plan keeps at least the clearance of braking (and here gains some: the ring closes on the start)
+    braking = type(planner)(ROBOT, evasive=False).plan([0, 0, 0, 0.5], (4, 0), humans=[Occupancy(times, ring)])
+    assert braking.status == PlanStatus.INFEASIBLE
+    assert plan.clearance >= braking.clearance
 
 
 def test_ok_plans_are_collision_free_by_an_independent_check(planner):

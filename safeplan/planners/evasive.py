@@ -10,14 +10,16 @@ Candidates (piecewise-constant Dubins controls over the plan times, `EvasiveFall
   (`turning.turn_controls`; a car with v >= 0 cannot reverse), then drive straight at `speeds` x v_max.
 
 Hard rejection: a candidate whose disk ever overlaps a static obstacle, or a set that holds at the start (each
-person's set at t0, taken as standing for the whole horizon), is dropped. Both tests are the exact check
+person's set at t0, taken as standing for the whole horizon), is dropped. The test is the exact check
 (`plan.check_trajectory`) against the union of those sets, so a kept candidate provably never enters them.
+
+Braking, the plan returned without this fallback, is the baseline: it is always a candidate (never
+rejected), so the returned plan's clearance is never below the braking plan's and a safe braking plan is
+never replaced by an unsafe one.
 
 Choice: the largest minimum clearance over the horizon to the predicted sets at their times (the exact
 check of the real problem), capped at `enough` metres; ties (every candidate at or beyond the cap, or the same
-clearance to 1 mm) go to braking, then to the one ending nearest the goal. Since braking is one of the
-candidates, the returned plan's clearance is at least the braking plan's whenever braking passes the hard
-rejection. Every candidate is screened at a coarse spacing (`screen_spacing`, still a lower bound on the
+clearance to 1 mm) go to braking, then to the one ending nearest the goal. Every candidate is screened at a coarse spacing (`screen_spacing`, still a lower bound on the
 clearance), and the best `n_refined` of them and braking are checked again at the planners' spacing.
 
 The result is the braking plan itself (status braking / infeasible, as without this fallback) when braking
@@ -127,7 +129,8 @@ class EvasiveFallback:
         times = np.asarray(times, dtype=float)
         cands = [(name, self.robot.clip_controls(u)) for name, u in self.candidates(problem, times)]
         standing = self._standing_problem(problem)
-        screened = [self._score(problem, standing, times, u, self.screen_spacing) for _, u in cands]
+        screened = [(math.inf, math.inf)] + [self._score(problem, standing, times, u, self.screen_spacing)
+                                             for _, u in cands[1:]]
         goal_gap = []
         for _, u in cands:
             end = rollout_unchecked(problem.state[:3], u, np.diff(times))[-1, :2]
@@ -136,24 +139,24 @@ class EvasiveFallback:
         def rank_key(i, clearance):
             return (-round(min(clearance, self.enough), 3), i != 0, goal_gap[i])
 
-        kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0]
+        kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]
         best = sorted(kept, key=lambda i: rank_key(i, screened[i][1]))[:self.n_refined]
-        refined = {}
-        for i in sorted(set(best) | {0}):
+        # braking is the baseline and is never rejected: the result is never worse than braking
+        refined = {0: check_trajectory(self.robot, problem, times, cands[0][1], spacing=self.spacing).clearance}
+        for i in best:
             hard, clear = self._score(problem, standing, times, cands[i][1], self.spacing)
             if hard >= 0:
                 refined[i] = clear
         diag = dict(diagnostics or {})
-        diag["evasive"] = {"candidates": len(cands), "rejected": len(cands) - len(kept),
+        diag["evasive"] = {"candidates": len(cands), "rejected": len(cands) - 1 - len(kept),
                            "screened_clearance": {cands[i][0]: screened[i][1] for i in kept}}
-        if not refined:
+        choice = min(refined, key=lambda i: rank_key(i, refined[i]))
+        brake_note = f"braking: {refined[0]:.3f} m"
+        diag["evasive"].update(choice=cands[choice][0], braking_clearance=refined[0])
+        if choice == 0 and len(refined) == 1:
             return braking_plan(self.robot, problem, times, self.brake_decel,
                                 f"{reason}; every evasive motion enters a static obstacle or a set that holds now",
                                 started, iterations, planner, diagnostics=diag)
-        choice = min(refined, key=lambda i: rank_key(i, refined[i]))
-        brake_note = (f"braking: {refined[0]:.3f} m" if 0 in refined
-                      else "braking enters a static obstacle or a set that holds now")
-        diag["evasive"].update(choice=cands[choice][0], braking_clearance=refined.get(0, -math.inf))
         if choice == 0:
             return braking_plan(self.robot, problem, times, self.brake_decel,
                                 f"{reason}; no evasive motion keeps more clearance than braking", started,
