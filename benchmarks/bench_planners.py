@@ -16,7 +16,16 @@ iterations (IPOPT iterations; candidates scored for the spline planner), and how
 loading, CasADi set-up) is reported apart. Targets: NLP warm <= 15 ms and cold <= 60 ms, spline planner
 <= 30 ms for about 5000 candidates.
 
-    python benchmarks/bench_planners.py [--json] [--steps 30] [--horizon 3.0]
+Before / after, in the same run (issue 10 item 16, issue 12 item 5): "before" is each planner with
+turn_first=False, evasive=False (no turn attempt, braking when nothing passes), "after" the defaults. Two more
+tables, each query solved `--repeats` times by a fresh-cache planner (median wall and CPU time):
+- goal behind: from (3, 0) heading west at 0.3 m/s to (5, 0), (5, 0.5), (100, 0) in free space; reported
+  with the status and the distance to the goal at the end of the plan (start: 2.0, 2.06, 97.0 m);
+- no plan to the goal: a person 1.5 m ahead walking at the standing robot at 0.5 m/s (goal behind the
+  person), and a set 0.8 m to the side closing in at 0.4 m/s (goal behind it); reported with the status and
+  the plan's minimum clearance over the horizon (negative: it overlaps a predicted set).
+
+    python benchmarks/bench_planners.py [--json] [--steps 30] [--horizon 3.0] [--repeats 5]
 """
 from __future__ import annotations
 
@@ -30,6 +39,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 from _common import emit, parser  # noqa: E402
 
+from shapely import affinity  # noqa: E402
 from shapely.geometry import Polygon, box  # noqa: E402
 
 from reach import Occupancy  # noqa: E402
@@ -91,6 +101,39 @@ def summary(name: str, mode: str, records) -> dict:
     return row
 
 
+VARIANTS = {"before": dict(turn_first=False, evasive=False), "after": {}}
+
+
+def hard_queries(horizon: float) -> dict:
+    """name -> (state, goal, obstacles, humans) of the goal-behind and no-plan-to-the-goal situations."""
+    times = np.arange(0.0, horizon + 1e-9, 0.1)
+    walker = Occupancy.from_disks(times, np.column_stack([1.5 - 0.5 * times, np.zeros_like(times)]), 0.3)
+    closing = Occupancy(times, [affinity.translate(box(1.0, -3.0, 1.3, 3.0), -0.4 * t, 0.0) for t in times])
+    behind = [3.0, 0.0, np.pi, 0.3]
+    return {"behind (5, 0)": (behind, (5.0, 0.0), [], []), "behind (5, 0.5)": (behind, (5.0, 0.5), [], []),
+            "behind (100, 0)": (behind, (100.0, 0.0), [], []),
+            "person walks at robot": ([0.0, 0.0, 0.0, 0.0], (4.0, 0.0), [], [walker]),
+            "set closes in": ([0.0, 0.0, np.pi / 2, 0.0], (4.0, 0.0), [], [closing])}
+
+
+def run_hard(name: str, variant: str, planner, query, repeats: int) -> dict:
+    """Median wall and CPU time (ms) of `repeats` cold solves of one query, with the last plan's outcome."""
+    state, goal, obstacles, humans = query
+    wall, cpu = [], []
+    for _ in range(repeats):
+        planner.reset()
+        c0, w0 = time.process_time(), time.perf_counter()
+        plan = planner.plan(state, goal, obstacles, humans)
+        wall.append((time.perf_counter() - w0) * 1e3)
+        cpu.append((time.process_time() - c0) * 1e3)
+    return {"planner": planner.name, "variant": variant, "query": name, "status": str(plan.status),
+            "wall_ms_median": statistics.median(wall), "cpu_ms_median": statistics.median(cpu),
+            "end_to_goal_m": float(np.hypot(*(plan.states[-1, :2] - np.asarray(goal)))),
+            "clearance_m": plan.clearance, "attempt": plan.diagnostics.get("attempt",
+                                                                          plan.diagnostics.get("evasive", {})
+                                                                          .get("choice", ""))}
+
+
 def main(argv=None) -> int:
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=30, help="replanning steps (at least 21)")
@@ -99,28 +142,42 @@ def main(argv=None) -> int:
     steps = max(21, args.steps)
     dt = 0.1
     robot = DubinsCar()
-    rows = []
+    rows, hard_rows = [], []
     first = {}
-    planners = {"nlp": lambda: NLPPlanner(robot, horizon=args.horizon, dt=dt),
-                "spline": lambda: SplinePlanner(robot, horizon=args.horizon, dt=dt)}
+    planners = {"nlp": lambda **kw: NLPPlanner(robot, horizon=args.horizon, dt=dt, **kw),
+                "spline": lambda **kw: SplinePlanner(robot, horizon=args.horizon, dt=dt, **kw)}
+    queries = hard_queries(args.horizon)
     for name, make in planners.items():
-        t0 = time.perf_counter()
-        planner = make()
-        build = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        planner.plan([0, 0, 0, 0], GOAL, OBSTACLES, [person(0.0, args.horizon)])  # first call of the process
-        first[name] = {"construct_s": build, "first_plan_s": time.perf_counter() - t0}
-        warm, cold = run(planner, steps, dt, args.horizon)
-        label = name if name == "nlp" else f"spline ({len(planner.waypoints)} waypoints)"
-        rows.append(summary(label, "cold", cold))
-        rows.append(summary(label, "warm", warm[1:]))
+        for variant, options in VARIANTS.items():
+            t0 = time.perf_counter()
+            planner = make(**options)
+            build = time.perf_counter() - t0
+            if variant == "before":
+                t0 = time.perf_counter()
+                planner.plan([0, 0, 0, 0], GOAL, OBSTACLES, [person(0.0, args.horizon)])  # first call of the process
+                first[name] = {"construct_s": build, "first_plan_s": time.perf_counter() - t0}
+            warm, cold = run(planner, steps, dt, args.horizon)
+            label = (name if name == "nlp" else f"spline ({len(planner.waypoints)} waypoints)") + f" {variant}"
+            rows.append(summary(label, "cold", cold))
+            rows.append(summary(label, "warm", warm[1:]))
+            for qname, query in queries.items():
+                hard_rows.append(run_hard(qname, variant, planner, query, max(1, args.repeats)))
     meta = {"horizon_s": args.horizon, "dt_s": dt, "occupancy_slices": len(person(0.0, args.horizon).times),
             "static_polygons": len(OBSTACLES), "steps": steps, "cpu_count": os.cpu_count(),
             "load_average_1min": round(os.getloadavg()[0], 2)}
     for name, f in first.items():
         meta[f"{name}_construct_s"] = round(f["construct_s"], 3)
         meta[f"{name}_first_plan_s"] = round(f["first_plan_s"], 3)
-    emit("planners: receding horizon, one person, three polygons", rows, args.json, meta)
+    if args.json:
+        import json
+        json.dump({"benchmark": "planners", "meta": meta, "rows": rows, "hard_rows": hard_rows}, sys.stdout,
+                  indent=2, default=float)
+        print()
+        return 0
+    emit("planners: receding horizon, one person, three polygons", rows, False, meta)
+    print()
+    emit("planners: goal behind the robot, and no plan to the goal (cold solves)", hard_rows, False,
+         {"repeats": max(1, args.repeats)})
     return 0
 
 
