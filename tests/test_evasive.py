@@ -171,7 +171,7 @@ def situations(draw):
 @given(situations())
 def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
     """An evasive plan never overlaps a static obstacle or a person's set at t0 (otherwise the braking plan comes
-    back), and the clearance over the horizon is never below the braking plan's."""
+    back); when braking is safe the result is safe with at least braking's clearance."""
     state, goal, obstacles, people = situation
     problem = make_problem(ROBOT, state, goal, obstacles, people)
     plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
@@ -183,6 +183,5 @@ def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
     else:
         assert plan.status in (PlanStatus.BRAKING, PlanStatus.INFEASIBLE)
         np.testing.assert_allclose(plan.controls, brake.controls)
-    assert plan.clearance >= brake.clearance - 1e-9
     if brake.safe:
-        assert plan.safe
+        assert plan.safe and plan.clearance >= brake.clearance - 1e-9

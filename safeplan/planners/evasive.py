@@ -14,13 +14,17 @@ person's set at t0, taken as standing for the whole horizon), is dropped. The te
 (`plan.check_trajectory`) against the union of those sets, so a kept candidate provably never enters them.
 
 Braking, the plan returned without this fallback, is the baseline: it is always a candidate (never
-rejected), so the returned plan's clearance is never below the braking plan's and a safe braking plan is
-never replaced by an unsafe one.
+rejected), so a safe braking plan is never replaced by an unsafe motion or one with less clearance.
 
-Choice: the largest minimum clearance over the horizon to the predicted sets at their times (the exact
-check of the real problem), capped at `enough` metres; ties (every candidate at or beyond the cap, or the same
-clearance to 1 mm) go to braking, then to the one ending nearest the goal. Every candidate is screened at a coarse spacing (`screen_spacing`, still a lower bound on the
-clearance), and the best `n_refined` of them and braking are checked again at the planners' spacing.
+Choice: among the candidates that are collision-free over the horizon (exact check of the real problem), the
+largest minimum clearance to the predicted sets at their times, capped at `enough` metres; ties (every
+candidate at or beyond the cap, or the same clearance to 1 mm) go to braking, then to the one ending nearest
+the goal. When no candidate is collision-free, the one that meets a predicted set latest (sampled at the plan
+times, `contact_times`), then the largest clearance. A negative clearance only measures how deep the disk goes
+into a set, and "least deep" alone favours driving head-on through a growing set to its thin far side;
+"latest" keeps the robot out of the sets for as long as possible and leaves the most time to the next replan.
+Every candidate is screened at a coarse spacing (`screen_spacing`, still a lower bound on the clearance), and
+the best `n_refined` of them and braking are checked again at the planners' spacing.
 
 The result is the braking plan itself (status braking / infeasible, as without this fallback) when braking
 wins or every candidate is rejected, and otherwise a plan of status `PlanStatus.EVASIVE` whose
@@ -105,6 +109,23 @@ class EvasiveFallback:
                 out.append((f"{label}, then v={f * r.v_max:.2f}", np.vstack([prefix, drive])))
         return out
 
+    def contact_times(self, problem: Problem, times, positions) -> np.ndarray:
+        """Seconds after t0 at which each candidate's disk first meets a predicted set (C,), inf if never.
+
+        positions (C, N+1, 2): the candidates' centres at the plan times (N+1,); sampled at those times
+        against each person's set then (`set_at`), so this ranks candidates and proves nothing.
+        """
+        times = np.asarray(times, dtype=float)
+        first = np.full(len(positions), np.inf)
+        for occ in problem.humans:
+            for k in range(len(times)):
+                g = set_at(occ, float(times[k]))
+                if g.is_empty:
+                    continue
+                hit = shapely.distance(g, shapely.points(positions[:, k])) < self.robot.radius
+                first = np.where(hit & (first > times[k] - times[0]), times[k] - times[0], first)
+        return first
+
     # -- the choice -----------------------------------------------------------------------------------------
     def _standing_problem(self, problem: Problem) -> Problem:
         """The problem whose only obstacles are the static ones and every person's set at t0 (no people)."""
@@ -131,13 +152,14 @@ class EvasiveFallback:
         standing = self._standing_problem(problem)
         screened = [(math.inf, math.inf)] + [self._score(problem, standing, times, u, self.screen_spacing)
                                              for _, u in cands[1:]]
-        goal_gap = []
-        for _, u in cands:
-            end = rollout_unchecked(problem.state[:3], u, np.diff(times))[-1, :2]
-            goal_gap.append(float(np.hypot(*(end - problem.goal))))
+        poses = np.stack([rollout_unchecked(problem.state[:3], u, np.diff(times))[:, :2] for _, u in cands])
+        goal_gap = np.hypot(*(poses[:, -1] - problem.goal).T)
+        contact = self.contact_times(problem, times, poses)
 
         def rank_key(i, clearance):
-            return (-round(min(clearance, self.enough), 3), i != 0, goal_gap[i])
+            if clearance >= 0:
+                return (0, -round(min(clearance, self.enough), 3), 0.0, i != 0, goal_gap[i])
+            return (1, -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
 
         kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]
         best = sorted(kept, key=lambda i: rank_key(i, screened[i][1]))[:self.n_refined]

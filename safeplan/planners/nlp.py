@@ -421,6 +421,7 @@ class NLPPlanner(Planner):
         # them that the robot can see within its reach (the NLP is local; this keeps it out of dead ends)
         reach = self.robot.v_max * self.horizon
         target = self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, x0, reach)
+        self._target_of = (problem, target)
         at_goal = bool(np.allclose(target, problem.goal))
         goal_in_reach = at_goal and np.linalg.norm(problem.goal - x0) <= reach
         small = self._layout.pack({
@@ -446,8 +447,9 @@ class NLPPlanner(Planner):
                                                                                                     "cold_slow")
         if not self.turn_first:
             return names
-        target = self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
-                                   self.robot.v_max * self.horizon)
+        memo = getattr(self, "_target_of", None)  # set by _prepare for this very problem
+        target = memo[1] if memo is not None and memo[0] is problem else self.guide.carrot(
+            problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2], self.robot.v_max * self.horizon)
         if abs(bearing_to(problem.state, target)) > TURN_FIRST_BEARING:
             return ("turn",) + names
         return names + ("turn",)

@@ -210,9 +210,14 @@ class SplinePlanner(Planner):
         return names + ("turn",)
 
     def _turn_target(self, problem: Problem) -> np.ndarray:
-        """The point to turn toward: the goal, or the farthest visible point of the way around the obstacles."""
-        return self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
-                                 self.robot.v_max * self.horizon)
+        """The point to turn toward: the goal, or the farthest visible point of the way around the obstacles
+        (computed once per problem)."""
+        memo = getattr(self, "_target_of", None)
+        if memo is None or memo[0] is not problem:
+            memo = (problem, self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union,
+                                               problem.state[:2], self.robot.v_max * self.horizon))
+            self._target_of = memo
+        return memo[1]
 
     def _rank(self, problem: Problem, ctx: dict) -> dict:
         """Score every candidate; returns the feasible ones ranked by cost (collision-free on the grids first)."""
