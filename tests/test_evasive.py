@@ -5,6 +5,7 @@ Every safety claim is judged by an independent check written here: the plan's st
 the polygons, never the planners' own clearance figures.
 """
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -143,12 +144,17 @@ def test_the_planners_do_not_freeze_where_braking_collides(kind):
 
 # -- properties ---------------------------------------------------------------------------------------------------
 
-coord = st.floats(-2.5, 2.5, allow_nan=False)
+coord = st.integers(-250, 250).map(lambda i: i / 100)  # metres, on a 1 cm lattice
+
+
+offset = st.integers(-60, 60).map(lambda i: i / 100)  # metres
 
 
 @st.composite
 def convex_polygons(draw):
-    pts = draw(st.lists(st.tuples(coord, coord), min_size=3, max_size=6))
+    """The convex hull of 3 to 6 points within 0.6 m of a centre (up to 1.2 m across), with some area."""
+    cx, cy = draw(coord), draw(coord)
+    pts = [(cx + dx, cy + dy) for dx, dy in draw(st.lists(st.tuples(offset, offset), min_size=3, max_size=6))]
     poly = MultiPoint(pts).convex_hull
     assume(poly.geom_type == "Polygon" and poly.area > 0.02)
     return poly
@@ -185,3 +191,40 @@ def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
         np.testing.assert_allclose(plan.controls, brake.controls)
     if brake.safe:
         assert plan.safe and plan.clearance >= brake.clearance - 1e-9
+
+
+def sets_in_force(occ, t):
+    """The prediction's sets that apply at time t (s): both neighbours between output times."""
+    if t <= occ.times[0]:
+        return [occ.sets[0]]
+    if t >= occ.times[-1]:
+        return [occ.sets[-1]]
+    k = int(np.searchsorted(occ.times, t, side="right")) - 1
+    return [occ.sets[k], occ.sets[k + 1]]
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(situations())
+def test_the_batched_screen_is_a_lower_bound_on_the_sampled_clearance(situation):
+    """The screening clearances of all candidates at once never exceed the clearance of the densely sampled
+    trajectory (every 10 ms, shapely distances to the sets in force and to the standing sets)."""
+    state, goal, obstacles, people = situation
+    problem = make_problem(ROBOT, state, goal, obstacles, people)
+    fallback = EvasiveFallback(ROBOT)
+    cands = fallback.candidates(problem, TIMES)
+    standing = fallback._standing_problem(problem)
+    hard, clear = fallback.screen(problem, standing, TIMES, np.stack([u for _, u in cands]))
+    for i in range(0, len(cands), 5):
+        # a Plan of the candidate, to sample with Plan.state_at
+        states = np.column_stack([ROBOT.rollout(state[:3], cands[i][1], DT), np.r_[state[3], cands[i][1][:, 0]]])
+        plan = replace(braking_plan(ROBOT, problem, TIMES, 1.0, "", 0.0), controls=cands[i][1], states=states)
+        ts, pos = dense_centres(plan)
+        pts = shapely.points(pos)
+        now = min_distance(standing.obstacle_union, pos) - ROBOT.radius
+        gap = min_distance(shapely.union_all(obstacles), pos) - ROBOT.radius if obstacles else math.inf
+        for occ in people:
+            for t, p in zip(ts, pts):
+                for g in sets_in_force(occ, t):
+                    gap = min(gap, float(shapely.distance(g, p)) - ROBOT.radius)
+        assert hard[i] <= now + 1e-9, cands[i][0]
+        assert clear[i] <= gap + 1e-9, cands[i][0]

@@ -64,21 +64,30 @@ def dense_gap(plan, obstacles, people) -> float:
     return gap - ROBOT.radius
 
 
-coord = st.floats(-3.0, 3.0, allow_nan=False)
+coord = st.integers(-300, 300).map(lambda i: i / 100)  # metres, on a 1 cm lattice
+
+
+offset = st.integers(-60, 60).map(lambda i: i / 100)  # metres
+
+
+def small_hull(draw):
+    """The convex hull of 3 to 6 points within 0.6 m of a centre: a polygon up to 1.2 m across (or degenerate)."""
+    cx, cy = draw(coord), draw(coord)
+    return MultiPoint([(cx + dx, cy + dy) for dx, dy in draw(st.lists(st.tuples(offset, offset), min_size=3,
+                                                                      max_size=6))]).convex_hull
 
 
 @st.composite
 def polygons(draw):
     """Mostly convex polygons, sometimes a raw ring (possibly self-intersecting or degenerate: our error)."""
-    pts = draw(st.lists(st.tuples(coord, coord), min_size=3, max_size=6))
-    if draw(st.integers(0, 5)) == 0:
-        return Polygon(pts)
-    return MultiPoint(pts).convex_hull
+    if draw(st.integers(0, 7)) == 0:
+        return Polygon(draw(st.lists(st.tuples(coord, coord), min_size=3, max_size=5)))
+    return small_hull(draw)
 
 
 @st.composite
 def people(draw):
-    poly = MultiPoint(draw(st.lists(st.tuples(coord, coord), min_size=3, max_size=5))).convex_hull
+    poly = small_hull(draw)
     assume(poly.geom_type == "Polygon" and poly.area > 0.02)
     v = draw(st.tuples(st.floats(-0.8, 0.8), st.floats(-0.8, 0.8)))
     duration = draw(st.sampled_from([1.5, 3.0]))

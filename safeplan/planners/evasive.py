@@ -39,9 +39,9 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from ..plan import (Plan, PlanStatus, Problem, braking_controls, braking_plan, build_plan, check_trajectory,
-                    set_at)
-from ..robot import DubinsCar, _positive_finite, rollout_unchecked, wrap_angle
+from ..plan import (Plan, PlanStatus, Problem, _signed_window_distance, braking_controls, braking_plan, build_plan,
+                    check_trajectory, set_at)
+from ..robot import DubinsCar, _positive_finite, rollout_unchecked, states_along, wrap_angle
 from .turning import turn_controls
 
 
@@ -136,6 +136,53 @@ class EvasiveFallback:
         union = shapely.union_all(parts) if parts else Polygon()
         return replace(problem, obstacle_union=union, humans=())
 
+    def screen(self, problem: Problem, standing: Problem, times, controls) -> tuple[np.ndarray, np.ndarray]:
+        """Lower bounds (m) on each candidate's clearance to the standing sets (C,) and over the horizon (C,).
+
+        controls (C, N, 2) over the plan times (N+1,). The bound of `plan.check_trajectory` (chord distance
+        minus sagitta minus radius, the union of the two neighbouring sets of each occupancy interval), for
+        all candidates at once on common windows of at most `screen_spacing` m of path at v_max.
+        """
+        r, times = self.robot, np.asarray(times, dtype=float)
+        n_c, n = controls.shape[:2]
+        steps = np.diff(times)
+        pieces = max(1, int(math.ceil(r.v_max * float(steps.max()) / self.screen_spacing)))
+        frac = np.arange(pieces) / pieces
+        dense = np.concatenate([(times[:-1, None] + frac[None, :] * steps[:, None]).ravel(), times[-1:]])
+        extra = [h.times[(h.times > times[0]) & (h.times < times[-1])] for h in problem.humans]
+        dense = np.unique(np.concatenate([dense] + extra))
+        k = np.clip(np.searchsorted(times, dense, side="right") - 1, 0, n - 1)
+        pose = np.stack([states_along(problem.state[:3], u, steps, dense - times[k], k)[:, :2] for u in controls])
+        a, b = pose[:, :-1], pose[:, 1:]
+        wk, dur = k[:-1], np.diff(dense)
+        arc = controls[:, wk, 0] * dur
+        turn = np.abs(controls[:, wk, 1] * dur)
+        margin = r.radius + np.where(turn > 1e-12, arc * 2 * np.sin(turn / 4) ** 2 / np.maximum(turn, 1e-12), 0.0)
+        n_w = a.shape[1]
+        chords = shapely.linestrings(np.stack([a, b], axis=2).reshape(-1, 2, 2)).reshape(n_c, n_w)
+        mids = shapely.points(((a + b) / 2).reshape(-1, 2)).reshape(n_c, n_w)
+
+        def signed(geom, sel=slice(None)):
+            c, m = chords[:, sel], mids[:, sel]
+            return _signed_window_distance(geom, c.ravel(), m.ravel()).reshape(c.shape)
+
+        hard = np.full(n_c, np.inf)
+        if not standing.obstacle_union.is_empty:
+            hard = np.min(signed(standing.obstacle_union) - margin, axis=1)
+        dist = np.full((n_c, n_w), np.inf)
+        if not problem.obstacle_union.is_empty:
+            dist = signed(problem.obstacle_union)
+        mid_t = (dense[:-1] + dense[1:]) / 2
+        for occ in problem.humans:  # as in check_trajectory: window j lies in one output interval `key`
+            key = np.where(mid_t <= occ.t_start, 0,
+                           np.where(mid_t >= occ.t_end, len(occ.times), np.searchsorted(occ.times, mid_t)))
+            for group in np.unique(key):
+                sel = np.flatnonzero(key == group)
+                for j in {min(max(int(group) - 1, 0), len(occ.times) - 1), min(int(group), len(occ.times) - 1)}:
+                    if not occ.sets[j].is_empty:
+                        dist[:, sel] = np.minimum(dist[:, sel], signed(occ.sets[j], sel))
+        return hard, np.min(dist - margin, axis=1)
+
     def _score(self, problem: Problem, standing: Problem, times, controls, spacing: float):
         """(hard clearance to the standing sets, clearance over the horizon), metres, at `spacing`."""
         hard = check_trajectory(self.robot, standing, times, controls, spacing=spacing).clearance
@@ -150,8 +197,8 @@ class EvasiveFallback:
         times = np.asarray(times, dtype=float)
         cands = [(name, self.robot.clip_controls(u)) for name, u in self.candidates(problem, times)]
         standing = self._standing_problem(problem)
-        screened = [(math.inf, math.inf)] + [self._score(problem, standing, times, u, self.screen_spacing)
-                                             for _, u in cands[1:]]
+        hard, clear = self.screen(problem, standing, times, np.stack([u for _, u in cands]))
+        screened = list(zip(hard, np.where(hard >= 0, clear, -math.inf)))
         poses = np.stack([rollout_unchecked(problem.state[:3], u, np.diff(times))[:, :2] for _, u in cands])
         goal_gap = np.hypot(*(poses[:, -1] - problem.goal).T)
         contact = self.contact_times(problem, times, poses)

@@ -63,9 +63,9 @@ from ..plan import Attempt, Planner, Problem
 from ..robot import DubinsCar, _positive_finite
 from .bspline import ClampedCubic
 from .collision import CollisionModel
+from .evasive import EvasiveFallback
 from .geodesic import GoalGuide
 from .tracking import controls_through
-from .evasive import EvasiveFallback
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
@@ -447,9 +447,12 @@ class NLPPlanner(Planner):
                                                                                                     "cold_slow")
         if not self.turn_first:
             return names
-        memo = getattr(self, "_target_of", None)  # set by _prepare for this very problem
-        target = memo[1] if memo is not None and memo[0] is problem else self.guide.carrot(
-            problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2], self.robot.v_max * self.horizon)
+        memo = getattr(self, "_target_of", None)  # the target `_prepare` found for this very problem
+        if memo is not None and memo[0] is problem:
+            target = memo[1]
+        else:
+            target = self.guide.carrot(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
+                                       self.robot.v_max * self.horizon)
         if abs(bearing_to(problem.state, target)) > TURN_FIRST_BEARING:
             return ("turn",) + names
         return names + ("turn",)
@@ -612,7 +615,9 @@ class NLPPlanner(Planner):
         if "control_points" not in d:  # a turn that took the whole horizon: nothing to shift
             self._warm = None
             return
-        self._warm = {"t0": d.get("turn_t0", problem.t0), "points": d["control_points"], "lam_g": d["lam_g"], "lam_x": d["lam_x"]}
+        # after a turn, the solution belongs to the sub-problem that starts when the turn ends
+        self._warm = {"t0": d.get("turn_t0", problem.t0), "points": d["control_points"], "lam_g": d["lam_g"],
+                      "lam_x": d["lam_x"]}
 
     def _rejected(self, problem: Problem) -> None:
         self._warm = None

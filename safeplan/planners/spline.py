@@ -31,8 +31,8 @@ from ..errors import PlannerError
 from ..plan import Attempt, Planner, Problem
 from ..robot import DubinsCar, _positive_finite
 from .collision import CollisionModel
-from .geodesic import GoalGuide
 from .evasive import EvasiveFallback
+from .geodesic import GoalGuide
 from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
