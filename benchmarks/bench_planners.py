@@ -25,7 +25,13 @@ tables, each query solved `--repeats` times by a fresh-cache planner (median wal
   person), and a set 0.8 m to the side closing in at 0.4 m/s (goal behind it); reported with the status and
   the plan's minimum clearance over the horizon (negative: it overlaps a predicted set).
 
-    python benchmarks/bench_planners.py [--json] [--steps 30] [--horizon 3.0] [--repeats 5]
+With `--recorded SCENES` (comma-separated ETH/UCY scene names, or "all"): closed-loop episodes of the first
+recorded window of each scene (`safeplan.recorded.window_scenarios`, NLP planner, people replayed), for four
+variants: braking or turn + evasive, each with 1.5 s and 3 s predictions. Reported per window and in total:
+replans whose plan was braking or infeasible (the robot freezing), evasive plans, collisions (with the status
+of the plan in force and the robot's speed then) and how the episode ended. Slow: about a minute per episode.
+
+    python benchmarks/bench_planners.py [--json] [--steps 30] [--horizon 3.0] [--repeats 5] [--recorded all]
 """
 from __future__ import annotations
 
@@ -134,10 +140,53 @@ def run_hard(name: str, variant: str, planner, query, repeats: int) -> dict:
                                                                           .get("choice", ""))}
 
 
+RECORDED_VARIANTS = (("braking, 1.5 s sets", VARIANTS["before"], 1.5), ("braking, 3 s sets", VARIANTS["before"], 3.0),
+                     ("turn + evasive, 1.5 s sets", VARIANTS["after"], 1.5),
+                     ("turn + evasive, 3 s sets", VARIANTS["after"], 3.0))
+
+
+def run_recorded(scenes) -> tuple[list, list]:
+    """Per-episode rows and per-variant totals of the recorded windows (module docstring)."""
+    import copy
+
+    from safeplan.recorded import window_scenarios
+    from safeplan.simulate import simulate
+    rows = []
+    for window in window_scenarios(scenes=scenes, windows=1):
+        for label, options, pred_horizon in RECORDED_VARIANTS:
+            data = copy.deepcopy(window.data)
+            data["predictor"]["horizon"] = pred_horizon
+            r, p = data["robot"], data["planner"]
+            car = DubinsCar(v_max=r["v_max"], omega_max=r["omega_max"], radius=r["radius"])
+            episode = simulate(data, planner=NLPPlanner(car, horizon=p["horizon"], dt=p["dt"], **options))
+            statuses = [s.plan["status"] for s in episode.steps]
+            hits = []
+            for c in episode.outcome["collisions"]:
+                k = max(i for i, s in enumerate(episode.steps) if s.t <= c["time"])
+                v = float(np.interp(c["time"], episode.times[:-1], episode.controls[:, 0]))
+                hits.append(f"{c['time']:.1f} s {statuses[k]} v={v:.2f}")
+            rows.append({"window": window.label, "variant": label, "replans": len(statuses),
+                         "braking_or_infeasible": sum(s in ("braking", "infeasible") for s in statuses),
+                         "evasive": statuses.count("evasive"), "end": episode.outcome["end_reason"],
+                         "end_s": round(float(episode.outcome["end_time"]), 1), "collisions": "; ".join(hits)})
+    totals = []
+    for label, _, _ in RECORDED_VARIANTS:
+        mine = [r for r in rows if r["variant"] == label]
+        n = sum(r["replans"] for r in mine)
+        totals.append({"variant": label, "episodes": len(mine), "replans": n,
+                       "frozen_share": sum(r["braking_or_infeasible"] for r in mine) / max(n, 1),
+                       "evasive_share": sum(r["evasive"] for r in mine) / max(n, 1),
+                       "collided": sum(bool(r["collisions"]) for r in mine),
+                       "reached_goal": sum(r["end"] == "goal" for r in mine)})
+    return rows, totals
+
+
 def main(argv=None) -> int:
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--steps", type=int, default=30, help="replanning steps (at least 21)")
     p.add_argument("--horizon", type=float, default=3.0, help="planning horizon (s)")
+    p.add_argument("--recorded", default="", help="also run recorded windows of these scenes (comma-separated, "
+                                                  "or 'all'); slow")
     args = p.parse_args(argv)
     steps = max(21, args.steps)
     dt = 0.1
@@ -168,16 +217,24 @@ def main(argv=None) -> int:
     for name, f in first.items():
         meta[f"{name}_construct_s"] = round(f["construct_s"], 3)
         meta[f"{name}_first_plan_s"] = round(f["first_plan_s"], 3)
+    recorded, totals = [], []
+    if args.recorded:
+        recorded, totals = run_recorded(None if args.recorded == "all" else args.recorded.split(","))
     if args.json:
         import json
-        json.dump({"benchmark": "planners", "meta": meta, "rows": rows, "hard_rows": hard_rows}, sys.stdout,
-                  indent=2, default=float)
+        json.dump({"benchmark": "planners", "meta": meta, "rows": rows, "hard_rows": hard_rows,
+                   "recorded_rows": recorded, "recorded_totals": totals}, sys.stdout, indent=2, default=float)
         print()
         return 0
     emit("planners: receding horizon, one person, three polygons", rows, False, meta)
     print()
     emit("planners: goal behind the robot, and no plan to the goal (cold solves)", hard_rows, False,
          {"repeats": max(1, args.repeats)})
+    if recorded:
+        print()
+        emit("planners: recorded windows (NLP, people replayed)", recorded, False)
+        print()
+        emit("planners: recorded windows, totals", totals, False)
     return 0
 
 
