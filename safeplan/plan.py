@@ -38,8 +38,8 @@ class PlanStatus(str, Enum):
     GOAL_BLOCKED = "goal_blocked"  # the goal lies inside a static obstacle; this is the braking plan
     INFEASIBLE = "infeasible"      # nothing verified safe exists here (e.g. the robot already overlaps a set);
                                    # the trajectory is the braking plan and it is NOT collision-free
-    EVASIVE = "evasive"            # the planner found nothing safe; this is the evasive plan (largest minimum
-                                   # clearance of a few simple motions, `planners.evasive`); collision_free says
+    EVASIVE = "evasive"            # no attempt gave a verified plan; this is the evasive plan (the simple motion
+                                   # keeping farthest from the sets, `planners.evasive`); collision_free says
                                    # whether it is verified safe over the horizon
 
     def __str__(self) -> str:
