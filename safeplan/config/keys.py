@@ -99,6 +99,7 @@ def _index(node: list, i: int, where: list):
 
 
 def render_key(path: list) -> str:
+    """A path as its canonical dotted key: ['humans', 0, 'speed'] -> 'humans[0].speed'."""
     out = ""
     for step in path:
         out += f"[{step}]" if (isinstance(step, int) or step == "*") else (("." if out else "") + step)

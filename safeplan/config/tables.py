@@ -48,6 +48,36 @@ def nonneg(v) -> bool:
     return v >= 0
 
 
+def read_text(path, error=ConfigError, what: str = "configuration") -> str:
+    """The contents of the UTF-8 text file at `path`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    error : type
+        The `SafeplanError` subclass to raise (e.g. `ScenarioError`, `RecordingError`).
+    what : str
+        What the file is, for messages ("scenario", "sweep", "recording", ...).
+
+    Raises `error` naming the file when it is a directory, cannot be read or is not UTF-8 (with the line of the
+    first bad byte).
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise error(f"{p}: is a directory, not a {what} file (give the path of a file)")
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise error(f"{p}: cannot be read: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise error(f"{p}: line {line}: not valid UTF-8 (byte {raw[exc.start]:#04x} at offset {exc.start}); "
+                    f"save the file as UTF-8") from None
+
+
 def read_toml(path, error=ConfigError, what: str = "configuration") -> dict:
     """The contents of the TOML file at `path` as a dict.
 
@@ -66,16 +96,7 @@ def read_toml(path, error=ConfigError, what: str = "configuration") -> dict:
     p = Path(path)
     if p.is_dir():
         raise error(f"{p}: is a directory, not a {what} file (give the path of a .toml file)")
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise error(f"{p}: cannot be read: {exc.strerror or exc}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        raise error(f"{p}: line {line}: not valid UTF-8 (byte {raw[exc.start]:#04x} at offset {exc.start}); "
-                    f"save the file as UTF-8") from None
+    text = read_text(p, error, what)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..config.tables import read_text
 from ..errors import SafeplanError
 
 SCENES = ("biwi_eth", "biwi_hotel", "crowds_zara01", "crowds_zara02", "crowds_zara03", "students001",
@@ -97,17 +98,7 @@ def read_ethucy(path, frame_seconds: float) -> EthucyRows:
     EthucyRows, sorted by pedestrian then frame. Raises `RecordingError` naming the file and line(s).
     """
     p = Path(path)
-    if p.is_dir():
-        raise RecordingError(f"{p}: is a directory, not a recording file")
-    try:
-        raw = p.read_bytes()
-    except OSError as exc:
-        raise RecordingError(f"{p}: cannot read the recording: {exc.strerror or exc}") from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = raw[:exc.start].count(b"\n") + 1
-        _fail(p, f"line {line}", "not text (invalid UTF-8)")
+    text = read_text(p, RecordingError, "recording")
     rows, lines = [], []
     for n, line in enumerate(text.splitlines(), start=1):
         s = line.strip()

@@ -4,50 +4,34 @@ before anything runs."""
 from __future__ import annotations
 
 import json
-import tomllib
 from pathlib import Path
 
+from ..config import Table, describe, read_toml
 from ..errors import SafeplanError
 from .grid import expand_grid, grid_axes
-from .keys import axis_value, canonical_key, flatten_table
+from .keys import axis_value, canonical_key, flatten_table, get_key, parse_key
 from .spec import ScenarioSource, Sweep, SweepError, content_hash, jsonable
 
 
-class _Reader:
-    """Pops the keys of one table of a sweep file, with errors that name the file and the key."""
-
-    def __init__(self, data, path: str, where: str):
-        if not isinstance(data, dict):
-            raise SweepError(f"{path}: {where or 'top level'}: must be a table, got {type(data).__name__}")
-        self.data, self.path, self.where = dict(data), path, where
-        self.known: list = []
-
-    def fail(self, key: str, problem: str):
-        name = f"{self.where}.{key}" if self.where else key
-        raise SweepError(f"{self.path}: {name}: {problem}")
-
-    def pop(self, key: str, types, default=None, required: bool = False):
-        self.known.append(key)
-        if key not in self.data:
-            if required:
-                self.fail(key, "missing (required)")
-            return default
-        value = self.data.pop(key)
-        if not isinstance(value, types) or isinstance(value, bool) and bool not in _as_tuple(types):
-            names = " or ".join(t.__name__ for t in _as_tuple(types))
-            self.fail(key, f"must be {names}, got {type(value).__name__} {value!r}"[:200])
-        return value
-
-    def done(self):
-        import difflib
-        for key in self.data:
-            hint = difflib.get_close_matches(str(key), self.known, n=1)
-            self.fail(key, "unknown key" + (f"; did you mean {hint[0]!r}?" if hint else
-                                            f" (known keys: {', '.join(self.known)})"))
+def _table(data, path: str, where: str) -> Table:
+    """One table of a sweep file, read with the shared configuration reader (errors are `SweepError`)."""
+    return Table(data, path, where, error=SweepError)
 
 
-def _as_tuple(types):
-    return types if isinstance(types, tuple) else (types,)
+def _take_table(reader: Table, name: str) -> dict:
+    """Pop key `name` of `reader`, which must be a table ({} when absent)."""
+    value = reader.take(name, "any", {})
+    if not isinstance(value, dict):
+        reader.fail(name, f"must be a table, got {describe(value)}")
+    return value
+
+
+def _take_list(reader: Table, name: str) -> list:
+    """Pop key `name` of `reader`, which must be an array of tables ([] when absent)."""
+    value = reader.take(name, "any", [])
+    if not isinstance(value, list):
+        reader.fail(name, f"must be an array of tables ([[{reader.key(name)}]]), got {describe(value)}")
+    return value
 
 
 def _overrides_table(table, path: str, where: str) -> tuple:
@@ -79,27 +63,23 @@ def load_sweep(path) -> Sweep:
     every episode; any problem raises `SweepError` naming the file, the key and the problem.
     """
     p = Path(path)
-    try:
-        with open(p, "rb") as f:
-            raw = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepError(f"{p}: not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise SweepError(f"{p}: cannot be read: {exc.strerror or exc}") from None
+    raw = read_toml(p, SweepError, "sweep")
     return sweep_from_dict(raw, source=str(p), base=p.parent, default_name=p.stem)
 
 
 def sweep_from_dict(raw: dict, source: str = "<sweep>", base=".", default_name: str = "sweep") -> Sweep:
     """`load_sweep` for a dict in the file's layout; `source` names it in errors, `base` resolves relative paths."""
     base = Path(base)
-    top = _Reader(raw, source, "")
-    name = top.pop("name", str, default_name)
-    description = top.pop("description", str, "")
-    global_set = _overrides_table(top.pop("set", dict, {}), source, "set")
-    scenario_tables = top.pop("scenarios", list, [])
-    recorded_tables = top.pop("recorded", list, [])
-    axes = top.pop("axes", (dict, list), None)
+    top = _table(raw, source, "")
+    name = top.take("name", "str", default_name)
+    description = top.take("description", "str", "")
+    global_set = _overrides_table(_take_table(top, "set"), source, "set")
+    scenario_tables = _take_list(top, "scenarios")
+    recorded_tables = _take_list(top, "recorded")
+    axes = top.take("axes", "any", None)
     top.done()
+    if axes is not None and not isinstance(axes, (dict, list)):
+        top.fail("axes", f"must be an [axes] table or [[axes]] tables, got {describe(axes)}")
     if axes is None:
         top.fail("axes", "missing (required): an [axes] table, or [[axes]] tables, of the axes to vary")
 
@@ -163,11 +143,11 @@ def _add_source(sources: dict, src: ScenarioSource, path: str, where: str):
 
 def _read_scenario_entry(table, path: str, base: Path, i: int) -> ScenarioSource:
     from ..scenario import find_scenario
-    r = _Reader(table, path, f"scenarios[{i}]")
-    file = r.pop("file", str, required=True)
-    label = r.pop("label", str, None)
-    group = r.pop("group", str, "scenarios")
-    overrides = _overrides_table(r.pop("set", dict, {}), path, f"scenarios[{i}].set")
+    r = _table(table, path, f"scenarios[{i}]")
+    file = r.take("file", "str")
+    label = r.take("label", "str", None)
+    group = r.take("group", "str", "scenarios")
+    overrides = _overrides_table(_take_table(r, "set"), path, f"scenarios[{i}].set")
     r.done()
     candidate = base / file
     try:
@@ -175,12 +155,9 @@ def _read_scenario_entry(table, path: str, base: Path, i: int) -> ScenarioSource
     except SafeplanError as exc:
         r.fail("file", f"{file!r} is neither a file next to the sweep nor a shipped scenario ({exc})")
     try:
-        with open(scenario_path, "rb") as f:
-            data = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
-        r.fail("file", f"{scenario_path}: not valid TOML: {exc}")
-    except OSError as exc:
-        r.fail("file", f"{scenario_path}: cannot be read: {exc}")
+        data = read_toml(scenario_path, SweepError, "scenario")
+    except SweepError as exc:
+        r.fail("file", str(exc))
     label = label or data.get("name") or Path(scenario_path).stem
     return ScenarioSource(label=str(label), data=data, source=file, base=str(Path(scenario_path).parent),
                           overrides=overrides, origin=str(scenario_path), group=group)
@@ -188,13 +165,10 @@ def _read_scenario_entry(table, path: str, base: Path, i: int) -> ScenarioSource
 
 def _read_recorded_entry(table, path: str, base: Path, i: int) -> list:
     from .. import recorded
-    if not isinstance(table, dict):
-        raise SweepError(f"{path}: recorded[{i}]: must be a table, got {type(table).__name__}")
-    params = dict(table)
-    overrides = _overrides_table(params.pop("set", {}), path, f"recorded[{i}].set")
-    group = params.pop("group", "recorded")
-    if not isinstance(group, str):
-        raise SweepError(f"{path}: recorded[{i}].group: must be a string, got {group!r}")
+    r = _table(table, path, f"recorded[{i}]")
+    overrides = _overrides_table(_take_table(r, "set"), path, f"recorded[{i}].set")
+    group = r.take("group", "str", "recorded")
+    params = r.rest()       # passed on to recorded.window_scenarios, which checks them
     if "data" in params and isinstance(params["data"], str) and not Path(params["data"]).is_absolute():
         params["data"] = str((base / params["data"]).resolve())
     try:
@@ -250,7 +224,6 @@ def _check_kinds(overrides, data: dict, where: str):
     """SweepError for a true/false value where the scenario (or the predictor's default) has a number: TOML
     booleans are not numbers, though Python would take them as 1 and 0."""
     from .grid import _default
-    from .keys import get_key, parse_key
     for key, value in overrides:
         current = get_key(data, parse_key(key))
         if current is None:

@@ -11,7 +11,7 @@ import hashlib
 import json
 from dataclasses import dataclass, field
 
-from ..errors import SafeplanError
+from ..errors import ConfigError
 from .keys import parse_key, set_key
 
 #: Columns before the axes and after them (the metrics come from safeplan.metrics.METRICS).
@@ -20,7 +20,7 @@ STATUS_COLUMNS = ("seed", "status", "end_reason", "contact_speed", "n_humans")
 TAIL_COLUMNS = ("coverage_lookahead", "wall_time", "cpu_time", "worker", "error")
 
 
-class SweepError(SafeplanError):
+class SweepError(ConfigError):
     """A sweep file, option or output folder that cannot be used; the message names the file, the key and the
     problem."""
 
