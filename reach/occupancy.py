@@ -220,13 +220,37 @@ class Occupancy:
 
     # -- serialisation (no pickle) --------------------------------------------------------------
     def to_dict(self) -> dict:
-        """A JSON-ready dict: times, WKT strings and truncated_from (None when not truncated)."""
-        return {"times": self.times.tolist(), "wkt": [g.wkt for g in self.sets], "truncated_from": self.truncated_from}
+        """A JSON-ready dict, exact: {"times": [...] (s), "wkb": [hex WKB of each set], "truncated_from": s or None}.
+
+        WKB stores every coordinate as a binary double, so `from_dict(to_dict())` gives back the same
+        geometries bit for bit (WKT text would round them).
+        """
+        return {"times": self.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in self.sets],
+                "truncated_from": self.truncated_from}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Occupancy":
-        """The inverse of `to_dict` (a dict without "truncated_from" is not truncated)."""
-        return cls(d["times"], [shapely.from_wkt(w) for w in d["wkt"]], d.get("truncated_from"))
+        """The inverse of `to_dict`. Also reads the older layout with WKT strings under "wkt" (coordinates as
+        rounded when it was written); a dict without "truncated_from" is not truncated.
+
+        Raises `OccupancyError` naming the problem for a dict that is neither layout or holds a set that
+        cannot be parsed.
+        """
+        if not isinstance(d, dict) or "times" not in d or not ("wkb" in d or "wkt" in d):
+            keys = sorted(d) if isinstance(d, dict) else type(d).__name__
+            raise OccupancyError(f"an occupancy dict needs 'times' and 'wkb' (or the older 'wkt'), got {keys}")
+        kind, parse = ("wkb", shapely.from_wkb) if "wkb" in d else ("wkt", shapely.from_wkt)
+        texts = d[kind]
+        if not isinstance(texts, (list, tuple)):
+            raise OccupancyError(f"occupancy '{kind}' must be a list of strings, got {type(texts).__name__}")
+        sets = []
+        for i, text in enumerate(texts):
+            try:
+                sets.append(parse(text))
+            except (shapely.errors.ShapelyError, TypeError, ValueError) as exc:
+                raise OccupancyError(f"occupancy '{kind}'[{i}] is not a valid {kind.upper()} geometry "
+                                     f"({str(text)[:40]!r}: {exc})") from None
+        return cls(d["times"], sets, d.get("truncated_from"))
 
 
 def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDGE_CELLS) -> np.ndarray:

@@ -12,8 +12,9 @@
   `reach.Occupancy` and the prediction's wall time and timing split, the plan (`Plan.to_dict()`) and its time;
 - `outcome`: end_reason ("goal", "timeout", "collision"), end_time, time_to_goal, collisions, wall_time.
 
-`save(path)` writes `.json` (one JSON document; occupancies as hex WKB, exact) or `.npz` (the arrays natively plus the rest
-as one JSON string); `Episode.load(path)` reads either. Non-finite floats are written as JSON's common
+`save(path)` writes `.json` (one JSON document; occupancies as hex WKB, exact: `reach.Occupancy.to_dict`) or
+`.npz` (the arrays natively plus the rest as one JSON string); `Episode.load(path)` reads either, including
+files whose occupancies were written as WKT by earlier versions. Non-finite floats are written as JSON's common
 extension `Infinity` / `NaN`, which Python reads back.
 """
 from __future__ import annotations
@@ -24,7 +25,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import shapely
 
 from reach import Occupancy
 
@@ -45,13 +45,13 @@ class HumanStep:
 
     def to_dict(self) -> dict:
         return {"observed": self.observed, "belief": self.belief,
-                "occupancy": None if self.occupancy is None else _occupancy_to_dict(self.occupancy),
+                "occupancy": None if self.occupancy is None else self.occupancy.to_dict(),
                 "predict_time": self.predict_time, "timing": _jsonable(self.timing)}
 
     @classmethod
     def from_dict(cls, d: dict) -> "HumanStep":
         occ = d.get("occupancy")
-        return cls(d.get("observed"), d.get("belief"), None if occ is None else _occupancy_from_dict(occ),
+        return cls(d.get("observed"), d.get("belief"), None if occ is None else Occupancy.from_dict(occ),
                    float(d.get("predict_time", 0.0)), dict(d.get("timing", {})))
 
 
@@ -248,18 +248,6 @@ class Episode:
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise EpisodeError(f"{p}: not a readable npz episode (cut or corrupted: {exc})") from None
         return cls.from_dict(d, source=str(p))
-
-
-def _occupancy_to_dict(occ: Occupancy) -> dict:
-    """Times and hex WKB of each set: exact (WKT, as in Occupancy.to_dict, rounds the coordinates)."""
-    return {"times": occ.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in occ.sets],
-            "truncated_from": occ.truncated_from}
-
-
-def _occupancy_from_dict(d: dict) -> Occupancy:
-    if "wkb" in d:
-        return Occupancy(d["times"], [shapely.from_wkb(w) for w in d["wkb"]], d.get("truncated_from"))
-    return Occupancy.from_dict(d)
 
 
 def _jsonable(x):

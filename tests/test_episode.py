@@ -88,3 +88,33 @@ def test_missing_file_directory_and_suffix(tmp_path):
         Episode.load(tmp_path / "d.json")
     with pytest.raises(EpisodeError, match=r"ends in \.json or \.npz"):
         Episode.load(tmp_path / "e.pkl")
+
+
+def test_episode_with_wkt_occupancies_from_earlier_versions_loads(tmp_path):
+    ep = small_episode()
+    d = ep.to_dict()
+    occ = ep.steps[0].humans[0].occupancy
+    d["steps"][0]["humans"][0]["occupancy"] = {"times": occ.times.tolist(), "wkt": [g.wkt for g in occ.sets]}
+    p = tmp_path / "old.json"
+    p.write_text(json.dumps(d))
+    back = Episode.load(p).steps[0].humans[0].occupancy
+    assert back.truncated_from is None
+    assert all(a.symmetric_difference(b).area < 1e-9 for a, b in zip(back.sets, occ.sets))
+
+
+def test_episode_with_a_corrupted_occupancy_is_an_episode_error(tmp_path):
+    d = small_episode().to_dict()
+    d["steps"][0]["humans"][0]["occupancy"]["wkb"][1] = "not hex"
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(EpisodeError, match=r"bad\.json: a malformed safeplan episode \(occupancy 'wkb'\[1\] is not "
+                                           r"a valid WKB geometry"):
+        Episode.load(p)
+
+
+def test_truncation_mark_survives_save_and_load(tmp_path):
+    ep = small_episode()
+    h = ep.steps[0].humans[0]
+    h.occupancy = Occupancy(h.occupancy.times, h.occupancy.sets, truncated_from=0.5)
+    for suffix in (".json", ".npz"):
+        assert Episode.load(ep.save(tmp_path / f"e{suffix}")).steps[0].humans[0].occupancy.truncated_from == 0.5

@@ -140,3 +140,40 @@ def test_invalid_input_geometry_is_repaired():
     bowtie = Polygon([(0, 0), (1, 1), (1, 0), (0, 1)])
     occ = Occupancy([0.0], [bowtie])
     assert occ.sets[0].is_valid and shapely.area(occ.sets[0]) > 0
+
+
+def test_dict_round_trip_is_bit_exact_and_keeps_truncation():
+    # coordinates with all 53 bits used: text formats round them, WKB must not
+    rng = np.random.default_rng(7)
+    ring = [(float(x), float(y)) for x, y in rng.uniform(-1, 1, (5, 2)) * np.pi]
+    hole_poly = Polygon([(-5.0, -5.0), (5.0, -5.0), (5.0, 5.0), (-5.0, 5.0)], [[(0.1, 0.1), (0.3, 0.1), (0.2, 1/3)]])
+    sets = [Polygon(ring).convex_hull, Polygon(), hole_poly,
+            MultiPolygon([Point(0, 0).buffer(1 / 7), Point(3, 0).buffer(np.e / 10)])]
+    occ = Occupancy([0.0, 0.1, 0.2, 0.30000000000000004], sets, truncated_from=0.2)
+    back = Occupancy.from_dict(json.loads(json.dumps(occ.to_dict())))
+    assert back.times.tolist() == occ.times.tolist()
+    assert back.truncated_from == 0.2
+    for a, b in zip(back.sets, occ.sets):
+        assert a.geom_type == b.geom_type and a.equals_exact(b, 0.0)
+        assert np.array_equal(shapely.get_coordinates(a), shapely.get_coordinates(b))
+
+
+def test_dict_of_the_older_wkt_layout_still_loads():
+    occ = Occupancy.from_disks([0.0, 0.5], [(0, 0), (1, 1)], [0.2, 0.4])
+    old = {"times": [0.0, 0.5], "wkt": [g.wkt for g in occ.sets]}          # as written before WKB, no truncation
+    back = Occupancy.from_dict(json.loads(json.dumps(old)))
+    assert back.truncated_from is None
+    for a, b in zip(back.sets, occ.sets):
+        assert a.symmetric_difference(b).area < 1e-9
+
+
+@pytest.mark.parametrize("d, words", [
+    ({"times": [0.0]}, "needs 'times' and 'wkb'"),
+    ([1, 2], "needs 'times' and 'wkb'"),
+    ({"times": [0.0], "wkb": "00"}, "must be a list of strings"),
+    ({"times": [0.0], "wkb": ["zz-not-hex"]}, r"'wkb'\[0\] is not a valid WKB geometry"),
+    ({"times": [0.0], "wkt": ["POLYGON ((0 0, 1"]}, r"'wkt'\[0\] is not a valid WKT geometry"),
+])
+def test_bad_occupancy_dicts(d, words):
+    with pytest.raises(OccupancyError, match=words):
+        Occupancy.from_dict(d)
