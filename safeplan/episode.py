@@ -1,8 +1,9 @@
 """The full log of one closed-loop episode, saved and loaded as JSON or NPZ (never pickle).
 
 `Episode` holds
-- the scenario it ran (`scenario`, the dict of `Scenario.to_dict()`, enough to run it again), the predictor and
-  planner kinds and the seed;
+- the scenario it ran (`scenario`, the typed `safeplan.scenario.Scenario`; a dict in the file layout given to
+  the constructor is read with `scenario_from_dict`; files store `Scenario.to_dict()`, enough to run it
+  again), the predictor and planner kinds and the seed;
 - the robot: `times` (M,) s, `states` (M, 4) = (x, y, heading, speed), `controls` (M-1, 2) = (v, omega) held
   over [times[j], times[j+1]] (the exact Dubins arcs between the logged states);
 - the people: `human_names`, `human_radii` (H,), `human_times` (K,) s and `human_positions` (H, K, 2) m (their
@@ -29,6 +30,8 @@ import numpy as np
 from reach import Occupancy
 
 from .errors import EpisodeError, SafeplanError
+from .metrics import compute_metrics, robot_positions_at
+from .scenario import Scenario, scenario_from_dict
 
 FORMAT_VERSION = 1
 
@@ -91,7 +94,7 @@ _ARRAYS = ("times", "states", "controls", "human_radii", "human_times", "human_p
 class Episode:
     """The log of one closed-loop run; see the module docstring."""
 
-    scenario: dict
+    scenario: Scenario
     predictor: str
     planner: str
     seed: int
@@ -107,10 +110,16 @@ class Episode:
     outcome: dict
     info: dict = field(default_factory=dict)
 
+    def __post_init__(self):
+        if isinstance(self.scenario, dict):
+            self.scenario = scenario_from_dict(self.scenario, source="<episode scenario>")
+        elif not isinstance(self.scenario, Scenario):
+            raise SafeplanError(f"Episode.scenario must be a Scenario (or its dict), got {type(self.scenario).__name__}")
+
     # -- convenient views -----------------------------------------------------------------------------------
     @property
     def name(self) -> str:
-        return str(self.scenario.get("name", "episode"))
+        return self.scenario.name
 
     @property
     def label(self) -> str:
@@ -131,20 +140,18 @@ class Episode:
         return bool(np.interp(t, self.human_times, self.human_active[i].astype(float)) >= 1.0 - 1e-9)
 
     def robot_position(self, t) -> np.ndarray:
-        from .metrics import robot_positions_at
+        """The robot centre at time(s) t (s): (2,) or (N, 2) m, on the exact Dubins arcs."""
         tt = np.asarray(t, dtype=float)
         out = robot_positions_at(self.times, self.states, self.controls, tt.reshape(-1))
         return out[0] if tt.ndim == 0 else out
 
     def metrics(self, **kwargs) -> dict:
         """`safeplan.metrics.compute_metrics(self)`."""
-        from .metrics import compute_metrics
         return compute_metrics(self, **kwargs)
 
-    def scenario_object(self):
-        """The `Scenario` this episode ran (rebuilt from the stored dict)."""
-        from .scenario import scenario_from_dict
-        return scenario_from_dict(self.scenario, source=f"<episode {self.name}>")
+    def scenario_object(self) -> Scenario:
+        """The `Scenario` this episode ran (the same as `scenario`; kept for older code)."""
+        return self.scenario
 
     def __repr__(self):
         return (f"Episode({self.name!r}, {self.label}, seed {self.seed}, {len(self.steps)} steps, "
@@ -159,7 +166,7 @@ class Episode:
         return d
 
     def _meta(self) -> dict:
-        return {"format": "safeplan-episode", "version": FORMAT_VERSION, "scenario": self.scenario,
+        return {"format": "safeplan-episode", "version": FORMAT_VERSION, "scenario": self.scenario.to_dict(),
                 "predictor": self.predictor, "planner": self.planner, "seed": self.seed,
                 "human_names": list(self.human_names), "steps": [s.to_dict() for s in self.steps],
                 "outcome": _jsonable(self.outcome), "info": _jsonable(self.info)}
@@ -189,7 +196,10 @@ class Episode:
             arrays["human_active"] = arrays["human_active"].reshape(n_h, -1)
             arrays["controls"] = arrays["controls"].reshape(-1, 2)
             arrays["states"] = arrays["states"].reshape(-1, 4)
-            return cls(scenario=d["scenario"], predictor=d["predictor"], planner=d["planner"], seed=int(d["seed"]),
+            if not isinstance(d["scenario"], dict):
+                raise TypeError(f"scenario: must be a table, got {type(d['scenario']).__name__}")
+            scenario = scenario_from_dict(d["scenario"], source=f"{source}: scenario")
+            return cls(scenario=scenario, predictor=d["predictor"], planner=d["planner"], seed=int(d["seed"]),
                        human_names=list(d["human_names"]), steps=[Step.from_dict(s) for s in d["steps"]],
                        outcome=dict(d["outcome"]), info=dict(d.get("info", {})), **arrays)
         except (KeyError, TypeError, ValueError, AttributeError) as exc:

@@ -23,16 +23,22 @@ radius, rho_i the person's; the episode ends at T = t_M. All distances are metre
   `predictor.predict` over the people predicted; step_time = both; each reported as mean and max over steps.
 - coverage = (number of pairs (step k, person i, predicted time tau > t_k) with h_i(tau) inside the predicted
   set at tau) / (number of such pairs where the person is present at tau): how often the true future was inside.
-- conservativeness = sum over the same pairs of area(set at tau) / sum of pi (r0 + v_i (tau - t_k))^2: the
-  predicted area over the full FRS's (the exact disk of a person of model speed v_i from a disk of radius r0),
-  area-weighted so the long look-aheads that matter to a planner dominate; about 1 for the full FRS (a bit
-  more with its grid margin), smaller for tighter predictors.
+- conservativeness = sum over the same pairs of area(set at tau) / sum of area(reach_disk(r0 + v_i (tau - t_k))):
+  the predicted area over the full FRS's (the exact disk of a person of model speed v_i from a disk of radius
+  r0, as `reach.reach_disk` draws it: the polygon predictions are clipped to, at most 0.1 % larger in area than
+  pi r^2), area-weighted so the long look-aheads that matter to a planner dominate; 1 for the full FRS clipped
+  to that disk (a bit more unclipped, with its grid margin), smaller for tighter predictors.
+
+The metrics read the episode's typed `safeplan.scenario.Scenario` (`episode.scenario`): robot radius, goal and
+goal tolerance, `run.personal_space`, `predictor.r0` and each person's model speed.
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from reach import reach_disk
 
 from .robot import arc_displacement
 
@@ -224,13 +230,14 @@ def coverage_pairs(episode):
     """Per (step, person, predicted time tau > t_k) with the person present at tau:
     rows (t_k, i, tau, inside, area, frs_area)."""
     rows = []
-    r0 = float(episode.scenario["predictor"]["r0"])
+    sc = episode.scenario
+    r0 = float(sc.predictor.r0)
     for step in episode.steps:
         for i, hs in enumerate(step.humans):
             occ = hs.occupancy
             if occ is None:
                 continue
-            v = float(episode.scenario["humans"][i]["model"]["speed"])
+            v = float(sc.humans[i].model.speed)
             for j in range(1, len(occ.times)):
                 tau = float(occ.times[j])
                 if tau > episode.human_times[-1] + 1e-9 or not episode.human_present(i, tau):
@@ -238,7 +245,7 @@ def coverage_pairs(episode):
                 p = episode.human_position(i, tau)
                 inside = bool(occ.contains(p[None, :], tau)[0])
                 area = float(occ.sets[j].area)
-                frs = math.pi * (r0 + v * (tau - step.t)) ** 2
+                frs = reach_disk(p, r0 + v * (tau - step.t)).area     # the centre does not change the area
                 rows.append((step.t, i, tau, inside, area, frs))
     return rows
 
@@ -275,8 +282,8 @@ def compute_metrics(episode, personal_space: float | None = None) -> dict:
     """Every metric of one episode (see the module docstring): a flat JSON-ready dict (None = undefined),
     plus 'per_human' (name -> min_distance, clearance, time_in_personal_space, first_collision_time)."""
     sc = episode.scenario
-    R = float(sc["robot"]["radius"])
-    ps = float(sc["run"].get("personal_space", 0.8) if personal_space is None else personal_space)
+    R = float(sc.robot.radius)
+    ps = float(sc.run.personal_space if personal_space is None else personal_space)
     t_end = float(episode.times[-1])
     per_human = {}
     collision = False
@@ -296,9 +303,8 @@ def compute_metrics(episode, personal_space: float | None = None) -> dict:
         ttotal += tin
         dmin = min(dmin, d)
         cmin = min(cmin, d - R - rho)
-    t_goal = goal_time(episode.times, episode.states, episode.controls, sc["robot"]["goal"],
-                       float(sc["robot"]["goal_tolerance"]))
-    h = float(sc["robot"]["dt"])
+    t_goal = goal_time(episode.times, episode.states, episode.controls, sc.robot.goal, float(sc.robot.goal_tolerance))
+    h = float(sc.robot.dt)
     plan_t = [s.plan_time for s in episode.steps]
     pred_t = [s.predict_time for s in episode.steps]
     step_t = [a + b for a, b in zip(plan_t, pred_t)]
@@ -330,49 +336,42 @@ def _finite(x):
     return float(x) if x is not None and math.isfinite(x) else None
 
 
+def _format_cell(v, wide: bool = True) -> str:
+    """A metric value as table text: '-' for None, yes/no, 3 significant digits (whole numbers from 1000 on
+    when `wide`)."""
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.0f}" if wide and abs(v) >= 1000 else f"{v:.3g}"
+    return str(v)
+
+
+def _markdown(head: list, cells: list) -> str:
+    """A Markdown table of a header row and rows of cell texts, columns padded to their widest cell."""
+    w = [max(len(h), *(len(row[k]) for row in cells)) for k, h in enumerate(head)]
+    lines = ["| " + " | ".join(h.ljust(w[k]) for k, h in enumerate(head)) + " |",
+             "|" + "|".join("-" * (x + 2) for x in w) + "|"]
+    lines += ["| " + " | ".join(v.ljust(w[k]) for k, v in enumerate(row)) + " |" for row in cells]
+    return "\n".join(lines)
+
+
 def format_table(rows: list, columns=None) -> str:
     """A Markdown table of metric dicts (one row per dict; 'label' first if present)."""
     if not rows:
         return "(no episodes)"
     cols = columns or (["label"] if "label" in rows[0] else []) + [m for m, _ in METRICS if m in rows[0]]
     units = dict(METRICS)
-
-    def fmt(v):
-        if v is None:
-            return "-"
-        if isinstance(v, bool):
-            return "yes" if v else "no"
-        if isinstance(v, float):
-            return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
-        return str(v)
-
     head = [c + (f" ({units[c]})" if units.get(c) else "") for c in cols]
-    cells = [[fmt(r.get(c)) for c in cols] for r in rows]
-    w = [max(len(hh), *(len(row[k]) for row in cells)) for k, hh in enumerate(head)]
-    lines = ["| " + " | ".join(hh.ljust(w[k]) for k, hh in enumerate(head)) + " |",
-             "|" + "|".join("-" * (x + 2) for x in w) + "|"]
-    lines += ["| " + " | ".join(v.ljust(w[k]) for k, v in enumerate(row)) + " |" for row in cells]
-    return "\n".join(lines)
+    return _markdown(head, [[_format_cell(r.get(c)) for c in cols] for r in rows])
 
 
 def transpose_table(rows: list, labels: list) -> str:
     """A Markdown table with one column per episode and one row per metric (good for a few episodes)."""
     units = dict(METRICS)
     names = [m for m, _ in METRICS if any(m in r for r in rows)]
-
-    def fmt(v):
-        if v is None:
-            return "-"
-        if isinstance(v, bool):
-            return "yes" if v else "no"
-        if isinstance(v, float):
-            return f"{v:.3g}"
-        return str(v)
-
     head = ["metric"] + list(labels)
-    cells = [[m + (f" ({units[m]})" if units[m] else "")] + [fmt(r.get(m)) for r in rows] for m in names]
-    w = [max(len(head[k]), *(len(c[k]) for c in cells)) for k in range(len(head))]
-    lines = ["| " + " | ".join(h.ljust(w[k]) for k, h in enumerate(head)) + " |",
-             "|" + "|".join("-" * (x + 2) for x in w) + "|"]
-    lines += ["| " + " | ".join(v.ljust(w[k]) for k, v in enumerate(c)) + " |" for c in cells]
-    return "\n".join(lines)
+    cells = [[m + (f" ({units[m]})" if units[m] else "")] + [_format_cell(r.get(m), wide=False) for r in rows]
+             for m in names]
+    return _markdown(head, cells)

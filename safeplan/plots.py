@@ -57,32 +57,37 @@ def _disk(ax, xy, r, **kwargs):
     return c
 
 
-def plot_world(ax, scenario: dict, legend: bool = True):
-    """Bounds, static obstacles, the robot's goal (with its tolerance) and each person's modelled goals."""
-    from shapely.geometry import Polygon as P
-    w = scenario["world"]
-    xmin, ymin, xmax, ymax = w["bounds"]
+def plot_world(ax, scenario, legend: bool = True):
+    """Bounds, static obstacles, the robot's goal (with its tolerance) and each person's modelled goals.
+
+    `scenario`: a `safeplan.scenario.Scenario` (or its dict in the file layout, read with `scenario_from_dict`).
+    """
+    if isinstance(scenario, dict):
+        from .scenario import scenario_from_dict
+        scenario = scenario_from_dict(scenario, source="<plot_world>")
+    w = scenario.world
+    xmin, ymin, xmax, ymax = w.bounds
     ax.set_xlim(xmin, xmax)
     ax.set_ylim(ymin, ymax)
     ax.set_aspect("equal")
     ax.plot([xmin, xmax, xmax, xmin, xmin], [ymin, ymin, ymax, ymax, ymin], color="k",
-            lw=2.0 if w.get("enclosed") else 0.5)
-    for o in w.get("obstacles", []):
-        _add_geom(ax, P(o["polygon"]), facecolor="0.3", edgecolor="k", lw=0.8)
-    r = scenario["robot"]
-    ax.plot(*r["goal"], marker="*", ms=14, color=ROBOT_COLOR, mec="k", ls="none", label="robot goal" if legend else None)
-    _disk(ax, r["goal"], r["goal_tolerance"], fill=False, ls="--", color=ROBOT_COLOR, lw=0.8)
+            lw=2.0 if w.enclosed else 0.5)
+    for o in w.obstacles:
+        _add_geom(ax, o.geometry, facecolor="0.3", edgecolor="k", lw=0.8)
+    r = scenario.robot
+    ax.plot(*r.goal, marker="*", ms=14, color=ROBOT_COLOR, mec="k", ls="none", label="robot goal" if legend else None)
+    _disk(ax, r.goal, r.goal_tolerance, fill=False, ls="--", color=ROBOT_COLOR, lw=0.8)
     first = True
-    for h in scenario["humans"]:
-        m = h["model"]
-        if m["kind"] == "goal_directed":
-            g = np.asarray(m["goals"])
+    for h in scenario.humans:
+        m = h.model
+        if m.kind == "goal_directed":
+            g = np.asarray(m.goals)
             ax.plot(g[:, 0], g[:, 1], "x", color="red", ms=9, mew=2,
                     label="modelled human goals" if legend and first else None)
             first = False
-        b = h["behaviour"]
-        if b["kind"] == "goal":
-            ax.plot(*b["goal"], marker="o", mfc="none", color="red", ms=9, ls="none",
+        b = h.behaviour
+        if b.kind == "goal":
+            ax.plot(*b.goal, marker="o", mfc="none", color="red", ms=9, ls="none",
                     label="true human goal" if legend else None)
 
 
@@ -115,7 +120,7 @@ def plot_episode(episode, ax=None, predictions: str = "some", every: float = 1.0
                               label=None if labelled else f"{episode.predictor} set at +{ahead:g} s")
                     labelled = True
     t_end = float(episode.times[-1])
-    R = float(sc["robot"]["radius"])
+    R = float(sc.robot.radius)
     tt = np.linspace(0, t_end, max(2, int(t_end / 0.05)))
     rp = episode.robot_position(tt)
     ax.plot(rp[:, 0], rp[:, 1], color=ROBOT_COLOR, lw=2, label="robot" if legend else None)
@@ -171,7 +176,7 @@ def plot_predictions(episode, human: int = 0, steps=None, ncols: int = 3):
     nrows = int(math.ceil(n / ncols))
     fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.6 * nrows), squeeze=False)
     sc = episode.scenario
-    R = float(sc["robot"]["radius"])
+    R = float(sc.robot.radius)
     for ax, k in zip(axes.flat, steps):
         s = episode.steps[k]
         plot_world(ax, sc, legend=False)
@@ -239,7 +244,7 @@ def animate_episode(episode, path=None, fps: int = 10, speedup: float = 2.0, hum
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
     sc = episode.scenario
-    R = float(sc["robot"]["radius"])
+    R = float(sc.robot.radius)
     t_end = float(episode.times[-1])
     frames = np.arange(0.0, t_end + 1e-9, speedup / fps)
     fig, ax = plt.subplots(figsize=(6.0, 4.8))

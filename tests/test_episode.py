@@ -7,8 +7,9 @@ import pytest
 from shapely.geometry import Point
 
 from reach import Occupancy
-from safeplan import Episode
+from safeplan import Episode, load_scenario
 from safeplan.episode import HumanStep, Step
+from safeplan.scenario import Scenario
 from safeplan.errors import EpisodeError, SafeplanError
 
 
@@ -16,7 +17,7 @@ def small_episode() -> Episode:
     occ = Occupancy([0.0, 0.5], [Point(0, 0).buffer(0.2), Point(0.1, 0).buffer(0.4)])
     steps = [Step(0.0, [0.0, 0.0, 0.0, 0.0], [HumanStep([1.0, 2.0], [0.5, 0.5], occ, 0.01, {"solve": 0.005})],
                   {"status": "ok"}, 0.02)]
-    return Episode(scenario={"name": "tiny"}, predictor="bafrs", planner="nlp", seed=3,
+    return Episode(scenario=load_scenario("misspecified_goal"), predictor="bafrs", planner="nlp", seed=3,
                    times=np.array([0.0, 0.1, 0.2]), states=np.arange(12.0).reshape(3, 4) / 7,
                    controls=np.array([[0.5, 0.1], [0.5, -0.1]]), human_names=["h0"], human_radii=np.array([0.2]),
                    human_times=np.array([0.0, 0.2]), human_positions=np.array([[[1.0, 2.0], [1.1, 2.0]]]),
@@ -118,3 +119,29 @@ def test_truncation_mark_survives_save_and_load(tmp_path):
     h.occupancy = Occupancy(h.occupancy.times, h.occupancy.sets, truncated_from=0.5)
     for suffix in (".json", ".npz"):
         assert Episode.load(ep.save(tmp_path / f"e{suffix}")).steps[0].humans[0].occupancy.truncated_from == 0.5
+
+
+def test_episode_keeps_the_typed_scenario_and_stores_its_dict(tmp_path):
+    ep = small_episode()
+    assert isinstance(ep.scenario, Scenario) and ep.name == "misspecified_goal"
+    d = ep.to_dict()
+    assert d["scenario"] == ep.scenario.to_dict()
+    back = Episode.load(ep.save(tmp_path / "e.json"))
+    assert isinstance(back.scenario, Scenario) and back.scenario.to_dict() == ep.scenario.to_dict()
+    # a dict in the file layout given to the constructor is read into a Scenario
+    again = Episode(**{**ep.__dict__, "scenario": ep.scenario.to_dict()})
+    assert again.scenario.robot.radius == ep.scenario.robot.radius
+
+
+def test_episode_with_a_bad_scenario_names_the_file_and_key(tmp_path):
+    d = small_episode().to_dict()
+    d["scenario"]["robot"]["radius"] = -1.0
+    p = tmp_path / "e.json"
+    p.write_text(json.dumps(d))
+    with pytest.raises(EpisodeError, match=r"e\.json: a malformed safeplan episode \(.*e\.json: scenario: "
+                                           r"robot\.radius"):
+        Episode.load(p)
+    d["scenario"] = "not a table"
+    p.write_text(json.dumps(d))
+    with pytest.raises(EpisodeError, match=r"scenario: must be a table"):
+        Episode.load(p)

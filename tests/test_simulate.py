@@ -137,7 +137,8 @@ def test_episode_save_load_round_trip(short_episode, tmp_path, suffix):
     back = Episode.load(path)
     for k in ("times", "states", "controls", "human_times", "human_positions", "human_active", "human_radii"):
         assert np.array_equal(getattr(back, k), getattr(ep, k)), k
-    assert back.scenario == ep.scenario and back.outcome == ep.outcome and back.human_names == ep.human_names
+    assert back.scenario.to_dict() == ep.scenario.to_dict()
+    assert back.outcome == ep.outcome and back.human_names == ep.human_names
     assert len(back.steps) == len(ep.steps)
     for a, b in zip(ep.steps, back.steps):
         assert a.t == b.t and a.plan == b.plan and a.plan_time == b.plan_time
@@ -146,7 +147,7 @@ def test_episode_save_load_round_trip(short_episode, tmp_path, suffix):
         assert all(x.equals(y) for x, y in zip(oa.sets, ob.sets))
         assert a.humans[0].belief == b.humans[0].belief
     assert back.metrics() == ep.metrics()
-    assert back.scenario_object().to_dict() == ep.scenario
+    assert back.scenario_object().to_dict() == ep.scenario.to_dict()
 
 
 def test_episode_files_are_not_pickles(short_episode, tmp_path):
