@@ -362,9 +362,3 @@ def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) ->
         slope = np.copysign(np.abs(e - f), e)
         for k in range(1, GHOST + 1):
             view[sl(n + GHOST - 1 + k)] = e + k * slope
-
-
-def fill_ghosts(padded: np.ndarray, periodic) -> None:
-    """Refresh the ghost layers of every axis of `padded` over the whole grid, in place."""
-    for d in range(padded.ndim):
-        fill_ghosts_axis(padded, d, periodic[d])

@@ -209,12 +209,29 @@ What you are looking at (the paper's "misspecified goal" case, ICRA 2020 section
 the robot (blue) drives from (3, 0) to the star at (-2, 0). It models the person (orange) as walking to one of
 the two red crosses, but the person really walks straight between them to (2, 0). Each row of the table is one
 predictor used by the same planner:
-  bafrs  the belief-augmented FRS: every delta-likely heading; walking straight ahead is delta-likely, so the
-         set covers the person (coverage 1) and the robot stays safe, without the full FRS's backward margin;
-  bayes  the Bayesian 95 % set: the mass sits on the two diagonals and misses the straight path
-         (low coverage), so the robot drives into the person or comes very close;
-  frs    the full forward reachable set: every heading, always safe, the biggest sets.
+  bafrs  the belief-augmented FRS: every heading that is delta-likely under the robot's belief;
+  bayes  the Bayesian 95 % set of the person's position under that belief;
+  frs    the full forward reachable set: every heading at the model's top speed, the biggest sets.
 """
+
+
+def demo_findings(predictors, metrics) -> str:
+    """What each predictor's episode measured, one line each, from its metrics dict: coverage (share of the
+    person's true future positions inside the predicted sets), the smallest clearance between the robot's and
+    the people's disks (m), and how the episode ended."""
+    def number(v, fmt):
+        return "-" if v is None else format(v, fmt)
+    lines = ["What this run measured:"]
+    for p, m in zip(predictors, metrics):
+        if m.get("collision"):
+            ending = "collided with a person"
+        elif m.get("reached_goal"):
+            ending = f"reached the goal in {number(m.get('time_to_goal'), '.1f')} s"
+        else:
+            ending = "did not reach the goal"
+        lines.append(f"  {p:<6} coverage {number(m.get('coverage'), '.2f')}, smallest clearance "
+                     f"{number(m.get('min_clearance'), '.2f')} m, {ending}")
+    return "\n".join(lines) + "\n"
 
 
 def cmd_demo(args) -> int:
@@ -240,8 +257,9 @@ def cmd_demo(args) -> int:
     from . import plots
     written = [eps[0].save(out.file("episode.json"))]
     out.file("metrics.json").write_text(json.dumps({e.predictor: m for e, m in zip(eps, ms)}, indent=2))
+    findings = demo_findings(preds, ms)
     out.file("metrics.md").write_text(f"# {sc.name}, planner {sc.planner.kind}, seed {sc.run.seed}\n\n{table}\n"
-                                      f"{DEMO_TEXT}")
+                                      f"{DEMO_TEXT}\n{findings}")
     written += [out.file("metrics.json"), out.file("metrics.md")]
     written.append(plots.save_figure(plots.plot_episode(eps[0]).figure, out.file("trajectory.png")))
     written.append(plots.save_figure(plots.plot_comparison(eps), out.file("comparison.png")))
@@ -253,6 +271,7 @@ def cmd_demo(args) -> int:
     print()
     print(table)
     print(DEMO_TEXT)
+    print(findings)
     print(f"wrote (in {time.perf_counter() - t0:.0f} s): " + ", ".join(str(p) for p in written))
     print("next: `safeplan run --help`, `safeplan compare misspecified_goal`, notebooks/closed_loop_misspecified_goal.ipynb")
     return 0
@@ -327,8 +346,10 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog=EPILOG_COMPARE, formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Run every predictor with every planner (and several seeds) on a scenario.")
     c.add_argument("scenario", help="scenario file or shipped name")
-    c.add_argument("--predictors", nargs="+", choices=["bafrs", "bayes", "frs"], default=["bafrs", "bayes", "frs"])
-    c.add_argument("--planners", nargs="+", choices=["nlp", "spline"], default=["nlp", "spline"])
+    c.add_argument("--predictors", nargs="+", choices=["bafrs", "bayes", "frs"], default=["bafrs", "bayes", "frs"],
+                   help="the predictors compared (default: all three)")
+    c.add_argument("--planners", nargs="+", choices=["nlp", "spline"], default=["nlp", "spline"],
+                   help="the planners compared (default: both)")
     c.add_argument("--seeds", type=positive_int, default=1, help="number of seeds, at least 1 (default 1)")
     c.add_argument("--seed", type=nonnegative_int, default=0, help="first seed, >= 0 (default 0)")
     c.add_argument("--duration", type=positive_float, help="override the scenario's duration (s, > 0)")

@@ -114,7 +114,8 @@ class Episode:
         if isinstance(self.scenario, dict):
             self.scenario = scenario_from_dict(self.scenario, source="<episode scenario>")
         elif not isinstance(self.scenario, Scenario):
-            raise SafeplanError(f"Episode.scenario must be a Scenario (or its dict), got {type(self.scenario).__name__}")
+            raise SafeplanError(f"Episode.scenario must be a Scenario (or its dict), "
+                                f"got {type(self.scenario).__name__}")
 
     # -- convenient views -----------------------------------------------------------------------------------
     @property

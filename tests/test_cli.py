@@ -19,15 +19,40 @@ def run(capsys, *argv):
 
 
 def test_help_is_there_for_a_newcomer(capsys):
-    for argv in (["run", "--help"], ["compare", "--help"], ["demo", "--help"], ["sweep", "--help"]):
+    import argparse
+
+    from safeplan.cli import build_parser
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert {"demo", "run", "compare", "list", "check", "sweep"} <= set(sub.choices)
+    for name, parser in sub.choices.items():
+        # every option of every command says what it does, and its help shows it
+        for action in parser._actions:
+            if action.option_strings and action.dest != "help":
+                assert action.help and action.help != argparse.SUPPRESS, (name, action.option_strings)
         with pytest.raises(SystemExit) as info:
-            main(argv)
+            main([name, "--help"])
         assert info.value.code == 0
-        assert "usage" in capsys.readouterr().out.lower()
+        out = capsys.readouterr().out
+        assert out.startswith(f"usage: safeplan {name}")
+        for action in parser._actions:
+            if action.option_strings and action.dest != "help":
+                assert action.option_strings[-1] in out, (name, action.option_strings)
     # no command: the help, on stderr, and exit status 2, as argparse does for any missing argument
     assert main([]) == 2
     out, err = capsys.readouterr()
     assert out == "" and "demo" in err and "COMMAND" in err and "a COMMAND is required" in err
+
+
+def test_demo_findings_say_what_the_run_measured():
+    from safeplan.cli import demo_findings
+    ms = [{"coverage": 1.0, "min_clearance": 0.42, "collision": False, "reached_goal": True, "time_to_goal": 11.25},
+          {"coverage": 0.375, "min_clearance": -0.1, "collision": True, "reached_goal": False, "time_to_goal": None},
+          {"coverage": None, "min_clearance": None, "collision": False, "reached_goal": False, "time_to_goal": None}]
+    lines = demo_findings(["bafrs", "bayes", "frs"], ms).splitlines()
+    assert lines[1].split() == ["bafrs", "coverage", "1.00,", "smallest", "clearance", "0.42", "m,", "reached",
+                                "the", "goal", "in", "11.2", "s"]
+    assert "coverage 0.38" in lines[2] and "-0.10 m" in lines[2] and lines[2].endswith("collided with a person")
+    assert "coverage -" in lines[3] and lines[3].endswith("did not reach the goal")
 
 
 def test_python_dash_m(tmp_path):
@@ -184,6 +209,12 @@ def test_demo_quick(tmp_path, capsys):
     for f in ("metrics.md", "metrics.json", "trajectory.png", "comparison.png", "predictions.png", "episode.json"):
         assert (tmp_path / "d" / f).is_file(), f
     assert "bafrs + nlp" in stdout and "What you are looking at" in stdout
+    # the verdicts are this run's own: one line per predictor, from the metrics written to metrics.json
+    from safeplan.cli import demo_findings
+    ms = json.loads((tmp_path / "d" / "metrics.json").read_text())
+    findings = demo_findings(list(ms), list(ms.values()))
+    assert findings in stdout and findings in (tmp_path / "d" / "metrics.md").read_text()
+    assert "drives into the person" not in stdout
 
 
 def test_errors_are_one_line_with_exit_status(tmp_path, capsys):

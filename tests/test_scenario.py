@@ -188,4 +188,16 @@ def test_shipped_replay_uses_the_eth_step():
     sc = load_scenario("eth_replay")
     steps = np.diff(sc.humans[2].behaviour.track_times)
     assert np.allclose(steps, 10 / 15)
-    assert (SCENARIO_DIR / "data" / "README.md").read_text().count("Pellegrini") == 1
+
+
+def test_shipped_excerpt_is_the_stated_rows_of_the_shipped_recording():
+    # scenarios/data/README.md: the rows of biwi_eth.txt with frame ids 1550 to 1950, copied unchanged
+    from safeplan.recorded import ethucy_dir
+
+    def rows(path):
+        return [line.split() for line in path.read_text().splitlines() if line.strip() and not line.startswith("#")]
+    excerpt = rows(SCENARIO_DIR / "data" / "biwi_eth_excerpt.txt")
+    full = [r for r in rows(ethucy_dir() / "biwi_eth.txt") if 1550 <= float(r[0]) <= 1950]
+    assert len(excerpt) == 81 and excerpt == full
+    ids = {int(float(r[1])) for r in excerpt}
+    assert min(ids) == 28 and max(ids) == 38          # "pedestrians 28 to 38"
