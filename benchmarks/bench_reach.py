@@ -48,7 +48,7 @@ def problem(name):
         system = reach.ConstantSpeedHuman(spec["speed"])
         l0 = grid.ball((0.0, 0.0), spec["r0"], dims=(0, 1))
     else:
-        system = reach.DubinsCar(spec["speed"], spec["omega_max"])
+        system = reach.DubinsCarSystem(spec["speed"], spec["omega_max"])
         l0 = np.maximum(grid.ball((0.0, 0.0), spec["r0"], dims=(0, 1)), grid.box([-0.3], [0.3], dims=(2,)))
     return system, grid, l0, spec["times"], spec["exact"]
 

@@ -10,9 +10,9 @@ from .occupancy import Occupancy, contour_set
 __all__ = ["Grid", "Occupancy", "contour_set", "ReachError", "GridError", "SettingsError", "OccupancyError",
            "ModelError", "ReachWarning", "TruncatedPredictionError"]
 from .solver import Settings, Solution, solve, default_margin
-from .systems import ConstantSpeedHuman, DubinsCar, System
+from .systems import ConstantSpeedHuman, DubinsCarSystem, System
 
-__all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCar"]
+__all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCarSystem"]
 from .bafrs import BAFRSPredictor, BAFRSSystem
 from .frs import FullFRSPredictor
 from .reach_disk import clip_to_reach, reach_disk
@@ -36,3 +36,13 @@ __all__ += ["CachedBAFRSPredictor", "bafrs_predictor", "default_cache_dir", "is_
 from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief_time_closed_form
 
 __all__ += ["analyze_belief_times", "belief_time_closed_form", "BeliefTimes", "ClosedFormTimes"]
+
+
+def __getattr__(name):
+    # `reach.DubinsCar`, the old name of `reach.DubinsCarSystem`, kept for one release (not in __all__)
+    if name == "DubinsCar":
+        import warnings
+        warnings.warn("reach.DubinsCar is deprecated; use reach.DubinsCarSystem (the HJ system; the robot is "
+                      "safeplan.DubinsCar)", DeprecationWarning, stacklevel=2)
+        return DubinsCarSystem
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

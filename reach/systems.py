@@ -95,8 +95,9 @@ class ConstantSpeedHuman(System):
         return f"ConstantSpeedHuman(speed={self.speed})"
 
 
-class DubinsCar(System):
-    """A Dubins car: x' = v cos th, y' = v sin th, th' = w with |w| <= omega_max (rad/s), v fixed (m/s).
+class DubinsCarSystem(System):
+    """The Hamilton-Jacobi system of a Dubins car (for level-set solves; the robot is `safeplan.DubinsCar`):
+    x' = v cos th, y' = v sin th, th' = w with |w| <= omega_max (rad/s), v fixed (m/s).
 
     Axes (x, y, heading); the heading axis should be periodic (lo=-pi, hi=pi). Further axes are inert.
     H(z, p) = v (p_x cos th + p_y sin th) + omega_max |p_th| (control "max").
@@ -140,4 +141,14 @@ class DubinsCar(System):
         return self.omega_max * (s if self.control == "max" else -s)
 
     def __repr__(self):
-        return f"DubinsCar(speed={self.speed}, omega_max={self.omega_max})"
+        return f"DubinsCarSystem(speed={self.speed}, omega_max={self.omega_max})"
+
+
+def __getattr__(name):
+    # `DubinsCar`, the old name of `DubinsCarSystem`, kept for one release
+    if name == "DubinsCar":
+        import warnings
+        warnings.warn("reach.systems.DubinsCar is deprecated; use reach.DubinsCarSystem (the HJ system; the robot "
+                      "is safeplan.DubinsCar)", DeprecationWarning, stacklevel=2)
+        return DubinsCarSystem
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,7 +12,7 @@ from scipy.interpolate import RegularGridInterpolator
 from shapely.geometry import Point
 
 import reach
-from reach import ConstantSpeedHuman, DubinsCar, Grid, ReachError, Settings, SettingsError, solve
+from reach import ConstantSpeedHuman, DubinsCarSystem, Grid, ReachError, Settings, SettingsError, solve
 
 TIMES = np.linspace(0.0, 2.0, 21)
 
@@ -292,7 +292,7 @@ def test_dubins_backward_reachable_set_against_monte_carlo():
     start that hits the target is inside the computed set; no computed state is farther than r + v t."""
     v, w, r, c = 1.0, 1.0, 0.5, np.array([1.0, 0.0])
     grid = Grid((-2.0, -2.0, -np.pi), (3.0, 2.0, np.pi), (51, 41, 40), periodic=(2,))
-    sol = solve(DubinsCar(v, w), grid, grid.ball(c, r, dims=(0, 1)), [0.0, 0.5, 1.0],
+    sol = solve(DubinsCarSystem(v, w), grid, grid.ball(c, r, dims=(0, 1)), [0.0, 0.5, 1.0],
                 Settings(direction="backward"))
     rng = np.random.default_rng(1)
     n = 20000
@@ -317,7 +317,7 @@ def test_dubins_forward_set_contains_monte_carlo_samples_and_is_not_much_larger(
     grid = Grid((-1.5, -2.0, -np.pi), (2.5, 2.0, np.pi), (61, 61, 40), periodic=(2,))
     l0 = np.maximum(grid.ball((0, 0), r0, dims=(0, 1)), grid.box([-th0], [th0], dims=(2,)))
     times = (0.5, 1.0, 1.5)
-    sol = solve(DubinsCar(v, w), grid, l0, (0.0,) + times)
+    sol = solve(DubinsCarSystem(v, w), grid, l0, (0.0,) + times)
     rng = np.random.default_rng(0)
     n = 6000
     rad, ang = r0 * np.sqrt(rng.random(n)), 2 * np.pi * rng.random(n)
@@ -342,7 +342,7 @@ def test_dubins_forward_set_contains_monte_carlo_samples_and_is_not_much_larger(
 def test_dubins_projection_is_a_minimum_over_heading():
     grid = Grid((-2, -2, -np.pi), (2, 2, np.pi), (41, 41, 24), periodic=(2,))
     l0 = np.maximum(grid.ball((0, 0), 0.3, dims=(0, 1)), grid.box([-0.5], [0.5], dims=(2,)))
-    sol = solve(DubinsCar(1.0, 1.0), grid, l0, [0.0, 0.5])
+    sol = solve(DubinsCarSystem(1.0, 1.0), grid, l0, [0.0, 0.5])
     occ = sol.occupancy(margin=0)
     manual = reach.contour_set(grid.axes[0], grid.axes[1], sol.values[-1].min(axis=2))
     assert occ.sets[-1].symmetric_difference(manual).area < 1e-9
@@ -413,11 +413,11 @@ def test_other_bad_arguments(small):
     with pytest.raises(ReachError, match="must be a reach.Grid"):
         solve(human, (21, 21), l0, [0, 1])
     with pytest.raises(ReachError, match="needs a grid of at least 3 dimensions"):
-        solve(DubinsCar(1.0, 1.0), grid, l0, [0, 1])
+        solve(DubinsCarSystem(1.0, 1.0), grid, l0, [0, 1])
     with pytest.raises(ReachError, match="speed must be a positive number"):
         ConstantSpeedHuman(-1.0)
     with pytest.raises(ReachError, match="control must be 'max'"):
-        DubinsCar(1.0, 1.0, control="best")
+        DubinsCarSystem(1.0, 1.0, control="best")
 
     class WrongShape(Translation):
         def hamiltonian(self, grid, box, t, p):
@@ -452,7 +452,7 @@ def test_new_parameters_grids_and_output_times_do_not_recompile():
     g2 = Grid((-2, -2), (2, 2), (31, 31))
     g3 = Grid((-2, -2, -np.pi), (2, 2, np.pi), (21, 21, 12), periodic=(2,))
     solve(ConstantSpeedHuman(1.0), g2, g2.ball((0, 0), 0.3), [0, 0.5])
-    solve(DubinsCar(1.0, 1.0), g3, g3.ball((0, 0), 0.4, dims=(0, 1)), [0, 0.2])
+    solve(DubinsCarSystem(1.0, 1.0), g3, g3.ball((0, 0), 0.4, dims=(0, 1)), [0, 0.2])
     before = _signature_counts()
     assert all(before[k] >= 1 for k in ("lf_terms", "rk_update", "box_gather", "box_extent"))
     g2b = Grid((-3, -1), (4, 2), (45, 27))  # a new grid of the same dimension
@@ -462,7 +462,7 @@ def test_new_parameters_grids_and_output_times_do_not_recompile():
                                                        dissipation="global"))):
         solve(ConstantSpeedHuman(speed), g2b, g2b.ball((1, 0), 0.2), times, s)
     g3b = Grid((-1, -3, -np.pi), (3, 1, np.pi), (25, 19, 16), periodic=(2,))
-    solve(DubinsCar(0.6, 1.1), g3b, g3b.ball((0, 0), 0.5, dims=(0, 1)), [0, 0.3, 0.6], Settings(mode="tube"))
+    solve(DubinsCarSystem(0.6, 1.1), g3b, g3b.ball((0, 0), 0.5, dims=(0, 1)), [0, 0.3, 0.6], Settings(mode="tube"))
     # even a new number of dimensions shares the compiled kernels (they see flat arrays and strides)
     g4 = Grid((-1, -1, 0, 0), (1, 1, 1, 1), (11, 11, 6, 6))
     solve(ConstantSpeedHuman(1.0), g4, g4.ball((0, 0), 0.3, dims=(0, 1)), [0, 0.2])
@@ -505,8 +505,22 @@ def test_parallel_kernels_give_the_serial_results(monkeypatch):
     grid = Grid((-2, -2, -np.pi), (2, 2, np.pi), (31, 31, 16), periodic=(2,))
     l0 = np.maximum(grid.ball((0, 0), 0.4, dims=(0, 1)), grid.box([-0.5], [0.5], dims=(2,)))
     for mode in ("set", "tube"):
-        serial = solve(DubinsCar(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode))
+        serial = solve(DubinsCarSystem(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode))
         monkeypatch.setattr(reach.solver, "PARALLEL_MIN_CELLS", 0)
-        parallel = solve(DubinsCar(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode))
+        parallel = solve(DubinsCarSystem(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode))
         monkeypatch.undo()
         np.testing.assert_allclose(parallel.values, serial.values, rtol=0, atol=1e-12)
+
+
+def test_old_name_dubinscar_is_a_deprecated_alias_of_the_hj_system():
+    import reach
+    import reach.systems
+    with pytest.warns(DeprecationWarning, match="reach.DubinsCarSystem"):
+        assert reach.DubinsCar is DubinsCarSystem
+    with pytest.warns(DeprecationWarning, match="reach.DubinsCarSystem"):
+        assert reach.systems.DubinsCar is DubinsCarSystem
+    assert "DubinsCar" not in reach.__all__ and "DubinsCarSystem" in reach.__all__
+    with pytest.raises(AttributeError, match="no_such_name"):
+        reach.no_such_name
+    import safeplan
+    assert safeplan.DubinsCar is not DubinsCarSystem      # the robot keeps its name

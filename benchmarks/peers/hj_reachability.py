@@ -62,7 +62,7 @@ class PlanarPoint(hj.ControlAndDisturbanceAffineDynamics):
 
 
 class Dubins(hj.ControlAndDisturbanceAffineDynamics):
-    """x' = v cos th, y' = v sin th, th' = w, |w| <= omega_max (reach.DubinsCar)."""
+    """x' = v cos th, y' = v sin th, th' = w, |w| <= omega_max (reach.DubinsCarSystem)."""
 
     def __init__(self, speed, omega_max):
         self.speed = speed
