@@ -8,8 +8,9 @@ from ..errors import ScenarioError
 from .read import scenario_from_dict
 from .spec import Scenario
 
-#: The shipped scenarios: the top-level `scenarios/` folder of the project.
-SCENARIO_DIR = Path(__file__).resolve().parents[2] / "scenarios"
+#: The shipped scenarios: `safeplan/scenarios/` inside the installed package (package data; in a checkout the
+#: top-level `scenarios/` is a link to it).
+SCENARIO_DIR = Path(__file__).resolve().parents[1] / "scenarios"
 DEFAULT_SCENARIO = "misspecified_goal"
 
 

@@ -19,7 +19,7 @@ from .command import add_sweep_parser, main, sweep_command
 from .grid import expand_grid, grid_axes
 from .keys import (ALIASES, PLANNER_KINDS, PREDICTOR_KINDS, canonical_key, get_key, parse_key, render_key,
                    set_key)
-from .load import load_sweep, sweep_from_dict, sweep_identity
+from .load import SWEEP_DIR, find_sweep, list_sweeps, load_sweep, sweep_from_dict, sweep_identity
 from .options import check_count, check_scheduler
 from .outdir import LOCK_FILE, MANIFEST_FILE, FolderLock, OutputFolder, check_writable, prepare_out, read_manifest
 from .results import (EPISODES_FILE, REJECTED_FILE, RESULTS_FILE, ResultsScan, RowWriter, read_done, row_problem,
@@ -34,7 +34,7 @@ __all__ = ["ALIASES", "PLANNER_KINDS", "PREDICTOR_KINDS", "ID_COLUMNS", "STATUS_
            "SweepError", "ScenarioSource", "EpisodeSpec", "Sweep", "SweepRun", "ResultsScan", "FolderLock",
            "OutputFolder", "RowWriter",
            "parse_key", "set_key", "get_key", "render_key", "canonical_key", "episode_id", "identity_differences",
-           "load_sweep", "sweep_from_dict", "sweep_identity", "grid_axes", "expand_grid",
+           "SWEEP_DIR", "find_sweep", "list_sweeps", "load_sweep", "sweep_from_dict", "sweep_identity", "grid_axes", "expand_grid",
            "run_sweep", "collect_rows", "planned_files", "run_episode", "thread_env", "init_local_worker",
            "watch_parent", "sigterm_as_interrupt", "read_done", "scan_results", "row_problem", "prepare_out",
            "read_manifest", "check_writable", "check_count", "check_scheduler",

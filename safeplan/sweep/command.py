@@ -23,7 +23,8 @@ def add_sweep_parser(subparsers):
                     "the plots against delta and prior. DIR/sweep-manifest.json lists the files the sweep wrote "
                     "(the only ones --force removes); DIR/sweep.lock keeps a second sweep out while it runs. "
                     "See docs/guide/sweeps.md for the file format.")
-    p.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file (e.g. sweeps/tiny.toml)")
+    p.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file (e.g. sweeps/tiny.toml), or the name of a "
+                   "shipped sweep (tiny, readme)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (must be empty, unless --resume or "
                    "--force)")
     p.add_argument("--workers", type=positive_int, default=None, metavar="N",

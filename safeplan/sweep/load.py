@@ -50,19 +50,44 @@ def _overrides_table(table, path: str, where: str) -> tuple:
     return tuple(out)
 
 
+#: The shipped sweeps: `safeplan/sweeps/` inside the installed package (in a checkout the top-level `sweeps/`
+#: is a link to it).
+SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
+
+
+def list_sweeps() -> list:
+    """The names of the shipped sweeps (the files in `SWEEP_DIR`, without .toml), sorted."""
+    return sorted(p.stem for p in SWEEP_DIR.glob("*.toml"))
+
+
+def find_sweep(name_or_path) -> Path:
+    """A sweep file: an existing path, or the name of a shipped sweep (with or without .toml) in `SWEEP_DIR`.
+
+    Raises `SweepError` when there is neither (listing the shipped sweeps)."""
+    p = Path(name_or_path)
+    if p.exists():
+        return p
+    for cand in (SWEEP_DIR / p.name, SWEEP_DIR / (p.name + ".toml")):
+        if p.parent == Path(".") and cand.is_file():
+            return cand
+    raise SweepError(f"{p}: no such sweep file (shipped sweeps, usable by name: "
+                     f"{', '.join(list_sweeps()) or 'none found'})")
+
+
 def load_sweep(path) -> Sweep:
     """Read, check and expand a sweep file.
 
     Parameters
     ----------
-    path : the sweep file (TOML; the format is in the user guide, docs/guide/sweeps.md).
+    path : the sweep file (TOML; the format is in the user guide, docs/guide/sweeps.md), or the name of a
+        shipped sweep ("tiny", "readme"; see `find_sweep`).
 
     Returns
     -------
     Sweep : its scenarios, episodes and identity. Every scenario is built and validated with the overrides of
     every episode; any problem raises `SweepError` naming the file, the key and the problem.
     """
-    p = Path(path)
+    p = find_sweep(path)
     raw = read_toml(p, SweepError, "sweep")
     return sweep_from_dict(raw, source=str(p), base=p.parent, default_name=p.stem)
 
