@@ -38,11 +38,8 @@ from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief
 __all__ += ["analyze_belief_times", "belief_time_closed_form", "BeliefTimes", "ClosedFormTimes"]
 
 
+
 def __getattr__(name):
     # `reach.DubinsCar`, the old name of `reach.DubinsCarSystem`, kept for one release (not in __all__)
-    if name == "DubinsCar":
-        import warnings
-        warnings.warn("reach.DubinsCar is deprecated; use reach.DubinsCarSystem (the HJ system; the robot is "
-                      "safeplan.DubinsCar)", DeprecationWarning, stacklevel=2)
-        return DubinsCarSystem
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    from .systems import deprecated_name
+    return deprecated_name(__name__, name)

@@ -144,11 +144,17 @@ class DubinsCarSystem(System):
         return f"DubinsCarSystem(speed={self.speed}, omega_max={self.omega_max})"
 
 
-def __getattr__(name):
-    # `DubinsCar`, the old name of `DubinsCarSystem`, kept for one release
+
+def deprecated_name(module: str, name: str):
+    """The object an old name of `module` stands for, with a DeprecationWarning: 'DubinsCar' ->
+    `DubinsCarSystem` (kept for one release). AttributeError for any other name."""
     if name == "DubinsCar":
         import warnings
-        warnings.warn("reach.systems.DubinsCar is deprecated; use reach.DubinsCarSystem (the HJ system; the robot "
-                      "is safeplan.DubinsCar)", DeprecationWarning, stacklevel=2)
+        warnings.warn(f"{module}.DubinsCar is deprecated; use reach.DubinsCarSystem (the HJ system; the robot is "
+                      f"safeplan.DubinsCar)", DeprecationWarning, stacklevel=3)
         return DubinsCarSystem
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+
+def __getattr__(name):
+    return deprecated_name(__name__, name)

@@ -7,22 +7,8 @@ import pytest
 
 from safeplan import ScenarioError, list_scenarios, load_scenario
 from safeplan.scenario import SCENARIO_DIR, Scenario, find_scenario, scenario_from_dict
+from scenario_text import MINIMAL
 
-MINIMAL = """
-[world]
-bounds = [-3, -3, 3, 3]
-[robot]
-start = [2.0, 0.0, 3.14]
-goal = [-2.0, 0.0]
-[[humans]]
-start = [0.0, 0.0]
-[humans.behaviour]
-kind = "goal"
-goal = [2.0, 0.0]
-[humans.model]
-kind = "goal_directed"
-goals = [[2.0, 2.0], [2.0, -2.0]]
-"""
 
 
 def write(tmp_path, text, name="s.toml"):

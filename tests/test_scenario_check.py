@@ -8,22 +8,8 @@ from safeplan import ScenarioError, load_scenario
 from safeplan.cli import main
 from safeplan.scenario import check_scenario
 from safeplan.simulate import build_planner, build_predictor
+from scenario_text import MINIMAL
 
-MINIMAL = """
-[world]
-bounds = [-3, -3, 3, 3]
-[robot]
-start = [2.0, 0.0, 3.14]
-goal = [-2.0, 0.0]
-[[humans]]
-start = [0.0, 0.0]
-[humans.behaviour]
-kind = "goal"
-goal = [2.0, 0.0]
-[humans.model]
-kind = "goal_directed"
-goals = [[2.0, 2.0], [2.0, -2.0]]
-"""
 
 REPLAY = MINIMAL.replace('start = [0.0, 0.0]\n', "").replace(
     'kind = "goal"\ngoal = [2.0, 0.0]', 'kind = "replay"\nfile = "track.txt"\npedestrian = 7')

@@ -60,8 +60,16 @@ def read_text(path, error=ConfigError, what: str = "configuration") -> str:
     what : str
         What the file is, for messages ("scenario", "sweep", "recording", ...).
 
-    Raises `error` naming the file when it is a directory, cannot be read or is not UTF-8 (with the line of the
-    first bad byte).
+    Returns
+    -------
+    str
+        The text.
+
+    Raises
+    ------
+    error
+        Naming the file, when it is a directory, cannot be read or is not UTF-8 (with the line of the first bad
+        byte).
     """
     p = Path(path)
     if p.is_dir():
@@ -90,8 +98,16 @@ def read_toml(path, error=ConfigError, what: str = "configuration") -> dict:
     what : str
         What the file is, for messages ("scenario", "sweep", ...).
 
-    Raises `error` naming the file when it is a directory, cannot be read, is not UTF-8 (with the line of the
-    first bad byte) or is not valid TOML (with tomllib's line and column).
+    Returns
+    -------
+    dict
+        The TOML document, as `tomllib` reads it.
+
+    Raises
+    ------
+    error
+        Naming the file, when it is a directory, cannot be read, is not UTF-8 (with the line of the first bad
+        byte) or is not valid TOML (with tomllib's line and column).
     """
     p = Path(path)
     if p.is_dir():

@@ -61,11 +61,7 @@ def plot_against(rows, x: str, scenario: str, path, metrics=PLOT_METRICS) -> Pat
     axes[0][0].legend(fontsize=6, loc="best")
     fig.suptitle(f"{scenario}: against {x} (mean and 95 % CI over seeds)", fontsize=10)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _write(plt, fig, path)
 
 
 def plot_rates(rows, path, scenarios=None, axes=()) -> Path | None:
@@ -93,11 +89,7 @@ def plot_rates(rows, path, scenarios=None, axes=()) -> Path | None:
         ax.tick_params(labelsize=7)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _write(plt, fig, path)
 
 
 def plot_recorded(rows, path) -> Path | None:
@@ -128,6 +120,11 @@ def plot_recorded(rows, path) -> Path | None:
     a2.set_title("per window and predictor", fontsize=9)
     a2.legend(fontsize=7)
     fig.tight_layout()
+    return _write(plt, fig, path)
+
+
+def _write(plt, fig, path) -> Path:
+    """Save `fig` as `path` (PNG, 120 dpi; the folder is created), close it and return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
