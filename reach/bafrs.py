@@ -22,7 +22,7 @@ import numpy as np
 import shapely
 from numba import njit, prange
 
-from .beliefs import validate_belief
+from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
@@ -450,13 +450,7 @@ class BAFRSPredictor:
     def solve(self, position, belief, times):
         """The joint-space solution (reach.Solution over (x, y, P...)) on relative times."""
         x = _check_position(position)
-        try:
-            b = np.asarray(belief, dtype=float)
-        except (TypeError, ValueError):
-            raise ModelError(f"belief must be {self.K} probabilities, got {belief!r}") from None
-        if b.ndim != 1:
-            raise ModelError(f"belief must be one vector of {self.K} probabilities, got {belief!r}")
-        b = validate_belief(b, self.K)
+        b = validate_belief_vector(belief, self.K)
         t = _check_times(times)
         t0 = _time.perf_counter()
         horizon = t[-1] - t[0]

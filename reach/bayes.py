@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from .bafrs import _check_position, _check_times
-from .beliefs import validate_belief
+from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory
 from .models import TWO_PI, HumanModel
@@ -206,13 +206,7 @@ class BayesPredictor:
     def _check_inputs(self, position, belief, times):
         """(position (2,), belief (K,), times (T,)) checked as for the other predictors: ModelError otherwise."""
         pos = _check_position(position)
-        try:
-            b = np.asarray(belief, dtype=float)
-        except (TypeError, ValueError):
-            raise ModelError(f"belief must be {self.human.n_lambda} probabilities, got {belief!r}") from None
-        if b.ndim != 1:
-            raise ModelError(f"belief must be one vector of {self.human.n_lambda} entries, got {belief!r}")
-        b = validate_belief(b, self.human.n_lambda)
+        b = validate_belief_vector(belief, self.human.n_lambda)
         return pos, b, _check_times(times)
 
     # -- the distribution -------------------------------------------------------------------------------------

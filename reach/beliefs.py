@@ -43,6 +43,22 @@ def validate_belief(belief, n_lambda: int, name: str = "belief") -> np.ndarray:
     return b / b.sum(axis=-1, keepdims=True)
 
 
+def validate_belief_vector(belief, n_lambda: int, name: str = "belief") -> np.ndarray:
+    """One belief: `validate_belief` of a single vector, as float64 of shape (K,).
+
+    Raises ModelError naming the belief when it is not numeric, not one vector of K entries, or not a
+    probability vector.
+    """
+    try:
+        b = np.asarray(belief, dtype=float)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be {n_lambda} probabilities, got {belief!r}") from None
+    if b.ndim != 1:
+        raise ModelError(f"{name} must be one vector of {n_lambda} probabilities, got {belief!r} "
+                         f"(shape {b.shape})")
+    return validate_belief(b, n_lambda, name)
+
+
 def _check_gamma(gamma) -> float:
     if not (np.ndim(gamma) == 0 and np.isfinite(gamma) and gamma >= 0):
         raise ModelError(f"gamma (the observation rate, 1/s) must be finite and non-negative, got {gamma!r}")

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from .beliefs import IntrinsicChange, _check_gamma, _check_intrinsic, observation_flow, validate_belief
+from .beliefs import IntrinsicChange, _check_gamma, _check_intrinsic, observation_flow, validate_belief_vector
 from .controls import _check_delta, allowed_arcs_many, default_samples
 from .errors import ModelError
 from .models import HumanModel, as_positions, wrap_angle
@@ -79,9 +79,7 @@ def sample_trajectories(model: HumanModel, position, belief, times, n: int = 100
     if isinstance(belief, (int, np.integer)) and not isinstance(belief, (bool, np.bool_)):
         lams = np.full(n, model._check_lambda(belief), dtype=np.int64)
     else:
-        b = validate_belief(belief, model.n_lambda)
-        if b.ndim != 1:
-            raise ModelError(f"belief must be one vector of {model.n_lambda} entries, got shape {b.shape}")
+        b = validate_belief_vector(belief, model.n_lambda)
         lams = rng.choice(model.n_lambda, size=n, p=b)
     pos = initial_positions(position, n, initial_radius, rng)
 
@@ -155,9 +153,7 @@ def sample_delta_likely_paths(model: HumanModel, position, belief, times, delta:
     switch_mean = _check_duration(switch_mean, "switch_mean")
     if not (np.isfinite(edge_margin) and edge_margin >= 0):
         raise ModelError(f"edge_margin must be finite and non-negative (rad), got {edge_margin!r}")
-    b0 = validate_belief(belief, model.n_lambda)
-    if b0.ndim != 1:
-        raise ModelError(f"belief must be one vector of {model.n_lambda} entries, got shape {b0.shape}")
+    b0 = validate_belief_vector(belief, model.n_lambda)
     weights = dict(DEFAULT_STRATEGIES if strategies is None else strategies)
     unknown = set(weights) - set(DEFAULT_STRATEGIES)
     if unknown or not weights or any(not (np.isfinite(w) and w >= 0) for w in weights.values()) \

@@ -178,3 +178,23 @@ def test_bad_inputs():
         BeliefTracker(PAPER, [0.5, 0.5], mode="magic")
     with pytest.raises(ModelError):
         belief_flow(PAPER, [0.5, 0.5], 0.0, (0, 0), 0.1, intrinsic=MixingToward([0.2, 0.3, 0.5], 1.0))
+
+
+@pytest.mark.parametrize("belief, words", [
+    ("abc", "must be 2 probabilities"),
+    ([[0.5, 0.5]], r"must be one vector of 2 probabilities.*shape \(1, 2\)"),
+    (0.5, r"must be one vector of 2 probabilities.*shape \(\)"),
+    ([0.2, 0.3, 0.5], "must have 2 entries"),
+    ([0.7, 0.7], "does not sum to one"),
+    ([1.5, -0.5], "negative entries"),
+])
+def test_one_belief_vector_is_checked(belief, words):
+    from reach.beliefs import validate_belief_vector
+    with pytest.raises(ModelError, match=words):
+        validate_belief_vector(belief, 2)
+
+
+def test_one_belief_vector_is_renormalised():
+    from reach.beliefs import validate_belief_vector
+    b = validate_belief_vector([0.3, 0.7 + 5e-7], 2)
+    assert b.shape == (2,) and b.sum() == 1.0 and b[0] == pytest.approx(0.3, abs=1e-6)
