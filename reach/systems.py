@@ -95,8 +95,9 @@ class ConstantSpeedHuman(System):
         return f"ConstantSpeedHuman(speed={self.speed})"
 
 
-class DubinsCar(System):
-    """A Dubins car: x' = v cos th, y' = v sin th, th' = w with |w| <= omega_max (rad/s), v fixed (m/s).
+class DubinsCarSystem(System):
+    """The Hamilton-Jacobi system of a Dubins car (for level-set solves; the robot is `safeplan.DubinsCar`):
+    x' = v cos th, y' = v sin th, th' = w with |w| <= omega_max (rad/s), v fixed (m/s).
 
     Axes (x, y, heading); the heading axis should be periodic (lo=-pi, hi=pi). Further axes are inert.
     H(z, p) = v (p_x cos th + p_y sin th) + omega_max |p_th| (control "max").
@@ -140,4 +141,20 @@ class DubinsCar(System):
         return self.omega_max * (s if self.control == "max" else -s)
 
     def __repr__(self):
-        return f"DubinsCar(speed={self.speed}, omega_max={self.omega_max})"
+        return f"DubinsCarSystem(speed={self.speed}, omega_max={self.omega_max})"
+
+
+
+def deprecated_name(module: str, name: str):
+    """The object an old name of `module` stands for, with a DeprecationWarning: 'DubinsCar' ->
+    `DubinsCarSystem` (kept for one release). AttributeError for any other name."""
+    if name == "DubinsCar":
+        import warnings
+        warnings.warn(f"{module}.DubinsCar is deprecated; use reach.DubinsCarSystem (the HJ system; the robot is "
+                      f"safeplan.DubinsCar)", DeprecationWarning, stacklevel=3)
+        return DubinsCarSystem
+    raise AttributeError(f"module {module!r} has no attribute {name!r}")
+
+
+def __getattr__(name):
+    return deprecated_name(__name__, name)
