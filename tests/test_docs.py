@@ -87,7 +87,8 @@ def test_results_page_has_command_date_machine_and_table(tmp_path):
     text = common.results_page("bench_x", [("solve times", rows, {"runs": 7})], description="What it measures.")
     lines = text.splitlines()
     assert lines[0] == "# bench_x"
-    assert any(line.startswith("| command | `python ") for line in lines)
+    # the thread settings of the environment (if any) come first, then the command
+    assert any(re.match(r"^\| command \| `([A-Z_]+=\S+ )*python ", line) for line in lines)
     assert any(re.match(r"^\| date \| \d{4}-\d\d-\d\d \d\d:\d\d UTC \|$", line) for line in lines)
     assert f"| numpy | {numpy.__version__} |" in lines
     assert any(line.startswith("| logical cores | ") for line in lines)
