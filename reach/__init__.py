@@ -12,10 +12,11 @@ from .solver import Settings, Solution, solve, default_margin
 from .systems import ConstantSpeedHuman, DubinsCar, System
 
 __all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCar"]
+from .predictor import Predictor
 from .bafrs import BAFRSPredictor, BAFRSSystem
 from .frs import FullFRSPredictor
 
-__all__ += ["BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor"]
+__all__ += ["Predictor", "BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor"]
 from .models import GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
 from .beliefs import (BeliefTracker, IntrinsicChange, MixingToward, bayes_update, belief_flow, belief_rate,
                       observation_flow, posterior_table, validate_belief)
@@ -30,3 +31,11 @@ __all__ += ["HumanModel", "GoalDirectedHuman", "RationalIrrationalHuman", "wrap_
 from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief_time_closed_form
 
 __all__ += ["analyze_belief_times", "belief_time_closed_form", "BeliefTimes", "ClosedFormTimes"]
+from .cv import ConstantVelocityPredictor
+from .online import ObservationError, OnlinePredictor, observed_heading, prediction_times
+from .conformal import CalibrationError, conformal_quantile, make_samples, wilson_interval
+from .calibration import Calibration, calibrate, register_predictor
+
+__all__ += ["ConstantVelocityPredictor", "OnlinePredictor", "ObservationError", "observed_heading",
+            "prediction_times", "CalibrationError", "conformal_quantile", "make_samples", "wilson_interval",
+            "Calibration", "calibrate", "register_predictor"]

@@ -25,6 +25,7 @@ from numba import njit, prange
 from .beliefs import validate_belief
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid
+from .predictor import Predictor
 from .occupancy import Occupancy
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
@@ -293,7 +294,7 @@ def window_axis(center: float, half_width: float, cell: float):
     return lo, hi, n
 
 
-class BAFRSPredictor:
+class BAFRSPredictor(Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
     human: a `reach.HumanModel` (K hypotheses); delta: density threshold in 1/rad (δ = 0 gives the full FRS);
@@ -305,6 +306,8 @@ class BAFRSPredictor:
     default: one belief cell to one position cell). The occupancy is projected onto (x, y) by a minimum
     over the belief axes and buffered outward by `margin` (m; default `reach.default_margin`: one xy cell).
     """
+
+    kind = "bafrs"
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,

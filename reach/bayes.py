@@ -25,6 +25,7 @@ from .errors import GridError, ModelError
 from .grid import Grid
 from .models import TWO_PI, HumanModel, as_positions
 from .montecarlo import DEFAULT_HEADING_DT
+from .predictor import Predictor
 from .occupancy import Occupancy, contour_set
 
 _TIME_TOL = 1e-9
@@ -102,7 +103,7 @@ def mass_threshold(probs, mass: float) -> float:
     return float(p[k])
 
 
-class BayesPredictor:
+class BayesPredictor(Predictor):
     """The Bayesian predictor: `predict(position, belief, times) -> reach.Occupancy` of the smallest sets holding
     `mass` of the predicted position distribution, and `distribution(...)` for the distribution itself.
 
@@ -112,6 +113,8 @@ class BayesPredictor:
     for the model's narrowest density and for the ring of radius v dt to be finer than half a cell);
     initial_radius: the start is uniform on this disk (m), 0 for a point mass.
     """
+
+    kind = "bayes"
 
     def __init__(self, human: HumanModel, mass: float = 0.95, grid: Grid | None = None, cell: float = 0.025,
                  margin: float = 0.25, dt: float = DEFAULT_HEADING_DT, n_headings: int | None = None,

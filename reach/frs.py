@@ -8,12 +8,13 @@ import numpy as np
 from .bafrs import _check_position, _check_times, check_initial_radius, window_axis
 from .errors import GridError, ModelError
 from .grid import Grid
+from .predictor import Predictor
 from .occupancy import Occupancy
 from .solver import Settings, default_margin, solve
 from .systems import ConstantSpeedHuman
 
 
-class FullFRSPredictor:
+class FullFRSPredictor(Predictor):
     """Every position reachable at `speed` (m/s) in any heading: `predict(position, belief, times) -> Occupancy`.
 
     The belief is ignored. Solved with the level-set solver on a window of spacing `cell` (m) around the
@@ -21,6 +22,8 @@ class FullFRSPredictor:
     the tube), buffered by `margin` (m; default `reach.default_margin` for tube mode: half a cell). Its exact answer is the disk of radius
     r0 + speed (t - t0).
     """
+
+    kind = "frs"
 
     def __init__(self, speed: float, r0: float = 0.1, cell: float = 0.1, pad: float = 0.5, grid: Grid | None = None,
                  settings: Settings | None = None, margin: float | None = None):

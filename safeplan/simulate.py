@@ -1,13 +1,16 @@
 """The closed loop: `simulate(scenario, predictor=..., planner=...) -> Episode`.
 
-Every `planner.replan` seconds (a step, at t_k = k replan):
-1. observe: the robot measures every present person's position every `run.sense_dt` seconds since the last step;
-   the heading of each observed displacement (atan2; none for a displacement under 1 cm) updates that
-   person's belief with `reach.BeliefTracker` (dP/dt = gamma (P+ - P) over the observation's duration);
-2. predict: for each person present and within `run.sensing_range`, `predictor.predict(measured position,
-   belief, t_k + [0, step, ..., horizon])` -> `reach.Occupancy`, with horizon = min(predictor.horizon (for
-   this planner kind), the planner's horizon) (predictions never look further than the plan); each set is intersected with the disk
-   of radius r0 + v (t - t_k), v the model's speed (`predictor.clip_to_reach`);
+Each person is followed by one `reach.OnlinePredictor` (built by `safeplan.factory.online_predictors`: the
+scenario's model, prior, gamma and predictor, or its calibration file). Every `planner.replan` seconds (a step,
+at t_k = k replan):
+1. observe: the robot measures every present person's position every `run.sense_dt` seconds since the last step
+   (`online.observe(t, position)`, or None while the person is absent); the heading of each observed
+   displacement (atan2; none for a displacement under 1 cm) updates that person's belief with
+   `reach.BeliefTracker` (dP/dt = gamma (P+ - P) over the observation's duration);
+2. predict: for each person present and within `run.sensing_range`, `online.predict(horizon)` -> `reach.Occupancy`
+   at t_k + [0, step, ..., horizon], with horizon = min(predictor.horizon (for this planner kind), the planner's
+   horizon) (predictions never look further than the plan); each set is intersected with the disk of radius
+   r0 + v (t - t_k), v the model's speed (`predictor.clip_to_reach`), and grown by a calibration's margins;
 3. plan: `planner.plan(robot state, goal, static obstacles, occupancies, t0=t_k)`, each occupancy grown by
    the person's radius (the predictors predict the person's centre; the planner keeps its own radius and
    margins away from the person's body);
@@ -20,95 +23,19 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 import reach
 
-from .agents import make_agents, observed_heading
+from .agents import make_agents
 from .episode import Episode, HumanStep, Step
-from .errors import SafeplanError, ScenarioError
+from .factory import PREDICTOR_DEFAULTS, build_planner, build_predictor, online_predictors, planner_kind
 from .metrics import first_time_within
 from .robot import arc_displacement
-from .scenario import PREDICTOR_KINDS, PLANNER_KINDS, HumanConfig, PredictorConfig, Scenario, load_scenario
+from .scenario import Scenario, load_scenario
 
-#: Default keyword arguments of each predictor when the scenario gives none (see scenarios/*.toml).
-PREDICTOR_DEFAULTS = {
-    "bafrs": dict(delta=0.2, cell=0.2, belief_cells=21),
-    "bayes": dict(mass=0.95),
-    "frs": dict(cell=0.2),
-}
-
-
-def build_predictor(config: PredictorConfig, model, kind: str | None = None):
-    """The predictor of `kind` (default config.kind) for one person's `reach.HumanModel`, with the scenario's
-    settings: reach.BAFRSPredictor(model, gamma, r0, **[predictor.bafrs]), reach.BayesPredictor(model,
-    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs])."""
-    kind = kind or config.kind
-    opts = dict(PREDICTOR_DEFAULTS.get(kind, {}))
-    opts.update(config.kwargs(kind))
-    try:
-        if kind == "bafrs":
-            return reach.BAFRSPredictor(model, gamma=config.gamma, r0=config.r0, **opts)
-        if kind == "bayes":
-            return reach.BayesPredictor(model, initial_radius=config.r0, **opts)
-        if kind == "frs":
-            return reach.FullFRSPredictor(model.speed, r0=config.r0, **opts)
-    except TypeError as exc:
-        raise ScenarioError(f"predictor.{kind}: {exc} (these keys are passed to the {kind} predictor)") from None
-    except ValueError as exc:
-        raise ScenarioError(f"predictor.{kind}: {exc}") from None
-    raise ScenarioError(f"predictor.kind: {kind!r} is not one of {PREDICTOR_KINDS}")
-
-
-def _spline_planner_class():
-    from . import planners
-    cls = getattr(planners, "SplinePlanner", None)
-    if cls is None:
-        try:
-            from .planners.spline import SplinePlanner as cls  # noqa: N813
-        except ImportError:
-            cls = None
-    if cls is None:
-        raise SafeplanError("the spline planner (safeplan.SplinePlanner) is not available in this version")
-    return cls
-
-
-def build_planner(scenario: Scenario, kind: str | None = None):
-    """The planner of `kind` (default the scenario's) for the scenario's robot, horizon and dt, with the
-    keyword arguments of [planner.nlp] / [planner.spline]."""
-    cfg = scenario.planner
-    kind = kind or cfg.kind
-    opts = dict(horizon=cfg.horizon, dt=cfg.dt)
-    opts.update(cfg.kwargs(kind))          # [planner.<kind>] may set its own horizon or dt
-    car = scenario.robot.car()
-    human_speed = max([h.speed for h in scenario.humans] + [h.model.speed for h in scenario.humans] + [0.0])
-    opts.setdefault("human_speed", human_speed)
-    try:
-        if kind == "nlp":
-            from .planners import NLPPlanner
-            return NLPPlanner(car, **opts)
-        if kind == "spline":
-            cls = _spline_planner_class()
-            return cls(car, **opts)
-    except TypeError as exc:
-        raise ScenarioError(f"planner.{kind}: {exc} (these keys are passed to the {kind} planner)") from None
-    raise ScenarioError(f"planner.kind: {kind!r} is not one of {PLANNER_KINDS}")
-
-
-@dataclass
-class _Person:
-    """The robot's view of one person: its belief tracker and predictor, and the last observation."""
-
-    config: HumanConfig
-    tracker: reach.BeliefTracker
-    predictor: object
-    last_t: float | None = None
-    last_pos: np.ndarray | None = None
-    last_heading: float | None = None
-    observed_model: bool = False   # the model's nominal heading follows the observed heading
-
+__all__ = ["simulate", "build_predictor", "build_planner", "PREDICTOR_DEFAULTS", "reach_disk", "clip_to_reach"]
 
 def _as_scenario(scenario) -> Scenario:
     if isinstance(scenario, Scenario):
@@ -117,30 +44,6 @@ def _as_scenario(scenario) -> Scenario:
         from .scenario import scenario_from_dict
         return scenario_from_dict(scenario)
     return load_scenario(scenario)
-
-
-def _predictors_for(scenario: Scenario, predictor, models):
-    """One predictor per person from the `predictor` argument of `simulate`."""
-    n = len(scenario.humans)
-    if predictor is None or isinstance(predictor, str):
-        kind = predictor or scenario.predictor.kind
-        return kind, [build_predictor(scenario.predictor, m, kind) for m in models]
-    if isinstance(predictor, (list, tuple)):
-        if len(predictor) != n:
-            raise SafeplanError(f"simulate: {len(predictor)} predictors given for {n} humans")
-        return type(predictor[0]).__name__, list(predictor)
-    if hasattr(predictor, "predict"):
-        return type(predictor).__name__, [predictor] * n
-    if callable(predictor):
-        preds = [predictor(h, m) for h, m in zip(scenario.humans, models)]
-        return (type(preds[0]).__name__ if preds else "custom"), preds
-    raise SafeplanError(f"simulate: predictor must be None, a kind {PREDICTOR_KINDS}, a predictor, a list of them "
-                        f"or a factory f(human_config, model), got {predictor!r}")
-
-
-def _kind_name(obj_name: str) -> str:
-    return {"BAFRSPredictor": "bafrs", "BayesPredictor": "bayes", "FullFRSPredictor": "frs",
-            "NLPPlanner": "nlp", "SplinePlanner": "spline"}.get(obj_name, obj_name)
 
 
 def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None, duration: float | None = None,
@@ -159,15 +62,13 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
     sc = _as_scenario(scenario).with_options(seed=seed, duration=duration)
     run, pcfg = sc.run, sc.predictor
     car = sc.robot.car()
-    models = [h.model.build() for h in sc.humans]
-    pred_kind, predictors = _predictors_for(sc, predictor, models)
-    pred_kind = _kind_name(pred_kind)
+    pred_kind, people = online_predictors(sc, predictor)
     if planner is None or isinstance(planner, str):
         plan_kind = planner or sc.planner.kind
         planner_obj = build_planner(sc, plan_kind)
     else:
         planner_obj = planner
-        plan_kind = _kind_name(type(planner).__name__)
+        plan_kind = planner_kind(planner)
     if hasattr(planner_obj, "reset"):
         planner_obj.reset()
     replan = sc.planner.replan
@@ -176,9 +77,6 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
     horizon_extra = max(pcfg.horizon, sc.planner.horizon)
     t_log_end = run.duration + horizon_extra
     agents = make_agents(sc.humans, sc.world, t_log_end + 1.0, run.seed)
-    people = [_Person(h, reach.BeliefTracker(m, h.model.prior, gamma=pcfg.gamma), p,
-                      observed_model=(h.model.kind == "rational_irrational" and h.model.nominal == "observed"))
-              for h, m, p in zip(sc.humans, models, predictors)]
     obstacles = sc.world.geometries()
     goal = np.asarray(sc.robot.goal, dtype=float)
 
@@ -200,12 +98,12 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
             t_next = min((k + 1) * replan, run.duration)
             hsteps = []
             occs = []
-            for i, (person, agent) in enumerate(zip(people, agents)):
-                hs = _observe_and_predict(person, agent, t, run, pcfg, state, pred_horizon)
+            for human, online, agent in zip(sc.humans, people, agents):
+                hs = _observe_and_predict(online, agent, t, run, state, pred_horizon)
                 hsteps.append(hs)
                 if hs.occupancy is not None:
                     # the predictions are of the person's centre; the planner avoids the person's body
-                    rho = person.config.radius
+                    rho = human.radius
                     occs.append(hs.occupancy.buffer(rho) if rho > 0 else hs.occupancy)
             t0 = time.perf_counter()
             plan = planner_obj.plan(state, goal, obstacles=obstacles, humans=occs, t0=t)
@@ -267,7 +165,7 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
     hact = np.array([a.active(grid) for a in agents]).reshape(len(agents), len(grid))
     outcome = {"end_reason": end_reason, "end_time": end_time, "time_to_goal": t_goal, "collisions": collisions,
                "wall_time": wall}
-    info = {"predictor_repr": [repr(p) for p in predictors][:1], "planner_repr": repr(planner_obj)[:200],
+    info = {"predictor_repr": [repr(p.predictor) for p in people][:1], "planner_repr": repr(planner_obj)[:200],
             "numpy": np.__version__}
     return Episode(scenario=sc.to_dict(), predictor=pred_kind, planner=plan_kind, seed=run.seed,
                    times=np.asarray(times), states=np.asarray(states), controls=np.asarray(controls).reshape(-1, 2),
@@ -276,53 +174,30 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
                    info=info)
 
 
-def _observe_and_predict(person: _Person, agent, t: float, run, pcfg: PredictorConfig, robot_state,
+def _observe_and_predict(online: reach.OnlinePredictor, agent, t: float, run, robot_state,
                          horizon: float) -> HumanStep:
-    """Bring one person's belief up to time t from the observations since the last step, then predict."""
-    # observation times since the last one, every sense_dt, ending exactly at t
-    if person.last_t is None:
+    """Bring one person's online predictor up to time t with the observations since the last step (every
+    run.sense_dt, ending exactly at t; the person is unseen while not active), then predict if in range."""
+    if online.time is None:
         obs_t = [t]
     else:
-        n = max(1, int(math.ceil((t - person.last_t) / run.sense_dt - 1e-9)))
-        obs_t = list(person.last_t + (t - person.last_t) * np.arange(1, n + 1) / n)
+        n = max(1, int(math.ceil((t - online.time) / run.sense_dt - 1e-9)))
+        obs_t = list(online.time + (t - online.time) * np.arange(1, n + 1) / n)
+        obs_t[-1] = t
     for to in obs_t:
-        if not agent.active(to):
-            person.last_t, person.last_pos = to, None
-            continue
-        p = agent.position_at(to)
-        if person.last_pos is not None:
-            h = observed_heading(person.last_pos, p)
-            if h is not None:
-                if person.observed_model:
-                    # "rational" means: keeps (about) the heading it had; the first heading seen has no reference
-                    if person.last_heading is not None:
-                        person.tracker.model = person.config.model.build(person.last_heading)
-                        person.tracker.observe(person.last_pos, h, to - person.last_t)
-                    person.tracker.model = person.config.model.build(h)
-                else:
-                    person.tracker.observe(person.last_pos, h, to - person.last_t)
-                person.last_heading = h
-        person.last_t, person.last_pos = to, p
+        online.observe(to, agent.position_at(to) if agent.active(to) else None)
     hs = HumanStep()
-    if person.last_pos is None:
+    if online.position is None:
         return hs
-    pos = person.last_pos
+    pos = online.position
     hs.observed = [float(pos[0]), float(pos[1])]
-    hs.belief = person.tracker.belief.tolist()
+    hs.belief = online.belief.tolist()
     if float(np.hypot(*(pos - robot_state[:2]))) > run.sensing_range:
         return hs
-    predictor = person.predictor
-    if person.observed_model and hasattr(predictor, "human"):
-        # the nominal heading is the last observed one: a fresh predictor for the fresh model
-        predictor = build_predictor(pcfg, person.tracker.model, _kind_name(type(predictor).__name__))
     t0 = time.perf_counter()
-    occ = predictor.predict(pos, person.tracker.belief, pcfg.times(t, horizon))
-    if pcfg.clip_to_reach:
-        occ = clip_to_reach(occ, pos, pcfg.r0, person.config.model.speed)
-    hs.occupancy = occ
+    hs.occupancy = online.predict(horizon)
     hs.predict_time = time.perf_counter() - t0
-    hs.timing = {k: float(v) for k, v in getattr(predictor, "last_timing", {}).items()
-                 if isinstance(v, (int, float))}
+    hs.timing = dict(online.last_timing)
     return hs
 
 

@@ -1,0 +1,60 @@
+"""The constant-velocity baseline: the person keeps the velocity of the last observed displacement.
+
+The predicted set at time t is the disk of radius `radius` (m) around x + v (t - t0), x the measured position
+at t0 and v the velocity (m/s) estimated from the last displacement. With `radius` small and a conformal
+margin per look-ahead (`reach.calibrate(..., predictor="cv")`) this is the standard strong baseline for
+pedestrian prediction: its calibrated set is a disk of radius radius + q_k around the extrapolated position.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from shapely.geometry import Point
+
+from .bafrs import _check_position, _check_times
+from .errors import ModelError
+from .occupancy import Occupancy
+from .predictor import Predictor
+
+
+def circumscribed_disk(center, radius: float, quad_segs: int = 32):
+    """A polygon containing the disk of `radius` (m) around `center` (m): the buffer's vertices lie on the
+    circle of radius / cos(pi / (4 quad_segs)), so no point of the true disk is cut off."""
+    return Point(float(center[0]), float(center[1])).buffer(radius / math.cos(math.pi / (4 * quad_segs)),
+                                                              quad_segs=quad_segs)
+
+
+class ConstantVelocityPredictor(Predictor):
+    """Disks of radius `radius` (m) around the constant-velocity extrapolation x + v (t - t0).
+
+    `predict(position, belief, times, velocity=(vx, vy))`: the belief is ignored; the velocity (m/s) is the
+    last observed displacement over its duration (`reach.OnlinePredictor` passes it; zero if omitted, e.g.
+    after a single observation).
+    """
+
+    kind = "cv"
+    uses_velocity = True
+
+    def __init__(self, radius: float = 0.1):
+        if not (np.isfinite(radius) and radius > 0):
+            raise ModelError(f"radius must be a finite positive distance (m), got {radius!r}")
+        self.radius = float(radius)
+        self.last_timing = {}
+
+    def centers(self, position, times, velocity=None) -> np.ndarray:
+        """The extrapolated positions x + v (t - t0) (T, 2), metres."""
+        x = _check_position(position)
+        t = _check_times(times)
+        v = np.zeros(2) if velocity is None else np.asarray(velocity, dtype=float).reshape(-1)
+        if v.shape != (2,) or not np.all(np.isfinite(v)):
+            raise ModelError(f"velocity must be two finite components (m/s), got {velocity!r}")
+        return x[None, :] + (t - t[0])[:, None] * v[None, :]
+
+    def predict(self, position, belief=None, times=None, velocity=None) -> Occupancy:
+        """Disks of radius `radius` around the extrapolated positions at the absolute `times` (s)."""
+        c = self.centers(position, times, velocity)
+        return Occupancy(np.asarray(times, dtype=float).reshape(-1), [circumscribed_disk(p, self.radius) for p in c])
+
+    def __repr__(self):
+        return f"ConstantVelocityPredictor(radius={self.radius:g})"

@@ -1,0 +1,164 @@
+"""Builds a scenario's predictors and planners: `build_predictor`, `build_planner`, and one
+`reach.OnlinePredictor` per person for the closed loop (`online_predictors`).
+
+Every predictor carries its `kind` ("bafrs", "bayes", "frs", "cv", ...); nothing is looked up by class name.
+A scenario whose `predictor.calibration` names a calibration file (written by `safeplan calibrate` or
+`reach.Calibration.save`) predicts every person with that calibration (`reach.Calibration.online`): its fitted
+model, predictor, look-ahead step and conformal margins replace the scenario's model and predictor settings.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import reach
+
+from .errors import SafeplanError, ScenarioError
+from .scenario import PLANNER_KINDS, PREDICTOR_KINDS, PredictorConfig, Scenario
+
+#: Default keyword arguments of each predictor when the scenario gives none (see scenarios/*.toml).
+PREDICTOR_DEFAULTS = {
+    "bafrs": dict(delta=0.2, cell=0.2, belief_cells=21),
+    "bayes": dict(mass=0.95),
+    "frs": dict(cell=0.2),
+}
+
+
+def build_predictor(config: PredictorConfig, model, kind: str | None = None) -> reach.Predictor:
+    """The predictor of `kind` (default config.kind) for one person's `reach.HumanModel`, with the scenario's
+    settings: reach.BAFRSPredictor(model, gamma, r0, **[predictor.bafrs]), reach.BayesPredictor(model,
+    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs])."""
+    kind = kind or config.kind
+    opts = dict(PREDICTOR_DEFAULTS.get(kind, {}))
+    opts.update(config.kwargs(kind))
+    try:
+        if kind == "bafrs":
+            return reach.BAFRSPredictor(model, gamma=config.gamma, r0=config.r0, **opts)
+        if kind == "bayes":
+            return reach.BayesPredictor(model, initial_radius=config.r0, **opts)
+        if kind == "frs":
+            return reach.FullFRSPredictor(model.speed, r0=config.r0, **opts)
+    except TypeError as exc:
+        raise ScenarioError(f"predictor.{kind}: {exc} (these keys are passed to the {kind} predictor)") from None
+    except ValueError as exc:
+        raise ScenarioError(f"predictor.{kind}: {exc}") from None
+    raise ScenarioError(f"predictor.kind: {kind!r} is not one of {PREDICTOR_KINDS}")
+
+
+def _spline_planner_class():
+    from . import planners
+    cls = getattr(planners, "SplinePlanner", None)
+    if cls is None:
+        try:
+            from .planners.spline import SplinePlanner as cls  # noqa: N813
+        except ImportError:
+            cls = None
+    if cls is None:
+        raise SafeplanError("the spline planner (safeplan.SplinePlanner) is not available in this version")
+    return cls
+
+
+def build_planner(scenario: Scenario, kind: str | None = None):
+    """The planner of `kind` (default the scenario's) for the scenario's robot, horizon and dt, with the
+    keyword arguments of [planner.nlp] / [planner.spline]."""
+    cfg = scenario.planner
+    kind = kind or cfg.kind
+    opts = dict(horizon=cfg.horizon, dt=cfg.dt)
+    opts.update(cfg.kwargs(kind))          # [planner.<kind>] may set its own horizon or dt
+    car = scenario.robot.car()
+    human_speed = max([h.speed for h in scenario.humans] + [h.model.speed for h in scenario.humans] + [0.0])
+    opts.setdefault("human_speed", human_speed)
+    try:
+        if kind == "nlp":
+            from .planners import NLPPlanner
+            return NLPPlanner(car, **opts)
+        if kind == "spline":
+            cls = _spline_planner_class()
+            return cls(car, **opts)
+    except TypeError as exc:
+        raise ScenarioError(f"planner.{kind}: {exc} (these keys are passed to the {kind} planner)") from None
+    raise ScenarioError(f"planner.kind: {kind!r} is not one of {PLANNER_KINDS}")
+
+
+def planner_kind(planner) -> str:
+    """The kind of a planner object: its `kind` attribute, else "nlp" / "spline" for the shipped planners, else
+    its class name."""
+    kind = getattr(planner, "kind", None)
+    if isinstance(kind, str):
+        return kind
+    from . import planners
+    for name, k in (("NLPPlanner", "nlp"), ("SplinePlanner", "spline")):
+        cls = getattr(planners, name, None)
+        if cls is not None and isinstance(planner, cls):
+            return k
+    return type(planner).__name__
+
+
+def predictor_kind(predictor) -> str:
+    """A predictor's `kind` (its class name if it has none)."""
+    kind = getattr(predictor, "kind", None)
+    return kind if isinstance(kind, str) else type(predictor).__name__
+
+
+def calibration_path(scenario: Scenario) -> Path | None:
+    """The scenario's `predictor.calibration` file (relative paths from the scenario file's folder), or None."""
+    path = getattr(scenario.predictor, "calibration", None)
+    if path is None:
+        return None
+    path = Path(path)
+    if not path.is_absolute():
+        src = Path(scenario.source)
+        if src.suffix == ".toml" and (src.parent / path).exists():
+            path = src.parent / path
+    return path
+
+
+def _observes_heading(human) -> bool:
+    return human.model.kind == "rational_irrational" and human.model.nominal == "observed"
+
+
+def online_predictors(scenario: Scenario, predictor=None, models=None) -> tuple:
+    """One `reach.OnlinePredictor` per person of the scenario, from the `predictor` argument of `simulate`.
+
+    predictor: None (the scenario's calibration file if it names one, else its kind), a kind, a predictor object
+    (for every person), a list with one per person, or a factory f(human_config, model) -> predictor.
+    A predictor of a shipped kind with a model (`.human`) is rebuilt for every new observed heading (nominal =
+    "observed"). Returns (kind, list of OnlinePredictor).
+    """
+    sc, pcfg = scenario, scenario.predictor
+    models = [h.model.build() for h in sc.humans] if models is None else list(models)
+    n = len(sc.humans)
+    cal_path = calibration_path(sc) if predictor is None else None
+    if cal_path is not None:
+        try:
+            cal = reach.Calibration.load(cal_path)
+        except reach.ReachError as exc:
+            raise ScenarioError(f"{sc.source}: predictor.calibration: {exc}") from None
+        return cal.predictor, [cal.online() for _ in range(n)]
+    if predictor is None or isinstance(predictor, str):
+        kind = predictor or pcfg.kind
+        if kind not in PREDICTOR_KINDS:
+            raise ScenarioError(f"predictor.kind: {kind!r} is not one of {PREDICTOR_KINDS}")
+        build_predictor(pcfg, models[0], kind) if n else None        # bad settings fail here, once
+        sources = [lambda m, k=kind: build_predictor(pcfg, m, k)] * n
+    elif isinstance(predictor, (list, tuple)):
+        if len(predictor) != n:
+            raise SafeplanError(f"simulate: {len(predictor)} predictors given for {n} humans")
+        sources = list(predictor)
+    elif hasattr(predictor, "predict"):
+        sources = [predictor] * n
+    elif callable(predictor):
+        sources = [predictor(h, m) for h, m in zip(sc.humans, models)]
+    else:
+        raise SafeplanError(f"simulate: predictor must be None, a kind {PREDICTOR_KINDS}, a predictor, a list of "
+                            f"them or a factory f(human_config, model), got {predictor!r}")
+    onlines = []
+    for h, m, src in zip(sc.humans, models, sources):
+        observed = _observes_heading(h)
+        if hasattr(src, "predict") and observed and hasattr(src, "human") and predictor_kind(src) in PREDICTOR_KINDS:
+            src = (lambda m_, k=predictor_kind(src): build_predictor(pcfg, m_, k))
+        onlines.append(reach.OnlinePredictor(m, h.model.prior, src, gamma=pcfg.gamma, horizon=pcfg.horizon,
+                                             step=pcfg.step, observed_heading=observed, r0=pcfg.r0,
+                                             clip_speed=h.model.speed if pcfg.clip_to_reach else None))
+    if predictor is None or isinstance(predictor, str):
+        return predictor or pcfg.kind, onlines
+    return (predictor_kind(onlines[0].predictor) if onlines else "custom"), onlines
