@@ -43,6 +43,9 @@ PREDICTORS = {
               dict(mass=0.9, cell=0.1)),
     "cv": (lambda m, o: ConstantVelocityPredictor(radius=o["r0"]), dict()),
 }
+#: kinds whose sets are not cut to the reach disk of the model speed by default (the extrapolated disk of a
+#: fast walker may lie outside it and the cut set would be empty)
+NO_CLIP = {"cv"}
 
 
 def register_predictor(kind: str, builder, defaults: dict | None = None) -> None:
@@ -158,9 +161,11 @@ class Calibration:
         `calibrated` is False). Raises CalibrationError if a margin is infinite."""
         if calibrated and not self.ok:
             bad = self.lookaheads[~np.isfinite(self.margins)]
-            raise CalibrationError(f"the margins at look-aheads {bad.tolist()} s are infinite: {self.n_calibration} "
-                                   f"calibration samples are fewer than the {min_samples(self.alpha)} that "
-                                   f"coverage 1 - {self.alpha} needs")
+            why = (f"{self.n_calibration} calibration samples are fewer than the {min_samples(self.alpha)} that "
+                   f"coverage 1 - {self.alpha} needs" if self.n_calibration < min_samples(self.alpha) else
+                   f"more than alpha = {self.alpha} of the {self.n_calibration} calibration samples had an empty "
+                   f"predicted set there")
+            raise CalibrationError(f"the margins at look-aheads {bad.tolist()} s are infinite: {why}")
         return OnlinePredictor(self.model(), self.prior, self.factory(), gamma=self.gamma, horizon=self.horizon,
                                step=self.step, observed_heading=True, r0=self.r0,
                                clip_speed=self.speed if self.clip else None,
@@ -274,7 +279,7 @@ def _to_toml(d: dict) -> str:
 def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: float = 3.2, step: float = 0.4,
               history: float = 3.2, *, fit_fraction: float = 0.5, max_samples: int | None = 200,
               per_track: int | None = None, stride: float | None = None, speed_quantile: float = 0.9,
-              gamma: float = 1.0, r0: float = 0.3, clip: bool = True, shrink: bool = False,
+              gamma: float = 1.0, r0: float = 0.3, clip: bool | None = None, shrink: bool = False,
               options: dict | None = None, seed: int = 0,
               data: str = "", progress: bool = False) -> Calibration:
     """Fit a person model on part of `tracks` and calibrate `predictor` on the rest (see the module docstring).
@@ -297,8 +302,8 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     speed_quantile : float
         The model speed is this quantile of the fitting tracks' step speeds.
     gamma, r0, clip, options : float, float, bool, dict
-        Belief observation rate (1/s), initial disk (m), whether to cut to the reach disk of the model speed,
-        and the predictor's own options (default `PREDICTORS[kind][1]`).
+        Belief observation rate (1/s), initial disk (m), whether to cut to the reach disk of the model speed
+        (default: yes but for "cv"), and the predictor's own options (default `PREDICTORS[kind][1]`).
     shrink : bool
         Signed scores (minus the distance to the boundary inside the set): a margin may then be negative and
         erode a set that is larger than 1 - alpha needs (for "frs": a smaller speed per look-ahead). The margin
@@ -330,7 +335,7 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
                                f"({sorted(PREDICTORS[predictor][1])})")
     base = Calibration(predictor=predictor, alpha=float(alpha), horizon=float(horizon), step=float(step),
                        history=float(history), speed=speed, sigma=sigma, prior=(w, 1.0 - w), gamma=float(gamma),
-                       r0=float(r0), clip=bool(clip), margins=(0.0,) * (int(round(horizon / step)) + 1),
+                       r0=float(r0), clip=(predictor not in NO_CLIP) if clip is None else bool(clip), margins=(0.0,) * (int(round(horizon / step)) + 1),
                        n_calibration=0, shrink=bool(shrink), options={**PREDICTORS[predictor][1], **(options or {})},
                        n_fit_tracks=len(fit_idx), n_calibration_tracks=len(cal_idx), data=str(data))
     cal_tracks = [tracks[i] for i in cal_idx]

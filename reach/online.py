@@ -238,6 +238,8 @@ class OnlinePredictor:
             occ.times[0] is the last observation's time; set k is the predictor's set, cut to the reach disk
             (if `clip_speed`) and grown by margins[k] (if calibrated).
         """
+        if self.time is None:
+            raise ObservationError("no observation yet: observe(t, position) before predicting")
         if self.position is None:
             raise ObservationError("the person was not seen at the last observation: nothing to predict from")
         times = self.times(horizon)

@@ -6,6 +6,8 @@
     safeplan compare SCENARIO [--seeds N]         every predictor with every planner, one table
     safeplan list                                 the shipped scenarios
     safeplan check FILE...                        validate scenario files
+    safeplan calibrate --train SCENE... --out cal.toml   calibrate a predictor on ETH/UCY (coverage 1 - alpha)
+    safeplan evaluate-prediction --cal cal.toml --test biwi_eth   its coverage and area on a test scene
 
 Files are never overwritten unless safeplan wrote them itself and they are unchanged since (it keeps a list
 with checksums, `.safeplan-files.json`, in the output folder), or --force is given.
@@ -409,6 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
     ck.add_argument("files", nargs="+", help="scenario files or shipped names")
     ck.set_defaults(func=cmd_check)
     add_sweep_parser(sub)
+    from .evaluation import add_calibrate_parser, add_evaluate_parser
+    add_calibrate_parser(sub)
+    add_evaluate_parser(sub)
     return p
 
 
