@@ -156,7 +156,7 @@ def conformal_quantile(scores, alpha: float) -> np.ndarray:
         raise CalibrationError(f"alpha must lie in (0, 1), got {alpha!r}")
     s = np.asarray(scores, dtype=float)
     flat = s.ndim == 1
-    s = s.reshape(len(s), -1)
+    s = s.reshape(len(s), 1) if flat else s.reshape(len(s), -1)
     n = len(s)
     r = conformal_rank(n, alpha)
     if n == 0 or r > n:
@@ -180,7 +180,7 @@ def wilson_interval(successes, n, z: float = 1.959963984540054):
         den = 1 + z * z / n
         c = (p + z * z / (2 * n)) / den
         h = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return np.where(n > 0, c - h, 0.0), np.where(n > 0, c + h, 1.0)
+    return np.where(n > 0, np.clip(c - h, 0.0, 1.0), 0.0), np.where(n > 0, np.clip(c + h, 0.0, 1.0), 1.0)
 
 
 def score_samples(make_online, samples, progress: bool = False, signed: bool = False):

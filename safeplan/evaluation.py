@@ -44,7 +44,7 @@ class EvaluationError(SafeplanError):
     """A scene, calibration file or output that the evaluation cannot use."""
 
 
-def test_files(test: str) -> tuple:
+def scene_files(test: str) -> tuple:
     """The recording files of a test scene (one of TEST_SCENES, or a single recording's name)."""
     if test in TEST_SCENES:
         return TEST_SCENES[test]
@@ -54,9 +54,9 @@ def test_files(test: str) -> tuple:
                           f"{', '.join(SCENES)})")
 
 
-def train_files(test: str) -> tuple:
+def training_files(test: str) -> tuple:
     """Every recording but the test scene's (leave one scene out)."""
-    held = set(test_files(test))
+    held = set(scene_files(test))
     return tuple(s for s in SCENES if s not in held)
 
 
@@ -87,7 +87,7 @@ def calibrate_scenes(train, predictor: str = "bafrs", alpha: float = 0.05, *, ho
 def evaluate_scene(cal: reach.Calibration, test: str, max_samples: int | None = 300, seed: int = 0,
                    data: str | None = None, progress: bool = False) -> dict:
     """`cal.evaluate` on the tracks of a test scene (see `reach.Calibration.evaluate` for the keys)."""
-    return cal.evaluate(scene_tracks(test_files(test), data), max_samples=max_samples, seed=seed, progress=progress)
+    return cal.evaluate(scene_tracks(scene_files(test), data), max_samples=max_samples, seed=seed, progress=progress)
 
 
 def pool(evaluations) -> dict:
@@ -113,7 +113,7 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
         for test in tests:
             c0 = time.process_time()
             n_cal = (max_calibration or {}).get(kind)
-            cal = calibrate_scenes(train_files(test), kind, alpha, max_samples=n_cal, seed=seed, data=data,
+            cal = calibrate_scenes(training_files(test), kind, alpha, max_samples=n_cal, seed=seed, data=data,
                                    progress=progress)
             c1 = time.process_time()
             ev = evaluate_scene(cal, test, max_samples=max_test, seed=seed, data=data, progress=progress)
@@ -174,7 +174,8 @@ def plot_results(evaluations: dict, path, title: str = "") -> Path:
         t = np.asarray(ev["lookahead"][1:])
         c = np.asarray(ev["coverage"][1:])
         lo, hi = np.asarray(ev["wilson_lo"][1:]), np.asarray(ev["wilson_hi"][1:])
-        a1.errorbar(t, c, yerr=[c - lo, hi - c], marker="o", capsize=3, label=label)
+        a1.errorbar(t, c, yerr=[np.maximum(c - lo, 0.0), np.maximum(hi - c, 0.0)], marker="o", capsize=3,
+                    label=label)
         a2.plot(t, ev["area_mean"][1:], marker="o", label=label)
     a1.set_xlabel("look-ahead (s)")
     a1.set_ylabel("coverage")
@@ -257,7 +258,7 @@ def add_evaluate_parser(sub) -> None:
 def _train_list(items) -> tuple:
     out = []
     for it in items:
-        out.extend(train_files(it[5:]) if it.startswith("loso:") else [it])
+        out.extend(training_files(it[5:]) if it.startswith("loso:") else [it])
     return tuple(dict.fromkeys(out))
 
 
@@ -324,10 +325,14 @@ def main(argv=None) -> int:
     p.add_argument("--max-calibration", type=int, default=None, help="calibration samples (default per predictor)")
     p.add_argument("--out", default=None, help="results page to write (e.g. docs/results/prediction.md)")
     p.add_argument("--json", default=None, help="also write every number as JSON to this file")
+    p.add_argument("--from-json", default=None, help="rebuild the table and page from a --json file (no runs)")
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
-    res = leave_one_scene_out(args.predictors, args.alpha, tuple(args.tests), args.max_test, max_cal,
-                              log=lambda s: print(s, flush=True))
+    if args.from_json:
+        res = json.loads(Path(args.from_json).read_text())
+    else:
+        res = leave_one_scene_out(args.predictors, args.alpha, tuple(args.tests), args.max_test, max_cal,
+                                  log=lambda s: print(s, flush=True))
     print(results_table(res))
     command = "python -m safeplan.evaluation " + " ".join(argv if argv is not None else sys.argv[1:])
     if args.json:
