@@ -211,3 +211,63 @@ def test_bayesian_predictor_comes_closer_than_the_bafrs(paper_runs):
         bayes, b = paper_runs["bayes", "nlp", seed], paper_runs["bafrs", "nlp", seed]
         assert bayes["min_distance"] < b["min_distance"], (seed, bayes["min_distance"], b["min_distance"])
         assert bayes["coverage"] < 0.5   # the 95 % set misses the person walking straight
+
+
+# -- the closed loop's per-person seam: reach.OnlinePredictor (safeplan.factory) ------------------------------
+
+def test_closed_loop_beliefs_equal_the_old_bookkeeping():
+    """eth_replay (observed headings, people entering and leaving): the beliefs the rewired loop logs at every
+    step are those of the old per-person bookkeeping, re-implemented independently in tests/test_online.py."""
+    from safeplan.agents import make_agents
+    from test_online import old_bookkeeping
+    sc = load_scenario("eth_replay").with_options(duration=4.0)
+    ep = simulate(sc, predictor=RecordingPredictor(), planner=ConstantPlanner(v=0.0))
+    agents = make_agents(sc.humans, sc.world, 20.0, sc.run.seed)
+    step_times = [s.t for s in ep.steps]
+    compared = 0
+    for i, (human, agent) in enumerate(zip(sc.humans, agents)):
+        old = old_bookkeeping(human, agent, step_times, sc.run.sense_dt, sc.predictor.gamma)
+        for step, (pos, belief, _) in zip(ep.steps, old):
+            hs = step.humans[i]
+            assert (hs.observed is None) == (pos is None)
+            if pos is not None:
+                assert np.allclose(hs.observed, pos) and np.allclose(hs.belief, belief, atol=1e-9)
+                compared += 1
+    assert compared >= 8
+
+
+def test_a_scenario_calibration_file_drives_the_predictions(tmp_path):
+    import reach
+    rng = np.random.default_rng(0)
+    tracks = []
+    for _ in range(200):
+        t = 0.4 * np.arange(17)
+        h = rng.uniform(-math.pi, math.pi) + np.cumsum(rng.normal(0, 0.2, 17))
+        tracks.append((t, np.cumsum(0.4 * np.column_stack([np.cos(h), np.sin(h)]), axis=0)))
+    cal = reach.calibrate(tracks, predictor="cv", per_track=1)
+    path = cal.save(tmp_path / "cal.toml")
+    sc = scenario(run__duration=1.0, robot__start=[-3.0, 2.0, 0.0])
+    object.__setattr__(sc.predictor, "calibration", str(path))     # PredictorConfig.calibration (scenario files)
+    ep = simulate(sc, planner=ConstantPlanner(v=0.0, horizon=2.0))
+    assert ep.predictor == "cv"
+    occ = ep.steps[1].humans[0].occupancy
+    assert np.allclose(np.diff(occ.times), 0.4)                     # the calibration's step, not the scenario's
+    assert len(occ.times) == 6                                      # min(calibrated 3.2 s, planner 2.0 s)
+    for k, g in enumerate(occ.sets):
+        assert g.area == pytest.approx(math.pi * (cal.r0 + cal.margins[k]) ** 2, rel=0.01)
+
+
+def test_predictors_carry_their_kind():
+    import reach
+    from safeplan.factory import online_predictors
+    from safeplan.simulate import build_planner, build_predictor     # still importable from simulate
+    sc = load_scenario("misspecified_goal")
+    objs = [reach.FullFRSPredictor(0.6, r0=0.2, cell=0.2) for _ in sc.humans]
+    kind, onlines = online_predictors(sc, objs)
+    assert kind == "frs" and all(isinstance(o, reach.OnlinePredictor) for o in onlines)
+    assert online_predictors(sc, "bayes")[0] == "bayes"
+    assert build_predictor(sc.predictor, sc.humans[0].model.build(), "bafrs").kind == "bafrs"
+    assert callable(build_planner)
+    for cls, kind in ((reach.BAFRSPredictor, "bafrs"), (reach.BayesPredictor, "bayes"),
+                      (reach.FullFRSPredictor, "frs"), (reach.ConstantVelocityPredictor, "cv")):
+        assert issubclass(cls, reach.Predictor) and cls.kind == kind
