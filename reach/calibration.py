@@ -113,7 +113,8 @@ class Calibration:
     Attributes: predictor (kind), alpha, horizon / step / history (s), speed (m/s), sigma (rad) and prior
     (P(rational), P(irrational)) of the model, gamma (1/s), r0 (m), clip (cut to the reach disk of `speed`),
     options (the predictor's keyword arguments), margins (m, at look-aheads k step, k = 0..K), n_calibration
-    (samples behind the margins), shrink (whether margins may be negative: signed scores), n_fit_tracks / n_calibration_tracks, data (a description of the tracks).
+    (samples behind the margins), shrink (whether margins may be negative: signed scores), n_fit_tracks /
+    n_calibration_tracks, data (a description of the tracks).
     """
 
     predictor: str
@@ -321,7 +322,8 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
         raise CalibrationError(f"speed_quantile must lie in (0, 1], got {speed_quantile!r}")
     tracks = as_tracks(tracks)
     if len(tracks) < 2:
-        raise CalibrationError(f"calibration needs at least two tracks (one to fit, one to calibrate), got {len(tracks)}")
+        raise CalibrationError(f"calibration needs at least two tracks (one to fit, one to calibrate), "
+                               f"got {len(tracks)}")
     fit_idx, cal_idx = split_tracks(len(tracks), fit_fraction, seed)
     fit_tracks = [tracks[i] for i in fit_idx]
     speeds = step_speeds(fit_tracks)
@@ -335,8 +337,9 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
                                f"({sorted(PREDICTORS[predictor][1])})")
     base = Calibration(predictor=predictor, alpha=float(alpha), horizon=float(horizon), step=float(step),
                        history=float(history), speed=speed, sigma=sigma, prior=(w, 1.0 - w), gamma=float(gamma),
-                       r0=float(r0), clip=(predictor not in NO_CLIP) if clip is None else bool(clip), margins=(0.0,) * (int(round(horizon / step)) + 1),
-                       n_calibration=0, shrink=bool(shrink), options={**PREDICTORS[predictor][1], **(options or {})},
+                       r0=float(r0), clip=(predictor not in NO_CLIP) if clip is None else bool(clip),
+                       margins=(0.0,) * (int(round(horizon / step)) + 1), n_calibration=0, shrink=bool(shrink),
+                       options={**PREDICTORS[predictor][1], **(options or {})},
                        n_fit_tracks=len(fit_idx), n_calibration_tracks=len(cal_idx), data=str(data))
     cal_tracks = [tracks[i] for i in cal_idx]
     samples = subsample(make_samples(cal_tracks, history, horizon, step, stride), max_samples, seed, per_track)
