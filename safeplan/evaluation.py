@@ -326,6 +326,7 @@ def main(argv=None) -> int:
     p.add_argument("--out", default=None, help="results page to write (e.g. docs/results/prediction.md)")
     p.add_argument("--json", default=None, help="also write every number as JSON to this file")
     p.add_argument("--from-json", default=None, help="rebuild the table and page from a --json file (no runs)")
+    p.add_argument("--command", default=None, help="with --from-json: the command(s) that produced the file")
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
     if args.from_json:
@@ -334,7 +335,7 @@ def main(argv=None) -> int:
         res = leave_one_scene_out(args.predictors, args.alpha, tuple(args.tests), args.max_test, max_cal,
                                   log=lambda s: print(s, flush=True))
     print(results_table(res))
-    command = "python -m safeplan.evaluation " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = args.command or ("python -m safeplan.evaluation " + " ".join(argv if argv is not None else sys.argv[1:]))
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1, default=float))
     if args.out:

@@ -119,15 +119,18 @@ def _observes_heading(human) -> bool:
 def online_predictors(scenario: Scenario, predictor=None, models=None) -> tuple:
     """One `reach.OnlinePredictor` per person of the scenario, from the `predictor` argument of `simulate`.
 
-    predictor: None (the scenario's calibration file if it names one, else its kind), a kind, a predictor object
-    (for every person), a list with one per person, or a factory f(human_config, model) -> predictor.
+    predictor: None or a kind (the scenario's kind by default), a predictor object (for every person), a list with
+    one per person, or a factory f(human_config, model) -> predictor. When the scenario names a calibration file
+    (`predictor.calibration`) and `predictor` is None or a kind, the calibration decides the predictor (so that
+    sweeps, which always pass the scenario's kind, use it too); the episode's predictor kind is then the
+    calibration's.
     A predictor of a shipped kind with a model (`.human`) is rebuilt for every new observed heading (nominal =
     "observed"). Returns (kind, list of OnlinePredictor).
     """
     sc, pcfg = scenario, scenario.predictor
     models = [h.model.build() for h in sc.humans] if models is None else list(models)
     n = len(sc.humans)
-    cal_path = calibration_path(sc) if predictor is None else None
+    cal_path = calibration_path(sc) if predictor is None or isinstance(predictor, str) else None
     if cal_path is not None:
         try:
             cal = reach.Calibration.load(cal_path)
