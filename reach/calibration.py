@@ -32,12 +32,13 @@ from .cv import ConstantVelocityPredictor
 from .frs import FullFRSPredictor
 from .models import RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
 from .online import OnlinePredictor, observed_heading
+from .solver import Settings
 
 #: kind -> (builder(model, options) -> Predictor, default options)
 PREDICTORS = {
     "bafrs": (lambda m, o: BAFRSPredictor(m, delta=o["delta"], gamma=o["gamma"], r0=o["r0"], cell=o["cell"],
-                                          belief_cells=o["belief_cells"]),
-              dict(delta=0.1, cell=0.4, belief_cells=11)),
+                                          belief_cells=o["belief_cells"], settings=_bafrs_settings(o["mode"])),
+              dict(delta=0.1, cell=0.4, belief_cells=11, mode="set")),
     "frs": (lambda m, o: FullFRSPredictor(m.speed, r0=o["r0"], cell=o["cell"]), dict(cell=0.4)),
     "bayes": (lambda m, o: BayesPredictor(m, mass=o["mass"], cell=o["cell"], initial_radius=o["r0"]),
               dict(mass=0.9, cell=0.1)),
@@ -46,6 +47,14 @@ PREDICTORS = {
 #: kinds whose sets are not cut to the reach disk of the model speed by default (the extrapolated disk of a
 #: fast walker may lie outside it and the cut set would be empty)
 NO_CLIP = {"cv"}
+
+
+def _bafrs_settings(mode: str) -> Settings:
+    """The BA-FRS solver settings: mode "set" (where the person is at exactly t, walking at the model speed) or
+    "tube" (where the person can be by time t: any speed up to the model speed, stops included)."""
+    if mode not in ("set", "tube"):
+        raise CalibrationError(f"bafrs option mode must be 'set' or 'tube', got {mode!r}")
+    return Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8)
 
 
 def register_predictor(kind: str, builder, defaults: dict | None = None) -> None:

@@ -73,7 +73,7 @@ def scene_tracks(scenes, data: str | None = None) -> list:
 def calibrate_scenes(train, predictor: str = "bafrs", alpha: float = 0.05, *, horizon: float = 3.2,
                      step: float = 0.4, history: float = 3.2, max_samples: int | None = None,
                      shrink: bool | None = None, seed: int = 0, data: str | None = None,
-                     progress: bool = False) -> reach.Calibration:
+                     options: dict | None = None, progress: bool = False) -> reach.Calibration:
     """`reach.calibrate` on the tracks of the recordings `train` (defaults of max_samples and shrink from
     PROTOCOL for the kind)."""
     default_n, default_shrink = PROTOCOL.get(predictor, (200, False))
@@ -81,7 +81,7 @@ def calibrate_scenes(train, predictor: str = "bafrs", alpha: float = 0.05, *, ho
     return reach.calibrate(tracks, predictor=predictor, alpha=alpha, horizon=horizon, step=step, history=history,
                            max_samples=default_n if max_samples is None else max_samples,
                            shrink=default_shrink if shrink is None else shrink, seed=seed,
-                           data="ETH/UCY " + " ".join(train), progress=progress)
+                           data="ETH/UCY " + " ".join(train), options=options, progress=progress)
 
 
 def evaluate_scene(cal: reach.Calibration, test: str, max_samples: int | None = 300, seed: int = 0,
@@ -104,17 +104,21 @@ def pool(evaluations) -> dict:
 
 def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=tuple(TEST_SCENES),
                         max_test: int | None = 300, max_calibration: dict | None = None, seed: int = 0,
-                        data: str | None = None, progress: bool = False, log=None) -> dict:
+                        data: str | None = None, options: dict | None = None, progress: bool = False,
+                        log=None) -> dict:
     """The protocol for every predictor and test scene: {predictor: {"scenes": {test: evaluation}, "pooled":
-    evaluation, "calibrations": {test: dict}, "cpu_seconds": {test: (calibrate, evaluate)}}}."""
+    evaluation, "calibrations": {test: dict}, "cpu_seconds": {test: (calibrate, evaluate)}}}; `options`:
+    {kind: predictor options}. A predictor name "kind:label" runs `kind` under that label (e.g. "bafrs:tube"
+    with options {"bafrs:tube": {"mode": "tube"}})."""
     out = {}
-    for kind in predictors:
+    for name in predictors:
+        kind = name.split(":")[0]
         res = {"scenes": {}, "calibrations": {}, "cpu_seconds": {}}
         for test in tests:
             c0 = time.process_time()
-            n_cal = (max_calibration or {}).get(kind)
+            n_cal = (max_calibration or {}).get(name)
             cal = calibrate_scenes(training_files(test), kind, alpha, max_samples=n_cal, seed=seed, data=data,
-                                   progress=progress)
+                                   options=(options or {}).get(name), progress=progress)
             c1 = time.process_time()
             ev = evaluate_scene(cal, test, max_samples=max_test, seed=seed, data=data, progress=progress)
             c2 = time.process_time()
@@ -122,11 +126,11 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
             res["calibrations"][test] = cal.to_dict()
             res["cpu_seconds"][test] = (c1 - c0, c2 - c1)
             if log is not None:
-                log(f"{kind:6s} {test:14s} calibrate {c1 - c0:7.1f} s  evaluate {c2 - c1:7.1f} s  coverage "
+                log(f"{name:6s} {test:14s} calibrate {c1 - c0:7.1f} s  evaluate {c2 - c1:7.1f} s  coverage "
                     f"{min(ev['coverage'][1:]):.3f}..{max(ev['coverage'][1:]):.3f}  area@{ev['lookahead'][-1]:g}s "
                     f"{ev['area_mean'][-1]:.2f} m2")
         res["pooled"] = pool(res["scenes"].values())
-        out[kind] = res
+        out[name] = res
     return out
 
 
@@ -318,7 +322,9 @@ def cmd_evaluate(args) -> int:
 def main(argv=None) -> int:
     """python -m safeplan.evaluation: the full protocol, a table, a figure and the results page."""
     p = argparse.ArgumentParser(description="Leave-one-scene-out evaluation of the calibrated predictors")
-    p.add_argument("--predictors", nargs="+", default=list(PREDICTOR_KINDS), choices=PREDICTOR_KINDS)
+    p.add_argument("--predictors", nargs="+", default=list(PREDICTOR_KINDS),
+                   choices=list(PREDICTOR_KINDS) + ["bafrs:tube"],
+                   help="bafrs:tube is the BA-FRS in tube mode (any speed up to the model's)")
     p.add_argument("--tests", nargs="+", default=list(TEST_SCENES), choices=list(TEST_SCENES))
     p.add_argument("--alpha", type=float, default=0.05)
     p.add_argument("--max-test", type=int, default=300, help="test samples per scene")
@@ -329,11 +335,12 @@ def main(argv=None) -> int:
     p.add_argument("--command", default=None, help="with --from-json: the command(s) that produced the file")
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
+    options = {"bafrs:tube": {"mode": "tube"}}
     if args.from_json:
         res = json.loads(Path(args.from_json).read_text())
     else:
         res = leave_one_scene_out(args.predictors, args.alpha, tuple(args.tests), args.max_test, max_cal,
-                                  log=lambda s: print(s, flush=True))
+                                  options=options, log=lambda s: print(s, flush=True))
     print(results_table(res))
     command = args.command or ("python -m safeplan.evaluation " + " ".join(argv if argv is not None else sys.argv[1:]))
     if args.json:
