@@ -13,11 +13,12 @@ from .solver import Settings, Solution, solve, default_margin
 from .systems import ConstantSpeedHuman, DubinsCarSystem, System
 
 __all__ += ["Settings", "Solution", "solve", "default_margin", "System", "ConstantSpeedHuman", "DubinsCarSystem"]
+from .predictor import Predictor
 from .bafrs import BAFRSPredictor, BAFRSSystem
 from .frs import FullFRSPredictor
 from .reach_disk import clip_to_reach, reach_disk
 
-__all__ += ["BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor", "reach_disk", "clip_to_reach"]
+__all__ += ["Predictor", "BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor", "reach_disk", "clip_to_reach"]
 from .models import GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
 from .beliefs import (BeliefTracker, IntrinsicChange, MixingToward, bayes_update, belief_flow, belief_rate,
                       observation_flow, posterior_table, validate_belief)
@@ -36,6 +37,14 @@ __all__ += ["CachedBAFRSPredictor", "bafrs_predictor", "default_cache_dir", "is_
 from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief_time_closed_form
 
 __all__ += ["analyze_belief_times", "belief_time_closed_form", "BeliefTimes", "ClosedFormTimes"]
+from .cv import ConstantVelocityPredictor
+from .online import ObservationError, OnlinePredictor, observed_heading, prediction_times
+from .conformal import CalibrationError, conformal_quantile, make_samples, wilson_interval
+from .calibration import Calibration, calibrate, register_predictor
+
+__all__ += ["ConstantVelocityPredictor", "OnlinePredictor", "ObservationError", "observed_heading",
+            "prediction_times", "CalibrationError", "conformal_quantile", "make_samples", "wilson_interval",
+            "Calibration", "calibrate", "register_predictor"]
 
 
 

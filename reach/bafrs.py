@@ -27,6 +27,7 @@ from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
 from .reach_disk import clip_to_reach
+from .predictor import Predictor
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
@@ -439,7 +440,7 @@ def window_axis(center: float, half_width: float, cell: float):
 DEFAULT_BAND = 6
 
 
-class BAFRSPredictor:
+class BAFRSPredictor(Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
     Parameters
@@ -501,6 +502,8 @@ class BAFRSPredictor:
     δ-likely heading) the full FRS disk is used instead, with a `reach.ReachWarning`: the answer is never
     empty.
     """
+
+    kind = "bafrs"
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,

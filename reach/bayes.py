@@ -32,6 +32,7 @@ from .grid import Grid, check_memory
 from .models import TWO_PI, HumanModel
 from .montecarlo import DEFAULT_HEADING_DT
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, contour_set, window_pad
+from .predictor import Predictor
 
 _TIME_TOL = 1e-9
 #: Probability (of a total of one) that may leave the grid before a prediction counts as cut by its edge.
@@ -123,7 +124,7 @@ def mass_threshold(probs, mass: float) -> float:
     return float(p[k])
 
 
-class BayesPredictor:
+class BayesPredictor(Predictor):
     """The Bayesian predictor: `predict(position, belief, times) -> reach.Occupancy` of the smallest sets holding
     `mass` of the predicted position distribution, and `distribution(...)` for the distribution itself.
 
@@ -165,6 +166,8 @@ class BayesPredictor:
     The sets hold `mass` of the predicted distribution: unlike the reachability predictors, they are not
     guaranteed to contain every reachable position.
     """
+
+    kind = "bayes"
 
     def __init__(self, human: HumanModel, mass: float = 0.95, grid: Grid | None = None, cell: float = 0.025,
                  margin: float = 0.25, dt: float = DEFAULT_HEADING_DT, n_headings: int | None = None,

@@ -10,11 +10,12 @@ from .errors import GridError, ModelError
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
 from .reach_disk import clip_to_reach
+from .predictor import Predictor
 from .solver import Settings, default_margin, solve
 from .systems import ConstantSpeedHuman
 
 
-class FullFRSPredictor:
+class FullFRSPredictor(Predictor):
     """Every position reachable at `speed` (m/s) in any heading: `predict(position, belief, times) -> Occupancy`.
 
     The belief is ignored. Solved with the level-set solver on a window around the person (or on `grid`),
@@ -51,6 +52,8 @@ class FullFRSPredictor:
     GridError
         When `r0` is too small for the grid spacing.
     """
+
+    kind = "frs"
 
     def __init__(self, speed: float, r0: float = 0.1, cell: float = 0.1, pad: float = 0.5, grid: Grid | None = None,
                  settings: Settings | None = None, margin: float | None = None, on_edge: str = "raise",
