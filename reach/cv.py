@@ -7,22 +7,13 @@ pedestrian prediction: its calibrated set is a disk of radius radius + q_k aroun
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from shapely.geometry import Point
 
 from .bafrs import _check_position, _check_times
 from .errors import ModelError
 from .occupancy import Occupancy
 from .predictor import Predictor
-
-
-def circumscribed_disk(center, radius: float, quad_segs: int = 32):
-    """A polygon containing the disk of `radius` (m) around `center` (m): the buffer's vertices lie on the
-    circle of radius / cos(pi / (4 quad_segs)), so no point of the true disk is cut off."""
-    return Point(float(center[0]), float(center[1])).buffer(radius / math.cos(math.pi / (4 * quad_segs)),
-                                                              quad_segs=quad_segs)
+from .reach_disk import reach_disk
 
 
 class ConstantVelocityPredictor(Predictor):
@@ -54,7 +45,7 @@ class ConstantVelocityPredictor(Predictor):
     def predict(self, position, belief=None, times=None, velocity=None) -> Occupancy:
         """Disks of radius `radius` around the extrapolated positions at the absolute `times` (s)."""
         c = self.centers(position, times, velocity)
-        return Occupancy(np.asarray(times, dtype=float).reshape(-1), [circumscribed_disk(p, self.radius) for p in c])
+        return Occupancy(np.asarray(times, dtype=float).reshape(-1), [reach_disk(p, self.radius) for p in c])
 
     def __repr__(self):
         return f"ConstantVelocityPredictor(radius={self.radius:g})"

@@ -21,10 +21,10 @@ import math
 import numpy as np
 
 from .beliefs import BeliefTracker
-from .cv import circumscribed_disk
 from .errors import ReachError
 from .models import HumanModel, RationalIrrationalHuman
 from .occupancy import Occupancy
+from .reach_disk import clip_to_reach
 
 #: Relative tolerance on look-aheads that fall on the calibration's step grid.
 _GRID_TOL = 1e-6
@@ -262,15 +262,6 @@ class OnlinePredictor:
         return f"OnlinePredictor({self.kind}, {where}, belief={np.round(self.belief, 4).tolist()})"
 
 
-def clip_to_reach(occ: Occupancy, position, r0: float, speed: float) -> Occupancy:
-    """Each set intersected with the disk of radius r0 + speed (t - t0) (m) around `position` (the exact full FRS
-    of a person of that top speed, so no true position is cut)."""
-    t0 = float(occ.times[0])
-    sets = [g.intersection(circumscribed_disk(position, r0 + speed * (float(t) - t0))) if not g.is_empty else g
-            for t, g in zip(occ.times, occ.sets)]
-    return Occupancy(occ.times, sets)
-
-
 def margin_at(margins: np.ndarray, step: float, lookahead: float) -> float:
     """The margin (m) at `lookahead` s: margins[k] on the grid k step, the larger neighbour between grid points."""
     x = lookahead / step
@@ -298,4 +289,4 @@ def grow_by_margins(occ: Occupancy, margins, step: float) -> Occupancy:
             sets.append(g.buffer(q / math.cos(math.pi / 64), quad_segs=16))
         else:
             sets.append(g.buffer(q * math.cos(math.pi / 64), quad_segs=16))
-    return Occupancy(occ.times, sets)
+    return occ.replace_sets(sets)

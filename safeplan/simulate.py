@@ -27,6 +27,7 @@ import time
 import numpy as np
 
 import reach
+from reach import clip_to_reach, reach_disk  # re-exported: the exact full-FRS disk lives in reach
 
 from .agents import make_agents
 from .episode import Episode, HumanStep, Step
@@ -199,23 +200,6 @@ def _observe_and_predict(online: reach.OnlinePredictor, agent, t: float, run, ro
     hs.predict_time = time.perf_counter() - t0
     hs.timing = dict(online.last_timing)
     return hs
-
-
-def reach_disk(center, radius: float, quad_segs: int = 32):
-    """A polygon containing the disk of `radius` around `center` (circumscribed, so no point of the disk is cut)."""
-    from shapely.geometry import Point
-    return Point(float(center[0]), float(center[1])).buffer(radius / math.cos(math.pi / (4 * quad_segs)),
-                                                              quad_segs=quad_segs)
-
-
-def clip_to_reach(occ: reach.Occupancy, position, r0: float, speed: float) -> reach.Occupancy:
-    """Each set intersected with the disk of radius r0 + speed (t - t0) around the measured position: where a
-    person of that top speed can be at all (the exact full FRS). Exact, so it keeps every true position, and it
-    trims a grid predictor's outward margins where they reach beyond that disk."""
-    t0 = float(occ.times[0])
-    sets = [g.intersection(reach_disk(position, r0 + speed * (float(t) - t0))) if not g.is_empty else g
-            for t, g in zip(occ.times, occ.sets)]
-    return reach.Occupancy(occ.times, sets)
 
 
 def _plan_summary(plan) -> dict:

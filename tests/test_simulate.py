@@ -159,7 +159,10 @@ def test_episode_files_are_not_pickles(short_episode, tmp_path):
 
 
 def test_prediction_horizon_per_planner_kind():
-    sc = load_scenario("misspecified_goal").with_options(predictor="frs", duration=0.5)
+    from safeplan.scenario import scenario_from_dict
+    d = load_scenario("misspecified_goal").to_dict()
+    d["predictor"]["horizon"] = {"nlp": 3.0, "spline": 1.5}
+    sc = scenario_from_dict(d).with_options(predictor="frs", duration=0.5)
     assert sc.predictor.horizons == {"nlp": 3.0, "spline": 1.5}
     for planner, ahead in (("nlp", 3.0), ("spline", 1.5)):
         occ = simulate(sc, planner=planner).steps[0].humans[0].occupancy

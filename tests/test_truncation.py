@@ -211,11 +211,11 @@ def test_planners_plan_when_the_cut_is_beyond_the_horizon(planner):
 def test_an_episode_log_keeps_the_mark():
     import json
 
-    from safeplan.episode import _occupancy_from_dict, _occupancy_to_dict
-    cut = far_person(1.5)
-    back = _occupancy_from_dict(json.loads(json.dumps(_occupancy_to_dict(cut))))
-    assert back.truncated_from == 1.5
-    assert _occupancy_from_dict(json.loads(json.dumps(_occupancy_to_dict(far_person(None))))).truncated_from is None
+    from safeplan.episode import HumanStep
+    for mark in (1.5, None):
+        step = HumanStep(observed=[0.0, 0.0], belief=[1.0], occupancy=far_person(mark))
+        back = HumanStep.from_dict(json.loads(json.dumps(step.to_dict())))
+        assert back.occupancy.truncated_from == mark
 
 
 def test_clip_to_reach_keeps_the_truncation_mark():
