@@ -30,9 +30,9 @@ __all__ += ["HumanModel", "GoalDirectedHuman", "RationalIrrationalHuman", "wrap_
             "BeliefTracker", "IntrinsicChange", "MixingToward", "bayes_update", "belief_flow", "belief_rate",
             "observation_flow", "posterior_table", "validate_belief", "ArcSet", "allowed_arcs", "allowed_arcs_many",
             "allowed_mask", "sample_delta_likely_paths", "sample_trajectories", "BayesPredictor", "mass_threshold"]
-from .cache import CachedBAFRSPredictor, bafrs_predictor, default_cache_dir, is_symmetric
+from .cache import CachedBAFRSPredictor, HeadingView, bafrs_predictor, default_cache_dir, is_symmetric
 
-__all__ += ["CachedBAFRSPredictor", "bafrs_predictor", "default_cache_dir", "is_symmetric"]
+__all__ += ["CachedBAFRSPredictor", "HeadingView", "bafrs_predictor", "default_cache_dir", "is_symmetric"]
 
 from .analysis import BeliefTimes, ClosedFormTimes, analyze_belief_times, belief_time_closed_form
 

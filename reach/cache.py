@@ -40,6 +40,8 @@ from .cache_store import (FORMAT_VERSION, atomic_write, default_cache_dir, libra
 from .errors import ModelError, ReachWarning
 from .models import RationalIrrationalHuman
 from .occupancy import Occupancy, _as_polygonal
+from .predictor import Predictor
+from .reach_disk import reach_disk
 
 #: Relative prediction times are rounded to this many decimals (seconds) in the key (1e-9 s).
 TIME_DECIMALS = 9
@@ -71,7 +73,7 @@ def _check_table_size(belief_intervals) -> int:
     return int(belief_intervals)
 
 
-class CachedBAFRSPredictor:
+class CachedBAFRSPredictor(Predictor):
     """BA-FRS predictions of a rational / irrational person by table lookup and rigid motion:
     `predict(position, belief, times, heading=None) -> Occupancy`.
 
@@ -130,6 +132,8 @@ class CachedBAFRSPredictor:
     positions and headings it is that set moved rigidly, as the true reachable set moves; a direct solve there
     differs by up to about a grid cell, because the grid is not rotation-invariant.
     """
+
+    kind = "bafrs"
 
     def __init__(self, human, delta: float, gamma: float = 1.0, cell: float = 0.1, pad: float = 0.5,
                  belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2, n_headings: int = 72,
@@ -438,6 +442,17 @@ class CachedBAFRSPredictor:
         hs = [None] * len(pos) if headings is None else list(np.asarray(headings, dtype=float).reshape(len(pos)))
         return [self.predict(p, b, times, h) for p, b, h in zip(pos, bel, hs)]
 
+    def with_heading(self, heading: float) -> "HeadingView":
+        """This table seen as a predictor of a person with nominal heading `heading` (rad).
+
+        Returns
+        -------
+        HeadingView
+            A `reach.Predictor` whose `predict(position, belief, times)` is `self.predict(..., heading=heading)`;
+            views share the table, so one cached predictor serves every person and every replan.
+        """
+        return HeadingView(self, heading)
+
     def __repr__(self):
         d = self.direct
         return (f"CachedBAFRSPredictor({self.human!r}, delta={d.delta}, gamma={d.gamma}, cell={d.cell}, "
@@ -448,12 +463,6 @@ def _solve_entry_wkb(args) -> list:
     """Worker of `CachedBAFRSPredictor.build`: one entry's canonical sets as WKB bytes."""
     predictor, rel, i = args
     return [shapely.to_wkb(g) for g in predictor._solve_entry(rel, i)]
-
-
-def reach_disk(center, radius: float, quad_segs: int = 32):
-    """A polygon containing the disk of `radius` (m) around `center` (circumscribed, so no point of it is cut)."""
-    return shapely.Point(float(center[0]), float(center[1])).buffer(
-        radius / math.cos(math.pi / (4 * quad_segs)), quad_segs=quad_segs)
 
 
 def grow(geoms, distance: float) -> list:
@@ -499,3 +508,33 @@ def bafrs_predictor(human, delta: float, cache: bool = True, **kwargs):
     for k in ("belief_intervals", "cache_dir", "persist"):
         kwargs.pop(k, None)
     return BAFRSPredictor(human, delta, **kwargs)
+
+
+class HeadingView(Predictor):
+    """A `CachedBAFRSPredictor` at a fixed nominal heading (rad): `predict(position, belief, times)`.
+
+    What `reach.OnlinePredictor` rebuilds for every newly observed heading of an observed-heading model; it
+    costs nothing, since the sets come from the shared table.
+    """
+
+    kind = "bafrs"
+
+    def __init__(self, cached: CachedBAFRSPredictor, heading: float):
+        heading = float(heading)
+        if not math.isfinite(heading):
+            raise ModelError(f"heading must be a finite angle (rad), got {heading!r}")
+        self.cached, self.heading = cached, heading
+        self.human = RationalIrrationalHuman(sigma=cached.human.sigma, speed=cached.human.speed,
+                                             nominal_heading=heading)
+
+    @property
+    def last_timing(self) -> dict:
+        """The shared predictor's timings of its last prediction (s)."""
+        return self.cached.last_timing
+
+    def predict(self, position, belief, times) -> Occupancy:
+        """`CachedBAFRSPredictor.predict` at this view's heading (same parameters, units and guarantee)."""
+        return self.cached.predict(position, belief, times, heading=self.heading)
+
+    def __repr__(self):
+        return f"{self.cached!r}.with_heading({self.heading:.4g})"

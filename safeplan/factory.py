@@ -23,15 +23,26 @@ PREDICTOR_DEFAULTS = {
 }
 
 
-def build_predictor(config: PredictorConfig, model, kind: str | None = None) -> reach.Predictor:
+def build_predictor(config: PredictorConfig, model, kind: str | None = None, shared: dict | None = None
+                    ) -> reach.Predictor:
     """The predictor of `kind` (default config.kind) for one person's `reach.HumanModel`, with the scenario's
     settings: reach.BAFRSPredictor(model, gamma, r0, **[predictor.bafrs]), reach.BayesPredictor(model,
-    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs])."""
+    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs]).
+
+    For a BA-FRS of a model with the symmetry of `reach.is_symmetric` (rational / irrational around a nominal
+    heading, as for people whose heading is observed) and `predictor.bafrs.cache = true` (the default), the
+    predictor is a view of a `reach.CachedBAFRSPredictor` at the model's heading: the sets are looked up in a
+    table of the belief and moved rigidly, and one table serves every person and replan with the same
+    parameters. `shared` (a dict) keeps those tables between calls; without it each call makes its own.
+    """
     kind = kind or config.kind
     opts = dict(PREDICTOR_DEFAULTS.get(kind, {}))
     opts.update(config.kwargs(kind))
     try:
         if kind == "bafrs":
+            use_cache = bool(opts.pop("cache", True))
+            if use_cache and reach.is_symmetric(model) and opts.get("grid") is None:
+                return _cached_bafrs(model, config, opts, {} if shared is None else shared)
             return reach.BAFRSPredictor(model, gamma=config.gamma, r0=config.r0, **opts)
         if kind == "bayes":
             return reach.BayesPredictor(model, initial_radius=config.r0, **opts)
@@ -42,6 +53,18 @@ def build_predictor(config: PredictorConfig, model, kind: str | None = None) -> 
     except ValueError as exc:
         raise ScenarioError(f"predictor.{kind}: {exc}") from None
     raise ScenarioError(f"predictor.kind: {kind!r} is not one of {PREDICTOR_KINDS}")
+
+
+def _cached_bafrs(model, config: PredictorConfig, opts: dict, shared: dict) -> reach.Predictor:
+    """A view at the model's heading of the table of these settings (built once, kept in `shared`)."""
+    key = (float(model.sigma), float(model.speed), float(config.gamma), float(config.r0),
+           tuple(sorted((k, repr(v)) for k, v in opts.items())))
+    table = shared.get(key)
+    if table is None:
+        canonical = reach.RationalIrrationalHuman(sigma=model.sigma, speed=model.speed, nominal_heading=0.0)
+        table = reach.CachedBAFRSPredictor(canonical, gamma=config.gamma, r0=config.r0, **opts)
+        shared[key] = table
+    return table.with_heading(model.nominal_heading)
 
 
 def _spline_planner_class():
@@ -141,8 +164,9 @@ def online_predictors(scenario: Scenario, predictor=None, models=None) -> tuple:
         kind = predictor or pcfg.kind
         if kind not in PREDICTOR_KINDS:
             raise ScenarioError(f"predictor.kind: {kind!r} is not one of {PREDICTOR_KINDS}")
-        build_predictor(pcfg, models[0], kind) if n else None        # bad settings fail here, once
-        sources = [lambda m, k=kind: build_predictor(pcfg, m, k)] * n
+        shared: dict = {}                                             # one symmetry table per settings
+        build_predictor(pcfg, models[0], kind, shared) if n else None  # bad settings fail here, once
+        sources = [lambda m, k=kind: build_predictor(pcfg, m, k, shared)] * n
     elif isinstance(predictor, (list, tuple)):
         if len(predictor) != n:
             raise SafeplanError(f"simulate: {len(predictor)} predictors given for {n} humans")
@@ -158,7 +182,7 @@ def online_predictors(scenario: Scenario, predictor=None, models=None) -> tuple:
     for h, m, src in zip(sc.humans, models, sources):
         observed = _observes_heading(h)
         if hasattr(src, "predict") and observed and hasattr(src, "human") and predictor_kind(src) in PREDICTOR_KINDS:
-            src = (lambda m_, k=predictor_kind(src): build_predictor(pcfg, m_, k))
+            src = (lambda m_, k=predictor_kind(src), sh={}: build_predictor(pcfg, m_, k, sh))
         onlines.append(reach.OnlinePredictor(m, h.model.prior, src, gamma=pcfg.gamma, horizon=pcfg.horizon,
                                              step=pcfg.step, observed_heading=observed, r0=pcfg.r0,
                                              clip_speed=h.model.speed if pcfg.clip_to_reach else None))

@@ -296,7 +296,7 @@ def test_clipping_to_the_reach_disk_keeps_every_reachable_point(tmp_path):
             inner = shapely.Point(x).buffer(r, quad_segs=64)  # inscribed: inside the true disk
             # within the circumscribed 128-gon's vertex radius (the clip is done in the entry's frame, then turned)
             vertex_radius = np.hypot(*(shapely.get_coordinates(b.sets[k]) - x).T).max()
-            assert vertex_radius <= r / math.cos(math.pi / 128) + TOL
+            assert vertex_radius <= r / math.cos(math.pi / 128) * (1 + 1e-9) + TOL   # reach.reach_disk
             assert excess(a.sets[k].intersection(inner), b.sets[k]) <= TOL
         assert b.sets[-1].area < a.sets[-1].area  # the margins reach beyond the disk: clipping trims them
 

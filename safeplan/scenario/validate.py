@@ -32,9 +32,27 @@ def _planner_class(kind: str):
     return {"nlp": planners.NLPPlanner, "spline": planners.SplinePlanner}[kind]
 
 
+#: Options of [predictor.bafrs] that select or tune the symmetry cache (`reach.CachedBAFRSPredictor`), which
+#: `safeplan.factory.build_predictor` uses for observed-heading models.
+_CACHE_OPTIONS = {"bafrs": ("cache", "belief_intervals", "containment_margin")}
+
+
 def _check_option_names(source: str, table: str, cls, opts: dict):
     """Raise for an option that is not a keyword argument of cls (unless cls takes **kwargs), or that is not a
     number where the argument's default is one."""
+    import reach
+    if cls is reach.BAFRSPredictor:
+        extra = _CACHE_OPTIONS["bafrs"]
+        cache_params = inspect.signature(reach.CachedBAFRSPredictor).parameters
+        for key in extra:
+            if key in opts:
+                value = opts[key]
+                if key == "cache" and not isinstance(value, bool):
+                    raise ScenarioError(f"{source}: {table}.cache: must be true or false, got {describe(value)}")
+                if key != "cache" and (isinstance(value, bool) or not is_number(value)):
+                    raise ScenarioError(f"{source}: {table}.{key}: must be a number (default "
+                                        f"{cache_params[key].default!r}), got {describe(value)}")
+        opts = {k: v for k, v in opts.items() if k not in extra}
     params = inspect.signature(cls).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return
