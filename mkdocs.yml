@@ -68,7 +68,7 @@ nav:
       - Sweeps: guide/sweeps.md
       - Recorded pedestrians: guide/recorded.md
       - Prediction cache: guide/prediction_cache.md
-      # - Predicting real people: guide/real_people.md  (added with the online branch)
+      - Predicting real people: guide/real_people.md
   - Notebooks:
       - Prediction analysis: notebooks/prediction_analysis.ipynb
       - Closed loop, misspecified goal: notebooks/closed_loop_misspecified_goal.ipynb
@@ -77,6 +77,7 @@ nav:
       - api/index.md
       - "reach: level sets": api/reach_solver.md
       - "reach: predictors": api/reach_predictors.md
+      - "reach: real people": api/reach_real_people.md
       - "reach: people models and beliefs": api/reach_people.md
       - "reach: prediction analysis": api/reach_analysis.md
       - "safeplan: robot and planners": api/safeplan_planning.md
