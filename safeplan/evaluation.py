@@ -27,6 +27,7 @@ import numpy as np
 
 import reach
 
+from .sweep.options import positive_float, positive_int
 from .errors import SafeplanError
 from .recorded import SCENES, load_recording
 
@@ -223,6 +224,17 @@ def write_results_page(results: dict, path, command: str, figure: str | None = N
 
 # -- command line -----------------------------------------------------------------------------------------------
 
+def _alpha(text: str) -> float:
+    """An argparse type: a miscoverage strictly between 0 and 1."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"must lie strictly between 0 and 1, got {text}")
+    return value
+
+
 def add_calibrate_parser(sub) -> None:
     """`safeplan calibrate`: fit and calibrate a predictor on recordings, write a calibration file."""
     p = sub.add_parser("calibrate", help="calibrate a predictor on ETH/UCY recordings (conformal coverage)",
@@ -230,14 +242,17 @@ def add_calibrate_parser(sub) -> None:
                                    "margin per look-ahead on the other half; writes a TOML calibration file.")
     p.add_argument("--train", nargs="+", required=True, metavar="SCENE",
                    help=f"training recordings ({', '.join(SCENES)}), or 'loso:TEST' for every file but TEST's")
-    p.add_argument("--predictor", default="bafrs", choices=sorted(reach.calibration.PREDICTORS))
-    p.add_argument("--alpha", type=float, default=0.05, help="miscoverage (default 0.05: 95 %% coverage)")
-    p.add_argument("--horizon", type=float, default=3.2)
-    p.add_argument("--step", type=float, default=0.4)
-    p.add_argument("--history", type=float, default=3.2)
-    p.add_argument("--max-samples", type=int, default=None, help="calibration samples (default per predictor)")
+    p.add_argument("--predictor", default="bafrs", choices=sorted(reach.calibration.PREDICTORS),
+                   help="the predictor to calibrate (default bafrs)")
+    p.add_argument("--alpha", type=_alpha, default=0.05, help="miscoverage (default 0.05: 95 %% coverage)")
+    p.add_argument("--horizon", type=positive_float, default=3.2, help="longest look-ahead, s (default 3.2)")
+    p.add_argument("--step", type=positive_float, default=0.4, help="between look-aheads, s (default 0.4)")
+    p.add_argument("--history", type=positive_float, default=3.2,
+                   help="observed history before each prediction, s (default 3.2)")
+    p.add_argument("--max-samples", type=positive_int, default=None,
+                   help="calibration samples (default per predictor)")
     p.add_argument("--shrink", action="store_true", default=None, help="allow negative margins (signed scores)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the split of tracks (default 0)")
     p.add_argument("--out", required=True, help="the calibration file to write (.toml)")
     p.add_argument("--force", action="store_true", help="replace an existing --out file")
     p.set_defaults(func=cmd_calibrate)
@@ -250,8 +265,8 @@ def add_evaluate_parser(sub) -> None:
                                    "look-ahead of a calibration file on a test scene's tracks.")
     p.add_argument("--cal", required=True, help="a calibration file (safeplan calibrate --out)")
     p.add_argument("--test", required=True, help=f"test scene: {', '.join(TEST_SCENES)} (or one recording)")
-    p.add_argument("--max-samples", type=int, default=300)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--max-samples", type=positive_int, default=300, help="test samples (default 300)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the choice of samples (default 0)")
     p.add_argument("--figure", default=None, help="figure to write (default: <cal>-<test>.png next to --cal)")
     p.add_argument("--force", action="store_true", help="replace an existing figure")
     p.add_argument("--json", action="store_true", help="print the evaluation as JSON")

@@ -241,3 +241,13 @@ def test_compare_on_a_pool_gives_the_same_table_and_its_figure(tmp_path, capsys)
     strip = lambda rows: [{k: v for k, v in r.items() if k not in clock} for r in rows]   # noqa: E731
     assert strip(json.loads(one)["episodes"]) == strip(json.loads(two)["episodes"])
     assert (tmp_path / "c" / "comparison_spline.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv", [["--alpha", "2"], ["--alpha", "0"], ["--horizon", "-1"], ["--step", "nan"],
+                                  ["--max-samples", "0"]])
+def test_calibrate_refuses_bad_numbers_before_reading_anything(capsys, tmp_path, argv):
+    out = tmp_path / "cal.toml"
+    with pytest.raises(SystemExit) as exc:
+        main(["calibrate", "--train", "crowds_zara01", "--predictor", "cv", "--out", str(out), *argv])
+    assert exc.value.code == 2 and not out.exists()
+    assert argv[0] in capsys.readouterr().err
