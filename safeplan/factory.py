@@ -67,19 +67,6 @@ def _cached_bafrs(model, config: PredictorConfig, opts: dict, shared: dict) -> r
     return table.with_heading(model.nominal_heading)
 
 
-def _spline_planner_class():
-    from . import planners
-    cls = getattr(planners, "SplinePlanner", None)
-    if cls is None:
-        try:
-            from .planners.spline import SplinePlanner as cls  # noqa: N813
-        except ImportError:
-            cls = None
-    if cls is None:
-        raise SafeplanError("the spline planner (safeplan.SplinePlanner) is not available in this version")
-    return cls
-
-
 def build_planner(scenario: Scenario, kind: str | None = None):
     """The planner of `kind` (default the scenario's) for the scenario's robot, horizon and dt, with the
     keyword arguments of [planner.nlp] / [planner.spline]."""
@@ -95,8 +82,8 @@ def build_planner(scenario: Scenario, kind: str | None = None):
             from .planners import NLPPlanner
             return NLPPlanner(car, **opts)
         if kind == "spline":
-            cls = _spline_planner_class()
-            return cls(car, **opts)
+            from .planners import SplinePlanner
+            return SplinePlanner(car, **opts)
     except TypeError as exc:
         raise ScenarioError(f"planner.{kind}: {exc} (these keys are passed to the {kind} planner)") from None
     raise ScenarioError(f"planner.kind: {kind!r} is not one of {PLANNER_KINDS}")

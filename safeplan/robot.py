@@ -275,3 +275,65 @@ def states_along(state, controls, steps, offsets, index) -> np.ndarray:
     u = np.asarray(controls, dtype=float)[index]
     dx, dy, dth = arc_displacement(start[:, 2], u[:, 0], u[:, 1], np.asarray(offsets, dtype=float))
     return np.column_stack([start[:, 0] + dx, start[:, 1] + dy, start[:, 2] + dth])
+
+
+def execute_plan(car: "DubinsCar", state, plan, t0: float, t1: float):
+    """Hold a plan's controls from t0 to t1 (s) with the exact Dubins arcs of `car`.
+
+    Parameters
+    ----------
+    car : DubinsCar
+        The robot (its v_max, omega_max and log step dt).
+    state : array_like, shape (4,)
+        (x m, y m, heading rad, speed m/s) at t0.
+    plan : safeplan.Plan
+        Anything with `times` (s) and `control_at(t) -> (v m/s, omega rad/s)`; controls are clamped to the car's
+        bounds.
+    t0, t1 : float
+        The stretch to execute, s.
+
+    Returns
+    -------
+    times : list of float
+        Every car.dt from t0 to t1 and every plan time inside.
+    states : list of numpy.ndarray, shape (4,)
+        The exact state at each of those times.
+    controls : list of numpy.ndarray, shape (2,)
+        The control held over each interval (one fewer than times).
+    """
+    n = max(1, int(math.ceil((t1 - t0) / car.dt - 1e-9)))
+    grid = t0 + (t1 - t0) * np.arange(n + 1) / n
+    pt = np.asarray(plan.times, dtype=float)
+    grid = np.unique(np.concatenate([grid, pt[(pt > t0 + 1e-9) & (pt < t1 - 1e-9)]]))
+    xs = [np.asarray(state, dtype=float).copy()]
+    us = []
+    x = xs[0]
+    for a, b in zip(grid[:-1], grid[1:]):
+        u = np.asarray(plan.control_at(a), dtype=float)
+        u[0] = min(max(u[0], 0.0), car.v_max)
+        u[1] = min(max(u[1], -car.omega_max), car.omega_max)
+        dx, dy, dth = arc_displacement(x[2], u[0], u[1], b - a)
+        x = np.array([x[0] + dx, x[1] + dy, x[2] + dth, u[0]])
+        xs.append(x)
+        us.append(u)
+    return list(grid), xs, us
+
+
+def truncate_log(times: list, states: list, controls: list, t_end: float, i0: int) -> None:
+    """Cut a log of (times, states, controls) in place at t_end (s), inside the stretch that starts at index i0,
+    ending on the exact state at t_end (the arc of the control held there)."""
+    j = int(np.searchsorted(np.asarray(times), t_end, side="left"))
+    j = max(j, i0 + 1)
+    if j >= len(times):
+        return
+    a = times[j - 1]
+    x = states[j - 1]
+    u = controls[j - 1]
+    dx, dy, dth = arc_displacement(x[2], u[0], u[1], t_end - a)
+    del times[j:]
+    del states[j:]
+    del controls[j - 1:]
+    if t_end - a > 1e-12:       # else t_end is the logged time a
+        times.append(t_end)
+        states.append(np.array([x[0] + dx, x[1] + dy, x[2] + dth, u[0]]))
+        controls.append(u)

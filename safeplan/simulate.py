@@ -33,7 +33,7 @@ from .agents import make_agents
 from .episode import Episode, HumanStep, Step
 from .factory import PREDICTOR_DEFAULTS, build_planner, build_predictor, online_predictors, planner_kind
 from .metrics import first_time_within
-from .robot import arc_displacement
+from .robot import execute_plan, truncate_log
 from .scenario import Scenario, load_scenario
 
 __all__ = ["simulate", "build_predictor", "build_planner", "PREDICTOR_DEFAULTS", "reach_disk", "clip_to_reach"]
@@ -114,7 +114,7 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
                     hs.occupancy = None
             steps.append(Step(t, state.tolist(), hsteps, _plan_summary(plan), plan_time))
             # execute until the next replan
-            seg_t, seg_x, seg_u = _execute(car, state, plan, t, t_next)
+            seg_t, seg_x, seg_u = execute_plan(car, state, plan, t, t_next)
             i0 = len(times) - 1
             times.extend(seg_t[1:])
             states.extend(seg_x[1:])
@@ -146,11 +146,11 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
                 callback(steps[-1], {"times": times, "states": states})
             if tg is not None and (t_stop is None or tg <= t_stop):
                 t_goal, end_reason = tg, "goal"
-                _truncate(times, states, controls, tg, i0)
+                truncate_log(times, states, controls, tg, i0)
                 break
             if t_stop is not None:
                 end_reason = "collision"
-                _truncate(times, states, controls, t_stop, i0)
+                truncate_log(times, states, controls, t_stop, i0)
                 break
     finally:
         if bar is not None:
@@ -207,45 +207,3 @@ def _plan_summary(plan) -> dict:
     d.setdefault("status", str(getattr(plan, "status", "")))
     d["status"] = str(d["status"])
     return d
-
-
-def _execute(car, state, plan, t0: float, t1: float):
-    """Hold the plan's controls from t0 to t1 with the exact Dubins arcs; samples every car.dt and at plan times."""
-    n = max(1, int(math.ceil((t1 - t0) / car.dt - 1e-9)))
-    grid = t0 + (t1 - t0) * np.arange(n + 1) / n
-    pt = np.asarray(plan.times, dtype=float)
-    grid = np.unique(np.concatenate([grid, pt[(pt > t0 + 1e-9) & (pt < t1 - 1e-9)]]))
-    xs = [np.asarray(state, dtype=float).copy()]
-    us = []
-    x = xs[0]
-    for a, b in zip(grid[:-1], grid[1:]):
-        u = np.asarray(plan.control_at(a), dtype=float)
-        u[0] = min(max(u[0], 0.0), car.v_max)
-        u[1] = min(max(u[1], -car.omega_max), car.omega_max)
-        dx, dy, dth = arc_displacement(x[2], u[0], u[1], b - a)
-        x = np.array([x[0] + dx, x[1] + dy, x[2] + dth, u[0]])
-        xs.append(x)
-        us.append(u)
-    return list(grid), xs, us
-
-
-def _truncate(times, states, controls, t_end: float, i0: int):
-    """Cut the log at t_end (inside the last stretch), ending on the exact state there."""
-    j = int(np.searchsorted(np.asarray(times), t_end, side="left"))
-    j = max(j, i0 + 1)
-    if j >= len(times):
-        return
-    a = times[j - 1]
-    x = states[j - 1]
-    u = controls[j - 1]
-    dx, dy, dth = arc_displacement(x[2], u[0], u[1], t_end - a)
-    del times[j:]
-    del states[j:]
-    del controls[j - 1:]
-    if t_end - a > 1e-12:
-        times.append(t_end)
-        states.append(np.array([x[0] + dx, x[1] + dy, x[2] + dth, u[0]]))
-        controls.append(u)
-    else:
-        # t_end coincides with a logged time
-        pass
