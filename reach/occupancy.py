@@ -41,6 +41,32 @@ class Occupancy:
     `at(t)` returns the set at an output time, and between two output times the union of the two
     neighbouring sets (conservative for sets that move or grow continuously between them).
     `truncated_from` (s, or None): the sets from that time on were cut by a grid edge (see `is_truncated_by`).
+
+    Parameters
+    ----------
+    times : array_like of float, shape (T,)
+        Strictly increasing, finite times (s, world clock); at least one.
+    sets : sequence of shapely.geometry.base.BaseGeometry
+        One geometry per time (metres, world frame). Invalid geometries are repaired with
+        `shapely.make_valid`, and only their areal part (Polygon / MultiPolygon) is kept.
+    truncated_from : float or None, optional
+        The first time (s) from which the sets were cut by the edge of the grid they were computed on;
+        None (the default) when they were never cut.
+
+    Attributes
+    ----------
+    times : numpy.ndarray, shape (T,)
+        The times (s).
+    sets : list of shapely.geometry.base.BaseGeometry
+        The T polygonal sets (m).
+    truncated_from : float or None
+        As passed (s).
+
+    Raises
+    ------
+    OccupancyError
+        When the numbers of times and sets differ, there is no time, the times are not finite and strictly
+        increasing, a set is not a shapely geometry, or `truncated_from` is not a finite time.
     """
 
     def __init__(self, times, sets, truncated_from: float | None = None):
@@ -76,9 +102,36 @@ class Occupancy:
                     simplify: float = 0.0) -> "Occupancy":
         """Sets {z : V(t, z) <= level} projected onto grid axes `dims` (a minimum over the others).
 
-        `values` has shape (T, *grid.shape); `margin` (metres) buffers every set outward;
-        `simplify` (metres) simplifies the polygons with that tolerance *after* buffering by it, so the result
+        `simplify` simplifies the polygons with that tolerance *after* buffering by it, so the result
         still contains the unsimplified set.
+
+        Parameters
+        ----------
+        grid : reach.Grid
+            The grid `values` lives on.
+        times : array_like of float, shape (T,)
+            Strictly increasing times (s) of the T value functions.
+        values : array_like of float, shape (T, *grid.shape)
+            The value function V at each time; the set is where V <= `level`.
+        dims : tuple of int, optional
+            The two grid axes to project onto (default (0, 1), position x and y); V is minimised over the
+            other axes. (1, 0) swaps the roles of x and y.
+        level : float, optional
+            The level defining the set (default 0).
+        margin : float, optional
+            Distance (m) every set is buffered outward (default 0).
+        simplify : float, optional
+            Simplification tolerance (m), applied after an extra buffer of the same size (default 0: none).
+
+        Returns
+        -------
+        Occupancy
+            One set per time (m), not truncated.
+
+        Raises
+        ------
+        OccupancyError
+            When `values` does not have shape (T, *grid.shape) or `dims` are not two distinct axes of the grid.
         """
         values = np.asarray(values)
         times = np.asarray(times, dtype=float).reshape(-1)
@@ -106,23 +159,97 @@ class Occupancy:
         """The first of `times` (s) at which {z : V(t, z) <= level}, projected onto axes `dims`, reaches the edge
         of the grid (a node within `cells` cells of a non-periodic end of a `dims` axis lies in it), or None.
 
-        `values` has shape (T, *grid.shape); the other axes (beliefs) are minimised over and are no edge.
+        The other axes (beliefs) are minimised over and are no edge.
+
+        Parameters
+        ----------
+        grid : reach.Grid
+            The grid `values` lives on.
+        times : array_like of float, shape (T,)
+            The times (s) of the T value functions.
+        values : array_like of float, shape (T, *grid.shape)
+            The value function V at each time.
+        dims : tuple of int, optional
+            The grid axes whose ends are edges (default (0, 1), position x and y).
+        level : float, optional
+            The level defining the set (default 0).
+        cells : int, optional
+            How many cells from a non-periodic end count as the edge (default `EDGE_CELLS` = 2).
+
+        Returns
+        -------
+        float or None
+            The first such time (s), or None when the set never reaches the edge.
+
+        Raises
+        ------
+        OccupancyError
+            When `values` does not match the grid's shape.
         """
         hit = edge_contact(grid, values, dims, level, cells)
         k = np.flatnonzero(hit)
         return float(np.asarray(times, dtype=float).reshape(-1)[k[0]]) if len(k) else None
 
     def replace_sets(self, sets) -> "Occupancy":
-        """A new occupancy on the same times with other `sets` (one per time), keeping `truncated_from`."""
+        """A new occupancy on the same times with other `sets` (one per time), keeping `truncated_from`.
+
+        Parameters
+        ----------
+        sets : sequence of shapely.geometry.base.BaseGeometry
+            One geometry (m) per time of this occupancy.
+
+        Returns
+        -------
+        Occupancy
+            The new occupancy.
+
+        Raises
+        ------
+        OccupancyError
+            When the number of sets differs from the number of times, or a set is not a shapely geometry.
+        """
         return Occupancy(self.times, sets, self.truncated_from)
 
     def is_truncated_by(self, t: float) -> bool:
-        """Whether the sets were cut by a grid edge at some time up to t (s): `truncated_from` <= t."""
+        """Whether the sets were cut by a grid edge at some time up to t (s): `truncated_from` <= t.
+
+        Parameters
+        ----------
+        t : float
+            The time (s); a tolerance of 1e-9 s applies.
+
+        Returns
+        -------
+        bool
+            True when `truncated_from` is not None and is at most `t`; the sets from then on may be smaller than
+            where the person can be, so they are not safe to plan against.
+        """
         return self.truncated_from is not None and self.truncated_from <= float(t) + _TIME_TOL
 
     @classmethod
     def from_disks(cls, times, centers, radii) -> "Occupancy":
-        """Disks of radius radii[k] (metres) around centers[k] (shape (T, 2)): a synthetic occupancy."""
+        """Disks of radius radii[k] (metres) around centers[k]: a synthetic occupancy.
+
+        Parameters
+        ----------
+        times : array_like of float, shape (T,)
+            Strictly increasing times (s).
+        centers : array_like of float, shape (T, 2)
+            Disk centres (m).
+        radii : float or array_like of float, shape (T,)
+            Disk radii (m), finite and non-negative; a scalar applies to every time. A radius of 0 gives an
+            empty set. Disks are polygons with 32 segments per quarter circle, inscribed in the true circle.
+
+        Returns
+        -------
+        Occupancy
+            One disk per time, not truncated.
+
+        Raises
+        ------
+        OccupancyError
+            When a radius is negative or not finite, or the times are not strictly increasing.
+        """
         times = np.asarray(times, dtype=float).reshape(-1)
         centers = np.asarray(centers, dtype=float).reshape(len(times), 2)
         radii = np.broadcast_to(np.asarray(radii, dtype=float), times.shape)
@@ -133,7 +260,22 @@ class Occupancy:
 
     @classmethod
     def static(cls, geometry: BaseGeometry, t0: float = 0.0, t1: float = 1e9) -> "Occupancy":
-        """The same geometry over [t0, t1]."""
+        """The same geometry over [t0, t1].
+
+        Parameters
+        ----------
+        geometry : shapely.geometry.base.BaseGeometry
+            The set (m), e.g. a fixed obstacle.
+        t0 : float, optional
+            Start time (s), default 0.
+        t1 : float, optional
+            End time (s), default 1e9; must be greater than `t0`.
+
+        Returns
+        -------
+        Occupancy
+            Two times, `t0` and `t1`, with `geometry` at both (so at every time between).
+        """
         return cls([t0, t1], [geometry, geometry])
 
     # -- queries ------------------------------------------------------------------------------
@@ -146,14 +288,42 @@ class Occupancy:
         return float(self.times[-1])
 
     def covers(self, t: float) -> bool:
-        """Whether t lies in [times[0], times[-1]]."""
+        """Whether t lies in [times[0], times[-1]].
+
+        Parameters
+        ----------
+        t : float
+            The time (s); a tolerance of 1e-9 s applies at both ends.
+
+        Returns
+        -------
+        bool
+            True when `at(t)` is defined.
+        """
         return self.times[0] - _TIME_TOL <= t <= self.times[-1] + _TIME_TOL
 
     def _union_pair(self, i: int) -> BaseGeometry:
         return _as_polygonal(shapely.union(self.sets[i], self.sets[i + 1]))
 
     def at(self, t: float) -> BaseGeometry:
-        """The occupied set at time t (seconds): exact at output times, the union of the neighbours between."""
+        """The occupied set at time t (seconds): exact at output times, the union of the neighbours between.
+
+        Parameters
+        ----------
+        t : float
+            The time (s), within [times[0], times[-1]] (tolerance 1e-9 s).
+
+        Returns
+        -------
+        shapely.geometry.base.BaseGeometry
+            The set (m): `sets[k]` when t is output time k, otherwise the union of the sets at the two output
+            times around t (conservative for sets that move or grow continuously between them).
+
+        Raises
+        ------
+        OccupancyError
+            When `t` lies outside the occupancy's time range.
+        """
         t = float(t)
         if not self.covers(t):
             raise OccupancyError(f"time {t} is outside the occupancy's range [{self.t_start}, {self.t_end}]")
@@ -166,7 +336,25 @@ class Occupancy:
         return self._between(i - 1)
 
     def contains(self, points, t: float) -> np.ndarray:
-        """Whether each point (shape (N, 2), metres) lies in the set at time t (boundary counts as inside)."""
+        """Whether each point lies in the set at time t (boundary counts as inside).
+
+        Parameters
+        ----------
+        points : array_like of float, shape (N, 2)
+            Points (m); a single point of shape (2,) is accepted.
+        t : float
+            The time (s), as in `at`.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (N,)
+            True for the points in `at(t)`; all False when that set is empty.
+
+        Raises
+        ------
+        OccupancyError
+            When `t` lies outside the occupancy's time range.
+        """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         g = self.at(t)
         if g.is_empty:
@@ -174,7 +362,25 @@ class Occupancy:
         return shapely.intersects_xy(g, pts[:, 0], pts[:, 1])
 
     def distance(self, points, t: float) -> np.ndarray:
-        """Euclidean distance (metres) from each point to the set at time t; 0 inside; inf when empty."""
+        """Euclidean distance (metres) from each point to the set at time t; 0 inside; inf when empty.
+
+        Parameters
+        ----------
+        points : array_like of float, shape (N, 2)
+            Points (m); a single point of shape (2,) is accepted.
+        t : float
+            The time (s), as in `at`.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (N,)
+            The distances (m) to `at(t)`.
+
+        Raises
+        ------
+        OccupancyError
+            When `t` lies outside the occupancy's time range.
+        """
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         g = self.at(t)
         if g.is_empty:
@@ -182,22 +388,66 @@ class Occupancy:
         return shapely.distance(g, shapely.points(pts))
 
     def areas(self) -> np.ndarray:
-        """Area (m^2) of each set, shape (T,)."""
+        """Area (m^2) of each set.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (T,)
+            `sets[k].area` for each output time k (m^2).
+        """
         return np.array([g.area for g in self.sets])
 
     def buffer(self, distance: float) -> "Occupancy":
-        """Every set grown by `distance` metres (a robot radius, a safety margin)."""
+        """Every set grown by `distance` metres (a robot radius, a safety margin).
+
+        Parameters
+        ----------
+        distance : float
+            The buffer distance (m); empty sets stay empty.
+
+        Returns
+        -------
+        Occupancy
+            The grown sets on the same times, with the same `truncated_from`.
+        """
         return Occupancy(self.times, [g.buffer(distance) if not g.is_empty else g for g in self.sets],
                          self.truncated_from)
 
     def shifted_time(self, dt: float) -> "Occupancy":
-        """The same sets `dt` seconds later (`truncated_from` shifted with them)."""
+        """The same sets `dt` seconds later (`truncated_from` shifted with them).
+
+        Parameters
+        ----------
+        dt : float
+            The time shift (s); negative shifts earlier.
+
+        Returns
+        -------
+        Occupancy
+            The sets at `times + dt`, truncated from `truncated_from + dt` (or not truncated).
+        """
         cut = None if self.truncated_from is None else self.truncated_from + dt
         return Occupancy(self.times + dt, self.sets, cut)
 
     def union(self, other: "Occupancy") -> "Occupancy":
         """Pointwise union with another occupancy on the same times; truncated from the earlier of the two
-        `truncated_from` (a union is only as complete as its least complete part)."""
+        `truncated_from` (a union is only as complete as its least complete part).
+
+        Parameters
+        ----------
+        other : Occupancy
+            An occupancy with the same times (compared with `numpy.allclose`).
+
+        Returns
+        -------
+        Occupancy
+            The union of the sets at each time.
+
+        Raises
+        ------
+        OccupancyError
+            When the two occupancies are not on the same times.
+        """
         if len(other.times) != len(self.times) or not np.allclose(other.times, self.times):
             raise OccupancyError("union needs occupancies on the same times")
         cuts = [c for c in (self.truncated_from, other.truncated_from) if c is not None]
@@ -205,7 +455,13 @@ class Occupancy:
                          min(cuts) if cuts else None)
 
     def bounds(self) -> tuple:
-        """(xmin, ymin, xmax, ymax) over all times."""
+        """The bounding box of every non-empty set over all times.
+
+        Returns
+        -------
+        tuple of float
+            (xmin, ymin, xmax, ymax) in metres; four NaN when every set is empty.
+        """
         b = np.array([g.bounds for g in self.sets if not g.is_empty])
         if len(b) == 0:
             return (np.nan,) * 4
@@ -220,21 +476,42 @@ class Occupancy:
 
     # -- serialisation (no pickle) --------------------------------------------------------------
     def to_dict(self) -> dict:
-        """A JSON-ready dict, exact: {"times": [...] (s), "wkb": [hex WKB of each set], "truncated_from": s or None}.
+        """A JSON-ready dict, exact.
 
         WKB stores every coordinate as a binary double, so `from_dict(to_dict())` gives back the same
         geometries bit for bit (WKT text would round them).
+
+        Returns
+        -------
+        dict
+            {"times": [...] (s), "wkb": [hex WKB string of each set], "truncated_from": s or None}.
         """
         return {"times": self.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in self.sets],
                 "truncated_from": self.truncated_from}
 
     @classmethod
     def from_dict(cls, d: dict) -> "Occupancy":
-        """The inverse of `to_dict`. Also reads the older layout with WKT strings under "wkt" (coordinates as
-        rounded when it was written); a dict without "truncated_from" is not truncated.
+        """The inverse of `to_dict`.
 
-        Raises `OccupancyError` naming the problem for a dict that is neither layout or holds a set that
-        cannot be parsed.
+        Also reads the older layout with WKT strings under "wkt" (coordinates as rounded when it was written);
+        a dict without "truncated_from" is not truncated.
+
+        Parameters
+        ----------
+        d : dict
+            {"times": [...] (s), "wkb": [hex WKB strings]} or {"times": ..., "wkt": [WKT strings]}, optionally
+            with "truncated_from" (s or None).
+
+        Returns
+        -------
+        Occupancy
+            The occupancy the dict describes.
+
+        Raises
+        ------
+        OccupancyError
+            Naming the problem, for a dict that is neither layout or holds a set that cannot be parsed (and for
+            times or sets the `Occupancy` constructor rejects).
         """
         if not isinstance(d, dict) or "times" not in d or not ("wkb" in d or "wkt" in d):
             keys = sorted(d) if isinstance(d, dict) else type(d).__name__
@@ -325,10 +602,27 @@ def _grow(g: BaseGeometry, distance: float, simplify: float) -> BaseGeometry:
 
 
 def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
-    """The region {z <= level} of a 2-D field z (shape (len(x), len(y)), 'ij' indexing) as shapely geometry.
+    """The region {z <= level} of a 2-D field z as shapely geometry.
 
     Extracted with contourpy's filled contours (linear interpolation along cell edges); holes and
-    several parts are kept.
+    several parts are kept. A region thinner than a cell, which yields no contour, is returned as the cell-sized
+    squares around the grid nodes where z <= level, so it is never lost.
+
+    Parameters
+    ----------
+    x : array_like of float, shape (nx,)
+        Increasing node coordinates (m) along the first axis.
+    y : array_like of float, shape (ny,)
+        Increasing node coordinates (m) along the second axis.
+    z : array_like of float, shape (nx, ny)
+        The field at the nodes, 'ij' indexing: z[i, j] at (x[i], y[j]).
+    level : float, optional
+        The level (default 0).
+
+    Returns
+    -------
+    shapely.geometry.base.BaseGeometry
+        A Polygon or MultiPolygon (m); an empty Polygon when no node has z <= level.
     """
     z = np.asarray(z, dtype=float)
     if not np.any(z <= level):
