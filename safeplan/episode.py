@@ -38,7 +38,22 @@ FORMAT_VERSION = 1
 
 @dataclass
 class HumanStep:
-    """What the robot knew and predicted about one person at one replan."""
+    """What the robot knew and predicted about one person at one replan.
+
+    Parameters
+    ----------
+    observed : list of float or None, optional
+        The measured position (x, y) (m); None when the person was not observed (absent or out of range).
+    belief : list of float or None, optional
+        The belief over the person model's hypotheses after the observations (probabilities summing to 1);
+        None when the model has none.
+    occupancy : reach.Occupancy or None, optional
+        The prediction (m, s); None when the person was not predicted.
+    predict_time : float, optional
+        Wall time of `predictor.predict` (s), default 0.
+    timing : dict, optional
+        The predictor's `last_timing` split (phase name -> s).
+    """
 
     observed: list | None = None          # (x, y) measured position, None if not observed (absent/far)
     belief: list | None = None            # the belief over the model's hypotheses, after the observations
@@ -60,7 +75,21 @@ class HumanStep:
 
 @dataclass
 class Step:
-    """One replan: at time t (s) from robot_state (4,), the people's predictions, and the plan."""
+    """One replan: at time t (s) from robot_state (4,), the people's predictions, and the plan.
+
+    Parameters
+    ----------
+    t : float
+        The replan time (s).
+    robot_state : list of float
+        The robot state (x, y, heading, speed) at `t`, in m, m, rad, m/s.
+    humans : list of HumanStep
+        One entry per person of the scenario, in its order.
+    plan : dict
+        The plan, as `Plan.to_dict()`.
+    plan_time : float
+        Wall time of `planner.plan` (s).
+    """
 
     t: float
     robot_state: list
@@ -92,7 +121,51 @@ _ARRAYS = ("times", "states", "controls", "human_radii", "human_times", "human_p
 
 @dataclass
 class Episode:
-    """The log of one closed-loop run; see the module docstring."""
+    """The log of one closed-loop run; see the module docstring.
+
+    `simulate` builds it; `save` / `load` write and read it as JSON or NPZ.
+
+    Parameters
+    ----------
+    scenario : safeplan.scenario.Scenario or dict
+        The scenario that ran; a dict in the scenario file layout is read with `scenario_from_dict`.
+    predictor : str
+        The predictor kind.
+    planner : str
+        The planner kind.
+    seed : int
+        The random seed of the run.
+    times : numpy.ndarray of float, shape (M,)
+        The robot's logged times (s).
+    states : numpy.ndarray of float, shape (M, 4)
+        The robot states (x, y, heading, speed) at `times` (m, m, rad, m/s).
+    controls : numpy.ndarray of float, shape (M-1, 2)
+        The controls (v, omega) (m/s, rad/s) held over [times[j], times[j+1]]: the exact Dubins arcs between
+        the logged states.
+    human_names : list of str
+        The H people's names.
+    human_radii : numpy.ndarray of float, shape (H,)
+        The people's radii (m).
+    human_times : numpy.ndarray of float, shape (K,)
+        The knots (s) of the people's true paths, logged beyond the episode's end by the prediction horizon so
+        the predictions can be scored.
+    human_positions : numpy.ndarray of float, shape (H, K, 2)
+        The people's true positions (m) at `human_times` (linear between them).
+    human_active : numpy.ndarray of bool, shape (H, K)
+        Whether each person is present at each knot.
+    steps : list of Step
+        One entry per replan.
+    outcome : dict
+        end_reason ("goal", "timeout", "collision"), end_time (s), time_to_goal (s or None), collisions,
+        wall_time (s).
+    info : dict, optional
+        Further JSON-ready information about the run.
+
+    Raises
+    ------
+    SafeplanError
+        When `scenario` is neither a `Scenario` nor a dict (and a `ScenarioError` for a malformed dict).
+    """
 
     scenario: Scenario
     predictor: str
@@ -131,23 +204,73 @@ class Episode:
         return float(self.times[-1] - self.times[0])
 
     def human_position(self, i: int, t) -> np.ndarray:
-        """Person i's true position(s) at time(s) t (linear between the logged knots)."""
+        """Person i's true position(s) at time(s) t (linear between the logged knots).
+
+        Parameters
+        ----------
+        i : int
+            The person's index (into `human_names`).
+        t : float or array_like of float, shape (N,)
+            Time(s) (s); outside [human_times[0], human_times[-1]] the end positions are held.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (2,) or (N, 2)
+            The position(s) (m): (2,) for a scalar `t`.
+        """
         tt = np.asarray(t, dtype=float)
         out = np.stack([np.interp(tt.reshape(-1), self.human_times, self.human_positions[i, :, k])
                         for k in range(2)], axis=-1)
         return out[0] if tt.ndim == 0 else out
 
     def human_present(self, i: int, t: float) -> bool:
+        """Whether person i is present at time t.
+
+        Parameters
+        ----------
+        i : int
+            The person's index (into `human_names`).
+        t : float
+            The time (s).
+
+        Returns
+        -------
+        bool
+            True when the person is present at `t`, i.e. `human_active` interpolated linearly between the knots is 1
+            (so at a knot where presence changes, only the present side counts).
+        """
         return bool(np.interp(t, self.human_times, self.human_active[i].astype(float)) >= 1.0 - 1e-9)
 
     def robot_position(self, t) -> np.ndarray:
-        """The robot centre at time(s) t (s): (2,) or (N, 2) m, on the exact Dubins arcs."""
+        """The robot centre at time(s) t, on the exact Dubins arcs.
+
+        Parameters
+        ----------
+        t : float or array_like of float, shape (N,)
+            Time(s) (s) within [times[0], times[-1]].
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (2,) or (N, 2)
+            The position(s) (m): (2,) for a scalar `t`.
+        """
         tt = np.asarray(t, dtype=float)
         out = robot_positions_at(self.times, self.states, self.controls, tt.reshape(-1))
         return out[0] if tt.ndim == 0 else out
 
     def metrics(self, **kwargs) -> dict:
-        """`safeplan.metrics.compute_metrics(self)`."""
+        """The episode's metrics: `safeplan.metrics.compute_metrics(self, **kwargs)`.
+
+        Parameters
+        ----------
+        **kwargs
+            Passed to `compute_metrics` (`personal_space`, m).
+
+        Returns
+        -------
+        dict
+            The metrics, as `compute_metrics` returns them.
+        """
         return compute_metrics(self, **kwargs)
 
     def scenario_object(self) -> Scenario:
@@ -160,7 +283,15 @@ class Episode:
 
     # -- serialisation ------------------------------------------------------------------------------------------
     def to_dict(self) -> dict:
-        """Everything as one JSON-ready dict."""
+        """Everything as one JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            {"format": "safeplan-episode", "version": ..., "scenario": `Scenario.to_dict()`, the kinds, seed,
+            names, steps (occupancies as exact hex WKB), outcome, info, and the arrays as nested lists}; read back by
+            `from_dict`.
+        """
         d = self._meta()
         for k in _ARRAYS:
             d[k] = np.asarray(getattr(self, k)).tolist()
@@ -174,9 +305,26 @@ class Episode:
 
     @classmethod
     def from_dict(cls, d: dict, source: str = "<dict>") -> "Episode":
-        """The episode of a dict written by `to_dict`; `source` names it in errors.
+        """The episode of a dict written by `to_dict`.
 
-        Raises `EpisodeError` naming the source and the missing or malformed field."""
+        Parameters
+        ----------
+        d : dict
+            The dict, as `to_dict` writes it (the arrays may be lists or numpy arrays).
+        source : str, optional
+            What names the dict in errors (a file name), default "<dict>".
+
+        Returns
+        -------
+        Episode
+            The episode.
+
+        Raises
+        ------
+        EpisodeError
+            Naming the source and the missing or malformed field, for a dict that is not a safeplan episode, is of a
+            newer format version, or misses or garbles a field.
+        """
         if not isinstance(d, dict) or d.get("format") != "safeplan-episode":
             raise EpisodeError(f"{source}: not a safeplan episode (the 'format' field is missing or different)")
         try:
@@ -208,7 +356,27 @@ class Episode:
             raise EpisodeError(f"{source}: a malformed safeplan episode ({what})") from None
 
     def save(self, path) -> Path:
-        """Write the episode to `path` (.json or .npz); returns the path."""
+        """Write the episode to a file.
+
+        `.json` is one JSON document (occupancies as exact hex WKB); `.npz` stores the arrays natively plus the
+        rest as one JSON string. Non-finite floats are written as JSON's common extension `Infinity` / `NaN`. An
+        existing file at `path` is replaced.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file; its suffix, `.json` or `.npz`, selects the format.
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+
+        Raises
+        ------
+        SafeplanError
+            When the suffix is neither `.json` nor `.npz`.
+        """
         p = Path(path)
         if p.suffix == ".json":
             p.write_text(json.dumps(self.to_dict()))
@@ -223,8 +391,25 @@ class Episode:
     def load(cls, path) -> "Episode":
         """Read an episode written by `save` (.json or .npz; no pickle).
 
-        Raises `EpisodeError` naming the file for a missing or unreadable file, a cut or invalid JSON document
-        (with its line and column), an npz without the episode's `meta` entry or arrays, or a malformed field."""
+        Files whose occupancies were written as WKT by earlier versions are read too.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The episode file, ending in `.json` or `.npz`.
+
+        Returns
+        -------
+        Episode
+            The episode.
+
+        Raises
+        ------
+        EpisodeError
+            Naming the file, for a wrong suffix, a directory, a missing or unreadable file, a cut or invalid JSON
+            document (with its line and column), an npz without the episode's `meta` entry or arrays, or a
+            malformed field.
+        """
         p = Path(path)
         if p.suffix not in (".json", ".npz"):
             raise EpisodeError(f"{p}: an episode file ends in .json or .npz, not {p.suffix or 'no extension'!r}")

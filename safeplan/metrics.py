@@ -251,7 +251,21 @@ def coverage_pairs(episode):
 
 
 def coverage(episode) -> float | None:
-    """Share of the true future positions inside the predicted set at their time (see the module docstring)."""
+    """Share of the true future positions inside the predicted set at their time (see the module docstring).
+
+    Over every pair (step k, person i, predicted time tau > t_k) with the person present at tau: the fraction
+    with h_i(tau) inside the predicted set at tau.
+
+    Parameters
+    ----------
+    episode : safeplan.Episode
+        A logged episode with its predictions.
+
+    Returns
+    -------
+    float or None
+        The share, in [0, 1]; None when there is no such pair (nothing was predicted).
+    """
     rows = coverage_pairs(episode)
     if not rows:
         return None
@@ -259,7 +273,23 @@ def coverage(episode) -> float | None:
 
 
 def conservativeness(episode) -> float | None:
-    """Mean predicted area over the full FRS area at the same time (see the module docstring)."""
+    """Mean predicted area over the full FRS area at the same time (see the module docstring).
+
+    sum over the coverage pairs of area(set at tau) / sum of area(reach_disk(r0 + v_i (tau - t_k))), the disk
+    of a person of model speed v_i (m/s) grown from a disk of radius `predictor.r0` (m); area-weighted, so the
+    long look-aheads dominate.
+
+    Parameters
+    ----------
+    episode : safeplan.Episode
+        A logged episode with its predictions.
+
+    Returns
+    -------
+    float or None
+        The ratio (1 for the full FRS clipped to that disk, smaller for tighter predictors); None when there is
+        no pair.
+    """
     rows = coverage_pairs(episode)
     if not rows:
         return None
@@ -279,8 +309,27 @@ METRICS = (
 
 
 def compute_metrics(episode, personal_space: float | None = None) -> dict:
-    """Every metric of one episode (see the module docstring): a flat JSON-ready dict (None = undefined),
-    plus 'per_human' (name -> min_distance, clearance, time_in_personal_space, first_collision_time)."""
+    """Every metric of one episode (see the module docstring for each definition).
+
+    Parameters
+    ----------
+    episode : safeplan.Episode
+        A logged episode; the robot radius, goal, goal tolerance, `run.personal_space`, `predictor.r0` and the
+        people's model speeds are read from `episode.scenario`.
+    personal_space : float or None, optional
+        The personal-space distance (m) for `time_in_personal_space`; None (default) uses the scenario's
+        `run.personal_space`.
+
+    Returns
+    -------
+    dict
+        A flat JSON-ready dict (None = undefined) with the keys of `METRICS`: success, collision,
+        reached_goal (bool), time_to_goal (s), path_length (m), min_distance and min_clearance (m),
+        time_in_personal_space (s), jerk (m/s^3), planning/prediction/step time mean and max (s), coverage,
+        conservativeness, steps and plans_not_ok (counts); plus 'per_human': name -> {min_distance (m),
+        min_distance_time (s), min_clearance (m), time_in_personal_space (s), first_collision_time (s or
+        None)}.
+    """
     sc = episode.scenario
     R = float(sc.robot.radius)
     ps = float(sc.run.personal_space if personal_space is None else personal_space)
