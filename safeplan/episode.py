@@ -236,8 +236,8 @@ class Episode:
         Returns
         -------
         bool
-            True when the person is present at `t`, i.e. `human_active` interpolated linearly between the knots is 1
-            (so at a knot where presence changes, only the present side counts).
+            True at a knot where `human_active` is true, and between two knots where it is true at both (the
+            presence flags interpolated linearly are 1).
         """
         return bool(np.interp(t, self.human_times, self.human_active[i].astype(float)) >= 1.0 - 1e-9)
 
