@@ -32,7 +32,33 @@ from .robot import DubinsCar, rollout_unchecked, states_along
 
 
 class PlanStatus(str, Enum):
-    """How a plan came about. `ok` and `fallback` carry a planner trajectory that passed the exact check."""
+    """How a plan came about. `ok` and `fallback` carry a planner trajectory that passed the exact check.
+
+    A `str` enum: each member equals its value ("ok", "fallback", ...), which is what `Plan.to_dict` and
+    episode files store.
+
+    Attributes
+    ----------
+    OK : str
+        "ok": the planner's first attempt, verified collision-free.
+    FALLBACK : str
+        "fallback": the first attempt failed; a later attempt (a cold-start retry) succeeded and was verified.
+    BRAKING : str
+        "braking": the planner found nothing safe; the trajectory is the braking plan, verified safe.
+    GOAL_BLOCKED : str
+        "goal_blocked": the goal lies inside a static obstacle; the trajectory is the braking plan.
+    INFEASIBLE : str
+        "infeasible": nothing verified safe exists here (e.g. the robot already overlaps a set); the trajectory
+        is the braking plan and it is NOT collision-free.
+    UNSAFE_PREDICTION : str
+        "unsafe_prediction": a person's occupancy is truncated (cut by its grid's edge) at a time inside the
+        horizon, so no plan can be verified against it; the trajectory is the braking plan, checked only
+        against the cut sets.
+    EVASIVE : str
+        "evasive": no attempt gave a verified plan; the trajectory is the evasive plan (the simple motion
+        keeping farthest from the sets, `planners.evasive`); `collision_free` says whether it is verified safe
+        over the horizon.
+    """
 
     OK = "ok"                      # the planner's first attempt, verified collision-free
     FALLBACK = "fallback"          # the first attempt failed; a cold-start retry succeeded and was verified
@@ -55,16 +81,39 @@ class PlanStatus(str, Enum):
 class Plan:
     """A timed trajectory over the planning horizon, with how it was found and how safe it is.
 
-    times      (N+1,) absolute seconds, times[0] = t0
-    states     (N+1, 4) = (x, y, heading, speed) in m, m, rad, m/s; states[0] is the given state and
-               states[k, 3] for k >= 1 is the speed held over the step ending at times[k]
-    controls   (N, 2) = (v, omega) in m/s, rad/s, held over [times[k], times[k+1]]
-    solve_time wall time of the whole `plan` call, seconds (validation, distance grids, solver, checks)
-    iterations solver iterations spent in the call (NLP: IPOPT iterations; spline planner: candidates scored)
-    clearance  exact minimum over the continuous trajectory of the distance (m) between the robot disk and
-               every set at its time (humans' occupancies and static obstacles); negative when they overlap
-    collision_free  whether clearance >= 0 (the exact check passed)
-    human_clearance  the same minimum per human (m), in the order given; obstacle_clearance for the obstacles
+    Planners build it (`Planner.plan`); it is frozen.
+
+    Parameters
+    ----------
+    status : PlanStatus
+        How the plan came about.
+    message : str
+        What happened, in words (the failed attempts and why, for a non-ok plan).
+    times : numpy.ndarray of float, shape (N+1,)
+        Absolute times (s), times[0] = t0.
+    states : numpy.ndarray of float, shape (N+1, 4)
+        (x, y, heading, speed) in m, m, rad, m/s; states[0] is the given state and states[k, 3] for k >= 1 is
+        the speed held over the step ending at times[k].
+    controls : numpy.ndarray of float, shape (N, 2)
+        (v, omega) in m/s, rad/s, held over [times[k], times[k+1]].
+    solve_time : float
+        Wall time of the whole `plan` call (s): validation, distance grids, solver, checks.
+    iterations : int
+        Solver iterations spent in the call (NLP: IPOPT iterations; spline planner: candidates scored).
+    clearance : float
+        Exact minimum over the continuous trajectory of the distance (m) between the robot disk and every set
+        at its time (the people's occupancies and the static obstacles); negative when they overlap.
+    collision_free : bool
+        Whether clearance >= 0 (the exact check passed).
+    human_clearance : tuple of float, optional
+        The same minimum per person (m), in the order given to `plan`.
+    obstacle_clearance : float, optional
+        The same minimum over the static obstacles (m); inf when there are none.
+    planner : str, optional
+        The name of the planner that made the plan.
+    diagnostics : dict, optional
+        Planner-specific details (per-attempt iterations and messages, the worst set and time, ...); not in
+        `to_dict`.
     """
 
     status: PlanStatus
@@ -97,19 +146,48 @@ class Plan:
         return float(self.times[-1] - self.times[0])
 
     def control_at(self, t: float) -> np.ndarray:
-        """The control (v, omega) held at absolute time t (s); the last one after the end, the first before."""
+        """The control held at absolute time t: the last one after the end, the first before the start.
+
+        Parameters
+        ----------
+        t : float
+            Absolute time (s).
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (2,)
+            (v, omega) in m/s, rad/s (a copy).
+        """
         k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.controls) - 1))
         return self.controls[k].copy()
 
     def state_at(self, t: float) -> np.ndarray:
-        """The exact pose (x, y, heading) at absolute time t (s) within [times[0], times[-1]]."""
+        """The exact pose at absolute time t, on the Dubins arcs of the plan's controls.
+
+        Parameters
+        ----------
+        t : float
+            Absolute time (s); clipped to [times[0], times[-1]].
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (3,)
+            (x, y, heading) in m, m, rad.
+        """
         t = float(np.clip(t, self.times[0], self.times[-1]))
         k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.controls) - 1))
         steps = np.diff(self.times)
         return states_along(self.states[0, :3], self.controls, steps, [t - self.times[k]], [k])[0]
 
     def to_dict(self) -> dict:
-        """A JSON-ready summary (arrays as lists, no diagnostics)."""
+        """A JSON-ready summary (arrays as lists, no diagnostics).
+
+        Returns
+        -------
+        dict
+            status (its string value), message, planner, times, states, controls, solve_time, iterations,
+            clearance, collision_free, human_clearance, obstacle_clearance.
+        """
         return {"status": self.status.value, "message": self.message, "planner": self.planner,
                 "times": self.times.tolist(), "states": self.states.tolist(), "controls": self.controls.tolist(),
                 "solve_time": self.solve_time, "iterations": self.iterations, "clearance": self.clearance,
@@ -439,7 +517,18 @@ class Planner(abc.ABC):
         self.n_steps = n_steps
 
     def plan_times(self, t0: float) -> np.ndarray:
-        """Plan times (N+1,) absolute seconds: t0, t0 + dt, ..., t0 + horizon."""
+        """The plan's time grid from t0.
+
+        Parameters
+        ----------
+        t0 : float
+            The start time (s).
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (N+1,)
+            t0, t0 + dt, ..., t0 + horizon (s), N = horizon / dt.
+        """
         n = int(round(self.horizon / self.dt))
         return t0 + self.dt * np.arange(n + 1)
 
@@ -464,9 +553,38 @@ class Planner(abc.ABC):
         """Called when no attempt passed (e.g. to drop a warm start)."""
 
     def plan(self, state, goal, obstacles=(), humans=(), t0: float = 0.0) -> Plan:
-        """Plan from `state` (x, y, heading, speed) toward `goal` (x, y) avoiding `obstacles` (shapely polygons)
-        and `humans` (reach.Occupancy, one per person) from time `t0` (s). Never raises for a hard or
-        impossible situation (that is a non-ok Plan); raises PlannerError for invalid input."""
+        """Plan from `state` toward `goal` avoiding `obstacles` and `humans` from time `t0`.
+
+        Never raises for a hard or impossible situation (that is a non-ok Plan); raises PlannerError for invalid
+        input.
+
+        Parameters
+        ----------
+        state : array_like of float, shape (4,)
+            The robot state (x, y, heading, speed) in m, m, rad, m/s, with speed in [0, v_max].
+        goal : array_like of float, shape (2,)
+            The goal position (x, y) (m), finite.
+        obstacles : sequence of shapely.geometry.Polygon or MultiPolygon, optional
+            Static obstacles (m), each valid, non-empty, finite and of positive area; a single geometry is accepted.
+        humans : sequence of reach.Occupancy, optional
+            The predicted occupancy of each person (m, s); a single one is accepted. Before its first time the
+            first set is held, after its last time the last set.
+        t0 : float, optional
+            The start time (s, the occupancies' clock), default 0.
+
+        Returns
+        -------
+        Plan
+            A plan over [t0, t0 + horizon]. Its status is `ok` or `fallback` for a verified planner trajectory;
+            otherwise the braking plan (or the `fallback` object's plan) with status `unsafe_prediction` (an
+            occupancy truncated inside the horizon), `infeasible` (the robot already overlaps a set, or braking is
+            not collision-free either), `goal_blocked`, `braking` or `evasive`, and a message saying why.
+
+        Raises
+        ------
+        PlannerError
+            Naming the offending value, for an invalid state, goal, obstacle, occupancy or t0.
+        """
         started = time.perf_counter()
         problem = make_problem(self.robot, state, goal, obstacles, humans, t0)
         times = self.plan_times(problem.t0)
