@@ -183,21 +183,73 @@ class _BufferedSolver:
 class NLPPlanner(Planner):
     """Trajectory optimisation over a clamped cubic B-spline of (x, y), solved by IPOPT; see the module docstring.
 
-    robot: the `DubinsCar` (limits, radius). horizon, dt: seconds (N = horizon / dt samples).
-    n_control_points: spline control points (default horizon / 0.3 + 3). grid_size: nodes per side of each
-    humans' distance grid (one per sample); obstacle_grid_size: of the static obstacles' grid.
-    human_speed (m/s): how fast a set may move between samples (for the margin). buffer (m): extra
-    clearance asked of the solver beyond the margins. brake_decel (m/s^2): the braking fallback.
-    warm_start: reuse the previous solution. max_iter: IPOPT iteration limit per cold attempt; max_cpu_time (s):
-    a guard against hangs only (results must not depend on the machine's speed);
-    warm_max_iter: per warm attempt (a warm start that needs more is worse than a cold one).
-    w_progress, w_terminal, w_accel, w_stop: cost weights (mean and final distance to the target, squared
-    acceleration, squared final speed when the goal is in reach); penalty: rho of the L1 slacks.
-    tol: IPOPT's tolerance; warm_mu: its initial barrier parameter on warm starts. ipopt_options,
-    warm_ipopt_options: extra IPOPT options (names without the "ipopt." prefix) for all / warm solves.
-    turn_first: add the attempt that turns toward the target first (`turning.turn_then`; the first attempt when
-    the target is behind the robot). evasive: when no attempt gives a verified plan, return the evasive plan
-    (`evasive.EvasiveFallback`) instead of braking.
+    Call `plan` (the `Planner` interface). Each call sets parameters and an initial guess of an NLP built once
+    in the constructor; the attempts are warm, then cold from the least-colliding of 15 Dubins-feasible
+    guesses, then cold from a crawl along the heading (plus the turn-first attempt), and every result passes
+    the exact collision check before it is returned.
+
+    Parameters
+    ----------
+    robot : safeplan.DubinsCar or None, optional
+        The robot (limits, radius); None (default) uses `DubinsCar()`.
+    horizon : float, optional
+        Planning horizon (s), default 3; a multiple (>= 2) of `dt`.
+    dt : float, optional
+        Sample step (s), default 0.1 (N = horizon / dt samples).
+    n_control_points : int or None, optional
+        Spline control points, at least 5; None (default) uses round(horizon / 0.3) + 3.
+    grid_size : int, optional
+        Nodes per side of each sample's distance grid of the people's sets (one grid per sample), an integer
+        >= 8; default 41.
+    obstacle_grid_size : int, optional
+        Nodes per side of the static obstacles' distance grid, an integer >= 8; default 81.
+    human_speed : float, optional
+        How fast a set may move between samples (m/s), for the between-sample margin; default 0.6, >= 0.
+    buffer : float, optional
+        Extra clearance (m) asked of the solver beyond the margins; default 0.02, >= 0.
+    brake_decel : float, optional
+        Deceleration of the braking fallback (m/s^2), positive (inf: stop at once); default 1.
+    warm_start : bool, optional
+        Reuse the previous solution (default True).
+    max_iter : int, optional
+        IPOPT iteration limit per cold attempt (default 80).
+    warm_max_iter : int, optional
+        IPOPT iteration limit per warm attempt (default 40; a warm start that needs more is worse than a
+        cold one).
+    max_cpu_time : float, optional
+        IPOPT CPU-time limit per solve (s), default 10: a guard against hangs only (results must not depend on
+        the machine's speed).
+    w_progress : float, optional
+        Weight of the mean distance of the samples to the target, default 1, >= 0.
+    w_terminal : float, optional
+        Weight of the distance to the target at the end of the horizon, default 1, >= 0.
+    w_accel : float, optional
+        Weight of the squared acceleration, default 0.05, >= 0.
+    w_stop : float, optional
+        Weight of the squared final speed when the goal is within reach of the horizon, default 2, >= 0.
+    penalty : float, optional
+        rho, the weight of the L1 collision slacks (slacks in m), default 20, >= 0.
+    tol : float, optional
+        IPOPT's tolerance, default 1e-4.
+    warm_mu : float, optional
+        IPOPT's initial barrier parameter on warm starts, default 1e-5.
+    ipopt_options : dict or None, optional
+        Extra IPOPT options for all solves (names with or without the "ipopt." prefix).
+    warm_ipopt_options : dict or None, optional
+        Extra IPOPT options for the warm solves only.
+    turn_first : bool, optional
+        Add the attempt that turns toward the target first (`turning.turn_then`; the first attempt when the
+        target is behind the robot); default True.
+    evasive : bool, optional
+        When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
+        `evasive`) instead of braking; default True.
+
+    Raises
+    ------
+    PlannerError
+        Naming the offending value, for a non-positive or non-finite horizon, dt, max_cpu_time, tol or warm_mu,
+        a horizon that is not a multiple of dt, fewer than 5 control points, a grid size below 8, or a negative
+        speed, buffer, weight or deceleration.
     """
 
     name = "nlp"

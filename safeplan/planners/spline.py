@@ -59,16 +59,67 @@ _DURATION_TABLES: dict = {}  # shared by planners with the same robot, horizon a
 class SplinePlanner(Planner):
     """Sampling planner over third-order splines (Bansal et al. 2019); see the module docstring.
 
-    robot: the `DubinsCar`. horizon, dt: seconds. n_distance, n_bearing, n_heading: waypoint grid bins
-    (16 x 19 x 16 = 4864 candidates by default, `waypoint_grid`), spread over the distance the robot can
-    cover in the horizon. Shortest durations are tabulated per start speed (13 bins) at construction. min_duration (s):
-    the shortest spline. grid_size, obstacle_grid_size, human_speed (m/s), buffer (m): the collision model
-    (`collision.CollisionModel`). comfort (m): band beyond the required clearance in which the obstacle and
-    prediction costs act. feasibility_samples: samples per candidate for the speed and turn-rate bounds.
-    n_checked: how many of the best candidates are tried against the exact check before braking.
-    turn_first: add the attempt that turns toward the goal first (`turning.turn_then`; the first attempt when
-    the goal is behind the robot). evasive: when no attempt gives a verified plan, return the evasive plan
-    (`evasive.EvasiveFallback`) instead of braking.
+    Call `plan` (the `Planner` interface). The candidates join the current state to the waypoints of
+    `waypoint_grid` (16 x 19 x 16 = 4864 by default), spread over the distance the robot can cover in the horizon,
+    plus the goal itself at 9 headings when it is within reach. Shortest durations are tabulated per start speed
+    (13 bins) at construction (shared between planners with the same robot, horizon and grid).
+
+    Parameters
+    ----------
+    robot : safeplan.DubinsCar or None, optional
+        The robot (limits, radius); None (default) uses `DubinsCar()`.
+    horizon : float, optional
+        Planning horizon (s), default 3; a multiple (>= 2) of `dt`.
+    dt : float, optional
+        Plan step (s), default 0.1.
+    n_distance : int, optional
+        Distance bins of the waypoint grid (>= 2), default 16.
+    n_bearing : int, optional
+        Bearing bins of the waypoint grid (>= 2), default 19.
+    n_heading : int, optional
+        Heading bins of the waypoint grid (>= 2), default 16.
+    min_duration : float, optional
+        The shortest spline (s), positive; default 1.5.
+    grid_size : int, optional
+        Nodes per side of each sample's distance grid of the people's sets (`collision.CollisionModel`);
+        default 41.
+    obstacle_grid_size : int, optional
+        Nodes per side of the static obstacles' distance grid; default 81.
+    human_speed : float, optional
+        How fast a set may move between samples (m/s), for the between-sample margin; default 0.6, >= 0.
+    buffer : float, optional
+        Extra clearance (m) beyond the margins; default 0.02, >= 0.
+    brake_decel : float, optional
+        Deceleration of the braking fallback (m/s^2), positive (inf: stop at once); default 1.
+    comfort : float, optional
+        Band (m) beyond the required clearance in which the obstacle and prediction costs act; default 0.3, >= 0.
+    w_goal : float, optional
+        Weight of the candidate's final distance to the goal (measured around the static obstacles); default 1.
+    w_progress : float, optional
+        Weight of the mean distance of its samples to the goal; default 1.
+    w_obstacle : float, optional
+        Weight of the hinge-squared shortfall of obstacle clearance within the comfort band; default 20.
+    w_human : float, optional
+        Weight of the hinge-squared shortfall of clearance from the predicted sets; default 20.
+    w_turn : float, optional
+        Weight of the waypoint's heading change |thg| (rad); default 0.02. All weights are >= 0.
+    feasibility_samples : int, optional
+        Samples per candidate for the speed and turn-rate bounds (>= 2), default 21.
+    n_checked : int, optional
+        How many of the best candidates are tried against the exact check before braking (>= 1), default 5.
+    turn_first : bool, optional
+        Add the attempt that turns toward the goal first (`turning.turn_then`; the first attempt when the goal
+        is behind the robot); default True.
+    evasive : bool, optional
+        When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
+        `evasive`) instead of braking; default True.
+
+    Raises
+    ------
+    PlannerError
+        Naming the offending value, for a non-positive or non-finite horizon, dt or min_duration, a horizon that
+        is not a multiple of dt, a bin or sample count below its minimum, or a negative speed, buffer, comfort,
+        weight or deceleration.
     """
 
     name = "spline"
@@ -117,7 +168,24 @@ class SplinePlanner(Planner):
     # -- the splines -----------------------------------------------------------------------------------------
     @staticmethod
     def coefficients(waypoints, v0: float):
-        """Path coefficients (x: a1, b1, c1; y: a2, b2, c2), each (M,), and f (M,), in the robot's frame."""
+        """Path coefficients of the candidates to `waypoints`, in the robot's frame (start at the origin, heading 0).
+
+        x(p) = a1 p^3 + b1 p^2 + c1 p and y(p) = a2 p^3 + b2 p^2 + c2 p (module docstring).
+
+        Parameters
+        ----------
+        waypoints : numpy.ndarray of float, shape (M, 3)
+            (x, y, heading) of each waypoint in the robot's frame (m, m, rad).
+        v0 : float
+            The start speed (m/s).
+
+        Returns
+        -------
+        coef : tuple of numpy.ndarray
+            (a1, b1, c1, a2, b2, c2), each of shape (M,); c2 = 0.
+        f : numpy.ndarray of float, shape (M,)
+            f = v0 + |(x, y)| of each waypoint.
+        """
         xg, yg, thg = waypoints[:, 0], waypoints[:, 1], waypoints[:, 2]
         f = v0 + np.hypot(xg, yg)
         c1 = f
@@ -151,17 +219,52 @@ class SplinePlanner(Planner):
             backwards
 
     def feasible(self, coef, f, v0: float, duration, tol: float = 1e-3) -> np.ndarray:
-        """Whether each candidate (M,) respects v_max and omega_max at the feasibility samples with the given
-        durations (M,) s, its time warp runs forward (c3 <= 3) and it fits in the horizon."""
+        """Whether each candidate respects v_max and omega_max at the feasibility samples with the given durations,
+        its time warp runs forward (c3 <= 3) and it fits in the horizon.
+
+        Parameters
+        ----------
+        coef : tuple of numpy.ndarray
+            The path coefficients (a1, b1, c1, a2, b2, c2), each of shape (M,), from `coefficients`.
+        f : numpy.ndarray of float, shape (M,)
+            f = v0 + |waypoint|, from `coefficients`.
+        v0 : float
+            The start speed (m/s).
+        duration : numpy.ndarray of float, shape (M,)
+            The durations t_f (s).
+        tol : float, optional
+            Relative tolerance on the speed and turn-rate limits, default 1e-3.
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (M,)
+            True for the feasible candidates.
+        """
         rv, rw, backwards = self._limits_ratio(coef, f, v0, duration)
         ok = (rv <= 1.0 + tol) & (rw <= 1.0 + tol) & ~backwards & (duration <= self.horizon + 1e-9)
         return ok & (duration * v0 / f <= 3.0)
 
     def durations(self, coef, f, v0: float, steps: int = 6) -> np.ndarray:
-        """Shortest feasible duration t_f in [min_duration, horizon] s of each candidate (M,), inf where none.
+        """Shortest feasible duration t_f in [min_duration, horizon] s of each candidate, inf where none.
 
         Speed and turn rate fall as t_f grows (the start speed v0 is held exactly), so a vectorised bisection
         on t_f finds the shortest feasible one to within (horizon - min_duration) / 2**steps (rounded up).
+
+        Parameters
+        ----------
+        coef : tuple of numpy.ndarray
+            The path coefficients (a1, b1, c1, a2, b2, c2), each of shape (M,), from `coefficients`.
+        f : numpy.ndarray of float, shape (M,)
+            f = v0 + |waypoint|, from `coefficients`.
+        v0 : float
+            The start speed (m/s).
+        steps : int, optional
+            Bisection steps, default 6.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (M,)
+            The durations (s); inf for candidates feasible at no duration up to the horizon.
         """
         lo = np.full(len(f), min(self.min_duration, self.horizon))
         hi = np.full(len(f), self.horizon)
@@ -176,7 +279,25 @@ class SplinePlanner(Planner):
         return np.where(ok_hi | ok_lo, out, np.inf)
 
     def positions(self, coef, f, v0: float, duration) -> np.ndarray:
-        """Robot-frame positions (M, N+1, 2) at the plan offsets; the robot stands at the waypoint after t_f."""
+        """Robot-frame positions of each candidate at the plan offsets 0, dt, ..., horizon; the robot stands at the
+        waypoint after t_f.
+
+        Parameters
+        ----------
+        coef : tuple of numpy.ndarray
+            The path coefficients (a1, b1, c1, a2, b2, c2), each of shape (M,), from `coefficients`.
+        f : numpy.ndarray of float, shape (M,)
+            f = v0 + |waypoint|, from `coefficients`.
+        v0 : float
+            The start speed (m/s).
+        duration : numpy.ndarray of float, shape (M,)
+            The durations t_f (s).
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (M, N+1, 2)
+            Positions (m) in the robot's frame, N = horizon / dt.
+        """
         a1, b1, c1, a2, b2, c2 = (c[:, None] for c in coef)
         t = duration[:, None]
         s = np.minimum(self._offsets[None, :] / t, 1.0)
