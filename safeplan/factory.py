@@ -25,15 +25,38 @@ PREDICTOR_DEFAULTS = {
 
 def build_predictor(config: PredictorConfig, model, kind: str | None = None, shared: dict | None = None
                     ) -> reach.Predictor:
-    """The predictor of `kind` (default config.kind) for one person's `reach.HumanModel`, with the scenario's
-    settings: reach.BAFRSPredictor(model, gamma, r0, **[predictor.bafrs]), reach.BayesPredictor(model,
-    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs]).
+    """The predictor of `kind` for one person's `reach.HumanModel`, with the scenario's settings.
+
+    reach.BAFRSPredictor(model, gamma, r0, **[predictor.bafrs]), reach.BayesPredictor(model,
+    initial_radius = r0, **[predictor.bayes]) or reach.FullFRSPredictor(model speed, r0, **[predictor.frs]),
+    with `PREDICTOR_DEFAULTS` for the keys the scenario does not set.
 
     For a BA-FRS of a model with the symmetry of `reach.is_symmetric` (rational / irrational around a nominal
     heading, as for people whose heading is observed) and `predictor.bafrs.cache = true` (the default), the
     predictor is a view of a `reach.CachedBAFRSPredictor` at the model's heading: the sets are looked up in a
     table of the belief and moved rigidly, and one table serves every person and replan with the same
-    parameters. `shared` (a dict) keeps those tables between calls; without it each call makes its own.
+    parameters.
+
+    Parameters
+    ----------
+    config : safeplan.scenario.PredictorConfig
+        The scenario's `[predictor]` table (gamma, r0 (m), per-kind keyword arguments).
+    model : reach.HumanModel
+        The person's model.
+    kind : str or None, optional
+        "bafrs", "bayes" or "frs"; None (default) uses `config.kind`.
+    shared : dict or None, optional
+        Keeps the BA-FRS symmetry tables between calls; without it each call makes its own.
+
+    Returns
+    -------
+    reach.Predictor
+        The predictor (`predict(position, belief, times) -> reach.Occupancy`).
+
+    Raises
+    ------
+    ScenarioError
+        Naming `predictor.<kind>`, for an unknown kind or keyword arguments the predictor rejects.
     """
     kind = kind or config.kind
     opts = dict(PREDICTOR_DEFAULTS.get(kind, {}))
@@ -81,8 +104,29 @@ def _spline_planner_class():
 
 
 def build_planner(scenario: Scenario, kind: str | None = None):
-    """The planner of `kind` (default the scenario's) for the scenario's robot, horizon and dt, with the
-    keyword arguments of [planner.nlp] / [planner.spline]."""
+    """The planner of `kind` for the scenario's robot, horizon and dt, with the keyword arguments of
+    [planner.nlp] / [planner.spline].
+
+    `human_speed` defaults to the fastest speed of the scenario's people and their models (m/s).
+
+    Parameters
+    ----------
+    scenario : safeplan.scenario.Scenario
+        The scenario.
+    kind : str or None, optional
+        "nlp" or "spline"; None (default) uses the scenario's `planner.kind`.
+
+    Returns
+    -------
+    safeplan.NLPPlanner or safeplan.SplinePlanner
+        The planner.
+
+    Raises
+    ------
+    ScenarioError
+        Naming `planner.<kind>`, for an unknown kind or keyword arguments the planner rejects (a `PlannerError`
+        for values it rejects).
+    """
     cfg = scenario.planner
     kind = kind or cfg.kind
     opts = dict(horizon=cfg.horizon, dt=cfg.dt)
@@ -142,13 +186,35 @@ def _observes_heading(human) -> bool:
 def online_predictors(scenario: Scenario, predictor=None, models=None) -> tuple:
     """One `reach.OnlinePredictor` per person of the scenario, from the `predictor` argument of `simulate`.
 
-    predictor: None or a kind (the scenario's kind by default), a predictor object (for every person), a list with
-    one per person, or a factory f(human_config, model) -> predictor. When the scenario names a calibration file
-    (`predictor.calibration`) and `predictor` is None or a kind, the calibration decides the predictor (so that
-    sweeps, which always pass the scenario's kind, use it too); the episode's predictor kind is then the
-    calibration's.
-    A predictor of a shipped kind with a model (`.human`) is rebuilt for every new observed heading (nominal =
-    "observed"). Returns (kind, list of OnlinePredictor).
+    When the scenario names a calibration file (`predictor.calibration`) and `predictor` is None or a kind, the
+    calibration decides the predictor (so that sweeps, which always pass the scenario's kind, use it too); the
+    episode's predictor kind is then the calibration's. A predictor of a shipped kind with a model (`.human`) is
+    rebuilt for every new observed heading (nominal = "observed").
+
+    Parameters
+    ----------
+    scenario : safeplan.scenario.Scenario
+        The scenario (people, their models and priors, `[predictor]` settings).
+    predictor : None or str or object or list or callable, optional
+        None or a kind (the scenario's kind by default), a predictor object (for every person), a list with
+        one per person, or a factory f(human_config, model) -> predictor.
+    models : list of reach.HumanModel or None, optional
+        The people's models; None (default) builds them from the scenario.
+
+    Returns
+    -------
+    kind : str
+        The episode's predictor kind.
+    onlines : list of reach.OnlinePredictor
+        One per person, in the scenario's order.
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown kind, bad predictor settings, or a calibration file that cannot be read (naming the
+        scenario file).
+    SafeplanError
+        For a list of the wrong length or a `predictor` of none of the accepted forms.
     """
     sc, pcfg = scenario, scenario.predictor
     models = [h.model.build() for h in sc.humans] if models is None else list(models)

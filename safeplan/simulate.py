@@ -51,14 +51,41 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
              progress: bool = False, keep_occupancies: bool = True, callback=None) -> Episode:
     """Run one closed-loop episode (see the module docstring) and return its full log.
 
-    scenario: a `Scenario`, a path or shipped name, or a dict in the file layout.
-    predictor: None (the scenario's kind), "bafrs" | "bayes" | "frs", a predictor object (used for every
-      person), a list with one per person, or a factory f(human_config, model) -> predictor.
-    planner: None (the scenario's kind), "nlp" | "spline", or a planner object (`plan(state, goal, obstacles,
-      humans, t0) -> Plan`).
-    seed, duration: override the scenario's run.seed / run.duration.
-    progress: show a tqdm progress bar over the steps. keep_occupancies: store the predicted sets in the log.
-    callback: called as callback(step, episode_so_far_dict) after every step (for live plots; may be None).
+    Parameters
+    ----------
+    scenario : safeplan.scenario.Scenario or str or os.PathLike or dict
+        A `Scenario`, a path to a scenario file or a shipped scenario's name, or a dict in the file layout.
+    predictor : None or str or object or list or callable, optional
+        None (the scenario's kind), "bafrs" | "bayes" | "frs", a predictor object (used for every person), a
+        list with one per person, or a factory f(human_config, model) -> predictor. With None or a kind, a
+        calibration file named by the scenario decides the predictor (`online_predictors`).
+    planner : None or str or object, optional
+        None (the scenario's kind), "nlp" | "spline", or a planner object (`plan(state, goal, obstacles,
+        humans, t0) -> Plan`).
+    seed : int or None, optional
+        Overrides the scenario's run.seed.
+    duration : float or None, optional
+        Overrides the scenario's run.duration (s).
+    progress : bool, optional
+        Show a tqdm progress bar over the steps (default False).
+    keep_occupancies : bool, optional
+        Store the predicted sets in the log (default True).
+    callback : callable or None, optional
+        Called as callback(step, {"times": robot times so far (s), "states": robot states so far}) after every
+        step (for live plots).
+
+    Returns
+    -------
+    Episode
+        The log: robot trajectory, the people's true paths, one `Step` per replan and the outcome
+        (end_reason "goal", "timeout" or "collision").
+
+    Raises
+    ------
+    ScenarioError
+        For a scenario that cannot be loaded or a bad predictor or planner setting, naming the file and key.
+    SafeplanError
+        For a `predictor` argument of the wrong kind or length.
     """
     sc = _as_scenario(scenario).with_options(seed=seed, duration=duration)
     run, pcfg = sc.run, sc.predictor
