@@ -77,15 +77,23 @@ def find_sweep(name_or_path) -> Path:
 def load_sweep(path) -> Sweep:
     """Read, check and expand a sweep file.
 
+    Every scenario is built and validated with the overrides of every episode before anything runs.
+
     Parameters
     ----------
-    path : the sweep file (TOML; the format is in the user guide, docs/guide/sweeps.md), or the name of a
+    path : str or os.PathLike
+        The sweep file (TOML; the format is in the user guide, docs/guide/sweeps.md), or the name of a
         shipped sweep ("tiny", "readme"; see `find_sweep`).
 
     Returns
     -------
-    Sweep : its scenarios, episodes and identity. Every scenario is built and validated with the overrides of
-    every episode; any problem raises `SweepError` naming the file, the key and the problem.
+    Sweep
+        Its scenarios, episodes and identity.
+
+    Raises
+    ------
+    SweepError
+        For any problem, naming the file, the key and the problem.
     """
     p = find_sweep(path)
     raw = read_toml(p, SweepError, "sweep")
