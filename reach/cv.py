@@ -22,6 +22,16 @@ class ConstantVelocityPredictor(Predictor):
     `predict(position, belief, times, velocity=(vx, vy))`: the belief is ignored; the velocity (m/s) is the
     last observed displacement over its duration (`reach.OnlinePredictor` passes it; zero if omitted, e.g.
     after a single observation).
+
+    Parameters
+    ----------
+    radius : float, optional
+        The disk radius (m), finite and positive; default 0.1.
+
+    Raises
+    ------
+    ModelError
+        When `radius` is not a finite positive distance.
     """
 
     kind = "cv"
@@ -34,7 +44,27 @@ class ConstantVelocityPredictor(Predictor):
         self.last_timing = {}
 
     def centers(self, position, times, velocity=None) -> np.ndarray:
-        """The extrapolated positions x + v (t - t0) (T, 2), metres."""
+        """The extrapolated positions x + v (t - t0).
+
+        Parameters
+        ----------
+        position : array_like of float, shape (2,)
+            The measured position x (m) at t0 = times[0].
+        times : array_like of float, shape (T,)
+            Absolute prediction times (s), at least two, strictly increasing.
+        velocity : array_like of float, shape (2,), or None, optional
+            The velocity v (m/s); None (default) is zero.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (T, 2)
+            The positions (m).
+
+        Raises
+        ------
+        ModelError
+            For a malformed position, times or velocity.
+        """
         x = _check_position(position)
         t = _check_times(times)
         v = np.zeros(2) if velocity is None else np.asarray(velocity, dtype=float).reshape(-1)
@@ -43,7 +73,29 @@ class ConstantVelocityPredictor(Predictor):
         return x[None, :] + (t - t[0])[:, None] * v[None, :]
 
     def predict(self, position, belief=None, times=None, velocity=None) -> Occupancy:
-        """Disks of radius `radius` around the extrapolated positions at the absolute `times` (s)."""
+        """Disks of radius `radius` around the extrapolated positions at the absolute `times` (s).
+
+        Parameters
+        ----------
+        position : array_like of float, shape (2,)
+            The measured position (m) at times[0].
+        belief : array_like or None, optional
+            Ignored (the interface's belief).
+        times : array_like of float, shape (T,)
+            Absolute prediction times (s), at least two, strictly increasing.
+        velocity : array_like of float, shape (2,), or None, optional
+            The velocity (m/s); None (default) is zero.
+
+        Returns
+        -------
+        reach.Occupancy
+            The disks (`reach.reach_disk`, which contain the exact disk) at `times`.
+
+        Raises
+        ------
+        ModelError
+            For a malformed position, times or velocity.
+        """
         c = self.centers(position, times, velocity)
         return Occupancy(np.asarray(times, dtype=float).reshape(-1), [reach_disk(p, self.radius) for p in c])
 

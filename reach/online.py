@@ -64,35 +64,47 @@ def prediction_times(t0: float, horizon: float, step: float) -> np.ndarray:
 class OnlinePredictor:
     """One person's belief, observed heading and predictor, fed with observations (see the module docstring).
 
+    Call `observe(t, position)` with each measurement and `predict(horizon)` for the occupancy from the last one.
+
     Parameters
     ----------
     model : reach.HumanModel
         The person model (K hypotheses). With `observed_heading` its nominal heading is replaced by the observed
         one (before any heading is observed, the model as given is used).
-    prior : array-like (K,)
+    prior : array_like of float, shape (K,)
         The belief before any observation.
     predictor : reach.Predictor or callable
         A predictor (`predict(position, belief, times) -> Occupancy`), or a factory `f(model) -> Predictor`
         called with the current model (again whenever `observed_heading` changes the model).
-    gamma : float
-        Observation rate of the belief (1/s).
-    horizon, step : float
-        Seconds predicted ahead and between the predicted sets.
-    observed_heading : bool
-        Whether the model's nominal heading follows the last observed heading.
-    r0 : float
-        Radius (m) of the initial disk of the reach clip (`clip_speed`).
-    clip_speed : float or None
+    gamma : float, optional
+        Observation rate of the belief (1/s), default 1.
+    horizon : float, optional
+        Seconds predicted ahead (default 3.2), positive.
+    step : float, optional
+        Seconds between the predicted sets (default 0.4), positive and at most `horizon`.
+    observed_heading : bool, optional
+        Whether the model's nominal heading follows the last observed heading (default False).
+    r0 : float, optional
+        Radius (m) of the initial disk of the reach clip (`clip_speed`), default 0.1, positive.
+    clip_speed : float or None, optional
         If given (m/s), every set is intersected with the disk of radius r0 + clip_speed (t - t0) around the
         measured position: where a person of that top speed can be at all.
-    margins : array-like (M,) or None
+    margins : array_like of float, shape (M,), or None, optional
         Metres added around the set at look-ahead k step, k = 0..M-1 (the conformal margins of a
         `reach.Calibration`; a negative margin erodes the set); a prediction may then look at most (M - 1) step
-        ahead.
-    intrinsic : reach.IntrinsicChange or None
+        ahead, and (M - 1) step must reach `horizon`.
+    intrinsic : reach.IntrinsicChange or None, optional
         An intrinsic change of λ for the belief tracker.
-    min_step : float
-        Displacements shorter than this (m) carry no heading.
+    min_step : float, optional
+        Displacements shorter than this (m) carry no heading (default 0.01).
+
+    Raises
+    ------
+    ReachError
+        Naming the value, for a model that is not a `reach.HumanModel`, a non-positive horizon, step or r0, a
+        step longer than the horizon, a non-positive clip_speed, a predictor that is neither a predictor nor
+        callable, or margins that are fewer than two, NaN, infinite or too short for the horizon (and for a
+        prior or gamma the belief tracker rejects).
     """
 
     def __init__(self, model: HumanModel, prior, predictor, *, gamma: float = 1.0, horizon: float = 3.2,
@@ -172,10 +184,29 @@ class OnlinePredictor:
 
     # -- observations -----------------------------------------------------------------------------------------
     def observe(self, t, position) -> np.ndarray:
-        """Take in the person at `position` (m) at time `t` (s), or a batch: times (N,), positions (N, 2).
+        """Take in the person at `position` at time `t`, or a batch of observations.
 
         `position` None (or a row of NaN in a batch) means the person was not seen at t: the next observation
-        then starts a new displacement (the belief is kept). Times must increase strictly. Returns the belief.
+        then starts a new displacement (the belief is kept). Each displacement of at least `min_step` updates the
+        belief with its heading over its duration.
+
+        Parameters
+        ----------
+        t : float or array_like of float, shape (N,)
+            Observation time(s) (s), finite, strictly increasing (also across calls).
+        position : array_like of float, shape (2,) or (N, 2), or None
+            Measured position(s) (m); None for a single unseen observation.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (K,)
+            The belief after the observations.
+
+        Raises
+        ------
+        ObservationError
+            For a time that is not finite or not after the previous one, a position that is not two finite
+            coordinates, or a batch whose positions do not have shape (N, 2).
         """
         if np.ndim(t) == 0:
             self._observe_one(float(t), position)
@@ -229,7 +260,7 @@ class OnlinePredictor:
 
         Parameters
         ----------
-        horizon : float or None
+        horizon : float or None, optional
             Look at most this far ahead (s; default and maximum: the constructor's horizon).
 
         Returns
@@ -237,6 +268,11 @@ class OnlinePredictor:
         reach.Occupancy
             occ.times[0] is the last observation's time; set k is the predictor's set, cut to the reach disk
             (if `clip_speed`) and grown by margins[k] (if calibrated).
+
+        Raises
+        ------
+        ObservationError
+            When nothing has been observed yet, or the person was not seen at the last observation.
         """
         if self.time is None:
             raise ObservationError("no observation yet: observe(t, position) before predicting")
