@@ -119,11 +119,49 @@ def fit_heading_mixture(deviations, sigma0: float = 0.3, w0: float = 0.8, iterat
 class Calibration:
     """A calibrated predictor: the fitted model, the predictor's options and the conformal margins per look-ahead.
 
-    Attributes: predictor (kind), alpha, horizon / step / history (s), speed (m/s), sigma (rad) and prior
-    (P(rational), P(irrational)) of the model, gamma (1/s), r0 (m), clip (cut to the reach disk of `speed`),
-    options (the predictor's keyword arguments), margins (m, at look-aheads k step, k = 0..K), n_calibration
-    (samples behind the margins), shrink (whether margins may be negative: signed scores), n_fit_tracks /
-    n_calibration_tracks, data (a description of the tracks).
+    Made by `calibrate`, written and read with `save` / `load`; `online()` gives the calibrated
+    `reach.OnlinePredictor` of one person.
+
+    Parameters
+    ----------
+    predictor : str
+        The predictor kind ("bafrs", "frs", "bayes", "cv" or a registered kind).
+    alpha : float
+        Miscoverage in (0, 1): the calibrated sets hold the true position with probability >= 1 - alpha per
+        look-ahead.
+    horizon : float
+        Seconds predicted ahead.
+    step : float
+        Seconds between look-aheads.
+    history : float
+        Seconds observed before each prediction.
+    speed : float
+        The fitted model's speed (m/s).
+    sigma : float
+        The fitted model's heading spread (rad).
+    prior : tuple of float
+        (P(rational), P(irrational)) of the fitted model, summing to one.
+    gamma : float
+        Belief observation rate (1/s).
+    r0 : float
+        Initial disk radius (m).
+    clip : bool
+        Whether the sets are cut to the reach disk of `speed`.
+    margins : tuple of float
+        The conformal margins (m) at look-aheads k step, k = 0..K, K = horizon / step; inf where the samples
+        are too few.
+    n_calibration : int
+        The number of samples behind the margins.
+    shrink : bool, optional
+        Whether margins may be negative (signed scores); default False.
+    options : dict, optional
+        The predictor's keyword arguments.
+    n_fit_tracks : int, optional
+        Tracks the model was fitted on.
+    n_calibration_tracks : int, optional
+        Tracks the margins were calibrated on.
+    data : str, optional
+        A description of the tracks.
     """
 
     predictor: str
@@ -167,8 +205,25 @@ class Calibration:
         return lambda model: builder(model, opts)
 
     def online(self, calibrated: bool = True) -> OnlinePredictor:
-        """A fresh `reach.OnlinePredictor` of one person with this calibration (without the conformal margins if
-        `calibrated` is False). Raises CalibrationError if a margin is infinite."""
+        """A fresh `reach.OnlinePredictor` of one person with this calibration.
+
+        Parameters
+        ----------
+        calibrated : bool, optional
+            Grow the sets by the conformal margins (default True); False gives the uncalibrated predictor.
+
+        Returns
+        -------
+        reach.OnlinePredictor
+            With the fitted model around the observed heading, the prior, gamma, horizon, step, r0, the reach clip
+            (if `clip`) and the margins (if `calibrated`).
+
+        Raises
+        ------
+        CalibrationError
+            When `calibrated` and a margin is infinite (too few calibration samples for 1 - alpha, or more than
+            alpha of them had an empty predicted set at that look-ahead).
+        """
         if calibrated and not self.ok:
             bad = self.lookaheads[~np.isfinite(self.margins)]
             why = (f"{self.n_calibration} calibration samples are fewer than the {min_samples(self.alpha)} that "
@@ -185,8 +240,30 @@ class Calibration:
                  progress: bool = False) -> dict:
         """Coverage and area of the calibrated sets on (held-out) tracks, per look-ahead.
 
-        Returns a dict of lists over the look-aheads: lookahead (s), n, covered, coverage, wilson_lo, wilson_hi
-        (the 95 % Wilson interval of the coverage), area_mean and area_median (m^2)."""
+        Parameters
+        ----------
+        tracks : sequence
+            (times (N,) s, positions (N, 2) m) pairs or objects with `.times` and `.positions`.
+        max_samples : int or None, optional
+            At most this many samples, chosen at random (default None: all).
+        seed : int, optional
+            Seed of the random choice (default 0).
+        stride : float or None, optional
+            The least time (s) between two samples of one track (default history + horizon: no overlap).
+        progress : bool, optional
+            Show a progress bar (default False).
+
+        Returns
+        -------
+        dict
+            Lists over the look-aheads: lookahead (s), n, covered, coverage, wilson_lo, wilson_hi (the 95 % Wilson
+            interval of the coverage), area_mean and area_median (m^2).
+
+        Raises
+        ------
+        CalibrationError
+            When no sample in the tracks is long enough for the history and the horizon, or a margin is infinite.
+        """
         samples = subsample(make_samples(tracks, self.history, self.horizon, self.step, stride), max_samples, seed)
         if not samples:
             raise CalibrationError("no sample in the tracks is long enough for the history and the horizon")
@@ -206,7 +283,25 @@ class Calibration:
         return d
 
     def save(self, path, overwrite: bool = False) -> Path:
-        """Write the calibration as TOML to `path` (refuses to replace an existing file unless `overwrite`)."""
+        """Write the calibration as TOML to `path`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+        overwrite : bool, optional
+            Replace an existing file (default False: refuse).
+
+        Returns
+        -------
+        pathlib.Path
+            The path written.
+
+        Raises
+        ------
+        CalibrationError
+            When `path` exists and `overwrite` is False.
+        """
         path = Path(path)
         if path.exists() and not overwrite:
             raise CalibrationError(f"{path} exists; pass overwrite=True (CLI: --force) to replace it")
@@ -215,7 +310,24 @@ class Calibration:
 
     @classmethod
     def load(cls, path) -> "Calibration":
-        """Read a file written by `save`; a missing or malformed key raises CalibrationError naming file and key."""
+        """Read a file written by `save`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The TOML calibration file.
+
+        Returns
+        -------
+        Calibration
+            The calibration.
+
+        Raises
+        ------
+        CalibrationError
+            Naming the file and key, for a file that cannot be read or parsed, a missing, unknown or malformed key,
+            or inconsistent values (prior, alpha, the number of margins).
+        """
         path = Path(path)
         try:
             raw = tomllib.loads(path.read_text())
@@ -297,32 +409,58 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     Parameters
     ----------
     tracks : sequence
-        (times (N,) s, positions (N, 2) m) pairs or objects with `.times` and `.positions`.
-    predictor : str
-        "bafrs", "frs", "bayes", "cv" or a kind added with `register_predictor`.
-    alpha : float
-        Miscoverage: the calibrated sets hold the true position with probability >= 1 - alpha per look-ahead.
-    horizon, step, history : float
-        Seconds predicted ahead, between look-aheads, and observed before each prediction.
-    fit_fraction : float
-        Share of the tracks (by track) used to fit the model; the rest calibrates the margins.
-    max_samples, per_track, stride : int, int, float
-        At most this many calibration samples (chosen at random), per track, and the least time between two
-        samples of one track (default history + horizon: no overlap).
-    speed_quantile : float
-        The model speed is this quantile of the fitting tracks' step speeds.
-    gamma, r0, clip, options : float, float, bool, dict
-        Belief observation rate (1/s), initial disk (m), whether to cut to the reach disk of the model speed
-        (default: yes but for "cv"), and the predictor's own options (default `PREDICTORS[kind][1]`).
-    shrink : bool
+        (times (N,) s, positions (N, 2) m) pairs or objects with `.times` and `.positions`; at least two.
+    predictor : str, optional
+        "bafrs" (default), "frs", "bayes", "cv" or a kind added with `register_predictor`.
+    alpha : float, optional
+        Miscoverage in (0, 1), default 0.05: the calibrated sets hold the true position with probability
+        >= 1 - alpha per look-ahead.
+    horizon : float, optional
+        Seconds predicted ahead (default 3.2).
+    step : float, optional
+        Seconds between look-aheads (default 0.4).
+    history : float, optional
+        Seconds observed before each prediction (default 3.2).
+    fit_fraction : float, optional
+        Share of the tracks (by track) used to fit the model; the rest calibrates the margins (default 0.5).
+    max_samples : int or None, optional
+        At most this many calibration samples, chosen at random (default 200; None: all).
+    per_track : int or None, optional
+        At most this many calibration samples per track (default None: no limit).
+    stride : float or None, optional
+        The least time (s) between two samples of one track (default history + horizon: no overlap).
+    speed_quantile : float, optional
+        The model speed is this quantile, in (0, 1], of the fitting tracks' step speeds (default 0.9; at least
+        0.1 m/s).
+    gamma : float, optional
+        Belief observation rate (1/s), default 1.
+    r0 : float, optional
+        Initial disk radius (m), default 0.3.
+    clip : bool or None, optional
+        Whether to cut to the reach disk of the model speed (default None: yes but for "cv").
+    shrink : bool, optional
         Signed scores (minus the distance to the boundary inside the set): a margin may then be negative and
         erode a set that is larger than 1 - alpha needs (for "frs": a smaller speed per look-ahead). The margin
-        at look-ahead 0 is never negative.
+        at look-ahead 0 is never negative. Default False.
+    options : dict or None, optional
+        The predictor's own options (default `PREDICTORS[kind][1]`).
+    seed : int, optional
+        Seed of the fit / calibration split and of the sample choice (default 0).
+    data : str, optional
+        A description of the tracks, stored in the calibration.
+    progress : bool, optional
+        Show a progress bar over the calibration samples (default False).
 
     Returns
     -------
     Calibration
         `ok` is False (and `online()` refuses) when the calibration samples are too few for 1 - alpha.
+
+    Raises
+    ------
+    CalibrationError
+        For an unknown kind, alpha outside (0, 1), speed_quantile outside (0, 1], fewer than two tracks, fitting
+        tracks without a displacement, or options the predictor does not have.
     """
     _check_kind(predictor)
     if not (np.ndim(alpha) == 0 and 0 < alpha < 1):
