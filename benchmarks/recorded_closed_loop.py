@@ -1,0 +1,293 @@
+"""The closed loop on recorded pedestrians with calibrated predictions (ETH/UCY test scenes, leave one scene out).
+
+The sweep `recorded_calibrated` (safeplan/sweeps/recorded_calibrated.toml) runs windows of the five test scenes
+(biwi_eth, biwi_hotel, univ = students001 + students003, crowds_zara01, crowds_zara02). Each window is run with
+every predictor calibrated on the other scenes (`safeplan calibrate --train loso:SCENE --predictor KIND --horizon
+1.6`, files in safeplan/sweeps/calibrations/), so the window's people were never seen by its calibration, and with
+the uncalibrated predictors of the windows' own settings (model around the last observed heading, sigma 0.3 rad,
+90th-percentile speed, predictions 1.5 s ahead); each with the NLP and the spline planner.
+
+The tables: per predictor x calibration x planner, success (goal reached without contact), collisions of any kind
+and with the robot moving (> 0.05 m/s at the first contact), minimum distance, time to goal (successful episodes)
+and coverage of the true positions, with 95 % Wilson intervals for rates and Student t intervals for means
+(`safeplan.summary`); the issue-12 targets (no collision while moving, collisions in at most 10 % of windows,
+success at least 70 %) checked per row; per scene; and, from the saved episodes, why targets are missed: the plan
+statuses over all replans (a verified plan, or evasive / braking / infeasible when none was found), and for every
+collision the robot's speed at contact, the plan status of the replan before it, and whether the colliding person
+was predicted then and the contact point was inside that prediction.
+
+    safeplan sweep recorded_calibrated --out out/recorded-calibrated --workers 2 --save-episodes
+    python benchmarks/recorded_closed_loop.py --from out/recorded-calibrated --write-docs
+
+`--run DIR` runs (or resumes) the sweep into DIR first, with episodes saved.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+from _common import REPO, add_docs_option, write_docs  # noqa: E402
+
+from safeplan.summary import read_results  # noqa: E402
+from safeplan.summary.stats import MOVING, summarize, wilson_ci  # noqa: E402
+from safeplan.summary.tables import _cell, markdown_table  # noqa: E402
+
+SWEEP = "recorded_calibrated"
+CAL_COLUMN = "predictor.calibration"
+METRICS = ("success", "collision", "collision_moving", "min_distance", "time_to_goal", "coverage")
+VERIFIED = ("ok", "fallback")
+TEST_SCENE = {"biwi_eth": "biwi_eth", "biwi_hotel": "biwi_hotel", "students001": "univ", "students003": "univ",
+              "crowds_zara01": "crowds_zara01", "crowds_zara02": "crowds_zara02"}
+FIGURE = REPO / "docs" / "results" / "figures" / "recorded_closed_loop.png"
+
+
+def with_method(rows) -> list:
+    """Rows with 'calibration' ('LOSO' or 'none'), 'horizon' (the prediction horizon, s) and 'scene' (the test
+    scene of the window) added; a calibrated row's 'predictor' is its calibration's kind (the file's name
+    `<kind>-<scene>.toml`; the sweep's table gives the scenario's kind there)."""
+    out = []
+    for r in rows:
+        scene = TEST_SCENE.get(str(r["scenario"]).split("#")[0], str(r["scenario"]).split("#")[0])
+        cal = r.get(CAL_COLUMN)
+        if cal:
+            kind = Path(cal).stem.split("-")[0]
+            horizon = 3.2 if "h3.2" in Path(cal).parts else 1.6
+            out.append(dict(r, predictor=kind, calibration="LOSO", horizon=horizon, scene=scene))
+        else:
+            out.append(dict(r, calibration="none", horizon=float(r.get("predictor.horizon") or 1.5), scene=scene))
+    return out
+
+
+def key_of(r) -> tuple:
+    return (r["predictor"], r["calibration"], f"{r['horizon']:g}", r["planner"])
+
+
+def order(g) -> tuple:
+    kinds = ["cv", "frs", "bafrs", "bayes"]
+    return (g.get("calibration") != "LOSO", kinds.index(g["predictor"]) if g["predictor"] in kinds else 9,
+            float(g.get("horizon") or 0), g.get("planner"), g.get("scene", ""))
+
+
+def order_key(k: tuple) -> tuple:
+    return order({"predictor": k[0], "calibration": k[1], "horizon": k[2], "planner": k[3]})
+
+
+def targets_table(groups) -> str:
+    """Whether each group meets the issue's targets: no collision while moving, collisions <= 10 %, success >= 70 %."""
+    lines = ["| predictor | calibration | horizon (s) | planner | n | no collision while moving | "
+             "collisions <= 10 % | success >= 70 % |", "|---|---|---|---|---|---|---|---|"]
+    for g in groups:
+        def mark(ok, stat):
+            return ("yes" if ok else "**no**") + f" ({_cell(stat, 'success', ci=False)})"
+        lines.append(f"| {g['predictor']} | {g['calibration']} | {g['horizon']:g} | {g['planner']} | {g['episodes']} | "
+                     f"{mark(g['collision_moving']['mean'] == 0, g['collision_moving'])} | "
+                     f"{mark(g['collision']['mean'] <= 0.10, g['collision'])} | "
+                     f"{mark(g['success']['mean'] >= 0.70, g['success'])} |")
+    return "\n".join(lines)
+
+
+def end_reasons_table(rows) -> str:
+    """Per group: how episodes ended (goal, collision with the robot moving / stopped, timeout)."""
+    groups: dict = {}
+    for r in rows:
+        if r.get("status") != "ok":
+            continue
+        key = key_of(r)
+        reason = r.get("end_reason") or ""
+        if r.get("collision"):
+            reason = "collision, moving" if (r.get("contact_speed") or 0.0) > MOVING else "collision, stopped"
+        elif r.get("success"):
+            reason = "goal"
+        else:
+            reason = "timeout" if reason in ("timeout", "") else reason
+        groups.setdefault(key, Counter())[reason] += 1
+    kinds = ["goal", "collision, moving", "collision, stopped", "timeout"]
+    lines = ["| predictor | calibration | horizon (s) | planner | " + " | ".join(kinds) + " |",
+             "|---|---|---|---|" + "---|" * len(kinds)]
+    for key in sorted(groups, key=order_key):
+        lines.append("| " + " | ".join(key) + " | " + " | ".join(str(groups[key].get(k, 0)) for k in kinds) + " |")
+    return "\n".join(lines)
+
+
+def _interp(times, positions, t) -> np.ndarray:
+    return np.array([np.interp(t, times, positions[:, 0]), np.interp(t, times, positions[:, 1])])
+
+
+def episode_diagnosis(path: Path) -> dict:
+    """From one saved episode: counts of plan statuses over its replans, and for its first contact (if any) the
+    person, time, plan status of the replan before, whether that person was predicted then, and whether the
+    person's true position at contact lay inside that prediction (None when not predicted)."""
+    from safeplan import Episode
+    from safeplan.metrics import compute_metrics
+    ep = Episode.load(path)
+    statuses = Counter(str(s.plan.get("status", "")) for s in ep.steps)
+    per = compute_metrics(ep)["per_human"]
+    hits = [(v["first_collision_time"], name) for name, v in per.items() if v.get("first_collision_time") is not None]
+    out = {"statuses": statuses, "contact": None}
+    if hits:
+        t_hit, name = min(hits)
+        i = ep.human_names.index(name)
+        before = [s for s in ep.steps if s.t <= t_hit]
+        step = before[-1] if before else None
+        hs = step.humans[i] if step is not None else None
+        occ = hs.occupancy if hs is not None else None
+        inside = None
+        if occ is not None and occ.covers(t_hit):
+            p = _interp(ep.human_times, ep.human_positions[i], t_hit)
+            inside = bool(occ.contains(p[None, :], t_hit)[0])
+        out["contact"] = {"person": name, "t": float(t_hit), "status": None if step is None else
+                          str(step.plan.get("status", "")), "predicted": occ is not None, "inside": inside}
+    return out
+
+
+def diagnosis(rows) -> tuple:
+    """(plan-status table, contact table) from each row's saved episode (FOLDER/episodes/<id>.npz); ('', '')
+    without saved episodes."""
+    status_by: dict = {}
+    contacts = []
+    for r in rows:
+        f = Path(r["_folder"]) / "episodes" / f"{r['episode_id']}.npz"
+        if r.get("status") != "ok" or not f.is_file():
+            continue
+        d = episode_diagnosis(f)
+        key = key_of(r)
+        status_by.setdefault(key, Counter()).update(d["statuses"])
+        if d["contact"] is not None:
+            contacts.append((r, d["contact"]))
+    kinds = sorted({k for c in status_by.values() for k in c}, key=lambda k: (k not in VERIFIED, k))
+    lines = ["| predictor | calibration | horizon (s) | planner | replans | verified plan | " + " | ".join(kinds)
+             + " |", "|---|---|---|---|---|---|" + "---|" * len(kinds)]
+    for key in sorted(status_by, key=order_key):
+        c = status_by[key]
+        n = sum(c.values())
+        ver = wilson_ci(sum(c[k] for k in VERIFIED), n)
+        lines.append("| " + " | ".join(key) + f" | {n} | {_cell(ver, 'success', ci=False)} | "
+                     + " | ".join(f"{100 * c.get(k, 0) / n:.0f} %" for k in kinds) + " |")
+    clines = ["| window | predictor | calibration | horizon (s) | planner | t (s) | robot speed (m/s) | plan before "
+              "| person predicted | contact point inside the prediction |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r, c in sorted(contacts, key=lambda rc: order(rc[0]) + (rc[0]["scenario"],)):
+        clines.append(f"| {r['scenario']} | " + " | ".join(key_of(r)) + f" | {c['t']:.1f} | "
+                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} | {'yes' if c['predicted'] else 'no'} | "
+                      f"{'-' if c['inside'] is None else ('yes' if c['inside'] else 'no')} |")
+    if not status_by:
+        return "", ""
+    return "\n".join(lines), "\n".join(clines)
+
+
+def calibration_table() -> str:
+    """The calibration files of the sweep: fitted speed, sigma, P(rational), margins at 0.8 s, 1.6 s and the last
+    look-ahead, number of calibration samples."""
+    import reach
+    folder = REPO / "safeplan" / "sweeps" / "calibrations"
+    cals = []
+    for f in folder.rglob("*.toml"):
+        cal = reach.Calibration.load(f)
+        kind, scene = f.stem.split("-", 1)
+        cals.append((order({"predictor": kind, "calibration": "LOSO", "horizon": cal.horizon, "planner": ""})
+                     + (scene,), kind, scene, cal))
+    lines = ["| predictor | horizon (s) | test scene | speed (m/s) | sigma (rad) | P(rational) | margin at 0.8 s (m) | "
+             "margin at 1.6 s (m) | margin at the horizon (m) | samples |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for _, kind, scene, cal in sorted(cals, key=lambda c: c[0]):
+        m = dict(zip([round(float(t), 2) for t in cal.lookaheads], cal.margins))
+        lines.append(f"| {kind} | {cal.horizon:g} | {scene} | {cal.speed:.2f} | {cal.sigma:.3f} | {cal.prior[0]:.3f} | "
+                     f"{m.get(0.8, float('nan')):.2f} | {m.get(1.6, float('nan')):.2f} | {cal.margins[-1]:.2f} | "
+                     f"{cal.n_calibration} |")
+    return "\n".join(lines)
+
+
+def plot(groups, path: Path) -> Path | None:
+    """Success and collision rates (95 % Wilson intervals) per predictor x calibration x planner."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return None
+    labels = [f"{g['predictor']} {'cal' if g['calibration'] == 'LOSO' else 'uncal'} {g['horizon']:g}s\n{g['planner']}"
+              for g in groups]
+    x = np.arange(len(groups))
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4), sharey=True)
+    for ax, metric, target in zip(axes, ("success", "collision", "collision_moving"), (0.7, 0.1, 0.0)):
+        m = np.array([g[metric]["mean"] for g in groups])
+        lo = np.array([g[metric]["lo"] for g in groups])
+        hi = np.array([g[metric]["hi"] for g in groups])
+        colors = ["tab:blue" if g["calibration"] == "LOSO" else "tab:gray" for g in groups]
+        ax.bar(x, m, yerr=[m - lo, hi - m], color=colors, capsize=3)
+        ax.axhline(target, color="tab:red", ls="--", lw=1, label=f"target {target:g}")
+        ax.set_xticks(x, labels, rotation=90, fontsize=7)
+        ax.set_title({"collision_moving": "collision (robot moving)"}.get(metric, metric) + " rate")
+        ax.legend(fontsize=7)
+    axes[0].set_ylim(0, 1)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main(argv=None) -> int:
+    import argparse
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--from", dest="source", nargs="+", metavar="DIR",
+                     help="finished sweep folder(s) of recorded_calibrated (several: their rows are pooled)")
+    src.add_argument("--run", help="run (or resume) the sweep into this folder, episodes saved, then tabulate")
+    p.add_argument("--workers", type=int, default=2)
+    add_docs_option(p)
+    args = p.parse_args(argv)
+    folders = [Path(d) for d in (args.source or [args.run])]
+    if args.run:
+        from safeplan.sweep import find_sweep, load_sweep, run_sweep
+        run_sweep(load_sweep(find_sweep(SWEEP)), folders[0], workers=args.workers, resume=True, save_episodes=True)
+    rows, seen = [], set()
+    for folder in folders:
+        for r in read_results(folder):
+            if r["episode_id"] not in seen:
+                seen.add(r["episode_id"])
+                rows.append(dict(r, _folder=str(folder)))
+    rows = with_method(rows)
+    if not rows:
+        print(f"{', '.join(map(str, folders))}: no results", file=sys.stderr)
+        return 2
+    by = ["predictor", "calibration", "horizon", "planner"]
+    overall = sorted(summarize(rows, by, METRICS), key=order)
+    per_scene = sorted(summarize(rows, ["scene"] + by, ("success", "collision", "collision_moving")),
+                       key=lambda g: (g["scene"],) + order(g))
+    windows = sorted({r["scenario"] for r in rows})
+    status_table, contact_table = diagnosis(rows)
+    figure = plot(overall, FIGURE) if args.write_docs else None
+    tables = [("Closed loop on the recorded test-scene windows",
+               f"{len(windows)} windows ({', '.join(windows)}), 12 s each; predictors calibrated leaving the "
+               "window's scene out (LOSO) or uncalibrated (none). Rates with 95 % Wilson intervals, means with 95 % "
+               "Student t intervals; time to goal over the successful episodes.\n\n"
+               + markdown_table(overall, by, METRICS)
+               + (f"\n\n![success and collision rates](figures/{FIGURE.name})" if figure else "")),
+              ("Targets (issue 12)", targets_table(overall)),
+              ("How the episodes ended", end_reasons_table(rows)),
+              ("Per test scene", markdown_table(per_scene, ["scene"] + by, ("success", "collision",
+                                                                            "collision_moving"), ci=False))]
+    if status_table:
+        tables += [("Plan statuses over all replans", "A verified plan is `ok` or `fallback`; `evasive`, "
+                    "`braking` and `infeasible` mean no plan was verified against the predicted sets (sets that "
+                    "block the way).\n\n" + status_table),
+                   ("Every collision", "The replan before the first contact: its plan status, whether the person "
+                    "was predicted (within the sensing range), and whether the person's true position at contact "
+                    "lay inside that prediction (a miss of the prediction) or not.\n\n" + contact_table)]
+    tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon H "
+                   "--step 0.4` (alpha 0.05; H = 1.6 s, or 3.2 s in calibrations/h3.2/), one file per predictor and "
+                   "test scene (safeplan/sweeps/calibrations/).\n\n" + calibration_table()))
+    for title, text, *_ in tables:
+        print(f"## {title}\n\n{text}\n")
+    write_docs(args, "recorded_closed_loop", [(t, x, {}) for t, x in tables])
+    json.dump({"windows": windows, "episodes": len(rows)}, sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
