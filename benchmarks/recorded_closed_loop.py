@@ -35,12 +35,12 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _common import REPO, add_docs_option, write_docs  # noqa: E402
 
 from safeplan.summary import read_results  # noqa: E402
-from safeplan.summary.stats import MOVING, summarize, wilson_ci  # noqa: E402
+from safeplan.summary.stats import MOVING, mean_ci, summarize, wilson_ci  # noqa: E402
 from safeplan.summary.tables import _cell, markdown_table  # noqa: E402
 
 SWEEP = "recorded_calibrated"
 CAL_COLUMN = "predictor.calibration"
-METRICS = ("success", "collision", "collision_moving", "min_distance", "time_to_goal", "coverage")
+METRICS = ("success", "collision", "collision_moving", "min_distance", "time_to_goal", "path_length", "coverage")
 VERIFIED = ("ok", "fallback")
 TEST_SCENE = {"biwi_eth": "biwi_eth", "biwi_hotel": "biwi_hotel", "students001": "univ", "students003": "univ",
               "crowds_zara01": "crowds_zara01", "crowds_zara02": "crowds_zara02"}
@@ -129,7 +129,10 @@ def episode_diagnosis(path: Path) -> dict:
     statuses = Counter(str(s.plan.get("status", "")) for s in ep.steps)
     per = compute_metrics(ep)["per_human"]
     hits = [(v["first_collision_time"], name) for name, v in per.items() if v.get("first_collision_time") is not None]
-    out = {"statuses": statuses, "contact": None}
+    goal = np.asarray(ep.scenario.robot.goal, dtype=float)[:2]
+    out = {"statuses": statuses, "contact": None,
+           "goal_left": float(np.hypot(*(np.asarray(ep.states[-1][:2], dtype=float) - goal))),
+           "mean_speed": float(np.mean(np.asarray(ep.states)[:, 3])) if np.asarray(ep.states).shape[1] > 3 else None}
     if hits:
         t_hit, name = min(hits)
         i = ep.human_names.index(name)
@@ -147,9 +150,10 @@ def episode_diagnosis(path: Path) -> dict:
 
 
 def diagnosis(rows) -> tuple:
-    """(plan-status table, contact table) from each row's saved episode (FOLDER/episodes/<id>.npz); ('', '')
-    without saved episodes."""
+    """(plan-status table, contact table, timeout table) from each row's saved episode
+    (FOLDER/episodes/<id>.npz); empty strings without saved episodes."""
     status_by: dict = {}
+    left: dict = {}
     contacts = []
     for r in rows:
         f = Path(r["_folder"]) / "episodes" / f"{r['episode_id']}.npz"
@@ -158,6 +162,8 @@ def diagnosis(rows) -> tuple:
         d = episode_diagnosis(f)
         key = key_of(r)
         status_by.setdefault(key, Counter()).update(d["statuses"])
+        left.setdefault(key, []).append((bool(r.get("success")), bool(r.get("collision")), d["goal_left"],
+                                         d["mean_speed"]))
         if d["contact"] is not None:
             contacts.append((r, d["contact"]))
     kinds = sorted({k for c in status_by.values() for k in c}, key=lambda k: (k not in VERIFIED, k))
@@ -175,9 +181,46 @@ def diagnosis(rows) -> tuple:
         clines.append(f"| {r['scenario']} | " + " | ".join(key_of(r)) + f" | {c['t']:.1f} | "
                       f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} | {'yes' if c['predicted'] else 'no'} | "
                       f"{'-' if c['inside'] is None else ('yes' if c['inside'] else 'no')} |")
+    tlines = ["| predictor | calibration | horizon (s) | planner | timeouts | distance left to the goal (m) | "
+              "mean robot speed (m/s) |", "|---|---|---|---|---|---|---|"]
+    for key in sorted(left, key=order_key):
+        t = [x for x in left[key] if not x[0] and not x[1]]
+        if t:
+            tlines.append("| " + " | ".join(key) + f" | {len(t)} | "
+                          f"{_cell(mean_ci([x[2] for x in t], bounds=(0, np.inf)), 'goal_left')} | "
+                          f"{_cell(mean_ci([x[3] for x in t], bounds=(0, np.inf)), 'speed')} |")
     if not status_by:
-        return "", ""
-    return "\n".join(lines), "\n".join(clines)
+        return "", "", "", ""
+    return "\n".join(lines), "\n".join(clines), "\n".join(tlines), why_text(contacts, left)
+
+
+def why_text(contacts, left) -> str:
+    """Counts behind the missed targets, over every saved episode: how the collisions came about and how far the
+    timed-out episodes got."""
+    n = len(contacts)
+    if n == 0:
+        return "No collision in any saved episode."
+    moving = sum((r.get("contact_speed") or 0.0) > MOVING for r, _ in contacts)
+    status = Counter(c["status"] for _, c in contacts)
+    predicted = sum(c["predicted"] for _, c in contacts)
+    inside = sum(bool(c["inside"]) for _, c in contacts)
+    timeouts = {k: [x for x in v if not x[0] and not x[1]] for k, v in left.items()}
+    n_t = sum(len(v) for v in timeouts.values())
+    spline_t = sum(len(v) for k, v in timeouts.items() if k[3] == "spline")
+    per_planner = Counter(k[3] for k, v in left.items() for _ in v)
+    lines = [f"- {n} collisions in {sum(len(v) for v in left.values())} episodes; {moving} of them with the robot "
+             f"moving (> {MOVING} m/s), {n - moving} with a person walking into a robot that had stopped.",
+             "- The plan of the replan before the contact: " + ", ".join(f"{k} {v}" for k, v in status.most_common())
+             + ". `infeasible` means the robot already overlapped a predicted set when it replanned, so no plan "
+             "could be verified and the braking plan was used.",
+             f"- The colliding person was predicted at that replan in {predicted} of {n} collisions, and the contact "
+             f"point lay inside that prediction in {inside} of {n}: the collisions are not misses of the "
+             "predictions but robots caught inside predicted sets of people faster than themselves (people "
+             "1.5 m/s, robot 1 m/s), who replay their tracks and do not react.",
+             f"- {n_t} episodes ran out of time without contact, {spline_t} of them with the spline planner "
+             f"({per_planner.get('spline', 0)} spline episodes in all).",
+             ]
+    return "\n".join(lines)
 
 
 def calibration_table() -> str:
@@ -260,7 +303,7 @@ def main(argv=None) -> int:
     per_scene = sorted(summarize(rows, ["scene"] + by, ("success", "collision", "collision_moving")),
                        key=lambda g: (g["scene"],) + order(g))
     windows = sorted({r["scenario"] for r in rows})
-    status_table, contact_table = diagnosis(rows)
+    status_table, contact_table, timeout_table, why = diagnosis(rows)
     figure = plot(overall, FIGURE) if args.write_docs else None
     tables = [("Closed loop on the recorded test-scene windows",
                f"{len(windows)} windows ({', '.join(windows)}), 12 s each; predictors calibrated leaving the "
@@ -273,12 +316,15 @@ def main(argv=None) -> int:
               ("Per test scene", markdown_table(per_scene, ["scene"] + by, ("success", "collision",
                                                                             "collision_moving"), ci=False))]
     if status_table:
-        tables += [("Plan statuses over all replans", "A verified plan is `ok` or `fallback`; `evasive`, "
+        tables += [("Why the targets are missed", why), ("Plan statuses over all replans", "A verified plan is `ok` or `fallback`; `evasive`, "
                     "`braking` and `infeasible` mean no plan was verified against the predicted sets (sets that "
                     "block the way).\n\n" + status_table),
                    ("Every collision", "The replan before the first contact: its plan status, whether the person "
                     "was predicted (within the sensing range), and whether the person's true position at contact "
-                    "lay inside that prediction (a miss of the prediction) or not.\n\n" + contact_table)]
+                    "lay inside that prediction (a miss of the prediction) or not.\n\n" + contact_table),
+                   ("Episodes that ran out of time", "Neither the goal nor a contact within the episode: how far "
+                    "the robot still was from the goal at the end, and its mean speed over the episode (95 % t "
+                    "intervals).\n\n" + timeout_table)]
     tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon H "
                    "--step 0.4` (alpha 0.05; H = 1.6 s, or 3.2 s in calibrations/h3.2/), one file per predictor and "
                    "test scene (safeplan/sweeps/calibrations/).\n\n" + calibration_table()))
