@@ -214,9 +214,10 @@ def why_text(contacts, left) -> str:
              + ". `infeasible` means the robot already overlapped a predicted set when it replanned, so no plan "
              "could be verified and the braking plan was used.",
              f"- The colliding person was predicted at that replan in {predicted} of {n} collisions, and the contact "
-             f"point lay inside that prediction in {inside} of {n}: the collisions are not misses of the "
-             "predictions but robots caught inside predicted sets of people faster than themselves (people "
-             "1.5 m/s, robot 1 m/s), who replay their tracks and do not react.",
+             f"point lay inside that prediction in {inside} of {n}. A contact inside the prediction is not a miss of "
+             "the prediction: the robot was caught by a predicted set it could not leave in time (the recorded "
+             "people walk up to 1.5 m/s, the robot drives at most 1 m/s, and the people replay their tracks "
+             "without reacting to it).",
              f"- {n_t} episodes ran out of time without contact, {spline_t} of them with the spline planner "
              f"({per_planner.get('spline', 0)} spline episodes in all).",
              ]
@@ -274,6 +275,19 @@ def plot(groups, path: Path) -> Path | None:
     return path
 
 
+def _raw_ids(folder: Path) -> list:
+    """{id as `read_results` types it: id as written (16 hex digits)} for FOLDER/results.csv."""
+    import csv
+    out = {}
+    with open(Path(folder) / "results.csv", newline="") as f:
+        for row in csv.DictReader(f):
+            raw = row["episode_id"]
+            out[raw] = raw
+            if raw.isdigit():
+                out[int(raw)] = raw
+    return out
+
+
 def main(argv=None) -> int:
     import argparse
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -290,14 +304,24 @@ def main(argv=None) -> int:
         run_sweep(load_sweep(find_sweep(SWEEP)), folders[0], workers=args.workers, resume=True, save_episodes=True)
     rows, seen = [], set()
     for folder in folders:
+        ids = _raw_ids(folder)                 # read_results types an all-digit id as a number
         for r in read_results(folder):
-            if r["episode_id"] not in seen:
-                seen.add(r["episode_id"])
-                rows.append(dict(r, _folder=str(folder)))
+            eid = ids.get(r["episode_id"], str(r["episode_id"]))
+            if eid not in seen:
+                seen.add(eid)
+                rows.append(dict(r, episode_id=eid, _folder=str(folder)))
     rows = with_method(rows)
     if not rows:
         print(f"{', '.join(map(str, folders))}: no results", file=sys.stderr)
         return 2
+    from safeplan.sweep import find_sweep, load_sweep
+    sweep_ids = {e.episode_id for e in load_sweep(find_sweep(SWEEP)).episodes}
+    have = {r["episode_id"] for r in rows}
+    provenance = (f"{len(have & sweep_ids)} of the {len(sweep_ids)} episodes of `safeplan sweep {SWEEP}`"
+                  + (f" (pooled from {len(folders)} sweep folders run in parts; the episode ids are the sweep's)"
+                     if len(folders) > 1 else "")
+                  + (f"; {len(have - sweep_ids)} rows that are not episodes of the sweep" if have - sweep_ids else "")
+                  + ". ")
     by = ["predictor", "calibration", "horizon", "planner"]
     overall = sorted(summarize(rows, by, METRICS), key=order)
     per_scene = sorted(summarize(rows, ["scene"] + by, ("success", "collision", "collision_moving")),
@@ -306,9 +330,11 @@ def main(argv=None) -> int:
     status_table, contact_table, timeout_table, why = diagnosis(rows)
     figure = plot(overall, FIGURE) if args.write_docs else None
     tables = [("Closed loop on the recorded test-scene windows",
-               f"{len(windows)} windows ({', '.join(windows)}), 12 s each; predictors calibrated leaving the "
+               provenance + f"{len(windows)} windows ({', '.join(windows)}), 12 s each; predictors calibrated leaving the "
                "window's scene out (LOSO) or uncalibrated (none). Rates with 95 % Wilson intervals, means with 95 % "
-               "Student t intervals; time to goal over the successful episodes.\n\n"
+               "Student t intervals; time to goal over the successful episodes. The uncalibrated rows are the windows' own "
+               "settings with today's code; the earlier 16-window results are on the [comparison sweep page]"
+               "(sweep.md#recorded-pedestrians-ethucy).\n\n"
                + markdown_table(overall, by, METRICS)
                + (f"\n\n![success and collision rates](figures/{FIGURE.name})" if figure else "")),
               ("Targets (issue 12)", targets_table(overall)),
