@@ -218,6 +218,8 @@ def why_text(contacts, left) -> str:
              "the prediction: the robot was caught by a predicted set it could not leave in time (the recorded "
              "people walk up to 1.5 m/s, the robot drives at most 1 m/s, and the people replay their tracks "
              "without reacting to it).",
+             "- Collisions per window: " + ", ".join(f"{w} {k}" for w, k in Counter(r["scenario"] for r, _ in
+                                                                                 contacts).most_common()) + ".",
              f"- {n_t} episodes ran out of time without contact, {spline_t} of them with the spline planner "
              f"({per_planner.get('spline', 0)} spline episodes in all).",
              ]
