@@ -97,4 +97,6 @@ nav:
       - Sweep throughput: results/bench_sweep.md
       - "The paper's result, closed loop": results/compare_misspecified_goal.md
       - Comparison sweep: results/sweep.md
+      - "Real people: prediction (leave one scene out)": results/prediction.md
+      - "Real people: calibrated closed loop": results/recorded_closed_loop.md
   - Data and credits: credits.md

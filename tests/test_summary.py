@@ -81,3 +81,13 @@ def test_update_markdown(tmp_path):
     doc.write_text("no markers")
     with pytest.raises(SafeplanError, match="no .* markers"):
         update_markdown(doc, "x")
+
+
+def test_episode_ids_stay_text(tmp_path):
+    from safeplan.summary.read import read_results
+    from safeplan.sweep.results import RESULTS_FILE
+    ids = ["0012345678901234", "1306988077555609", "0000000000000e40"]   # 16 hex digits, number-like
+    lines = ["episode_id,scenario,seed,status"] + [f"{i},s,0,ok" for i in ids]
+    (tmp_path / RESULTS_FILE).write_text("\n".join(lines) + "\n")
+    rows = read_results(tmp_path)
+    assert [r["episode_id"] for r in rows] == ids and rows[0]["seed"] == 0

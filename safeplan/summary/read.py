@@ -6,6 +6,10 @@ from pathlib import Path
 
 from ..errors import SafeplanError
 
+#: Columns read as text whatever they look like (an all-digit episode id is still an id, not a number).
+TEXT_COLUMNS = ("episode_id", "scenario", "predictor", "planner", "worker", "status", "end_reason")
+
+
 def _parse(text: str):
     if text == "":
         return None
@@ -72,7 +76,7 @@ def read_results(path) -> list:
             skipped.append(f"line {line_no}: {problem}")
             continue
         seen.add(fields[0])
-        rows.append({k: _parse(v) for k, v in zip(header, fields)})
+        rows.append({k: v if k in TEXT_COLUMNS else _parse(v) for k, v in zip(header, fields)})
     if skipped:
         warnings.warn(f"{p}: {len(skipped)} rows left out ({'; '.join(skipped[:5])})", stacklevel=2)
     return rows

@@ -45,6 +45,7 @@ def run_episode(job: dict) -> dict:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             episode = simulate(scenario, predictor=job["predictor"], planner=job["planner"])
+        row["predictor"] = episode.predictor     # a scenario's calibration file decides the predictor
         metrics = compute_metrics(episode)
         row.update({m: metrics.get(m) for m, _ in METRICS})
         row.update(status="ok", end_reason=episode.outcome.get("end_reason"), n_humans=len(scenario.humans),
