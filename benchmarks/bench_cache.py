@@ -17,7 +17,7 @@ biwi_eth's recorded speeds, 1.83 m/s) and the eth_replay scenario's (sigma 0.35,
 First call: a fresh process on a warm Numba cache, `import reach` then one direct prediction, and the same
 with scipy.optimize imported first (what `import reach` did before it became lazy).
 
-    python benchmarks/bench_cache.py [--json] [--repeats 5]
+    python benchmarks/bench_cache.py [--json] [--repeats 5] [--write-docs]
 """
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ import warnings
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser  # noqa: E402
+from _common import emit, median_time, parser, write_docs  # noqa: E402
 
 import reach  # noqa: E402
 from reach import cache as rcache  # noqa: E402
@@ -182,6 +182,7 @@ def main(argv=None):
     emit("BA-FRS symmetry cache: per-person prediction, table build, 6-person step", rows, False, meta=meta)
     print()
     emit("first prediction in a fresh process (warm Numba cache)", first, False)
+    write_docs(args, "bench_cache")
 
 
 if __name__ == "__main__":

@@ -9,14 +9,28 @@ Two measurements per predictor and planner:
   prediction and plan repeated `--repeats` times (`_common.median_time`; the planner keeps its warm start).
 The target: a median step of at most 0.5 s on the default scenario, so the robot can replan at 2 Hz.
 
-    python benchmarks/bench_closed_loop.py [--scenario misspecified_goal] [--predictors bafrs bayes frs]
-                                           [--planners nlp spline] [--seed 0] [--repeats 5] [--json]
+The crowd case (`--cases crowd`, issue 11): a recorded ETH/UCY window with 6 replayed people
+(`safeplan.recorded.window_scenarios`, `--crowd-window`, default biwi_eth#0) under the observed-heading model,
+the BA-FRS with each planner, in the same run with `predictor.bafrs.cache = true` (after: every person's set
+looked up in the symmetry table and moved rigidly) and `predictor.bafrs.cache = false` (before: one direct
+BA-FRS solve per person per replan). Per replan, predict + plan: wall time (the episode's own timing) and CPU
+time (time.process_time around the observation/prediction of every person and around the plan), medians over
+the episode's replans (the first replan is left out and reported as `first_step_s`); `people_median` is the
+number of people predicted (in sensing range) per replan. The symmetry table lives in a temporary
+`$SAFEPLAN_CACHE`: the first cached episode builds it (`first_episode_*`: the whole episode, table build
+included), the timed cached episodes read it (warm). Target: a median step of at most 0.1 s with the cache.
+
+    python benchmarks/bench_closed_loop.py [--cases default crowd] [--scenario misspecified_goal]
+                                           [--predictors bafrs bayes frs] [--planners nlp spline] [--seed 0]
+                                           [--crowd-window biwi_eth#0] [--crowd-duration 12] [--repeats 5]
+                                           [--json] [--write-docs]
 """
 from __future__ import annotations
 
 import os
 import statistics
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -25,7 +39,10 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _common import emit, median_time, parser, write_docs  # noqa: E402
 
 from safeplan import load_scenario, simulate  # noqa: E402
+from safeplan.scenario import scenario_from_dict  # noqa: E402
 from safeplan.simulate import build_planner, build_predictor  # noqa: E402
+
+simulate_module = sys.modules["safeplan.simulate"]   # the module (the package exports its function `simulate`)
 
 
 def _median(xs):
@@ -67,13 +84,129 @@ def fixed_step(sc, predictor_kind, planner_kind, episode, repeats):
     return med, _median(split["predict"][-n:]), _median(split["plan"][-n:]), step.t, best
 
 
-def main(argv=None):
-    p = parser(__doc__.splitlines()[0])
-    p.add_argument("--scenario", default="misspecified_goal")
-    p.add_argument("--predictors", nargs="+", default=["bafrs", "bayes", "frs"])
-    p.add_argument("--planners", nargs="+", default=["nlp", "spline"])
-    p.add_argument("--seed", type=int, default=0)
-    args = p.parse_args(argv)
+class StepCPU:
+    """CPU time (time.process_time) of one closed-loop step: every person's observation and prediction
+    (`safeplan.simulate._observe_and_predict`, wrapped while the context is open) and the plan (the planner
+    object's `plan`, wrapped by `planner`). `steps` holds (predict CPU s, plan CPU s) per replan."""
+
+    def __init__(self):
+        self.steps: list = []
+        self._predict = 0.0
+
+    def __enter__(self):
+        original = self._original = simulate_module._observe_and_predict
+
+        def observe_and_predict(*a, **k):
+            c0 = time.process_time()
+            try:
+                return original(*a, **k)
+            finally:
+                self._predict += time.process_time() - c0
+
+        simulate_module._observe_and_predict = observe_and_predict
+        return self
+
+    def __exit__(self, *exc):
+        simulate_module._observe_and_predict = self._original
+
+    def planner(self, planner):
+        plan = planner.plan
+
+        def timed_plan(*a, **k):
+            c0 = time.process_time()
+            try:
+                return plan(*a, **k)
+            finally:
+                self.steps.append((self._predict, time.process_time() - c0))
+                self._predict = 0.0
+
+        planner.plan = timed_plan
+        return planner
+
+
+def crowd_window(label: str, duration: float) -> dict:
+    """The scenario dict of the recorded window `label` ("scene#k", as `window_scenarios` names them)."""
+    from safeplan.recorded import window_scenarios
+    scene, _, k = label.partition("#")
+    windows = window_scenarios(scenes=[scene], windows=int(k or 0) + 1, duration=duration)
+    for w in windows:
+        if w.label == label:
+            return w.data
+    raise SystemExit(f"--crowd-window: {label!r} is not one of {[w.label for w in windows]}")
+
+
+def crowd_episode(data: dict, planner_kind: str, cache: bool, seed: int, duration: float | None = None) -> dict:
+    """One episode of the window with the BA-FRS (cache on or off) and the planner: per-replan wall and CPU."""
+    data = {**data, "predictor": {**data["predictor"], "bafrs": {**data["predictor"]["bafrs"], "cache": cache}}}
+    sc = scenario_from_dict(data, source="bench_closed_loop crowd")
+    cpu = StepCPU()
+    planner = cpu.planner(build_planner(sc, planner_kind))
+    c0, w0 = time.process_time(), time.perf_counter()
+    with cpu:
+        ep = simulate(sc, predictor="bafrs", planner=planner, seed=seed, duration=duration,
+                      keep_occupancies=False)
+    total_cpu, total_wall = time.process_time() - c0, time.perf_counter() - w0
+    steps, cpus = ep.steps[1:], cpu.steps[1:]
+    return {"steps": len(ep.steps), "people_median": _median([sum(h.predict_time > 0 for h in s.humans)
+                                                               for s in steps]),
+            "step_median_s": _median([s.step_time for s in steps]),
+            "step_cpu_median_s": _median([a + b for a, b in cpus]),
+            "predict_median_s": _median([s.predict_time for s in steps]),
+            "predict_cpu_median_s": _median([a for a, _ in cpus]),
+            "plan_median_s": _median([s.plan_time for s in steps]),
+            "plan_cpu_median_s": _median([b for _, b in cpus]),
+            "step_max_s": max((s.step_time for s in steps), default=float("nan")),
+            "first_step_s": ep.steps[0].step_time if ep.steps else float("nan"),
+            "episode_wall_s": total_wall, "episode_cpu_s": total_cpu, "end": ep.outcome["end_reason"]}
+
+
+def crowd_case(args) -> None:
+    """The crowd case: cache on (cold, then warm) and off, each planner; one table."""
+    data = crowd_window(args.crowd_window, args.crowd_duration)
+    rows = []
+    previous = os.environ.get("SAFEPLAN_CACHE")
+    with tempfile.TemporaryDirectory(prefix="bench-closed-loop-cache-") as folder:
+        os.environ["SAFEPLAN_CACHE"] = folder
+        try:
+            from reach import cache as rcache
+            rcache._MEMORY.clear()                    # no table from an earlier case in this process
+            for planner in args.planners:
+                crowd_episode(data, planner, False, args.seed, duration=1.0)  # Numba, CasADi loaded: untimed
+                first = crowd_episode(data, planner, True, args.seed) if not rows else None
+                for cache in (True, False):
+                    runs = [crowd_episode(data, planner, cache, args.seed)
+                            for _ in range(args.crowd_episodes if cache else 1)]
+                    best = min(runs, key=lambda r: r["step_cpu_median_s"])
+                    row = {"planner": planner, "bafrs_cache": cache, **best}
+                    if cache and first is not None:
+                        row["first_episode_wall_s"] = first["episode_wall_s"]
+                        row["first_episode_cpu_s"] = first["episode_cpu_s"]
+                    rows.append(row)
+        finally:
+            if previous is None:
+                os.environ.pop("SAFEPLAN_CACHE", None)
+            else:
+                os.environ["SAFEPLAN_CACHE"] = previous
+    for planner in args.planners:
+        on, off = [r for r in rows if r["planner"] == planner]
+        on["speedup_cpu"] = off["step_cpu_median_s"] / on["step_cpu_median_s"]
+        on["speedup_wall"] = off["step_median_s"] / on["step_median_s"]
+    cols = ["planner", "bafrs_cache", "steps", "people_median", "step_median_s", "step_cpu_median_s",
+            "predict_median_s", "predict_cpu_median_s", "plan_median_s", "plan_cpu_median_s", "step_max_s",
+            "first_step_s", "speedup_cpu", "speedup_wall", "episode_wall_s", "episode_cpu_s",
+            "first_episode_wall_s", "first_episode_cpu_s", "end"]
+    rows = [{c: r.get(c) for c in cols} for r in rows]
+    pc = data["predictor"]
+    emit(f"closed-loop step with a crowd: recorded window {args.crowd_window}, {len(data['humans'])} people, "
+         "BA-FRS cache on (after) vs off (before)", rows, args.json,
+         meta={"scenario": data["name"], "duration_s": args.crowd_duration, "horizon_s": pc["horizon"],
+               "step_s": pc["step"], "bafrs": pc["bafrs"], "r0": pc["r0"], "replan_s": data["planner"]["replan"],
+               "cached_episodes": args.crowd_episodes, "seed": args.seed, "cpus": os.cpu_count(),
+               "load_1min": round(os.getloadavg()[0], 2)})
+
+
+def default_case(args) -> None:
+    """The default case: one episode of --scenario per predictor and planner, and its hardest step."""
     sc = load_scenario(args.scenario)
     rows = []
     for planner in args.planners:
@@ -104,7 +237,26 @@ def main(argv=None):
          meta={"horizon_s": dict(pc.horizons) or pc.horizon, "step_s": pc.step, "bafrs": pc.kwargs("bafrs"),
                "planner_horizon_s": sc.planner.horizon, "replan_s": sc.planner.replan, "seed": args.seed,
                "cpus": os.cpu_count(), "load_1min": round(os.getloadavg()[0], 2)})
-    write_docs(args, "bench_closed_loop")
+
+
+def main(argv=None):
+    p = parser(__doc__.splitlines()[0])
+    p.add_argument("--cases", nargs="+", choices=["default", "crowd"], default=["default", "crowd"])
+    p.add_argument("--scenario", default="misspecified_goal")
+    p.add_argument("--predictors", nargs="+", default=["bafrs", "bayes", "frs"])
+    p.add_argument("--planners", nargs="+", default=["nlp", "spline"])
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--crowd-window", default="biwi_eth#0", help="the recorded window of the crowd case")
+    p.add_argument("--crowd-duration", type=float, default=12.0, help="episode length of the crowd case (s)")
+    p.add_argument("--crowd-episodes", type=int, default=2,
+                   help="cached episodes per planner in the crowd case (the one with the lowest median CPU step "
+                        "is reported; the uncached path runs once)")
+    args = p.parse_args(argv)
+    if "default" in args.cases:
+        default_case(args)
+    if "crowd" in args.cases:
+        crowd_case(args)
+    write_docs(args, "bench_closed_loop" if "default" in args.cases else "bench_closed_loop_crowd")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,18 @@ their total CPU time / wall: how many cores the workers really got (on a shared 
 workers). The speed-up is against 1 local worker; on 2 idle cores both 2-worker rows should be close to 2x
 (less the start-up and the last, longest episode).
 
+With `--recorded` (issue 11): the throughput of a small recorded-benchmark sweep instead, in the same run with
+`predictor.bafrs.cache = true` (after: the BA-FRS of every observed-heading person looked up in the symmetry
+table) and `false` (before: one direct solve per person per replan): `[[recorded]]` windows of the scenes
+`--scenes` (`--windows` per scene, up to 6 people each, episodes of `--duration` s, 12 by default), the BA-FRS
+and one planner (`--planner`), on the local pool with 1 and 2 workers. The cache is warm: a temporary
+`$SAFEPLAN_CACHE` filled first with every table the windows use (one per model speed; built on 2 processes,
+reported as `table_build_wall_s_2proc`, not part of the rates). Rates are episodes per minute of wall time (best of `--repeats` interleaved runs); the CPU
+columns are the episodes' own CPU times. Target: at least 5x the episodes per minute with the cache.
+
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
+    python benchmarks/bench_sweep.py --recorded [--scenes biwi_eth biwi_hotel] [--windows 2] [--duration 12]
+                                     [--planner nlp] [--repeats 1] [--json] [--write-docs]
 """
 from __future__ import annotations
 
@@ -40,6 +51,72 @@ def bench_sweep(seeds: int, duration: float):
     }, source="bench_sweep", base=ROOT)
 
 
+def recorded_sweep(scenes, windows: int, duration: float, planner: str, cache: bool):
+    """The small recorded-benchmark sweep: `windows` windows of each scene, the BA-FRS (cache on or off), one
+    planner."""
+    from safeplan.sweep import sweep_from_dict
+    return sweep_from_dict({
+        "name": f"bench-recorded-cache-{str(cache).lower()}",
+        "set": {"predictor.bafrs.cache": cache},
+        "recorded": [{"scenes": list(scenes), "windows": windows, "duration": duration,
+                      "set": {"predictor.r0": 0.2, "run.duration": duration}}],
+        "axes": {"predictor": ["bafrs"], "planner": [planner], "seeds": 1},
+    }, source="bench_sweep --recorded", base=ROOT)
+
+
+def recorded_main(args) -> int:
+    """The `--recorded` benchmark: cache on vs off, 1 and 2 local workers, warm cache; one table."""
+    from reach import cache as rcache
+    from safeplan.scenario import scenario_from_dict
+    from safeplan.factory import build_predictor
+    from safeplan.recorded import window_scenarios
+    scenes = args.scenes
+    with tempfile.TemporaryDirectory(prefix="bench-sweep-recorded-") as tmp:
+        tmp = Path(tmp)
+        os.environ["SAFEPLAN_CACHE"] = str(tmp / "cache")       # inherited by the workers
+        rcache._MEMORY.clear()
+        # fill the cache: every table of the windows (one per model speed), on 2 processes, before anything is timed
+        shared: dict = {}
+        times = set()
+        for w in window_scenarios(scenes=scenes, windows=args.windows, duration=args.duration):
+            sc = scenario_from_dict(w.data)
+            pc = sc.predictor
+            times.add(tuple(pc.times(0.0, min(pc.horizon_for(args.planner), sc.planner.horizon))))
+            for h in sc.humans:
+                build_predictor(pc, h.model.build(), "bafrs", shared)
+        w0 = time.perf_counter()
+        for table in shared.values():
+            for t in times:
+                table.build(list(t), processes=2)
+        build_wall = time.perf_counter() - w0
+        sweeps = {cache: recorded_sweep(scenes, args.windows, args.duration, args.planner, cache)
+                  for cache in (True, False)}
+        configs = [(cache, workers) for cache in (True, False) for workers in (1, 2)]
+        best: dict = {}
+        for rep in range(args.repeats):             # interleaved, so a busy spell hits every configuration
+            for cache, workers in configs:
+                load = os.getloadavg()[0]
+                r = timed(sweeps[cache], tmp / f"{cache}-{workers}-{rep}", workers=workers)
+                r["load_before"] = load
+                key = (cache, workers)
+                if key not in best or r["episodes_per_min"] > best[key]["episodes_per_min"]:
+                    best[key] = r
+    rows = []
+    for cache, workers in configs:
+        r = best[(cache, workers)]
+        off = best[(False, workers)]
+        rows.append({"bafrs_cache": cache, "workers": workers, **r,
+                     "speedup_vs_cache_off": r["episodes_per_min"] / off["episodes_per_min"],
+                     "cpu_speedup_vs_cache_off": off["cpu_s_per_episode"] / r["cpu_s_per_episode"]})
+    emit(f"recorded-benchmark sweep throughput, BA-FRS cache on (after) vs off (before); best of {args.repeats} "
+         "interleaved runs", rows, args.json,
+         meta={"scenes": "+".join(scenes), "windows_per_scene": args.windows, "episodes": len(sweeps[True]),
+               "duration_s": args.duration, "predictor": "bafrs", "planner": args.planner, "cores": os.cpu_count(),
+               "tables": len(shared), "table_build_wall_s_2proc": round(build_wall, 1)})
+    write_docs(args, "bench_sweep_recorded")
+    return 0
+
+
 def timed(sweep, out: Path, **kwargs) -> dict:
     from safeplan.sweep import run_sweep
     t0 = time.perf_counter()
@@ -56,9 +133,20 @@ def timed(sweep, out: Path, **kwargs) -> dict:
 def main() -> int:
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=3, help="seeds per predictor and planner (6 episodes each)")
-    p.add_argument("--duration", type=float, default=6.0, help="episode length (s)")
-    p.set_defaults(repeats=2)
+    p.add_argument("--duration", type=float, default=None, help="episode length (s); default 6, 12 with --recorded")
+    p.add_argument("--recorded", action="store_true",
+                   help="a small recorded-benchmark sweep, BA-FRS cache on vs off, instead of the default sweep")
+    p.add_argument("--scenes", nargs="+", default=["biwi_eth", "biwi_hotel"], help="--recorded: the scenes")
+    p.add_argument("--windows", type=int, default=2, help="--recorded: windows per scene")
+    p.add_argument("--planner", default="nlp", help="--recorded: the planner")
+    p.set_defaults(repeats=None)                   # 2 for the default sweep, 1 with --recorded
     args = p.parse_args()
+    if args.recorded:
+        args.duration = 12.0 if args.duration is None else args.duration
+        args.repeats = 1 if args.repeats is None else args.repeats
+        return recorded_main(args)
+    args.duration = 6.0 if args.duration is None else args.duration
+    args.repeats = 2 if args.repeats is None else args.repeats
     sweep = bench_sweep(args.seeds, args.duration)
     from dask.distributed import LocalCluster
 
