@@ -87,13 +87,16 @@ nav:
       - Level-set solver: results/bench_reach.md
       - hj_reachability comparison: results/peer_hj_reachability.md
       - BA-FRS prediction: results/bench_predict.md
+      - BA-FRS symmetry cache: results/bench_cache.md
       - BA-FRS resolution study: results/study_bafrs_resolution.md
       - Bayesian predictor: results/bench_bayes.md
       - Prediction analysis: results/bench_analysis.md
       - Planners: results/bench_planners.md
       - Planners, horizon 2 s: results/bench_planners_h2.md
       - Closed-loop step: results/bench_closed_loop.md
+      - Closed-loop step, crowd: results/bench_closed_loop_crowd.md
       - Sweep throughput: results/bench_sweep.md
+      - Recorded sweep throughput: results/bench_sweep_recorded.md
       - "The paper's result, closed loop": results/compare_misspecified_goal.md
       - Comparison sweep: results/sweep.md
   - Data and credits: credits.md

@@ -16,13 +16,15 @@ looked up in the symmetry table and moved rigidly) and `predictor.bafrs.cache = 
 BA-FRS solve per person per replan). Per replan, predict + plan: wall time (the episode's own timing) and CPU
 time (time.process_time around the observation/prediction of every person and around the plan), medians over
 the episode's replans (the first replan is left out and reported as `first_step_s`); `people_median` is the
-number of people predicted (in sensing range) per replan. The symmetry table lives in a temporary
-`$SAFEPLAN_CACHE`: the first cached episode builds it (`first_episode_*`: the whole episode, table build
-included), the timed cached episodes read it (warm). Target: a median step of at most 0.1 s with the cache.
+number of people predicted per replan (the sensing range is raised to `--crowd-sensing-range`, 50 m, so that
+every person present in the recording is predicted). The symmetry table lives in a temporary
+`$SAFEPLAN_CACHE`: the first cached episode builds the entries it needs on first use (`first_episode_*`: the whole
+episode, those solves included), the timed cached episodes find them (warm). Target: a median step of at most 0.1 s with the cache.
 
     python benchmarks/bench_closed_loop.py [--cases default crowd] [--scenario misspecified_goal]
                                            [--predictors bafrs bayes frs] [--planners nlp spline] [--seed 0]
-                                           [--crowd-window biwi_eth#0] [--crowd-duration 12] [--repeats 5]
+                                           [--crowd-window biwi_eth#0] [--crowd-duration 12]
+                                           [--crowd-sensing-range 50] [--crowd-episodes 2] [--repeats 5]
                                            [--json] [--write-docs]
 """
 from __future__ import annotations
@@ -163,6 +165,7 @@ def crowd_episode(data: dict, planner_kind: str, cache: bool, seed: int, duratio
 def crowd_case(args) -> None:
     """The crowd case: cache on (cold, then warm) and off, each planner; one table."""
     data = crowd_window(args.crowd_window, args.crowd_duration)
+    data = {**data, "run": {**data["run"], "sensing_range": args.crowd_sensing_range}}
     rows = []
     previous = os.environ.get("SAFEPLAN_CACHE")
     with tempfile.TemporaryDirectory(prefix="bench-closed-loop-cache-") as folder:
@@ -199,7 +202,8 @@ def crowd_case(args) -> None:
     pc = data["predictor"]
     emit(f"closed-loop step with a crowd: recorded window {args.crowd_window}, {len(data['humans'])} people, "
          "BA-FRS cache on (after) vs off (before)", rows, args.json,
-         meta={"scenario": data["name"], "duration_s": args.crowd_duration, "horizon_s": pc["horizon"],
+         meta={"scenario": data["name"], "duration_s": args.crowd_duration,
+               "sensing_range_m": data["run"]["sensing_range"], "horizon_s": pc["horizon"],
                "step_s": pc["step"], "bafrs": pc["bafrs"], "r0": pc["r0"], "replan_s": data["planner"]["replan"],
                "cached_episodes": args.crowd_episodes, "seed": args.seed, "cpus": os.cpu_count(),
                "load_1min": round(os.getloadavg()[0], 2)})
@@ -248,6 +252,9 @@ def main(argv=None):
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--crowd-window", default="biwi_eth#0", help="the recorded window of the crowd case")
     p.add_argument("--crowd-duration", type=float, default=12.0, help="episode length of the crowd case (s)")
+    p.add_argument("--crowd-sensing-range", type=float, default=50.0,
+                   help="sensing range of the crowd case (m; the window's own is 5 m): large, so that every "
+                        "person in the scene is predicted at every replan")
     p.add_argument("--crowd-episodes", type=int, default=2,
                    help="cached episodes per planner in the crowd case (the one with the lowest median CPU step "
                         "is reported; the uncached path runs once)")
