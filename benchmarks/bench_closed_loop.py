@@ -10,7 +10,7 @@ Two measurements per predictor and planner:
 The target: a median step of at most 0.5 s on the default scenario, so the robot can replan at 2 Hz.
 
 The crowd case (`--cases crowd`, issue 11): a recorded ETH/UCY window with 6 replayed people
-(`safeplan.recorded.window_scenarios`, `--crowd-window`, default biwi_eth#0) under the observed-heading model,
+(`safeplan.recorded.window_scenarios`, `--crowd-window`, default students001#0) under the observed-heading model,
 the BA-FRS with each planner, in the same run with `predictor.bafrs.cache = true` (after: every person's set
 looked up in the symmetry table and moved rigidly) and `predictor.bafrs.cache = false` (before: one direct
 BA-FRS solve per person per replan). Per replan, predict + plan: wall time (the episode's own timing) and CPU
@@ -18,12 +18,13 @@ time (time.process_time around the observation/prediction of every person and ar
 the episode's replans (the first replan is left out and reported as `first_step_s`); `people_median` is the
 number of people predicted per replan (the sensing range is raised to `--crowd-sensing-range`, 50 m, so that
 every person present in the recording is predicted). The symmetry table lives in a temporary
-`$SAFEPLAN_CACHE`: the first cached episode builds the entries it needs on first use (`first_episode_*`: the whole
-episode, those solves included), the timed cached episodes find them (warm). Target: a median step of at most 0.1 s with the cache.
+`$SAFEPLAN_CACHE`: the first cached episode builds the entries it needs on first use (`first_episode_*`: the
+whole episode, those solves included), the timed cached episodes find them (warm). Target: a median step of at
+most 0.1 s with the cache.
 
     python benchmarks/bench_closed_loop.py [--cases default crowd] [--scenario misspecified_goal]
                                            [--predictors bafrs bayes frs] [--planners nlp spline] [--seed 0]
-                                           [--crowd-window biwi_eth#0] [--crowd-duration 12]
+                                           [--crowd-window students001#0] [--crowd-duration 12]
                                            [--crowd-sensing-range 50] [--crowd-episodes 2] [--repeats 5]
                                            [--json] [--write-docs]
 """
@@ -250,7 +251,7 @@ def main(argv=None):
     p.add_argument("--predictors", nargs="+", default=["bafrs", "bayes", "frs"])
     p.add_argument("--planners", nargs="+", default=["nlp", "spline"])
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--crowd-window", default="biwi_eth#0", help="the recorded window of the crowd case")
+    p.add_argument("--crowd-window", default="students001#0", help="the recorded window of the crowd case")
     p.add_argument("--crowd-duration", type=float, default=12.0, help="episode length of the crowd case (s)")
     p.add_argument("--crowd-sensing-range", type=float, default=50.0,
                    help="sensing range of the crowd case (m; the window's own is 5 m): large, so that every "

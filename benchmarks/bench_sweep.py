@@ -19,11 +19,11 @@ table) and `false` (before: one direct solve per person per replan): `[[recorded
 `--scenes` (`--windows` per scene, up to 6 people each, episodes of `--duration` s, 12 by default), the BA-FRS
 and one planner (`--planner`), on the local pool with 1 and 2 workers. The cache is warm: a temporary
 `$SAFEPLAN_CACHE` filled first with every table the windows use (one per model speed; built on 2 processes,
-reported as `table_build_wall_s_2proc`, not part of the rates). Rates are episodes per minute of wall time (best of `--repeats` interleaved runs); the CPU
-columns are the episodes' own CPU times. Target: at least 5x the episodes per minute with the cache.
+reported as `table_build_wall_s_2proc`, not part of the rates). Rates are episodes per minute of wall time
+(best of `--repeats` interleaved runs); the CPU columns are the episodes' own CPU times. Target: at least 5x the episodes per minute with the cache.
 
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
-    python benchmarks/bench_sweep.py --recorded [--scenes biwi_eth biwi_hotel] [--windows 2] [--duration 12]
+    python benchmarks/bench_sweep.py --recorded [--scenes students001 crowds_zara02] [--windows 2] [--duration 12]
                                      [--planner nlp] [--repeats 1] [--json] [--write-docs]
 """
 from __future__ import annotations
@@ -136,7 +136,7 @@ def main() -> int:
     p.add_argument("--duration", type=float, default=None, help="episode length (s); default 6, 12 with --recorded")
     p.add_argument("--recorded", action="store_true",
                    help="a small recorded-benchmark sweep, BA-FRS cache on vs off, instead of the default sweep")
-    p.add_argument("--scenes", nargs="+", default=["biwi_eth", "biwi_hotel"], help="--recorded: the scenes")
+    p.add_argument("--scenes", nargs="+", default=["students001", "crowds_zara02"], help="--recorded: the scenes")
     p.add_argument("--windows", type=int, default=2, help="--recorded: windows per scene")
     p.add_argument("--planner", default="nlp", help="--recorded: the planner")
     p.set_defaults(repeats=None)                   # 2 for the default sweep, 1 with --recorded
