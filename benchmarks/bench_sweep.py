@@ -20,7 +20,8 @@ table) and `false` (before: one direct solve per person per replan): `[[recorded
 and one planner (`--planner`), on the local pool with 1 and 2 workers. The cache is warm: a temporary
 `$SAFEPLAN_CACHE` filled first with every table the windows use (one per model speed; built on 2 processes,
 reported as `table_build_wall_s_2proc`, not part of the rates). Rates are episodes per minute of wall time
-(best of `--repeats` interleaved runs); the CPU columns are the episodes' own CPU times. Target: at least 5x the episodes per minute with the cache.
+(best of `--repeats` interleaved runs); the CPU columns are the episodes' own CPU times. Target: at least 5x
+the episodes per minute with the cache.
 
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
     python benchmarks/bench_sweep.py --recorded [--scenes students001 crowds_zara02] [--windows 2] [--duration 12]
