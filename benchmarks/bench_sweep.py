@@ -114,7 +114,7 @@ def recorded_main(args) -> int:
          meta={"scenes": "+".join(scenes), "windows_per_scene": args.windows, "episodes": len(sweeps[True]),
                "duration_s": args.duration, "predictor": "bafrs", "planner": args.planner, "cores": os.cpu_count(),
                "tables": len(shared), "table_build_wall_s_2proc": round(build_wall, 1)})
-    write_docs(args, "bench_sweep_recorded")
+    write_docs(args, "bench_sweep_recorded" + ("" if args.planner == "nlp" else f"_{args.planner}"))
     return 0
 
 
