@@ -97,6 +97,7 @@ nav:
       - Closed-loop step, crowd: results/bench_closed_loop_crowd.md
       - Sweep throughput: results/bench_sweep.md
       - Recorded sweep throughput: results/bench_sweep_recorded.md
+      - Recorded sweep throughput, spline: results/bench_sweep_recorded_spline.md
       - "The paper's result, closed loop": results/compare_misspecified_goal.md
       - Comparison sweep: results/sweep.md
   - Data and credits: credits.md
