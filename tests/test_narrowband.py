@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 from scipy import ndimage
 
 import reach
-from reach import ConstantSpeedHuman, DubinsCar, Grid, Occupancy, Settings, SettingsError, solve
+from reach import ConstantSpeedHuman, DubinsCarSystem, Grid, Occupancy, Settings, SettingsError, solve
 from reach.narrowband import Band
 from reach.schemes import GHOST
 from reach.solver import _Stepper
@@ -40,8 +40,8 @@ def test_dubins_band_on_a_periodic_axis_matches_the_full_grid():
     grid = Grid((-3, -3, -np.pi), (3, 3, np.pi), (61, 61, 41), periodic=(2,))
     l0 = grid.ball((0, 0), 0.5, dims=(0, 1))
     times = np.linspace(0.0, 1.0, 6)
-    full = solve(DubinsCar(1.0, 1.0), grid, l0, times, Settings(active_box=False))
-    band = solve(DubinsCar(1.0, 1.0), grid, l0, times, Settings(band=8))
+    full = solve(DubinsCarSystem(1.0, 1.0), grid, l0, times, Settings(active_box=False))
+    band = solve(DubinsCarSystem(1.0, 1.0), grid, l0, times, Settings(band=8))
     assert front_shift_cells(grid, times, full.values, band.values) <= 0.01
 
 
@@ -149,9 +149,9 @@ def test_parallel_band_kernels_give_the_serial_results(monkeypatch):
     grid = Grid((-2, -2, -np.pi), (2, 2, np.pi), (31, 31, 16), periodic=(2,))
     l0 = np.maximum(grid.ball((0, 0), 0.4, dims=(0, 1)), grid.box([-0.5], [0.5], dims=(2,)))
     for mode in ("set", "tube"):
-        serial = solve(DubinsCar(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode, band=5))
+        serial = solve(DubinsCarSystem(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode, band=5))
         monkeypatch.setattr(reach.solver, "PARALLEL_MIN_CELLS", 0)
-        parallel = solve(DubinsCar(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode, band=5))
+        parallel = solve(DubinsCarSystem(1.0, 1.0), grid, l0, [0, 0.3, 0.6], Settings(mode=mode, band=5))
         monkeypatch.undo()
         np.testing.assert_allclose(parallel.values, serial.values, rtol=0, atol=1e-12)
 

@@ -4,7 +4,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import reach
-from reach import ConstantSpeedHuman, DubinsCar, Grid, Settings, solve
+from reach import ConstantSpeedHuman, DubinsCarSystem, Grid, Settings, solve
 
 FAST = settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -39,7 +39,7 @@ def test_tube_mode_only_grows(speed, cx, cy, r, scheme, integrator, direction, d
     if dubins:
         grid = Grid((-2, -2, -np.pi), (2, 2, np.pi), (25, 25, 16), periodic=(2,))
         l0 = np.maximum(grid.ball((cx, cy), r, dims=(0, 1)), grid.box([-0.5], [0.5], dims=(2,)))
-        sol = solve(DubinsCar(speed, 1.0), grid, l0, [0, 0.2, 0.5, 0.8], s)
+        sol = solve(DubinsCarSystem(speed, 1.0), grid, l0, [0, 0.2, 0.5, 0.8], s)
     else:
         grid = Grid((-2, -2), (2, 2), (31, 31))
         sol = solve(ConstantSpeedHuman(speed), grid, grid.ball((cx, cy), r), [0, 0.2, 0.5, 0.8], s)
