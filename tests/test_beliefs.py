@@ -22,7 +22,7 @@ def logit(p):
 
 
 def closed_form_time(p0, p1, r, gamma=1.0):
-    """T(p0 -> p1) for p' = gamma p (1 - p) (r - 1) / (1 + (r - 1) p) (DESIGN.md section 5)."""
+    """T(p0 -> p1) for p' = gamma p (1 - p) (r - 1) / (1 + (r - 1) p) (the closed form of docs/guide/analysis.md)."""
     return ((logit(p1) - logit(p0)) / (r - 1) + math.log((1 - p0) / (1 - p1))) / gamma
 
 

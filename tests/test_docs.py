@@ -64,12 +64,32 @@ def test_relative_links_resolve(page):
     assert not missing, f"{page.relative_to(REPO)}: links to missing files: {missing}"
 
 
+#: What a user's checkout does not have: the team's reference folder and notes, and this machine's folders
+#: (spelled in pieces so that this file does not name them itself).
+OUTSIDE = ("../" + "shared", "DESIGN" + ".md", "/t" + "mp/", "/wo" + "rk/")
+
+
+def source_files():
+    """Code, tests, shipped scenario and sweep files and benchmarks (they are read by users too)."""
+    files = []
+    for folder, pattern in (("reach", "*.py"), ("safeplan", "*.py"), ("safeplan", "*.toml"), ("tests", "*.py"),
+                            ("benchmarks", "*.py"), ("examples", "*.py")):
+        files += sorted((REPO / folder).rglob(pattern))
+    return [f for f in files if "__pycache__" not in f.parts]
+
+
 @pytest.mark.parametrize("page", doc_files() + notebooks(), ids=lambda p: str(p.relative_to(REPO)))
 def test_nothing_outside_the_repository(page):
-    """Users get the repository alone: no reference to ../shared, DESIGN.md or temporary folders."""
+    """Users get the repository alone: no reference to the team's reference material or temporary folders."""
     text = page.read_text()
-    for bad in ("../shared", "DESIGN.md", "/tmp/", "/work/"):
+    for bad in OUTSIDE:
         assert bad not in text, f"{page.relative_to(REPO)} refers to {bad!r}"
+
+
+def test_no_source_file_points_outside_the_repository():
+    found = [f"{f.relative_to(REPO)}: {bad}" for f in source_files() for bad in OUTSIDE[:2]
+             if bad in f.read_text(errors="replace")]
+    assert not found, found
 
 
 def load_common():
