@@ -20,9 +20,12 @@ from .reach_disk import clip_to_reach, reach_disk
 
 __all__ += ["Predictor", "BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor", "reach_disk", "clip_to_reach"]
 from .models import GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
-from .beliefs import (BeliefTracker, IntrinsicChange, MixingToward, bayes_update, belief_flow, belief_rate,
-                      observation_flow, posterior_table, validate_belief)
-from .controls import ArcSet, allowed_arcs, allowed_arcs_many, allowed_mask
+from .beliefs import bayes_update, belief_flow, belief_rate, observation_flow, posterior_table, validate_belief
+from .intrinsic import IntrinsicChange, MixingToward
+from .belief_tracker import BeliefTracker
+from .arcs import ArcSet
+from .controls import allowed_arcs, allowed_arcs_many
+from .heading_mask import allowed_mask
 from .montecarlo import sample_delta_likely_paths, sample_trajectories
 from .bayes import BayesPredictor, mass_threshold
 

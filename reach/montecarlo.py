@@ -12,7 +12,9 @@ import math
 
 import numpy as np
 
-from .beliefs import IntrinsicChange, _check_gamma, _check_intrinsic, observation_flow, validate_belief_vector
+from .belief_checks import _check_gamma, validate_belief_vector
+from .beliefs import observation_flow
+from .intrinsic import IntrinsicChange, _check_intrinsic
 from .controls import _check_delta, allowed_arcs_many, default_samples
 from .errors import ModelError
 from .models import HumanModel, as_positions, wrap_angle

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .beliefs import BeliefTracker
+from .belief_tracker import BeliefTracker
 from .errors import ReachError
 from .models import HumanModel, RationalIrrationalHuman
 from .occupancy import Occupancy
