@@ -20,77 +20,82 @@ import warnings
 import numba
 import numpy as np
 import shapely
-from numba import njit, prange
+from llvmlite import ir as llvm_ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .beliefs import MixingToward, validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
-from .reach_disk import clip_to_reach
 from .predictor import Predictor
+from .reach_disk import clip_to_reach
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
 
 @njit(cache=True, inline="always")
-def _cell(c, shape, start, gshape, baxes, K, P):
-    """Decompose box cell c: fill P (K,) with its projected belief; return (xy flat index, grid flat index)."""
+def _box_cell(c, shape, start, gshape):
+    """The flat (C-order) grid index of cell c (C-order) of the box of shape `shape` starting at `start`."""
     nd = shape.shape[0]
-    rem = c + 0
-    s = 0.0
+    rem = c
     g = 0
     mult = 1
-    ix = 0
-    iy = 0
     for d in range(nd - 1, -1, -1):
-        i = rem % shape[d] + start[d]
-        rem = rem // shape[d]
-        g += i * mult
+        g += (rem % shape[d] + start[d]) * mult
+        rem //= shape[d]
         mult *= gshape[d]
-        if d >= 2:
-            v = min(max(baxes[d - 2, i], 0.0), 1.0)
-            P[d - 2] = v
-            s += v
-        elif d == 1:
-            iy = i
-        else:
-            ix = i
-    if s > 1.0:
-        for k in range(K - 1):
-            P[k] /= s
-        s = 1.0
-    P[K - 1] = 1.0 - s
-    return ix * gshape[1] + iy, g
-
-
-@njit(cache=True, inline="always")
-def _cell_at(g, gshape, baxes, K, P):
-    """Grid cell of flat (C-order) index g: fill P (K,) with its projected belief; return its xy flat index."""
-    nd = gshape.shape[0]
-    rem = g + 0
-    s = 0.0
-    ix = 0
-    iy = 0
-    for d in range(nd - 1, -1, -1):
-        i = rem % gshape[d]
-        rem = rem // gshape[d]
-        if d >= 2:
-            v = min(max(baxes[d - 2, i], 0.0), 1.0)
-            P[d - 2] = v
-            s += v
-        elif d == 1:
-            iy = i
-        else:
-            ix = i
-    if s > 1.0:
-        for k in range(K - 1):
-            P[k] /= s
-        s = 1.0
-    P[K - 1] = 1.0 - s
-    return ix * gshape[1] + iy
+    return g
 
 
 _CHUNK = 64
+
+
+@intrinsic
+def maxnum32(typingctx, a, b):
+    """max(a, b) of two float32 as LLVM's `llvm.maxnum.f32`, exact: unlike the builtin `max` (a compare and
+    a select), a loop reducing with it is vectorised (8 or 16 headings per instruction)."""
+    sig = types.float32(types.float32, types.float32)
+
+    def codegen(context, builder, signature, args):
+        f32 = llvm_ir.FloatType()
+        fn = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(f32, [f32, f32]), "llvm.maxnum.f32")
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True, inline="always")
+def _next_index(g, prev, gshape, idx):
+    """Set idx (ndim,) to the multi-index of flat (C-order) grid index g; idx holds that of `prev`.
+
+    The band's cells come in runs along the last axis, so g is usually prev + 1 and one increment replaces
+    the ndim integer divisions of a full decomposition."""
+    nd = gshape.shape[0]
+    if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
+        idx[nd - 1] += 1
+        return
+    rem = g
+    for d in range(nd - 1, -1, -1):
+        idx[d] = rem % gshape[d]
+        rem //= gshape[d]
+
+
+@njit(cache=True, inline="always")
+def _belief_at(idx, gshape, baxes, K, P):
+    """Fill P (K,) with the projected belief of the grid cell of multi-index idx; return its xy flat index."""
+    s = 0.0
+    for k in range(K - 1):
+        v = min(max(baxes[k, idx[2 + k]], 0.0), 1.0)
+        P[k] = v
+        s += v
+    if s > 1.0:
+        for k in range(K - 1):
+            P[k] /= s
+        s = 1.0
+    P[K - 1] = 1.0 - s
+    return idx[0] * gshape[1] + idx[1]
 
 
 def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
@@ -98,26 +103,51 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta,
     or, when `cells` (int64 flat grid indices) is not empty, for those cells (the narrow band).
 
     Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
-    ev (2, nh) = v_eff (cos u_j, sin u_j), all float32 (eight headings per SIMD lane group).
+    ev (2, nh) = v_eff (cos u_j, sin u_j), all float32 (8 or 16 headings per SIMD instruction).
     H = drift + the maximum over allowed headings j of v_eff p_xy . e_j + sum_k p_Pk gamma P+_k(u_j).
+    Every loop over the headings is vectorised: the maxima use `maxnum32` (the builtin `max` is not). The
+    cell's indices follow the previous cell's by one increment along runs; they and the belief are computed
+    inline (through an inlined helper taking the arrays, LLVM no longer vectorised the heading loops).
     """
     ncell = out.shape[0]
     nh = ev.shape[1]
     K = Lc.shape[1]
+    nd = gshape.shape[0]
     nchunk = (ncell + _CHUNK - 1) // _CHUNK
     d32 = np.float32(delta)
     for ch in prange(nchunk):
         P = np.empty(K)
+        idx = np.empty(nd, dtype=np.int64)
         m = np.empty(nh, dtype=np.float32)
         mm = np.empty(nh, dtype=np.float32)
         val = np.empty(nh, dtype=np.float32)
         e0 = ev[0]
         e1 = ev[1]
+        prev = -2
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
             if cells.shape[0] > 0:
-                q = _cell_at(cells[c], gshape, baxes, K, P)
+                g = cells[c]
             else:
-                q, g = _cell(c, shape, start, gshape, baxes, K, P)
+                g = _box_cell(c, shape, start, gshape)
+            if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
+                idx[nd - 1] += 1
+            else:
+                rem = g
+                for d in range(nd - 1, -1, -1):
+                    idx[d] = rem % gshape[d]
+                    rem //= gshape[d]
+            prev = g
+            s = 0.0
+            for k in range(K - 1):
+                v = min(max(baxes[k, idx[2 + k]], 0.0), 1.0)
+                P[k] = v
+                s += v
+            if s > 1.0:
+                for k in range(K - 1):
+                    P[k] /= s
+                s = 1.0
+            P[K - 1] = 1.0 - s
+            q = idx[0] * gshape[1] + idx[1]
             Lq = Lc[q]
             Mq = Lm[q]
             px = np.float32(p[0, c])
@@ -148,8 +178,8 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta,
             best = np.float32(-3e38)
             free = np.float32(-3e38)
             for j in range(nh):
-                free = max(free, val[j])
-                best = max(best, val[j] if mm[j] >= d32 else np.float32(-3e38))
+                free = maxnum32(free, val[j])
+                best = maxnum32(best, val[j] if mm[j] >= d32 else np.float32(-3e38))
             # no δ-likely heading at this state: nothing can be excluded, every heading is allowed
             out[c] = drift + (best if best > -3e38 else free)
 
@@ -167,13 +197,14 @@ def bafrs_dissipation(gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref
     nh = ev.shape[1]
     K = Lc.shape[1]
     nd = gshape.shape[0]
-    start = np.zeros(nd, dtype=np.int64)
     nchunk = (ncell + _CHUNK - 1) // _CHUNK
     for ch in prange(nchunk):
         P = np.empty(K)
+        idx = np.empty(nd, dtype=np.int64)
         ab = np.empty(max(K - 1, 1))
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
-            q, g = _cell(c, gshape, start, gshape, baxes, K, P)
+            _next_index(c, -2, gshape, idx)
+            q = _belief_at(idx, gshape, baxes, K, P)
             ax = 0.0
             ay = 0.0
             ab[:] = 0.0
@@ -430,7 +461,7 @@ def window_axis(center: float, half_width: float, cell: float):
     world lattice (multiples of cell) so that predictions at nearby positions share grid points."""
     lo = math.floor((center - half_width) / cell) * cell
     hi = math.ceil((center + half_width) / cell) * cell
-    n = int(round((hi - lo) / cell)) + 1
+    n = round((hi - lo) / cell) + 1
     return lo, hi, n
 
 
@@ -702,7 +733,7 @@ class BAFRSPredictor(Predictor):
         """
         sol = self.solve(position, belief, times)
         t = _check_times(times)
-        t2 = _time.perf_counter()
+        t2, c2 = _time.perf_counter(), _time.process_time()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
@@ -721,6 +752,7 @@ class BAFRSPredictor(Predictor):
         if self.clip:  # the exact full FRS: removes nothing reachable
             occ = clip_to_reach(occ, _check_position(position), self.r0, float(self.human.speed))
         self.last_timing["contour"] = _time.perf_counter() - t2
+        self.last_timing["cpu_contour"] = _time.process_time() - c2
         self.last_timing["empty_times_replaced"] = len(empty)
         return apply_edge_policy(occ, edge, sol.grid, self.on_edge, repr(self))
 

@@ -144,7 +144,8 @@ class Solution:
         The settings of the solve.
     stats : dict
         Solver statistics: "steps", "stages", "cells_updated" (counts), "wall", "t_derivatives",
-        "t_hamiltonian", "t_other" (s of wall time); with a band also "band_rebuilds" and "t_band"; "empty_from"
+        "t_hamiltonian", "t_other" (s of wall time) and "cpu_derivatives", "cpu_hamiltonian", "cpu_other" (s of
+        CPU time of the process, all threads); with a band also "band_rebuilds", "t_band" and "cpu_band"; "empty_from"
         (s) when the set vanished.
     """
 
@@ -256,6 +257,17 @@ def hamiltonian_on_cells(system, grid: Grid, cells: np.ndarray, t: float, p: np.
     return np.broadcast_to(h, bshape).reshape(-1)[local]
 
 
+def _clock():
+    """(wall, CPU) seconds now: perf_counter and the process's CPU time (all threads)."""
+    return _time.perf_counter(), _time.process_time()
+
+
+def _charge(stats, phase, start, end):
+    """Add the wall and CPU time from `start` to `end` (`_clock` pairs) to stats t_<phase> and cpu_<phase>."""
+    stats["t_" + phase] += end[0] - start[0]
+    stats["cpu_" + phase] += end[1] - start[1]
+
+
 def _check_inputs(system, grid, initial_values, times):
     if not isinstance(grid, Grid):
         raise ReachError(f"grid must be a reach.Grid, got {type(grid).__name__}")
@@ -310,13 +322,13 @@ class _Stepper:
         self.box = tuple(slice(0, n) for n in self.shape)
         self.kernels = SERIAL
         self.stats = {"steps": 0, "stages": 0, "cells_updated": 0, "t_derivatives": 0.0, "t_hamiltonian": 0.0,
-                      "t_other": 0.0}
+                      "t_other": 0.0, "cpu_derivatives": 0.0, "cpu_hamiltonian": 0.0, "cpu_other": 0.0}
         self.band = None
         if settings.band is not None:
             self.band = Band(self.shape, grid.periodic, settings.band)
             self.rebuild_every = settings.band_rebuild_steps()
             self.steps_since_rebuild = 0
-            self.stats.update(band_rebuilds=0, t_band=0.0)
+            self.stats.update(band_rebuilds=0, t_band=0.0, cpu_band=0.0)
             self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
 
     def _setup_alpha(self, alpha, use_global):
@@ -377,7 +389,7 @@ class _Stepper:
 
     # -- one Runge-Kutta stage: V <- a u0 + (1 - a) (V + dt L(V)) on the box ---------------------------
     def stage(self, t, dt, a, u0, lo, bshape, p, diss, last):
-        t0 = _time.perf_counter()
+        t0 = _clock()
         box = self.box
         k = self.kernels
         if self.band is not None:
@@ -389,7 +401,7 @@ class _Stepper:
             return self.band_stage(t, dt, a, u0, p, diss, last, t0)
         k.lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,
                    self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
-        t1 = _time.perf_counter()
+        t1 = _clock()
         bsh = tuple(int(n) for n in bshape)
         h = self.system.hamiltonian(self.grid, box, t, p.reshape((self.nd,) + bsh))
         h = np.asarray(h, dtype=float)
@@ -399,13 +411,13 @@ class _Stepper:
             except ValueError:
                 raise ReachError(f"{type(self.system).__name__}.hamiltonian returned shape {h.shape} for a box "
                                  f"of shape {bsh}") from None
-        t2 = _time.perf_counter()
+        t2 = _clock()
         k.rk_update(self.Vf, self.strides, lo, bshape, u0, h.reshape(-1), diss, dt, a,
                     last and self.s.mode == "tube")
         st = self.stats
-        st["t_derivatives"] += t1 - t0
-        st["t_hamiltonian"] += t2 - t1
-        st["t_other"] += _time.perf_counter() - t2
+        _charge(st, "derivatives", t0, t1)
+        _charge(st, "hamiltonian", t1, t2)
+        _charge(st, "other", t2, _clock())
         st["stages"] += 1
         st["cells_updated"] += int(u0.shape[0])
 
@@ -415,7 +427,7 @@ class _Stepper:
         lf, rk, _ = b.kernels(self.kernels.parallel)
         lf(self.Vf, self.strides, b.seg_base, b.seg_len, b.seg_off, self.inv_dx, self.scheme, self.sign,
            self.active, self.alpha_c, self.alpha_row, self.alpha_f, p, diss)
-        t1 = _time.perf_counter()
+        t1 = _clock()
         n = b.n_cells
         if self.hamiltonian_cells is not None:
             h = self.hamiltonian_cells(self.grid, b.cells, t, p)
@@ -428,12 +440,12 @@ class _Stepper:
             except ValueError:
                 raise ReachError(f"{type(self.system).__name__}.hamiltonian_cells returned shape {h.shape} for "
                                  f"{n} cells") from None
-        t2 = _time.perf_counter()
+        t2 = _clock()
         rk(self.Vf, b.seg_base, b.seg_len, b.seg_off, u0, h, diss, dt, a, last and self.s.mode == "tube")
         st = self.stats
-        st["t_derivatives"] += t1 - t0
-        st["t_hamiltonian"] += t2 - t1
-        st["t_other"] += _time.perf_counter() - t2
+        _charge(st, "derivatives", t0, t1)
+        _charge(st, "hamiltonian", t1, t2)
+        _charge(st, "other", t2, _clock())
         st["stages"] += 1
         st["cells_updated"] += n
 
@@ -461,7 +473,7 @@ class _Stepper:
         n = int(np.prod(bshape))
         self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
         if self.band is not None:
-            tb = _time.perf_counter()
+            tb = _clock()
             if self.steps_since_rebuild % self.rebuild_every == 0:
                 self.band.rebuild(self.Vf, self.strides, lo, bshape)
                 self.stats["band_rebuilds"] += 1
@@ -471,7 +483,7 @@ class _Stepper:
             u0 = np.empty(n)
             b = self.band
             b.kernels(self.kernels.parallel)[2](self.Vf, b.seg_base, b.seg_len, b.seg_off, u0)
-            self.stats["t_band"] += _time.perf_counter() - tb
+            _charge(self.stats, "band", tb, _clock())
         else:
             u0 = np.empty(n)
             self.kernels.box_gather(self.Vf, self.strides, lo, bshape, u0)
