@@ -1,42 +1,62 @@
-"""Benchmark of the BA-FRS and full-FRS predictors on the paper's setting (issue 3).
+"""Benchmark of the BA-FRS and full-FRS predictors on the paper's setting (issues 3 and 11).
 
 Two goals (2, 2), (2, -2), sigma pi/4, speed 0.6 m/s, prior (0.5, 0.5), delta 0.1, horizon 1.5 s,
 16 output times; on the paper's grid 81 x 81 x 41 over [-4, 4]^2 x [0, 1] and on the default window
-that follows the person, each with the active box (the former default, `Settings(band=None)`) and with the
-narrow band (the default, `Settings(band=6)`), in the same run. Reports the median wall and CPU time per
-prediction with its split (derivatives, Hamiltonian, band rebuilds, other solver work, contouring; wall times
-of the last run), the solver's step count and cell updates, the final area and the peak memory of a fresh
-process.
+that follows the person. In the same run, on one Numba thread:
 
-    python benchmarks/bench_predict.py [--json] [--repeats 5]
+- `box`: the active box with margin 8 (the default before the narrow band, `Settings(band=None)`);
+- `band6-kernel-before`: the narrow band of 6 cells with extrapolated edges (the default before issue 11) and
+  the Hamiltonian kernel of before issue 11 (`_bafrs_kernel_before.py`);
+- `band6`: the same band with the current kernel;
+- `default`: the predictor's default settings (band `reach.bafrs.DEFAULT_BAND` with frozen edges).
+
+Reports the median wall and CPU time per prediction, the CPU time split of the last run (derivatives and
+band-edge ghost cells, Hamiltonian, band rebuilds, other solver work, contouring), the solver's step count and
+cell updates, the final area, the largest distance of the raw zero level sets to the full grid's (in cells;
+one full-grid solve per grid) and the peak memory of a fresh process.
+
+    python benchmarks/bench_predict.py [--json] [--repeats 5] [--write-docs]
 """
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import os
 import subprocess
 import sys
 import time
 
+import numba
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser, write_docs  # noqa: E402
+from _bafrs_kernel_before import use_kernel_before
+from _common import emit, median_time, parser, write_docs
 
-import reach  # noqa: E402
-from reach.models import GoalDirectedHuman  # noqa: E402
+import reach
+from reach.models import GoalDirectedHuman
 
 TIMES = np.linspace(0.0, 1.5, 16)
-PAPER_GRID = dict(lo=(-4.0, -4.0, 0.0), hi=(4.0, 4.0, 1.0), shape=(81, 81, 41))
+PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 41)}
+
+CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
+         "bafrs-paper-grid-default", "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default", "frs-window")
 
 
-CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band", "bafrs-window-box", "bafrs-window-band", "frs-window")
+def settings_for(case: str):
+    """The solver settings of a BA-FRS case (None: the predictor's default)."""
+    old = reach.Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local", box_margin=8)
+    if case.endswith("-box"):
+        return old
+    if "-band6" in case:
+        return dataclasses.replace(old, band=6)
+    return None
 
 
-def make(case: str):
+def make(case: str, settings=None):
+    """The predictor of a case; `settings` overrides the case's solver settings."""
     human = GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
-    band = None if case.endswith("-box") else reach.bafrs.DEFAULT_BAND
-    settings = reach.Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local", box_margin=8,
-                              band=band)
+    settings = settings or settings_for(case)
     if case.startswith("bafrs-paper-grid"):
         return reach.BAFRSPredictor(human, delta=0.1, grid=reach.Grid(**PAPER_GRID), settings=settings)
     if case.startswith("bafrs-window"):
@@ -46,44 +66,75 @@ def make(case: str):
     raise ValueError(case)
 
 
+def kernel_context(case: str):
+    return use_kernel_before() if case.endswith("-kernel-before") else contextlib.nullcontext()
+
+
+def full_grid_values(case: str) -> np.ndarray:
+    """The full-grid solve (no active box, no band) of a BA-FRS case's grid: the reference of the distances."""
+    pred = make(case)
+    pred.settings = dataclasses.replace(pred.settings, band=None, active_box=False)
+    return pred.solve((0.0, 0.0), (0.5, 0.5), TIMES).values
+
+
+def front_distance_cells(grid, a, b) -> float:
+    """Largest Hausdorff distance (cells) between the raw zero level sets of two solutions over the times."""
+    A = reach.Occupancy.from_values(grid, TIMES, a, dims=(0, 1), margin=0.0)
+    B = reach.Occupancy.from_values(grid, TIMES, b, dims=(0, 1), margin=0.0)
+    return max(A.sets[k].hausdorff_distance(B.sets[k]) for k in range(1, len(TIMES))) / grid.spacing[0]
+
+
 def peak_memory_mb(case: str) -> float:
     """Peak resident memory (MB) of a fresh process that makes one prediction."""
     code = (f"import sys, resource; sys.path.insert(0, {os.path.dirname(__file__)!r}); import bench_predict as b; "
             f"import numpy as np; p = b.make({case!r}); p.predict((0.0, 0.0), (0.5, 0.5), b.TIMES); "
             f"print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "NUMBA_NUM_THREADS": "1"})
     return float(out.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None):
     args = parser(__doc__.splitlines()[0]).parse_args(argv)
+    numba.set_num_threads(1)
+    references = {}
     rows = []
     for case in CASES:
         pred = make(case)
-        med, _, occ = median_time(lambda: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES), args.repeats)
-        cpus = []
-        for _ in range(args.repeats):
-            c0 = time.process_time()
-            pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
-            cpus.append(time.process_time() - c0)
+        with kernel_context(case):
+            med, _, occ = median_time(lambda pred=pred: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES), args.repeats)
+            cpus = []
+            for _ in range(args.repeats):
+                c0 = time.process_time()
+                pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
+                cpus.append(time.process_time() - c0)
         tm = dict(pred.last_timing)
+        distance = float("nan")
+        if case.startswith("bafrs"):
+            key = case.split("-")[1]
+            if key not in references:
+                references[key] = full_grid_values(case)
+            distance = front_distance_cells(pred.last_solution.grid, references[key], pred.last_solution.values)
         rows.append({
             "case": case,
             "median_s": med,
             "cpu_median_s": float(np.median(cpus)),
-            "derivatives_s": tm.get("t_derivatives", float("nan")),
-            "hamiltonian_s": tm.get("t_hamiltonian", float("nan")),
-            "band_s": tm.get("t_band", 0.0),
-            "other_s": tm.get("t_other", float("nan")),
-            "contour_s": tm.get("contour", float("nan")),
+            "cpu_derivatives_s": tm.get("cpu_derivatives", float("nan")),
+            "cpu_hamiltonian_s": tm.get("cpu_hamiltonian", float("nan")),
+            "cpu_band_s": tm.get("cpu_band", 0.0),
+            "cpu_other_s": tm.get("cpu_other", float("nan")),
+            "cpu_contour_s": tm.get("cpu_contour", float("nan")),
             "steps": tm.get("steps", 0),
             "cells_updated_M": tm.get("cells_updated", 0) / 1e6,
+            "ns_per_cell_update": 1e9 * float(np.median(cpus)) / max(tm.get("cells_updated", 0), 1),
             "area_T_m2": float(occ.sets[-1].area),
+            "to_full_grid_cells": distance,
             "peak_MB": peak_memory_mb(case),
         })
     emit("BA-FRS prediction (paper setting)", rows, args.json,
-         meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "cpus": os.cpu_count(),
-               "load_average_1min": round(os.getloadavg()[0], 2)})
+         meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "numba_threads": 1,
+               "default_band": reach.bafrs.DEFAULT_BAND, "default_band_edges": reach.bafrs.DEFAULT_BAND_EDGES,
+               "cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2)})
     write_docs(args, "bench_predict")
 
 

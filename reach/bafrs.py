@@ -124,11 +124,16 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta,
         e0 = ev[0]
         e1 = ev[1]
         prev = -2
+        jrow = shape[nd - 1]  # the box's rows are runs of the grid too: g = prev + 1 within a row
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
             if cells.shape[0] > 0:
                 g = cells[c]
+            elif jrow + 1 < shape[nd - 1]:
+                g = prev + 1
+                jrow += 1
             else:
                 g = _box_cell(c, shape, start, gshape)
+                jrow = c % shape[nd - 1]
             if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
                 idx[nd - 1] += 1
             else:
@@ -465,10 +470,13 @@ def window_axis(center: float, half_width: float, cell: float):
     return lo, hi, n
 
 
-# Narrow-band half-width (cells) of the predictors' default settings: on the paper grid its sets differ from the
-# full grid's by 0.034 cells, as the former default (active box, margin 8) does by 0.033 cells, for two thirds of
-# the cell updates (benchmarks/bench_predict.py; tests/test_narrowband.py).
-DEFAULT_BAND = 6
+# Narrow band of the predictors' default settings: half-width (cells) and what the stencils read beyond it. On
+# the paper grid and on the default window its sets are within 0.003 cells of the full grid's (1/100 of a cell
+# is the requirement); band 9 is at 0.009-0.010 cells, band 8 at 0.011 and band 6 at 0.019, with or without
+# extrapolated edges, and the former default (active box, margin 8) at 0.033 (docs/guide/bafrs_numerics.md;
+# tests/test_narrowband.py).
+DEFAULT_BAND = 10
+DEFAULT_BAND_EDGES = "freeze"
 
 
 class BAFRSPredictor(Predictor):
@@ -503,7 +511,7 @@ class BAFRSPredictor(Predictor):
         An intrinsic belief change; default none.
     settings : Settings, optional
         Solver settings. Default: WENO5, RK2, set mode, local dissipation, box margin 8 and a narrow band of
-        `DEFAULT_BAND` cells around the zero level set.
+        `DEFAULT_BAND` cells around the zero level set with frozen edges (`DEFAULT_BAND_EDGES`).
     belief_scale : float, optional
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
@@ -561,7 +569,7 @@ class BAFRSPredictor(Predictor):
         self.belief_halfwidth = float(belief_halfwidth)
         self.n_headings, self.intrinsic = int(n_headings), intrinsic
         self.settings = settings or Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local",
-                                             box_margin=8, band=DEFAULT_BAND)
+                                             box_margin=8, band=DEFAULT_BAND, band_edges=DEFAULT_BAND_EDGES)
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.last_solution = None

@@ -4,9 +4,12 @@ The band is the set of cells within `width` cells (Chebyshev distance in index s
 interface cell, a cell whose sign of V differs from that of a neighbour along some axis. It is rebuilt from the
 current values every few steps (`reach.Settings.band_rebuild`), as in the narrow-band level-set method
 (Adalsteinsson and Sethian 1995): between two rebuilds the front moves by less than a cell per step, so it
-stays well inside the band, and the cells outside keep their last values, except the GHOST cells beyond each
-end of the band along each axis (the cells its stencils read), which are refreshed by sign-preserving linear
-extrapolation at every stage (`extrapolate_band_edges`). A forward or backward reachable set has a Hamiltonian
+stays well inside the band, and the cells outside keep their last values, except, with
+`Settings(band_edges="extrapolate")` (the solver's default), the GHOST cells beyond each end of the band along
+each axis (the cells its stencils read), which are refreshed by sign-preserving linear extrapolation at every
+stage (`extrapolate_band_edges`). The extrapolation suits values that grow like a distance away from the front;
+along the BA-FRS's belief axes they do not, and there frozen edges ("freeze") follow the full grid closer
+(docs/guide/bafrs_numerics.md). A forward or backward reachable set has a Hamiltonian
 homogeneous of degree one in p, so V is constant along the characteristics and a value away from the front
 never reaches it in the exact equation; the scheme's stencils and dissipation carry information a few cells per
 step, which is why the band is a few cells wider than the stencil (measured against the full grid in
@@ -25,8 +28,8 @@ from numba import njit, prange
 
 from .schemes import GHOST, lf_row, rk_row
 
-_SERIAL = dict(cache=True, error_model="numpy")
-_PARALLEL = dict(cache=True, error_model="numpy", parallel=True)
+_SERIAL = {"cache": True, "error_model": "numpy"}
+_PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
 
 
 @njit(**_SERIAL)

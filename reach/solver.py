@@ -69,6 +69,11 @@ class Settings:
         ``active_box=True``.
     band_rebuild : int or None
         Steps between two rebuilds of the band, >= 1; None: automatic, see `band_rebuild_steps`.
+    band_edges : {"extrapolate", "freeze"}
+        What the stencils at the band's ends read beyond it: "extrapolate" refreshes those cells at every stage
+        by sign-preserving linear extrapolation (`reach.narrowband.extrapolate_band_edges`, suited to values
+        that grow like a distance away from the front); "freeze" leaves their last values. Neither changes a
+        sign outside the band.
 
     Raises
     ------
@@ -86,6 +91,7 @@ class Settings:
     box_margin: int = 20
     band: int | None = None
     band_rebuild: int | None = None
+    band_edges: str = "extrapolate"
 
     def __post_init__(self):
         if self.scheme not in SCHEMES:
@@ -108,6 +114,8 @@ class Settings:
                                                   and self.band_rebuild >= 1):
             raise SettingsError(f"band_rebuild must be None or a whole number of steps >= 1, got "
                                 f"{self.band_rebuild!r}")
+        if self.band_edges not in ("extrapolate", "freeze"):
+            raise SettingsError(f"unknown band_edges {self.band_edges!r}; choose 'extrapolate' or 'freeze'")
         if self.band is not None and not self.active_box:
             raise SettingsError("band needs active_box=True (the band is searched inside the active box)")
 
@@ -392,7 +400,7 @@ class _Stepper:
         t0 = _clock()
         box = self.box
         k = self.kernels
-        if self.band is not None:
+        if self.band is not None and self.s.band_edges == "extrapolate":
             self.band.extrapolate(self.Vf, self.strides)
         for d in range(self.nd):
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):

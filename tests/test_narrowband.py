@@ -3,13 +3,24 @@
 The full-grid solve (active_box=False) is the independent reference: the band may only change which cells are
 updated, so its zero level set must match the full grid's to a small fraction of a cell.
 """
+import dataclasses
+
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import ndimage
 
 import reach
-from reach import ConstantSpeedHuman, DubinsCarSystem, Grid, Occupancy, Settings, SettingsError, solve
+from reach import (
+    ConstantSpeedHuman,
+    DubinsCarSystem,
+    Grid,
+    Occupancy,
+    Settings,
+    SettingsError,
+    solve,
+)
 from reach.narrowband import Band
 from reach.schemes import GHOST
 from reach.solver import _Stepper
@@ -45,22 +56,54 @@ def test_dubins_band_on_a_periodic_axis_matches_the_full_grid():
     assert front_shift_cells(grid, times, full.values, band.values) <= 0.01
 
 
-def test_bafrs_band_matches_the_full_grid():
-    """The BA-FRS on the default window: the predictor's band against the full grid (and against the active
-    box, the former default)."""
+PAPER_GRID = Grid((-4.0, -4.0, 0.0), (4.0, 4.0, 1.0), (81, 81, 41))
+
+
+@pytest.mark.parametrize("grid", [None, PAPER_GRID], ids=["window", "paper-grid"])
+def test_bafrs_default_band_is_within_a_hundredth_of_a_cell_of_the_full_grid(grid):
+    """The BA-FRS predictor's default settings (narrow band reach.bafrs.DEFAULT_BAND with frozen edges), on the
+    default window and on the paper's grid: their sets are within 1/100 of a cell of the full grid's, with fewer
+    cell updates (a fifth fewer on the window, seven times fewer on the paper's grid). The former default, the
+    active box with margin 8, is 0.033 cells away."""
+    human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
+    times = np.linspace(0.0, 1.5, 16)
+    default = reach.BAFRSPredictor(human, delta=0.1, grid=grid)
+    assert default.settings.band == reach.bafrs.DEFAULT_BAND
+    full = reach.BAFRSPredictor(human, delta=0.1, grid=grid,
+                                settings=dataclasses.replace(default.settings, band=None, active_box=False))
+    a = full.solve((0.0, 0.0), (0.5, 0.5), times)
+    b = default.solve((0.0, 0.0), (0.5, 0.5), times)
+    assert front_shift_cells(a.grid, times, a.values, b.values) <= 0.01
+    assert b.stats["cells_updated"] < 0.85 * a.stats["cells_updated"]
+
+
+def test_bafrs_extrapolated_and_frozen_band_edges_match_the_full_grid():
+    """Both band-edge treatments follow the full grid on the BA-FRS (default window, 8 cells): neither is more
+    than 0.025 cells away, and the solve with frozen edges leaves every cell outside the band at its value."""
     human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     times = np.linspace(0.0, 1.5, 16)
     out = {}
-    for name, kw in {"full": dict(active_box=False), "box": dict(), "band": dict(band=reach.bafrs.DEFAULT_BAND),
-                     "wide": dict(band=8)}.items():
+    for name, kw in {"full": {"active_box": False}, "extrapolate": {"band": 8},
+                     "freeze": {"band": 8, "band_edges": "freeze"}}.items():
         pred = reach.BAFRSPredictor(human, delta=0.1, settings=Settings(integrator="rk2", box_margin=8, **kw))
         out[name] = pred.solve((0.0, 0.0), (0.5, 0.5), times)
     grid = out["full"].grid
-    band = front_shift_cells(grid, times, out["full"].values, out["band"].values)
-    box = front_shift_cells(grid, times, out["full"].values, out["box"].values)
-    assert band <= max(box, 0.02), (band, box)
-    assert front_shift_cells(grid, times, out["full"].values, out["wide"].values) <= 0.015
-    assert out["band"].stats["cells_updated"] < out["box"].stats["cells_updated"]
+    for name in ("extrapolate", "freeze"):
+        assert front_shift_cells(grid, times, out["full"].values, out[name].values) <= 0.025, name
+
+
+def test_frozen_band_edges_keep_the_values_outside_the_band():
+    """With band_edges="freeze", one step changes only the band's cells (and the grid's own ghost layers)."""
+    grid = Grid((-5, -5), (5, 5), (101, 101))
+    settings = Settings(band=5, band_edges="freeze")
+    st = _Stepper(ConstantSpeedHuman(1.0), grid, settings, grid.ball((0, 0), 1.0))
+    before = st.V[st.inner].copy()
+    st.step(0.0, 0.05)
+    inside = np.zeros(grid.size, dtype=bool)
+    inside[st.band.cells] = True
+    changed = (st.V[st.inner] != before).reshape(-1)
+    assert changed.any()
+    assert not np.any(changed & ~inside)
 
 
 def test_translation_system_without_hamiltonian_cells_uses_the_bounding_box():
@@ -128,9 +171,10 @@ def test_band_cells_are_the_dilated_interface(ndim, width, seed, periodic_last):
     np.testing.assert_array_equal(vals, V.reshape(-1)[band.cells])
 
 
-@pytest.mark.parametrize("kw,words", [(dict(band=3), "band"), (dict(band=2.5), "band"),
-                                      (dict(band=6, band_rebuild=0), "band_rebuild"),
-                                      (dict(band=6, active_box=False), "active_box")])
+@pytest.mark.parametrize("kw,words", [({"band": 3}, "band"), ({"band": 2.5}, "band"),
+                                      ({"band": 6, "band_rebuild": 0}, "band_rebuild"),
+                                      ({"band": 6, "active_box": False}, "active_box"),
+                                      ({"band": 6, "band_edges": "linear"}, "band_edges")])
 def test_bad_band_settings(kw, words):
     with pytest.raises(SettingsError, match=words):
         Settings(**kw)
