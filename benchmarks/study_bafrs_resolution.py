@@ -23,9 +23,9 @@ import numpy as np
 import shapely
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, parser, write_docs  # noqa: E402
+from _common import emit, parser, write_docs
 
-import reach  # noqa: E402
+import reach
 
 TIMES = np.linspace(0.0, 1.5, 16)
 
@@ -43,12 +43,12 @@ def tightness_human():
     return reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
 
 
-def tightness_case(cell, belief_cells, halfwidth, band=8, clip=True, margin=None, pad=0.3):
+def tightness_case(cell, belief_cells, halfwidth, band=8, clip=True, margin=None, pad=0.3, band_edges="extrapolate"):
     """The tightness case's (occupancy, raw set at T, CPU seconds) for one configuration."""
     pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, cell=cell, belief_cells=belief_cells,
                                 belief_halfwidth=halfwidth, pad=pad, clip=clip, margin=margin,
                                 settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=max(8, band + 2),
-                                                        band=band))
+                                                        band=band, band_edges=band_edges))
     c0 = time.process_time()
     occ = pred.predict((0.0, 0.0), (0.7, 0.3), TIGHT_TIMES)
     cpu = time.process_time() - c0
@@ -71,12 +71,16 @@ def tightness(args):
         prev = raw
         print(rows[-1], file=sys.stderr, flush=True)
     ref_area = float(prev.area)
-    configs = [("former default (box, no clip)", dict(cell=0.1, belief_cells=41, halfwidth=0.2, clip=False, band=None)),
-               ("default (band 6, clipped)", dict(cell=0.1, belief_cells=41, halfwidth=0.2, band=6)),
-               ("interval +-0.1", dict(cell=0.1, belief_cells=41, halfwidth=0.1, band=6)),
-               ("cell 0.05", dict(cell=0.05, belief_cells=41, halfwidth=0.2, band=6))]
+    default = {"band": reach.bafrs.DEFAULT_BAND, "band_edges": reach.bafrs.DEFAULT_BAND_EDGES}
+    configs = [("former default (box, no clip)", {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "clip": False, "band": None}),
+               ("former default (band 6, clipped)", {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "band": 6}),
+               (f"default (band {default['band']}, {default['band_edges']} edges, clipped)",
+                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
+               ("interval +-0.1", dict(cell=0.1, belief_cells=41, halfwidth=0.1, **default)),
+               ("cell 0.05", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default))]
     for name, kw in configs:
         band = kw.pop("band")
+        edges = kw.pop("band_edges", "extrapolate")
         if band is None:
             pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, belief_cells=kw["belief_cells"],
                                         belief_halfwidth=kw["halfwidth"], cell=kw["cell"], clip=kw["clip"],
@@ -88,7 +92,7 @@ def tightness(args):
             raw = reach.Occupancy.from_values(sol.grid, TIGHT_TIMES, sol.values, margin=0.0).sets[-1]
         else:
             occ, raw, cpu = tightness_case(kw["cell"], kw["belief_cells"], kw["halfwidth"], band=band, pad=0.5,
-                                           clip=kw.get("clip", True))
+                                           clip=kw.get("clip", True), band_edges=edges)
         rows.append({"config": name, "raw_area_T_m2": float(raw.area), "occupancy_area_T_m2": float(occ.sets[-1].area),
                      "sym_diff_to_previous_m2": float("nan"), "cpu_s": cpu,
                      "ratio_to_reference": float(occ.sets[-1].area) / ref_area})
