@@ -101,13 +101,21 @@ def main(argv=None):
     rows = []
     for case in CASES:
         pred = make(case)
-        with kernel_context(case):
-            med, _, occ = median_time(lambda pred=pred: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES), args.repeats)
-            cpus = []
-            for _ in range(args.repeats):
-                c0 = time.process_time()
-                pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
-                cpus.append(time.process_time() - c0)
+        try:
+            with kernel_context(case):
+                med, _, occ = median_time(lambda pred=pred: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES),
+                                          args.repeats)
+                cpus = []
+                for _ in range(args.repeats):
+                    c0 = time.process_time()
+                    pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
+                    cpus.append(time.process_time() - c0)
+        except TypeError as err:  # the kernel of before no longer takes the arguments BAFRSSystem passes
+            if not case.endswith("-kernel-before"):
+                raise
+            print(f"{case}: skipped, the kernel of before does not match reach.bafrs any more ({err})",
+                  file=sys.stderr)
+            continue
         tm = dict(pred.last_timing)
         distance = float("nan")
         if case.startswith("bafrs"):

@@ -472,9 +472,9 @@ def window_axis(center: float, half_width: float, cell: float):
 
 # Narrow band of the predictors' default settings: half-width (cells) and what the stencils read beyond it. On
 # the paper grid and on the default window its sets are within 0.003 cells of the full grid's (1/100 of a cell
-# is the requirement); band 9 is at 0.009-0.010 cells, band 8 at 0.011 and band 6 at 0.019, with or without
-# extrapolated edges, and the former default (active box, margin 8) at 0.033 (docs/guide/bafrs_numerics.md;
-# tests/test_narrowband.py).
+# is the requirement); with extrapolated edges bands 8 to 11 stay at 0.010-0.011 cells and band 6 is at 0.019,
+# with frozen edges band 9 is at 0.009, and the former default (active box, margin 8) is at 0.033
+# (docs/guide/bafrs_numerics.md; tests/test_narrowband.py).
 DEFAULT_BAND = 10
 DEFAULT_BAND_EDGES = "freeze"
 
