@@ -20,17 +20,16 @@ import warnings
 import numba
 import numpy as np
 import shapely
-from llvmlite import ir as llvm_ir
-from numba import njit, prange, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit, prange
 
+from .bafrs_tables import MixtureTables
 from .beliefs import MixingToward, validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
+from .schemes import maxnum32
 from .solver import PARALLEL_MIN_CELLS, Settings, default_margin, solve
 from .systems import System
 
@@ -50,20 +49,6 @@ def _box_cell(c, shape, start, gshape):
 
 
 _CHUNK = 64
-
-
-@intrinsic
-def maxnum32(typingctx, a, b):
-    """max(a, b) of two float32 as LLVM's `llvm.maxnum.f32`, exact: unlike the builtin `max` (a compare and
-    a select), a loop reducing with it is vectorised (8 or 16 headings per instruction)."""
-    sig = types.float32(types.float32, types.float32)
-
-    def codegen(context, builder, signature, args):
-        f32 = llvm_ir.FloatType()
-        fn = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(f32, [f32, f32]), "llvm.maxnum.f32")
-        return builder.call(fn, args)
-
-    return sig, codegen
 
 
 @njit(cache=True, inline="always")
@@ -330,6 +315,10 @@ class BAFRSSystem(System):
         self.shape_arr = np.array(grid.shape, dtype=np.int64)
         self.Lc32, self.Lm32, self.ev32 = (a.astype(np.float32) for a in (self.Lc, self.Lm, self.ev))
         self._alpha = None
+        #: evaluate `hamiltonian_cells` from per-cell heading tables kept while the cells stay the same
+        #: (`reach.bafrs_tables`); False recomputes them at every call (the same H up to float32 rounding)
+        self.tabulate = True
+        self._tables = MixtureTables(self)
 
     def check_grid(self, grid):
         """Check that `grid` is the grid the system was built for.
@@ -418,10 +407,14 @@ class BAFRSSystem(System):
         out = np.empty(len(cells))
         if len(cells) == 0:
             return out
-        kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
-            else bafrs_hamiltonian_serial
-        kernel(p, self.shape_arr, self.shape_arr * 0, np.ascontiguousarray(cells, dtype=np.int64), self.shape_arr,
-               self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
+        parallel = out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1
+        cells = np.ascontiguousarray(cells, dtype=np.int64)
+        if self.tabulate and MixtureTables.fits(self, len(cells)):
+            # the band's cells stay the same between rebuilds: their heading tables are computed once
+            return self._tables.hamiltonian(cells, p, parallel)
+        kernel = bafrs_hamiltonian if parallel else bafrs_hamiltonian_serial
+        kernel(p, self.shape_arr, self.shape_arr * 0, cells, self.shape_arr, self.baxes, self.Lc32, self.Lm32,
+               self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
         return out
 
 

@@ -15,7 +15,10 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
 - `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field.
 """
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir as llvm_ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 GHOST = 3  # ghost cells per side (the WENO5 stencil)
 
@@ -78,6 +81,20 @@ def _weno5(m3, m2, m1, c, p1, p2, p3, inv):
     d4 = (p2 - p1) * inv
     d5 = (p3 - p2) * inv
     return _weno5_combine(d0, d1, d2, d3, d4), _weno5_combine(d5, d4, d3, d2, d1)
+
+
+@intrinsic
+def maxnum32(typingctx, a, b):
+    """max(a, b) of two float32 as LLVM's `llvm.maxnum.f32`, exact: unlike the builtin `max` (a compare and
+    a select), a loop reducing with it is vectorised (8 or 16 headings per instruction)."""
+    sig = types.float32(types.float32, types.float32)
+
+    def codegen(context, builder, signature, args):
+        f32 = llvm_ir.FloatType()
+        fn = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(f32, [f32, f32]), "llvm.maxnum.f32")
+        return builder.call(fn, args)
+
+    return sig, codegen
 
 
 # -- box addressing ---------------------------------------------------------------------------------------

@@ -3,9 +3,10 @@
 H(z, p) = drift(z, p) + max over the allowed headings j of [v_eff p_xy . e_j + sum_k p_Pk gamma P+_k(u_j)], with
 P+_k(u_j) = P_k L_k(u_j) / sum_i P_i L_i(u_j), the allowed headings those whose window-maximum mixture reaches δ
 (all of them where none does), drift = sum_k p_Pk (rate (ref_k - P_k) - gamma P_k). The reference below is
-written from that definition in float64, cell by cell; the kernel works in float32 on vectorised heading loops
-and walks the cells incrementally, so it is checked on the band path (scattered and shuffled cells, runs
-crossing the end of the belief axis) and on the box path, for two and three hypotheses.
+written from that definition in float64, cell by cell; the kernels work in float32 on vectorised heading loops
+and walk the cells incrementally, so they are checked on the band path (scattered and shuffled cells, runs
+crossing the end of the belief axis; with the per-cell tables kept between calls on the same cells, and without)
+and on the box path, for two and three hypotheses.
 """
 import numpy as np
 import pytest
@@ -67,10 +68,14 @@ def test_band_kernel_matches_the_definition(make):
     # runs along the last axis (as the band gives them, some crossing into the next row), then shuffled cells
     starts = rng.choice(grid.size - 12, 40, replace=False)
     runs = np.unique(np.concatenate([np.arange(s, s + rng.integers(1, 12)) for s in starts]))
-    for cells in (runs, rng.permutation(runs)):
-        p = rng.normal(size=(grid.ndim, len(cells)))
-        got = system.hamiltonian_cells(grid, cells.astype(np.int64), 0.0, np.ascontiguousarray(p))
-        np.testing.assert_allclose(got, reference_hamiltonian(system, cells, p), rtol=0, atol=1e-5 * scale(system))
+    for tabulate in (True, False):
+        system.tabulate = tabulate
+        for cells in (runs, runs, rng.permutation(runs), runs[5:]):  # the same cells twice: the tables are kept
+            p = rng.normal(size=(grid.ndim, len(cells)))
+            got = system.hamiltonian_cells(grid, cells.astype(np.int64), 0.0, np.ascontiguousarray(p))
+            np.testing.assert_allclose(got, reference_hamiltonian(system, cells, p), rtol=0,
+                                       atol=1e-5 * scale(system))
+    assert system._tables.builds == 3
 
 
 @pytest.mark.parametrize("make", [two_goal_system, three_goal_system], ids=["two-goals", "three-goals-4d"])

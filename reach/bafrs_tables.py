@@ -1,0 +1,164 @@
+"""The BA-FRS Hamiltonian on a fixed set of cells, with the per-cell heading tables computed once.
+
+Between two rebuilds of the narrow band the solver evaluates H on the same cells at every Runge-Kutta stage
+(16 stages for the BA-FRS's default band), and everything about a cell's headings but the costate depends on
+the cell alone: its belief P, the allowed headings (the window-maximum mixture reaches δ, or none does) and the
+posterior ratios R_kj = L_k(u_j) / sum_i P_i L_i(u_j). `MixtureTables` keeps them for the current cells, so a
+stage only adds v_eff p_xy . e_j + sum_k p_Pk gamma P_k R_kj and takes the maximum over the allowed headings.
+Same H as `reach.bafrs.bafrs_hamiltonian` up to float32 rounding (w (L / m) instead of (w L) / m).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .schemes import maxnum32
+
+_CHUNK = 64  # cells per parallel task
+
+# tables beyond this size (bytes) are not kept: the solver falls back to the kernel that recomputes them
+TABLE_BYTES_MAX = 128 * 2 ** 20
+
+
+def _mixture_tables(cells, gshape, baxes, Lc, Lm, delta, R, OK, PB):
+    """Fill, for the flat grid indices `cells` (n,), PB (n, K) the projected beliefs, OK (n, nh) uint8 the
+    allowed headings (1: allowed) and R (n, K - 1, nh) float32 the ratios L_k(u_j) / (m_j + 1e-30)."""
+    n = cells.shape[0]
+    K = Lc.shape[1]
+    nh = Lc.shape[2]
+    nd = gshape.shape[0]
+    nchunk = (n + _CHUNK - 1) // _CHUNK
+    d32 = np.float32(delta)
+    for ch in prange(nchunk):
+        P = np.empty(K)
+        idx = np.empty(nd, dtype=np.int64)
+        m = np.empty(nh, dtype=np.float32)
+        mm = np.empty(nh, dtype=np.float32)
+        prev = -2
+        for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
+            g = cells[c]
+            if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
+                idx[nd - 1] += 1
+            else:
+                rem = g
+                for d in range(nd - 1, -1, -1):
+                    idx[d] = rem % gshape[d]
+                    rem //= gshape[d]
+            prev = g
+            s = 0.0
+            for k in range(K - 1):
+                v = min(max(baxes[k, idx[2 + k]], 0.0), 1.0)
+                P[k] = v
+                s += v
+            if s > 1.0:
+                for k in range(K - 1):
+                    P[k] /= s
+                s = 1.0
+            P[K - 1] = 1.0 - s
+            for k in range(K):
+                PB[c, k] = P[k]
+            q = idx[0] * gshape[1] + idx[1]
+            Lq = Lc[q]
+            Mq = Lm[q]
+            p0 = np.float32(P[0])
+            L0 = Lq[0]
+            M0 = Mq[0]
+            for j in range(nh):
+                m[j] = p0 * L0[j]
+                mm[j] = p0 * M0[j]
+            for k in range(1, K):
+                pk = np.float32(P[k])
+                Lk = Lq[k]
+                Mk = Mq[k]
+                for j in range(nh):
+                    m[j] += pk * Lk[j]
+                    mm[j] += pk * Mk[j]
+            n_allowed = 0
+            for j in range(nh):
+                n_allowed += 1 if mm[j] >= d32 else 0
+            okc = OK[c]
+            # no δ-likely heading at this state: nothing can be excluded, every heading is allowed
+            for j in range(nh):
+                okc[j] = 1 if (mm[j] >= d32 or n_allowed == 0) else 0
+            for k in range(K - 1):
+                Lk = Lq[k]
+                Rk = R[c, k]
+                for j in range(nh):
+                    Rk[j] = Lk[j] / (m[j] + np.float32(1e-30))
+
+
+def _tabulated_hamiltonian(p, R, OK, PB, ev, gamma, mix_rate, mix_ref, out):
+    """H (n,) from the tables of `_mixture_tables` for costates p (ndim, n); ev (2, nh) float32 v_eff e_j."""
+    n = out.shape[0]
+    K = PB.shape[1]
+    nh = ev.shape[1]
+    nchunk = (n + _CHUNK - 1) // _CHUNK
+    for ch in prange(nchunk):
+        val = np.empty(nh, dtype=np.float32)
+        e0 = ev[0]
+        e1 = ev[1]
+        for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
+            px = np.float32(p[0, c])
+            py = np.float32(p[1, c])
+            for j in range(nh):
+                val[j] = px * e0[j] + py * e1[j]
+            drift = 0.0
+            for k in range(K - 1):
+                pb = p[2 + k, c]
+                Pk = PB[c, k]
+                drift += pb * (mix_rate * (mix_ref[k] - Pk) - gamma * Pk)
+                w = np.float32(pb * gamma * Pk)
+                Rk = R[c, k]
+                for j in range(nh):
+                    val[j] += w * Rk[j]
+            okc = OK[c]
+            best = np.float32(-3e38)
+            for j in range(nh):
+                best = maxnum32(best, val[j] if okc[j] else np.float32(-3e38))
+            out[c] = drift + best
+
+
+_OPTIONS = {"cache": True, "fastmath": True, "error_model": "numpy"}
+mixture_tables = njit(parallel=False, **_OPTIONS)(_mixture_tables)
+mixture_tables_parallel = njit(parallel=True, **_OPTIONS)(_mixture_tables)
+tabulated_hamiltonian = njit(parallel=False, **_OPTIONS)(_tabulated_hamiltonian)
+tabulated_hamiltonian_parallel = njit(parallel=True, **_OPTIONS)(_tabulated_hamiltonian)
+
+
+class MixtureTables:
+    """The heading tables of the cells of the last call, rebuilt when the cells change.
+
+    Parameters
+    ----------
+    system : BAFRSSystem
+        The system whose likelihood tables, δ and belief axes the tables are computed from.
+    """
+
+    def __init__(self, system):
+        self.system = system
+        self.cells = None
+        self.builds = 0
+
+    @staticmethod
+    def fits(system, n_cells: int) -> bool:
+        """Whether the tables of `n_cells` cells stay within `TABLE_BYTES_MAX`."""
+        nh, K = system.ev.shape[1], system.K
+        return n_cells * (4 * nh * max(K - 1, 1) + nh + 8 * K) <= TABLE_BYTES_MAX
+
+    def hamiltonian(self, cells, p, parallel: bool) -> np.ndarray:
+        """H (n,) at flat grid indices `cells` (n,) int64 for costates p (ndim, n), float64."""
+        s = self.system
+        n = len(cells)
+        if self.cells is None or len(self.cells) != n or not np.array_equal(self.cells, cells):
+            nh, K = s.ev.shape[1], s.K
+            self.R = np.empty((n, max(K - 1, 1), nh), dtype=np.float32)
+            self.OK = np.empty((n, nh), dtype=np.uint8)
+            self.PB = np.empty((n, K))
+            build = mixture_tables_parallel if parallel else mixture_tables
+            build(cells, s.shape_arr, s.baxes, s.Lc32, s.Lm32, s.delta, self.R, self.OK, self.PB)
+            self.cells = cells.copy()
+            self.builds += 1
+        out = np.empty(n)
+        kernel = tabulated_hamiltonian_parallel if parallel else tabulated_hamiltonian
+        kernel(p, self.R, self.OK, self.PB, s.ev32, s.gamma, s.mix_rate, s.mix_ref, out)
+        return out
