@@ -13,6 +13,8 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
 - `rk_update`: the TVD Runge-Kutta combination V <- a u0 + (1 - a) (V + dt (diss - H)) in place, with the
   tube-mode minimum;
 - `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field.
+
+`maxnum32` is the float32 maximum that lets the systems' heading loops vectorise (`reach.bafrs`).
 """
 import numpy as np
 from llvmlite import ir as llvm_ir
@@ -288,8 +290,8 @@ def _box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
 # -- the kernels: each body above compiled twice, serial and parallel ---------------------------------------
 # error_model="numpy" (no Python ZeroDivisionError checks; no division above can be by zero) is what lets LLVM
 # vectorise the inner loops: about 5 ns per cell and axis for WENO5 on one core.
-_SERIAL = dict(cache=True, error_model="numpy")
-_PARALLEL = dict(cache=True, error_model="numpy", parallel=True)
+_SERIAL = {"cache": True, "error_model": "numpy"}
+_PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
 
 
 @njit(**_SERIAL)
