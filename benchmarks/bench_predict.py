@@ -8,7 +8,9 @@ that follows the person. In the same run, on one Numba thread:
 - `band6-kernel-before`: the narrow band of 6 cells with extrapolated edges (the default before issue 11) and
   the Hamiltonian kernel of before issue 11 (`_bafrs_kernel_before.py`);
 - `band6`: the same band with the current kernel;
-- `default`: the predictor's default settings (band `reach.bafrs.DEFAULT_BAND` with frozen edges).
+- `default-no-tables`: the predictor's default settings (band `reach.bafrs.DEFAULT_BAND` with frozen edges)
+  without the per-cell heading tables (`BAFRSSystem.tabulate = False`);
+- `default`: the predictor's default settings.
 
 Reports the median wall and CPU time per prediction, the CPU time split of the last run (derivatives and
 band-edge ghost cells, Hamiltonian, band rebuilds, other solver work, contouring), the solver's step count and
@@ -40,7 +42,8 @@ TIMES = np.linspace(0.0, 1.5, 16)
 PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 41)}
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
-         "bafrs-paper-grid-default", "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default", "frs-window")
+         "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default", "bafrs-window-box", "bafrs-window-band6",
+         "bafrs-window-default", "frs-window")
 
 
 def settings_for(case: str):
@@ -64,6 +67,15 @@ def make(case: str, settings=None):
     if case == "frs-window":
         return reach.FullFRSPredictor(speed=0.6)
     raise ValueError(case)
+
+
+def make_for_timing(case: str):
+    """The predictor of a case, its system set up as the case says: the kernel of before and the default
+    without tables recompute the heading data at every stage."""
+    pred = make(case)
+    if case.endswith(("-kernel-before", "-no-tables")):
+        pred.system_for(pred.grid_for((0.0, 0.0), TIMES[-1] - TIMES[0])).tabulate = False
+    return pred
 
 
 def kernel_context(case: str):
@@ -100,7 +112,7 @@ def main(argv=None):
     references = {}
     rows = []
     for case in CASES:
-        pred = make(case)
+        pred = make_for_timing(case)
         try:
             with kernel_context(case):
                 med, _, occ = median_time(lambda pred=pred: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES),
