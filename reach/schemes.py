@@ -13,9 +13,14 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
 - `rk_update`: the TVD Runge-Kutta combination V <- a u0 + (1 - a) (V + dt (diss - H)) in place, with the
   tube-mode minimum;
 - `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field.
+
+`maxnum32` is the float32 maximum that lets the systems' heading loops vectorise (`reach.bafrs`).
 """
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir as llvm_ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 GHOST = 3  # ghost cells per side (the WENO5 stencil)
 
@@ -78,6 +83,20 @@ def _weno5(m3, m2, m1, c, p1, p2, p3, inv):
     d4 = (p2 - p1) * inv
     d5 = (p3 - p2) * inv
     return _weno5_combine(d0, d1, d2, d3, d4), _weno5_combine(d5, d4, d3, d2, d1)
+
+
+@intrinsic
+def maxnum32(typingctx, a, b):
+    """max(a, b) of two float32 as LLVM's `llvm.maxnum.f32`, exact: unlike the builtin `max` (a compare and
+    a select), a loop reducing with it is vectorised (8 or 16 headings per instruction)."""
+    sig = types.float32(types.float32, types.float32)
+
+    def codegen(context, builder, signature, args):
+        f32 = llvm_ir.FloatType()
+        fn = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(f32, [f32, f32]), "llvm.maxnum.f32")
+        return builder.call(fn, args)
+
+    return sig, codegen
 
 
 # -- box addressing ---------------------------------------------------------------------------------------
@@ -271,8 +290,8 @@ def _box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
 # -- the kernels: each body above compiled twice, serial and parallel ---------------------------------------
 # error_model="numpy" (no Python ZeroDivisionError checks; no division above can be by zero) is what lets LLVM
 # vectorise the inner loops: about 5 ns per cell and axis for WENO5 on one core.
-_SERIAL = dict(cache=True, error_model="numpy")
-_PARALLEL = dict(cache=True, error_model="numpy", parallel=True)
+_SERIAL = {"cache": True, "error_model": "numpy"}
+_PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
 
 
 @njit(**_SERIAL)
