@@ -162,6 +162,8 @@ def test_random_invalid_value_names_its_key(tmp_path, data, case, choice):
     if key == "robot.goal":
         b = data["world"]["bounds"]
         value = [b[2] + 1.0, b[3] + 1.0]
+    if key == "predictor.r0" and value > 0:   # below half the diagonal of the BA-FRS cell: no grid node inside
+        value = min(value, 0.9 * data["predictor"]["bafrs"]["cell"] * math.sqrt(2.0) / 2.0)
     if key == "planner.horizon" and value > 0:
         data["planner"]["replan"] = value         # so that only the horizon is wrong
     _set(data, path, value)

@@ -73,11 +73,20 @@ def _message(exc: Exception, table: str) -> str:
 
 
 def _build_or_explain(source: str, table: str, build, opts: dict, scene_key: str, what: str):
-    """build(opts); on failure, the option that fails alone names the key (else `scene_key`)."""
+    """build(opts); on failure, the option that fails alone names the key (else `scene_key`).
+
+    When the build fails without any option too, the scenario itself (`scene_key`) is at fault, not an option.
+    """
     try:
         return build(opts)
     except (ValueError, TypeError) as exc:
         first = exc
+    try:
+        build({})
+    except (ValueError, TypeError) as exc:
+        msg = _message(exc, table)
+        key = scene_key(msg) if callable(scene_key) else scene_key
+        raise ScenarioError(f"{source}: {key}: {msg} ({what})") from None
     for key, value in opts.items():
         try:
             build({key: value})
