@@ -58,6 +58,10 @@ class PlanStatus(str, Enum):
         "evasive": no attempt gave a verified plan; the trajectory is the evasive plan (the simple motion
         keeping farthest from the sets, `planners.evasive`); `collision_free` says whether it is verified safe
         over the horizon.
+    ESCAPE : str
+        "escape": the robot disk already overlaps a person's set at t0; the trajectory is the exit plan (the
+        simple motion that gets the disk out of the predicted sets soonest, `planners.evasive`), which never
+        enters a static obstacle or another person's set at t0. It is NOT collision-free (it starts inside).
     """
 
     OK = "ok"                      # the planner's first attempt, verified collision-free
@@ -72,6 +76,8 @@ class PlanStatus(str, Enum):
     EVASIVE = "evasive"            # no attempt gave a verified plan; this is the evasive plan (the simple motion
                                    # keeping farthest from the sets, `planners.evasive`); collision_free says
                                    # whether it is verified safe over the horizon
+    ESCAPE = "escape"              # the robot already overlaps a person's set at t0; this is the exit plan (out of
+                                   # the sets soonest, `planners.evasive`); NOT collision-free
 
     def __str__(self) -> str:
         return self.value
@@ -394,6 +400,20 @@ def start_overlaps(robot: DubinsCar, problem: Problem) -> str:
     return ""
 
 
+def overlapped_humans(robot: DubinsCar, problem: Problem) -> list:
+    """Indices of the people whose set at t0 the robot disk at the start state overlaps (centre closer than the
+    radius to the set), in the order of `problem.humans`."""
+    p = shapely.points(problem.state[:2])
+    return [i for i, occ in enumerate(problem.humans)
+            if not (g := set_at(occ, problem.t0)).is_empty and float(shapely.distance(g, p)) < robot.radius]
+
+
+def overlaps_obstacle(robot: DubinsCar, problem: Problem) -> bool:
+    """Whether the robot disk at the start state overlaps a static obstacle."""
+    return (not problem.obstacle_union.is_empty
+            and float(shapely.distance(problem.obstacle_union, shapely.points(problem.state[:2]))) < robot.radius)
+
+
 def goal_blocked(robot: DubinsCar, problem: Problem) -> str:
     """A message if the robot cannot stand at the goal (its disk there overlaps a static obstacle), else ''."""
     if problem.obstacle_union.is_empty:
@@ -500,7 +520,9 @@ class Planner(abc.ABC):
     dt: float
     brake_decel: float = 1.0
     # what replaces braking when no attempt passes: an object with plan(problem, times, reason, started,
-    # iterations, planner_name, diagnostics) -> Plan (`planners.evasive.EvasiveFallback`); None brakes
+    # iterations, planner_name, diagnostics) -> Plan (`planners.evasive.EvasiveFallback`); None brakes. When it
+    # also has exit_plan(problem, times, reason, started, iterations, planner_name) -> Plan, that replaces
+    # braking when the robot already overlaps a person's set at the start (and no static obstacle)
     fallback = None
 
     def _set_robot_and_horizon(self, robot, horizon: float, dt: float) -> None:
@@ -577,8 +599,10 @@ class Planner(abc.ABC):
         Plan
             A plan over [t0, t0 + horizon]. Its status is `ok` or `fallback` for a verified planner trajectory;
             otherwise the braking plan (or the `fallback` object's plan) with status `unsafe_prediction` (an
-            occupancy truncated inside the horizon), `infeasible` (the robot already overlaps a set, or braking is
-            not collision-free either), `goal_blocked`, `braking` or `evasive`, and a message saying why.
+            occupancy truncated inside the horizon), `escape` (the robot already overlaps a person's set: the
+            `fallback`'s exit plan), `infeasible` (the robot already overlaps a set and braking is the best exit,
+            or braking is not collision-free either), `goal_blocked`, `braking` or `evasive`, and a message saying
+            why.
 
         Raises
         ------
@@ -596,6 +620,9 @@ class Planner(abc.ABC):
         overlap = start_overlaps(self.robot, problem)
         if overlap:
             self._rejected(problem)
+            if (self.fallback is not None and hasattr(self.fallback, "exit_plan")
+                    and not overlaps_obstacle(self.robot, problem)):
+                return self.fallback.exit_plan(problem, times, overlap, started, 0, self.name)
             return braking_plan(self.robot, problem, times, self.brake_decel, overlap + ": no collision-free plan "
                                 "exists", started, planner=self.name, status=PlanStatus.INFEASIBLE)
         blocked = goal_blocked(self.robot, problem)
