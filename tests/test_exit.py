@@ -167,7 +167,8 @@ class BigDiskPredictor:
     """Stand-in predictor: a disk of radius 1.3 m at the measured position (the closed loop cuts it to the reach
     disk r0 + v t, r0 = 0.15 m, and grows it by the person's radius 0.2 m)."""
 
-    last_timing = {"solve": 0.0}
+    def __init__(self):
+        self.last_timing = {"solve": 0.0}
 
     def predict(self, position, belief, times):
         return Occupancy.from_disks(times, np.repeat(np.asarray(position)[None], len(times), 0), 1.3)
