@@ -296,13 +296,20 @@ def test_cold_attempts_do_not_depend_on_history(nlp):
 # -- impossible situations ------------------------------------------------------------------------------
 
 def test_robot_already_inside_a_person_set(planner):
+    """Inside a standing set no plan is collision-free: the planner returns the exit plan (status escape, never
+    ok, not safe); without the evasive fallback it brakes (status infeasible)."""
     occ = walking_disk((0.1, 0.0), (0.0, 0.0), 0.5)
     plan = planner.plan([0, 0, 0, 0.3], (3, 0), humans=[occ])
-    assert plan.status == PlanStatus.INFEASIBLE and not plan.ok and not plan.safe
+    assert plan.status == PlanStatus.ESCAPE and not plan.ok and not plan.safe
     assert "already overlaps human 0" in plan.message
     assert plan.clearance < 0
-    np.testing.assert_allclose(plan.controls[:, 1], 0.0)  # the braking plan
-    assert plan.controls[-1, 0] == 0.0
+    # out of the standing set (0.5 m + the robot's 0.2 m from its centre) by the horizon's end
+    assert math.hypot(plan.states[-1, 0] - 0.1, plan.states[-1, 1]) >= 0.7 - 1e-3  # the polygon is inscribed
+    plain = type(planner)(ROBOT, evasive=False)
+    brake = plain.plan([0, 0, 0, 0.3], (3, 0), humans=[occ])
+    assert brake.status == PlanStatus.INFEASIBLE and not brake.safe
+    np.testing.assert_allclose(brake.controls[:, 1], 0.0)  # the braking plan
+    assert brake.controls[-1, 0] == 0.0
 
 
 def test_robot_already_inside_an_obstacle(planner):
