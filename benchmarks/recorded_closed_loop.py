@@ -19,7 +19,9 @@ was predicted then and the contact point was inside that prediction.
     safeplan sweep recorded_calibrated --out out/recorded-calibrated --workers 2 --save-episodes
     python benchmarks/recorded_closed_loop.py --from out/recorded-calibrated --write-docs
 
-`--run DIR` runs (or resumes) the sweep into DIR first, with episodes saved.
+`--run DIR` runs (or resumes) the sweep into DIR first, with episodes saved. `--sweep NAME` tabulates another
+sweep of the same windows (e.g. `recorded_exit`, the configurations that matter with the exit mode); the page
+then also shows the `BEFORE` table, the same configurations before the exit mode.
 """
 from __future__ import annotations
 
@@ -45,6 +47,13 @@ VERIFIED = ("ok", "fallback")
 TEST_SCENE = {"biwi_eth": "biwi_eth", "biwi_hotel": "biwi_hotel", "students001": "univ", "students003": "univ",
               "crowds_zara01": "crowds_zara01", "crowds_zara02": "crowds_zara02"}
 FIGURE = REPO / "docs" / "results" / "figures" / "recorded_closed_loop.png"
+# The same windows and configurations before the exit mode (a robot overlapping a person's set braked where it
+# stood, status infeasible): `recorded_calibrated`, 6 windows, this page as written on 2026-12-15 01:19 UTC.
+# (predictor, calibration, horizon, planner): (n, success, collision, collision while moving) in episodes.
+BEFORE = {("cv", "LOSO", "1.6", "nlp"): (6, 3, 2, 1), ("cv", "LOSO", "1.6", "spline"): (6, 3, 0, 0),
+          ("cv", "LOSO", "3.2", "nlp"): (6, 4, 1, 1), ("cv", "LOSO", "3.2", "spline"): (6, 3, 1, 0),
+          ("bafrs", "LOSO", "1.6", "nlp"): (6, 1, 2, 2), ("bafrs", "LOSO", "1.6", "spline"): (6, 0, 2, 2),
+          ("bafrs", "none", "1.5", "nlp"): (6, 5, 0, 0), ("bafrs", "none", "1.5", "spline"): (6, 0, 0, 0)}
 
 
 def with_method(rows) -> list:
@@ -92,6 +101,22 @@ def targets_table(groups) -> str:
     return "\n".join(lines)
 
 
+def before_after_table(groups) -> str:
+    """Per group that has a `BEFORE` row: success, collisions and collisions while moving (episodes of n) before
+    the exit mode and now."""
+    lines = ["| predictor | calibration | horizon (s) | planner | n | success before | success now | collisions "
+             "before | collisions now | while moving before | while moving now |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for g in groups:
+        key = (g["predictor"], g["calibration"], f"{g['horizon']:g}", g["planner"])
+        if key not in BEFORE:
+            continue
+        n0, s0, c0, m0 = BEFORE[key]
+        n = g["episodes"]
+        now = [round(g[m]["mean"] * n) for m in ("success", "collision", "collision_moving")]
+        lines.append("| " + " | ".join(key) + f" | {n0} / {n} | {s0} | {now[0]} | {c0} | {now[1]} | {m0} | {now[2]} |")
+    return "\n".join(lines) if len(lines) > 2 else ""
+
+
 def end_reasons_table(rows) -> str:
     """Per group: how episodes ended (goal, collision with the robot moving / stopped, timeout)."""
     groups: dict = {}
@@ -121,8 +146,10 @@ def _interp(times, positions, t) -> np.ndarray:
 
 def episode_diagnosis(path: Path) -> dict:
     """From one saved episode: counts of plan statuses over its replans, and for its first contact (if any) the
-    person, time, plan status of the replan before, whether that person was predicted then, and whether the
-    person's true position at contact lay inside that prediction (None when not predicted)."""
+    person, time, plan status of the replan before, whether that person was predicted then, whether the robot
+    disk already overlapped that prediction at the replan (the set grown by the person's radius, as the planner
+    got it), and whether the person's true position at contact lay inside that prediction (None when not
+    predicted)."""
     from safeplan import Episode
     from safeplan.metrics import compute_metrics
     ep = Episode.load(path)
@@ -140,12 +167,19 @@ def episode_diagnosis(path: Path) -> dict:
         step = before[-1] if before else None
         hs = step.humans[i] if step is not None else None
         occ = hs.occupancy if hs is not None else None
-        inside = None
+        inside = overlapped = None
+        if occ is not None:
+            import shapely
+            from safeplan.plan import set_at
+            robot_at = shapely.points(_interp(np.asarray(ep.times), np.asarray(ep.states)[:, :2], step.t))
+            reach_of = float(ep.scenario.robot.radius) + float(ep.scenario.humans[i].radius)
+            overlapped = bool(shapely.distance(set_at(occ, step.t), robot_at) < reach_of)
         if occ is not None and occ.covers(t_hit):
             p = _interp(ep.human_times, ep.human_positions[i], t_hit)
             inside = bool(occ.contains(p[None, :], t_hit)[0])
         out["contact"] = {"person": name, "t": float(t_hit), "status": None if step is None else
-                          str(step.plan.get("status", "")), "predicted": occ is not None, "inside": inside}
+                          str(step.plan.get("status", "")), "predicted": occ is not None, "inside": inside,
+                          "overlapped": overlapped, "replan_t": None if step is None else float(step.t)}
     return out
 
 
@@ -176,11 +210,12 @@ def diagnosis(rows) -> tuple:
         lines.append("| " + " | ".join(key) + f" | {n} | {_cell(ver, 'success', ci=False)} | "
                      + " | ".join(f"{100 * c.get(k, 0) / n:.0f} %" for k in kinds) + " |")
     clines = ["| window | predictor | calibration | horizon (s) | planner | t (s) | robot speed (m/s) | plan before "
-              "| person predicted | contact point inside the prediction |", "|---|---|---|---|---|---|---|---|---|---|"]
+              "(replan at, s) | person predicted | robot inside its set at the replan | contact point inside the "
+              "prediction |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r, c in sorted(contacts, key=lambda rc: order(rc[0]) + (rc[0]["scenario"],)):
         clines.append(f"| {r['scenario']} | " + " | ".join(key_of(r)) + f" | {c['t']:.1f} | "
-                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} | {'yes' if c['predicted'] else 'no'} | "
-                      f"{'-' if c['inside'] is None else ('yes' if c['inside'] else 'no')} |")
+                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} ({c['replan_t']:.1f}) | "
+                      f"{'yes' if c['predicted'] else 'no'} | {yes_no(c['overlapped'])} | {yes_no(c['inside'])} |")
     tlines = ["| predictor | calibration | horizon (s) | planner | timeouts | distance left to the goal (m) | "
               "mean robot speed (m/s) |", "|---|---|---|---|---|---|---|"]
     for key in sorted(left, key=order_key):
@@ -194,6 +229,10 @@ def diagnosis(rows) -> tuple:
     return "\n".join(lines), "\n".join(clines), "\n".join(tlines), why_text(contacts, left)
 
 
+def yes_no(value) -> str:
+    return "-" if value is None else ("yes" if value else "no")
+
+
 def why_text(contacts, left) -> str:
     """Counts behind the missed targets, over every saved episode: how the collisions came about and how far the
     timed-out episodes got."""
@@ -204,6 +243,8 @@ def why_text(contacts, left) -> str:
     status = Counter(c["status"] for _, c in contacts)
     predicted = sum(c["predicted"] for _, c in contacts)
     inside = sum(bool(c["inside"]) for _, c in contacts)
+    overlapped = sum(bool(c["overlapped"]) for _, c in contacts)
+    moving_status = Counter(c["status"] for r, c in contacts if (r.get("contact_speed") or 0.0) > MOVING)
     timeouts = {k: [x for x in v if not x[0] and not x[1]] for k, v in left.items()}
     n_t = sum(len(v) for v in timeouts.values())
     spline_t = sum(len(v) for k, v in timeouts.items() if k[3] == "spline")
@@ -211,8 +252,12 @@ def why_text(contacts, left) -> str:
     lines = [f"- {n} collisions in {sum(len(v) for v in left.values())} episodes; {moving} of them with the robot "
              f"moving (> {MOVING} m/s), {n - moving} with a person walking into a robot that had stopped.",
              "- The plan of the replan before the contact: " + ", ".join(f"{k} {v}" for k, v in status.most_common())
-             + ". `infeasible` means the robot already overlapped a predicted set when it replanned, so no plan "
-             "could be verified and the braking plan was used.",
+             + (" (with the robot moving: " + ", ".join(f"{k} {v}" for k, v in moving_status.most_common()) + ")"
+                if moving_status else "")
+             + f". The robot disk already overlapped the colliding person's predicted set at that replan in "
+             f"{overlapped} of {n}: then no plan can be verified, and the planner returns the exit plan (`escape`, "
+             "the motion out of the sets soonest) or, when braking gets out at least as soon, the braking plan "
+             "(`infeasible`).",
              f"- The colliding person was predicted at that replan in {predicted} of {n} collisions, and the contact "
              f"point lay inside that prediction in {inside} of {n}. A contact inside the prediction is not a miss of "
              "the prediction: the robot was caught by a predicted set it could not leave in time (the recorded "
@@ -298,12 +343,13 @@ def main(argv=None) -> int:
                      help="finished sweep folder(s) of recorded_calibrated (several: their rows are pooled)")
     src.add_argument("--run", help="run (or resume) the sweep into this folder, episodes saved, then tabulate")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--sweep", default=SWEEP, help=f"the sweep the folders ran (default {SWEEP})")
     add_docs_option(p)
     args = p.parse_args(argv)
     folders = [Path(d) for d in (args.source or [args.run])]
     if args.run:
         from safeplan.sweep import find_sweep, load_sweep, run_sweep
-        run_sweep(load_sweep(find_sweep(SWEEP)), folders[0], workers=args.workers, resume=True, save_episodes=True)
+        run_sweep(load_sweep(find_sweep(args.sweep)), folders[0], workers=args.workers, resume=True, save_episodes=True)
     rows, seen = [], set()
     for folder in folders:
         ids = _raw_ids(folder)                 # read_results types an all-digit id as a number
@@ -317,9 +363,9 @@ def main(argv=None) -> int:
         print(f"{', '.join(map(str, folders))}: no results", file=sys.stderr)
         return 2
     from safeplan.sweep import find_sweep, load_sweep
-    sweep_ids = {e.episode_id for e in load_sweep(find_sweep(SWEEP)).episodes}
+    sweep_ids = {e.episode_id for e in load_sweep(find_sweep(args.sweep)).episodes}
     have = {r["episode_id"] for r in rows}
-    provenance = (f"{len(have & sweep_ids)} of the {len(sweep_ids)} episodes of `safeplan sweep {SWEEP}`"
+    provenance = (f"{len(have & sweep_ids)} of the {len(sweep_ids)} episodes of `safeplan sweep {args.sweep}`"
                   + (f" (pooled from {len(folders)} sweep folders run in parts; the episode ids are the sweep's)"
                      if len(folders) > 1 else "")
                   + (f"; {len(have - sweep_ids)} rows that are not episodes of the sweep" if have - sweep_ids else "")
@@ -356,6 +402,13 @@ def main(argv=None) -> int:
     tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon H "
                    "--step 0.4` (alpha 0.05; H = 1.6 s, or 3.2 s in calibrations/h3.2/), one file per predictor and "
                    "test scene (safeplan/sweeps/calibrations/).\n\n" + calibration_table()))
+    before = before_after_table(overall) if args.sweep != SWEEP else ""
+    if before:
+        tables.insert(2, ("Before and after the exit mode", "Episodes of each configuration on the same windows: "
+                          "before, a robot that already overlapped a person's predicted set braked where it stood "
+                          "(`safeplan sweep recorded_calibrated`, the rows of this page as written on 2026-12-15 "
+                          "01:19 UTC); now it drives the exit plan (`escape`, "
+                          "[the exit mode](../guide/planners.md)).\n\n" + before))
     for title, text, *_ in tables:
         print(f"## {title}\n\n{text}\n")
     write_docs(args, "recorded_closed_loop", [(t, x, {}) for t, x in tables])

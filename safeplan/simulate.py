@@ -15,7 +15,10 @@ at t_k = k replan):
    the person's radius (the predictors predict the person's centre; the planner keeps its own radius and
    margins away from the person's body);
 4. execute the plan's controls with the exact Dubins model until t_{k+1} (logged every robot dt and at every
-   plan time), and check the robot disk against every person's disk in continuous time over that stretch.
+   plan time), and check the robot disk against every person's disk in continuous time over that stretch
+   (`metrics.first_time_within` on a grid of at most `CONTACT_STEP` s, where the robot's arc lies within
+   1e-6 m of its chords, so the contact time found is the true one to well within the metrics' contact slack
+   and a log stopped there scores as a collision).
 The episode ends when the robot centre comes within goal_tolerance of the goal, at run.duration, or at the first
 collision if run.stop_on_collision. Planning and prediction take no simulated time (their wall times are logged).
 """
@@ -35,6 +38,10 @@ from .factory import PREDICTOR_DEFAULTS, build_planner, build_predictor, online_
 from .metrics import first_time_within
 from .robot import execute_plan, truncate_log
 from .scenario import Scenario, load_scenario
+
+#: Seconds between the times at which the robot's exact arc is compared with a person's track when checking
+#: contact (a chord of 1 ms at 1 m/s and 1.1 rad/s is within 1.4e-7 m of its arc).
+CONTACT_STEP = 0.001
 
 __all__ = ["simulate", "build_predictor", "build_planner", "PREDICTOR_DEFAULTS", "reach_disk", "clip_to_reach"]
 
@@ -157,7 +164,7 @@ def simulate(scenario, predictor=None, planner=None, *, seed: int | None = None,
             t_stop = None
             for i, agent in enumerate(agents):
                 ht = np.unique(np.concatenate([agent.times[(agent.times > T[0]) & (agent.times < T[-1])],
-                                               [T[0], T[-1]]]))
+                                               np.arange(T[0], T[-1], CONTACT_STEP), [T[0], T[-1]]]))
                 hit = first_time_within(T, X, U, ht, agent.position_at(ht), car.radius + agent.radius,
                                         human_active=agent.active(ht))
                 if hit is not None and i not in collided and (tg is None or hit <= tg):

@@ -228,3 +228,27 @@ def test_the_batched_screen_is_a_lower_bound_on_the_sampled_clearance(situation)
                     gap = min(gap, float(shapely.distance(g, p)) - ROBOT.radius)
         assert hard[i] <= now + 1e-9, cands[i][0]
         assert clear[i] <= gap + 1e-9, cands[i][0]
+
+
+def first_contact(plan, occ, step=0.01):
+    """(time, speed): the first 10 ms sample at which the disk meets a set in force, and the plan's speed there."""
+    ts, pos = dense_centres(plan, step)
+    for t, p in zip(ts, shapely.points(pos)):
+        if any(float(shapely.distance(g, p)) < ROBOT.radius for g in sets_in_force(occ, t)):
+            return t, float(plan.control_at(t)[0])
+    return math.inf, 0.0
+
+
+def test_an_imminent_unavoidable_contact_finds_the_robot_at_rest():
+    """A set growing 0.5 m/s sweeps over a robot at rest at 1.5 m/s: every motion meets it within 0.5 s. Ranked
+    by the latest contact alone (imminent = 0) the robot drives off and is met while moving; with passive
+    safety it waits and is at rest when the set arrives (10 ms samples against the sets in force)."""
+    occ = Occupancy.from_disks(TIMES, np.column_stack([1.2 - 1.5 * TIMES, np.full_like(TIMES, -0.1)]),
+                               0.3 + 0.5 * TIMES)
+    problem = make_problem(ROBOT, [0, 0, math.pi / 2, 0.0], (4, 0), humans=[occ])
+    latest = EvasiveFallback(ROBOT, imminent=0.0).plan(problem, TIMES, "test", 0.0)
+    t_latest, v_latest = first_contact(latest, occ)
+    assert t_latest <= 0.5 + 0.1 and v_latest > 0.05
+    plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
+    t_hit, v_hit = first_contact(plan, occ)
+    assert t_hit < math.inf and v_hit <= 0.05 and not plan.safe

@@ -19,10 +19,15 @@ rejected), so a safe braking plan is never replaced by an unsafe motion or one w
 Choice: among the candidates that are collision-free over the horizon (exact check of the real problem), the
 largest minimum clearance to the predicted sets at their times, capped at `enough` metres; ties (every
 candidate at or beyond the cap, or the same clearance to 1 mm) go to braking, then to the one ending nearest
-the goal. When no candidate is collision-free, the one that meets a predicted set latest (sampled at the plan
-times, `contact_times`), then the largest clearance. A negative clearance only measures how deep the disk goes
-into a set, and "least deep" alone favours driving head-on through a growing set to its thin far side;
-"latest" keeps the robot out of the sets for as long as possible and leaves the most time to the next replan.
+the goal. When no candidate is collision-free: first, passive safety for an imminent contact: a candidate that
+meets a predicted set within `imminent` seconds (the closed loop's replan period by default: a contact that
+soon cannot be undone by the next replan) while still moving (faster than `at_rest` m/s over the step of the
+contact) ranks after every candidate that does not (one at rest when the set reaches it, or meeting it later),
+so that if a contact comes, the robot is not the one driving into it; then the one that meets a predicted set
+latest (sampled at the plan times, `contact_times`), then the largest clearance. A negative clearance only
+measures how deep the disk goes into a set, and "least deep" alone favours driving head-on through a growing
+set to its thin far side; "latest" keeps the robot out of the sets for as long as possible and leaves the most
+time to the next replan.
 Every candidate is screened at a coarse spacing (`screen_spacing`, still a lower bound on the clearance), and
 the best `n_refined` of them and braking are checked again at the planners' spacing.
 
@@ -72,14 +77,16 @@ class EvasiveFallback:
     (rad, both signs are used) before driving straight; n_away: how many of the nearest people give a "turn
     directly away" candidate; enough: clearance (m) beyond which no candidate is preferred over another;
     screen_spacing, spacing: path spacing (m) of the screening and of the final exact check; n_refined: how
-    many of the best screened candidates get the final check.
+    many of the best screened candidates get the final check; imminent (s), at_rest (m/s): a contact sooner
+    than `imminent` with the robot faster than `at_rest` is ranked last among unsafe candidates (passive safety,
+    module docstring).
     """
 
     def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
                  turn_rates=(-1.0, -0.5, 0.0, 0.5, 1.0), turn_angles=(0.25 * math.pi, 0.5 * math.pi,
                                                                       0.75 * math.pi, math.pi),
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
-                 n_refined: int = 3):
+                 n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05):
         self.robot = robot
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
@@ -90,6 +97,8 @@ class EvasiveFallback:
         self.screen_spacing = _positive_finite("screen_spacing", screen_spacing)
         self.spacing = _positive_finite("spacing", spacing)
         self.n_refined = max(1, int(n_refined))
+        self.imminent = _positive_finite("imminent", imminent, allow_zero=True)
+        self.at_rest = _positive_finite("at_rest", at_rest, allow_zero=True)
 
     # -- candidates ---------------------------------------------------------------------------------------
     def _away_turns(self, problem: Problem) -> list:
@@ -222,11 +231,17 @@ class EvasiveFallback:
         poses = np.stack([rollout_unchecked(problem.state[:3], u, np.diff(times))[:, :2] for _, u in cands])
         goal_gap = np.hypot(*(poses[:, -1] - problem.goal).T)
         contact = self.contact_times(problem, times, poses)
+        # moving into an imminent contact: the speed over the plan step that ends at the contact's sample time
+        dt = float(times[1] - times[0])
+        k_hit = np.clip(np.round(np.where(np.isfinite(contact), contact, 0.0) / dt).astype(int), 0, len(times) - 1)
+        speed_at = np.array([float(u[k - 1, 0]) if k > 0 else float(problem.state[3])
+                             for (_, u), k in zip(cands, k_hit)])
+        rams = np.isfinite(contact) & (contact <= self.imminent + 1e-9) & (speed_at > self.at_rest)
 
         def rank_key(i, clearance):
             if clearance >= 0:
                 return (0, -round(min(clearance, self.enough), 3), 0.0, i != 0, goal_gap[i])
-            return (1, -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
+            return (1, bool(rams[i]), -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
 
         kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]
         best = sorted(kept, key=lambda i: rank_key(i, screened[i][1]))[:self.n_refined]
