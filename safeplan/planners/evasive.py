@@ -44,10 +44,16 @@ predicted to be. The same candidates are then judged by how soon they get the di
 - exit time: the clearance c_k = min over every person's set at its time (`set_at`) and the static obstacles of
   the signed distance from the disk, sampled at the plan times t_k; the exit time is the first t_k after which
   c_j >= 0 for every j >= k (inf when the disk is inside a set at the horizon's end);
-- choice, lexicographic: the earliest exit time; then the least time inside the sets (the plan steps with
-  c_k < 0); then the largest clearance after the exit (min c_j from the exit on, capped at `enough`; for a
-  candidate that never gets out, c at the horizon's end, i.e. the shallowest final depth); ties go to braking,
-  then to the candidate ending nearest the goal.
+- passive safety: the overlapped person is most likely near the centroid of their set (the set at t0 is the
+  disk around the measured position; later sets follow the predicted motion). A candidate that, at a plan time
+  within `imminent` seconds, is moving (faster than `at_rest` m/s over the step ending then) and has its
+  centre closer to that centroid at that time than the robot's centre is now to the centroid now, drives
+  toward where the person probably is while it can still touch them; it ranks after every candidate that does
+  not (in particular after braking from rest);
+- choice, lexicographic: passive safety as above; the earliest exit time; then the least time inside the sets
+  (the plan steps with c_k < 0); then the largest clearance after the exit (min c_j from the exit on, capped at
+  `enough`; for a candidate that never gets out, c at the horizon's end, i.e. the shallowest final depth);
+  ties go to braking, then to the candidate ending nearest the goal.
 Driving directly away from the overlapped person's set (a "turn away" candidate, away from the nearest point of
 the set, or from its centroid when the centre is inside it) is usually the winner; braking wins when the set
 moves off the robot at least as soon. The exit time ranks on samples; the plan's message also gives the exact
@@ -323,6 +329,29 @@ class EvasiveFallback:
         after = np.where(exited, tail_min[np.arange(len(first)), first], clearance[:, -1])
         return exit_time, inside, np.minimum(after, self.enough)
 
+    def closing_in(self, problem: Problem, times, positions, controls, overlapped) -> np.ndarray:
+        """Whether each candidate drives toward an overlapped person (C,) bool (module docstring, passive safety).
+
+        positions (C, N+1, 2) and controls (C, N, 2) at the plan times (N+1,) s; overlapped: the occupancies whose
+        set at t0 the robot disk overlaps. True when at some plan time t_k <= t0 + `imminent` (k >= 1) the
+        candidate moves faster than `at_rest` over the step ending at t_k and its centre is closer to the
+        centroid of that person's set at t_k than the start is to the centroid of the set at t0.
+        """
+        times = np.asarray(times, dtype=float)
+        ks = [k for k in range(1, len(times)) if times[k] - times[0] <= self.imminent + 1e-9]
+        out = np.zeros(len(positions), dtype=bool)
+        if not ks:
+            return out
+        moving = controls[:, [k - 1 for k in ks], 0] > self.at_rest
+        for occ in overlapped:
+            g0 = set_at(occ, float(times[0]))
+            c0 = np.asarray(g0.centroid.coords[0])
+            d0 = math.hypot(*(problem.state[:2] - c0))
+            ck = np.array([set_at(occ, float(times[k])).centroid.coords[0] for k in ks])
+            d = np.hypot(*(positions[:, ks] - ck[None]).transpose(2, 0, 1))
+            out |= np.any(moving & (d < d0 - 1e-9), axis=1)
+        return out
+
     def exit_plan(self, problem: Problem, times, reason: str, started: float, iterations: int = 0,
                   planner: str = "", diagnostics: dict | None = None) -> Plan:
         """The exit plan (module docstring, exit mode) for a problem whose start overlaps people's sets at t0 (and
@@ -361,7 +390,9 @@ class EvasiveFallback:
         poses = np.stack([rollout_unchecked(problem.state[:3], cands[i][1], np.diff(times))[:, :2] for i in kept])
         exit_time, inside, after = self.exit_measures(times, self.sampled_clearance(problem, times, poses))
         goal_gap = np.hypot(*(poses[:, -1] - problem.goal).T)
-        keys = [(exit_time[j], round(inside[j], 6), -round(after[j], 3), kept[j] != 0, goal_gap[j])
+        closing = self.closing_in(problem, times, poses, np.stack([cands[i][1] for i in kept]),
+                                  [problem.humans[i] for i in inside_of])
+        keys = [(bool(closing[j]), exit_time[j], round(inside[j], 6), -round(after[j], 3), kept[j] != 0, goal_gap[j])
                 for j in range(len(kept))]
         best = min(range(len(kept)), key=lambda j: keys[j])
         choice = kept[best]
@@ -373,11 +404,13 @@ class EvasiveFallback:
         diag = dict(diagnostics or {})
         diag["exit"] = {"overlapped": list(inside_of), "candidates": len(cands), "rejected": len(cands) - len(kept),
                         "choice": cands[choice][0], "exit_time": float(exit_time[best]),
-                        "braking_exit_time": float(exit_time[0]), "time_inside": float(inside[best])}
+                        "braking_exit_time": float(exit_time[0]), "time_inside": float(inside[best]),
+                        "closing_in": [cands[kept[j]][0] for j in range(len(kept)) if closing[j]]}
         brake_note = f"braking gets out {when(exit_time[0])}"
         if choice == 0:
             tail = ("every exit motion enters a static obstacle or another person's set at t0" if len(kept) == 1
-                    else "no exit motion gets out of the sets sooner than braking")
+                    else "no exit motion gets out of the sets sooner than braking without driving toward the "
+                         "overlapped person")
             return braking_plan(self.robot, problem, times, self.brake_decel, f"{reason}; {tail} ({brake_note})",
                                 started, iterations, planner, status=PlanStatus.INFEASIBLE, diagnostics=diag)
         plan = build_plan(self.robot, problem, times, cands[choice][1], PlanStatus.ESCAPE, "", started, iterations,
