@@ -57,6 +57,20 @@ def dense_exit_time(plan, people, step=0.01) -> float:
     return float(ts[inside[-1] + 1] - ts[0])
 
 
+def closes_in(plan, occ, imminent=0.5, at_rest=0.05) -> bool:
+    """Whether the plan, at a plan time within `imminent` s, moves faster than `at_rest` and is closer to the
+    centroid of the person's set then than its start is to the centroid of the set at its start time."""
+    t0 = plan.times[0]
+    d0 = Point(plan.states[0, :2]).distance(set_at(occ, t0).centroid)
+    for k, t in enumerate(plan.times[1:], start=1):
+        if t - t0 > imminent + 1e-9:
+            break
+        near = Point(plan.state_at(t)[:2]).distance(set_at(occ, t).centroid) < d0 - 1e-9
+        if plan.controls[k - 1, 0] > at_rest and near:
+            return True
+    return False
+
+
 def min_distance(geom, points) -> float:
     if geom.is_empty:
         return math.inf
@@ -128,6 +142,25 @@ def test_braking_is_kept_when_the_set_moves_off_the_robot_first():
     np.testing.assert_allclose(plan.controls, brake.controls)
     assert "sooner than braking" in plan.message
     assert dense_exit_time(brake, [occ]) <= 0.1
+
+
+def test_a_person_walking_at_a_robot_at_rest_is_not_driven_into():
+    """A person's set (the robot disk inside it, 0.35 m from the person's body) walks at a robot at rest at 1.5 m/s:
+    every motion that drives off at once brings the robot nearer the person's predicted centre within 0.5 s,
+    so the chosen one stays at rest (braking, or turning on the spot first) and is at rest when the person's
+    body (analytic, radius 0.2 m) reaches it; with passive safety off (imminent = 0) it drives off at once,
+    nearer the person."""
+    centres = np.column_stack([0.75 - 1.5 * TIMES, np.zeros_like(TIMES)])
+    occ = Occupancy.from_disks(TIMES, centres, 0.7 + 0.3 * TIMES)
+    problem = make_problem(ROBOT, [0, 0, 0.5, 0.0], (4, 0), humans=[occ])
+    plan = EvasiveFallback(ROBOT).exit_plan(problem, TIMES, "overlap", 0.0)
+    assert not closes_in(plan, occ)
+    ts, pos = dense_centres(plan)
+    body = np.hypot(pos[:, 0] - np.interp(ts, TIMES, centres[:, 0]), pos[:, 1]) - 0.2 - ROBOT.radius
+    touch = ts[np.argmax(body < 0)]  # the person's body (radius 0.2 m) reaches the robot disk
+    assert body.min() < 0 and plan.control_at(touch)[0] <= 0.05
+    eager = EvasiveFallback(ROBOT, imminent=0.0).exit_plan(problem, TIMES, "overlap", 0.0)
+    assert eager.status == PlanStatus.ESCAPE and closes_in(eager, occ)
 
 
 def test_hemmed_in_by_obstacles_the_robot_stays_in_its_pocket():
@@ -237,7 +270,12 @@ def test_the_exit_never_enters_another_set_or_an_obstacle_and_is_out_no_later_th
     _, pos = dense_centres(plan)
     held = shapely.union_all([set_at(o, 0.0) for o in people[1:]] + obstacles)
     assert min_distance(held, pos) >= ROBOT.radius - 1e-9
-    # the criterion, recomputed here at the plan times: the exit is out no later than braking
+    # the criterion, recomputed here at the plan times: unless braking itself drives toward the overlapped
+    # person, the exit plan does not, and it is out no later than braking
+    if closes_in(brake, people[0]):
+        return
+    assert not closes_in(plan, people[0])
+
     def sampled_exit(p):
         gap = np.array([min([float(shapely.distance(set_at(o, t), Point(p.state_at(t)[:2]))) for o in people]
                             + [float(shapely.distance(b, Point(p.state_at(t)[:2]))) for b in obstacles])

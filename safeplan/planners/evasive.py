@@ -35,31 +35,8 @@ The result is the braking plan itself (status braking / infeasible, as without t
 wins or every candidate is rejected, and otherwise a plan of status `PlanStatus.EVASIVE` whose
 `collision_free` says whether it is verified safe over the horizon.
 
-Exit mode (`EvasiveFallback.exit_plan`): when the robot disk already overlaps one or more people's sets at t0
-(the "overlapped" sets), no plan is collision-free, and braking leaves the robot standing where the person is
-predicted to be. The same candidates are then judged by how soon they get the disk out of the predicted sets:
-- hard rejection: a candidate whose disk ever overlaps a static obstacle or a set at t0 of a person who is NOT
-  overlapped (taken as standing for the whole horizon) is dropped, by the lower bound of the exact check
-  (`screen`), so a kept candidate provably never enters them; braking is never rejected;
-- exit time: the clearance c_k = min over every person's set at its time (`set_at`) and the static obstacles of
-  the signed distance from the disk, sampled at the plan times t_k; the exit time is the first t_k after which
-  c_j >= 0 for every j >= k (inf when the disk is inside a set at the horizon's end);
-- passive safety: the overlapped person is most likely near the centroid of their set (the set at t0 is the
-  disk around the measured position; later sets follow the predicted motion). A candidate that, at a plan time
-  within `imminent` seconds, is moving (faster than `at_rest` m/s over the step ending then) and has its
-  centre closer to that centroid at that time than the robot's centre is now to the centroid now, drives
-  toward where the person probably is while it can still touch them; it ranks after every candidate that does
-  not (in particular after braking from rest);
-- choice, lexicographic: passive safety as above; the earliest exit time; then the least time inside the sets
-  (the plan steps with c_k < 0); then the largest clearance after the exit (min c_j from the exit on, capped at
-  `enough`; for a candidate that never gets out, c at the horizon's end, i.e. the shallowest final depth);
-  ties go to braking, then to the candidate ending nearest the goal.
-Driving directly away from the overlapped person's set (a "turn away" candidate, away from the nearest point of
-the set, or from its centroid when the centre is inside it) is usually the winner; braking wins when the set
-moves off the robot at least as soon. The exit time ranks on samples; the plan's message also gives the exact
-clearance (`plan.check_trajectory`) of the chosen motion from its exit time to the horizon's end. The result has
-status `PlanStatus.ESCAPE` (never ok; `collision_free` is False since it starts inside a set), or the braking
-plan with status infeasible when braking wins.
+Exit mode (`EvasiveFallback.exit_plan`, `planners.escape`): when the robot already overlaps a person's set at
+t0, the same candidates ranked by how soon they get the robot out of the predicted sets.
 """
 from __future__ import annotations
 
@@ -71,7 +48,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from ..plan import (Plan, PlanStatus, Problem, _signed_window_distance, braking_controls, braking_plan, build_plan,
-                    check_trajectory, overlapped_humans, set_at)
+                    check_trajectory, set_at)
 from ..robot import DubinsCar, _positive_finite, rollout_unchecked, states_along, wrap_angle
 from .turning import turn_controls
 
@@ -280,82 +257,10 @@ class EvasiveFallback:
                f"horizon, {verdict} ({brake_note})")
         return replace(plan, message=msg)
 
-    # -- exit mode ------------------------------------------------------------------------------------------------
-    def sampled_clearance(self, problem: Problem, times, positions) -> np.ndarray:
-        """Signed clearance (m) of each candidate's disk at each plan time (C, N+1): the smallest over every
-        person's set at that time (`set_at`) and the static obstacles of the distance from the centre minus the
-        radius, the centre's depth inside a set counted negative. positions (C, N+1, 2) at the plan times (N+1,)
-        s. Samples only (the exit ranking); proves nothing between them."""
-        times = np.asarray(times, dtype=float)
-        n_c, n_t = positions.shape[:2]
-        pts = shapely.points(positions.reshape(-1, 2))
-
-        def signed(geom):
-            d = shapely.distance(geom, pts)
-            inside = d <= 0
-            if np.any(inside):
-                d = d.copy()
-                d[inside] = -shapely.distance(geom.boundary, pts[inside])
-            return d.reshape(n_c, n_t)
-
-        out = np.full((n_c, n_t), np.inf)
-        if not problem.obstacle_union.is_empty:
-            out = signed(problem.obstacle_union)
-        pts_k = pts.reshape(n_c, n_t)
-        for occ in problem.humans:
-            for k in range(n_t):
-                g = set_at(occ, float(times[k]))
-                if g.is_empty:
-                    continue
-                d = shapely.distance(g, pts_k[:, k])
-                inside = d <= 0
-                if np.any(inside):
-                    d[inside] = -shapely.distance(g.boundary, pts_k[inside, k])
-                out[:, k] = np.minimum(out[:, k], d)
-        return out - self.robot.radius
-
-    def exit_measures(self, times, clearance) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(exit time (s after t0, inf if never out), time inside (s), clearance after the exit (m)) of each
-        candidate (C,), from the sampled clearance (C, N+1) at the plan times (N+1,) (module docstring)."""
-        times = np.asarray(times, dtype=float)
-        out = clearance >= 0
-        # tail_out[c, k]: out at every sample from k on
-        tail_out = np.flip(np.logical_and.accumulate(np.flip(out, axis=1), axis=1), axis=1)
-        exited = tail_out[:, -1]
-        first = np.where(exited, np.argmax(tail_out, axis=1), len(times) - 1)
-        exit_time = np.where(exited, times[first] - times[0], np.inf)
-        inside = np.sum(~out[:, 1:], axis=1) * float(times[1] - times[0])
-        tail_min = np.flip(np.minimum.accumulate(np.flip(clearance, axis=1), axis=1), axis=1)
-        after = np.where(exited, tail_min[np.arange(len(first)), first], clearance[:, -1])
-        return exit_time, inside, np.minimum(after, self.enough)
-
-    def closing_in(self, problem: Problem, times, positions, controls, overlapped) -> np.ndarray:
-        """Whether each candidate drives toward an overlapped person (C,) bool (module docstring, passive safety).
-
-        positions (C, N+1, 2) and controls (C, N, 2) at the plan times (N+1,) s; overlapped: the occupancies whose
-        set at t0 the robot disk overlaps. True when at some plan time t_k <= t0 + `imminent` (k >= 1) the
-        candidate moves faster than `at_rest` over the step ending at t_k and its centre is closer to the
-        centroid of that person's set at t_k than the start is to the centroid of the set at t0.
-        """
-        times = np.asarray(times, dtype=float)
-        ks = [k for k in range(1, len(times)) if times[k] - times[0] <= self.imminent + 1e-9]
-        out = np.zeros(len(positions), dtype=bool)
-        if not ks:
-            return out
-        moving = controls[:, [k - 1 for k in ks], 0] > self.at_rest
-        for occ in overlapped:
-            g0 = set_at(occ, float(times[0]))
-            c0 = np.asarray(g0.centroid.coords[0])
-            d0 = math.hypot(*(problem.state[:2] - c0))
-            ck = np.array([set_at(occ, float(times[k])).centroid.coords[0] for k in ks])
-            d = np.hypot(*(positions[:, ks] - ck[None]).transpose(2, 0, 1))
-            out |= np.any(moving & (d < d0 - 1e-9), axis=1)
-        return out
-
     def exit_plan(self, problem: Problem, times, reason: str, started: float, iterations: int = 0,
                   planner: str = "", diagnostics: dict | None = None) -> Plan:
-        """The exit plan (module docstring, exit mode) for a problem whose start overlaps people's sets at t0 (and
-        no static obstacle), over the plan times (N+1,) s.
+        """The exit plan (`planners.escape`, with this fallback's candidates and parameters) for a problem whose
+        start overlaps people's sets at t0 (and no static obstacle), over the plan times (N+1,) s.
 
         Parameters
         ----------
@@ -378,52 +283,7 @@ class EvasiveFallback:
         -------
         Plan
             Status `escape` with the chosen motion, or the braking plan with status `infeasible` when braking
-            exits at least as soon (or every other candidate is rejected). Never collision-free.
+            ranks first (or every other candidate is rejected). Never collision-free.
         """
-        times = np.asarray(times, dtype=float)
-        inside_of = overlapped_humans(self.robot, problem)
-        others = [occ for i, occ in enumerate(problem.humans) if i not in inside_of]
-        hold = self._standing_problem(replace(problem, humans=tuple(others)))
-        cands = [(name, self.robot.clip_controls(u)) for name, u in self.candidates(problem, times)]
-        hard, _ = self.screen(replace(problem, humans=()), hold, times, np.stack([u for _, u in cands]))
-        kept = [0] + [i for i in range(1, len(cands)) if hard[i] >= 0]
-        poses = np.stack([rollout_unchecked(problem.state[:3], cands[i][1], np.diff(times))[:, :2] for i in kept])
-        exit_time, inside, after = self.exit_measures(times, self.sampled_clearance(problem, times, poses))
-        goal_gap = np.hypot(*(poses[:, -1] - problem.goal).T)
-        closing = self.closing_in(problem, times, poses, np.stack([cands[i][1] for i in kept]),
-                                  [problem.humans[i] for i in inside_of])
-        keys = [(bool(closing[j]), exit_time[j], round(inside[j], 6), -round(after[j], 3), kept[j] != 0, goal_gap[j])
-                for j in range(len(kept))]
-        best = min(range(len(kept)), key=lambda j: keys[j])
-        choice = kept[best]
-        who = ", ".join(f"human {i}" for i in inside_of)
-
-        def when(t):
-            return "never within the horizon" if math.isinf(t) else f"at t0 + {t:.1f} s"
-
-        diag = dict(diagnostics or {})
-        diag["exit"] = {"overlapped": list(inside_of), "candidates": len(cands), "rejected": len(cands) - len(kept),
-                        "choice": cands[choice][0], "exit_time": float(exit_time[best]),
-                        "braking_exit_time": float(exit_time[0]), "time_inside": float(inside[best]),
-                        "closing_in": [cands[kept[j]][0] for j in range(len(kept)) if closing[j]]}
-        brake_note = f"braking gets out {when(exit_time[0])}"
-        if choice == 0:
-            tail = ("every exit motion enters a static obstacle or another person's set at t0" if len(kept) == 1
-                    else "no exit motion gets out of the sets sooner than braking without driving toward the "
-                         "overlapped person")
-            return braking_plan(self.robot, problem, times, self.brake_decel, f"{reason}; {tail} ({brake_note})",
-                                started, iterations, planner, status=PlanStatus.INFEASIBLE, diagnostics=diag)
-        plan = build_plan(self.robot, problem, times, cands[choice][1], PlanStatus.ESCAPE, "", started, iterations,
-                          planner, diag, spacing=self.spacing)
-        verdict = ""
-        if math.isfinite(exit_time[best]):
-            k = round(exit_time[best] / float(times[1] - times[0]))
-            if k < len(times) - 1:
-                rest = replace(problem, state=plan.states[k], t0=float(times[k]))
-                c = check_trajectory(self.robot, rest, times[k:], plan.controls[k:], spacing=self.spacing).clearance
-                diag["exit"]["exact_clearance_after_exit"] = c
-                verdict = f", exact clearance from then on {c:.3f} m"
-        msg = (f"{reason}; exit plan '{cands[choice][0]}' out of the sets of {who} (and every other set) "
-               f"{when(exit_time[best])} ({inside[best]:.1f} s inside){verdict}; it never enters a static obstacle "
-               f"or another person's set at t0; NOT collision-free ({brake_note})")
-        return replace(plan, message=msg)
+        from .escape import exit_plan
+        return exit_plan(self, problem, times, reason, started, iterations, planner, diagnostics)
