@@ -21,7 +21,12 @@ was predicted then and the contact point was inside that prediction.
 
 `--run DIR` runs (or resumes) the sweep into DIR first, with episodes saved. `--sweep NAME` tabulates another
 sweep of the same windows (e.g. `recorded_exit`, the configurations that matter with the exit mode); the page
-then also shows the `BEFORE` table, the same configurations before the exit mode.
+then also compares it with `BEFORE` (this page's rows before the exit mode) and, with `--before DIR...`, with
+the same sweep run by the code before the exit mode:
+
+    safeplan sweep sweeps/recorded_exit.toml --out out/recorded-exit --workers 1 --save-episodes
+    python benchmarks/recorded_closed_loop.py --sweep recorded_exit --from out/recorded-exit \
+        --before out/recorded-before --write-docs
 """
 from __future__ import annotations
 
@@ -101,19 +106,24 @@ def targets_table(groups) -> str:
     return "\n".join(lines)
 
 
-def before_after_table(groups) -> str:
-    """Per group that has a `BEFORE` row: success, collisions and collisions while moving (episodes of n) before
-    the exit mode and now."""
-    lines = ["| predictor | calibration | horizon (s) | planner | n | success before | success now | collisions "
-             "before | collisions now | while moving before | while moving now |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+def _counts(g) -> tuple:
+    n = g["episodes"]
+    return (n,) + tuple(round(g[m]["mean"] * n) for m in ("success", "collision", "collision_moving"))
+
+
+def before_after_table(groups, before_groups=()) -> str:
+    """Per group: episodes of success, collisions and collisions while moving, as `BEFORE` (this page before the
+    exit mode), in `before_groups` (the same sweep by the code before the exit mode; '-' without) and now."""
+    before = {key_of(dict(g, horizon=float(g["horizon"]))): _counts(g) for g in before_groups}
+    lines = ["| predictor | calibration | horizon (s) | planner | n (page / before / now) | success | collisions "
+             "| collisions while moving |", "|---|---|---|---|---|---|---|---|"]
     for g in groups:
         key = (g["predictor"], g["calibration"], f"{g['horizon']:g}", g["planner"])
-        if key not in BEFORE:
+        page, ran, now = BEFORE.get(key), before.get(key), _counts(g)
+        if page is None and ran is None:
             continue
-        n0, s0, c0, m0 = BEFORE[key]
-        n = g["episodes"]
-        now = [round(g[m]["mean"] * n) for m in ("success", "collision", "collision_moving")]
-        lines.append("| " + " | ".join(key) + f" | {n0} / {n} | {s0} | {now[0]} | {c0} | {now[1]} | {m0} | {now[2]} |")
+        cols = [" / ".join("-" if src is None else str(src[j]) for src in (page, ran, now)) for j in range(4)]
+        lines.append("| " + " | ".join(key) + " | " + " | ".join(cols) + " |")
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
@@ -344,6 +354,8 @@ def main(argv=None) -> int:
     src.add_argument("--run", help="run (or resume) the sweep into this folder, episodes saved, then tabulate")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--sweep", default=SWEEP, help=f"the sweep the folders ran (default {SWEEP})")
+    p.add_argument("--before", nargs="+", default=(), metavar="DIR",
+                   help="folder(s) of the same sweep run by the code before the exit mode, for the comparison")
     add_docs_option(p)
     args = p.parse_args(argv)
     folders = [Path(d) for d in (args.source or [args.run])]
@@ -402,13 +414,24 @@ def main(argv=None) -> int:
     tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon H "
                    "--step 0.4` (alpha 0.05; H = 1.6 s, or 3.2 s in calibrations/h3.2/), one file per predictor and "
                    "test scene (safeplan/sweeps/calibrations/).\n\n" + calibration_table()))
-    before = before_after_table(overall) if args.sweep != SWEEP else ""
+    before_rows = []
+    for folder in args.before:
+        before_rows += [dict(r, _folder=str(folder)) for r in read_results(folder)]
+    before_groups = summarize(with_method(before_rows), by, ("success", "collision", "collision_moving")) \
+        if before_rows else []
+    before = before_after_table(overall, before_groups) if args.sweep != SWEEP else ""
     if before:
-        tables.insert(2, ("Before and after the exit mode", "Episodes of each configuration on the same windows: "
-                          "before, a robot that already overlapped a person's predicted set braked where it stood "
-                          "(`safeplan sweep recorded_calibrated`, the rows of this page as written on 2026-12-15 "
-                          "01:19 UTC); now it drives the exit plan (`escape`, "
-                          "[the exit mode](../guide/planners.md)).\n\n" + before))
+        tables.insert(2, ("Before and after the exit mode", "Episodes of each configuration, as *page / before / "
+                          "now*. Before the exit mode a robot that already overlapped a person's predicted set "
+                          "braked where it stood (status `infeasible`); now it drives the exit plan (`escape`, "
+                          "[the exit plan](../guide/planners.md#when-the-robot-is-already-inside-a-predicted-set-"
+                          "the-exit-plan)) and the evasive plan prefers being at rest at an unavoidable contact. "
+                          "*page*: the rows of this page as written on 2026-12-15 01:19 UTC (`safeplan sweep "
+                          "recorded_calibrated`, window #0 of each recording, with the contact check of that "
+                          "day's code, which every stopped episode there passed as a collision); *before*: "
+                          + (f"the same sweep with the code before the exit mode and today's contact check "
+                             f"({len(before_rows)} episodes); " if before_rows else "not run; ")
+                          + "*now*: the rows above.\n\n" + before))
     for title, text, *_ in tables:
         print(f"## {title}\n\n{text}\n")
     write_docs(args, "recorded_closed_loop", [(t, x, {}) for t, x in tables])
