@@ -57,8 +57,11 @@ FIGURE = REPO / "docs" / "results" / "figures" / "recorded_closed_loop.png"
 # (predictor, calibration, horizon, planner): (n, success, collision, collision while moving) in episodes.
 BEFORE = {("cv", "LOSO", "1.6", "nlp"): (6, 3, 2, 1), ("cv", "LOSO", "1.6", "spline"): (6, 3, 0, 0),
           ("cv", "LOSO", "3.2", "nlp"): (6, 4, 1, 1), ("cv", "LOSO", "3.2", "spline"): (6, 3, 1, 0),
+          ("frs", "LOSO", "1.6", "nlp"): (6, 1, 1, 1), ("frs", "LOSO", "1.6", "spline"): (6, 0, 2, 2),
           ("bafrs", "LOSO", "1.6", "nlp"): (6, 1, 2, 2), ("bafrs", "LOSO", "1.6", "spline"): (6, 0, 2, 2),
-          ("bafrs", "none", "1.5", "nlp"): (6, 5, 0, 0), ("bafrs", "none", "1.5", "spline"): (6, 0, 0, 0)}
+          ("frs", "none", "1.5", "nlp"): (6, 0, 0, 0), ("frs", "none", "1.5", "spline"): (6, 0, 1, 0),
+          ("bafrs", "none", "1.5", "nlp"): (6, 5, 0, 0), ("bafrs", "none", "1.5", "spline"): (6, 0, 0, 0),
+          ("bafrs", "none", "3", "nlp"): (6, 2, 2, 1), ("bafrs", "none", "3", "spline"): (6, 0, 1, 0)}
 
 
 def with_method(rows) -> list:
@@ -124,6 +127,10 @@ def before_after_table(groups, before_groups=()) -> str:
             continue
         cols = [" / ".join("-" if src is None else str(src[j]) for src in (page, ran, now)) for j in range(4)]
         lines.append("| " + " | ".join(key) + " | " + " | ".join(cols) + " |")
+    shown = {(g["predictor"], g["calibration"], f"{g['horizon']:g}", g["planner"]) for g in groups}
+    for key in sorted(set(BEFORE) - shown, key=order_key):  # the page's other rows, not run again
+        cols = [f"{BEFORE[key][j]} / - / -" for j in range(4)]
+        lines.append("| " + " | ".join(key) + " | " + " | ".join(cols) + " |")
     return "\n".join(lines) if len(lines) > 2 else ""
 
 
@@ -139,10 +146,13 @@ def end_reasons_table(rows) -> str:
             reason = "collision, moving" if (r.get("contact_speed") or 0.0) > MOVING else "collision, stopped"
         elif r.get("success"):
             reason = "goal"
+        elif reason == "collision":
+            reason = "stopped at a contact, not scored"
         else:
             reason = "timeout" if reason in ("timeout", "") else reason
         groups.setdefault(key, Counter())[reason] += 1
     kinds = ["goal", "collision, moving", "collision, stopped", "timeout"]
+    kinds += sorted({k for c in groups.values() for k in c} - set(kinds))
     lines = ["| predictor | calibration | horizon (s) | planner | " + " | ".join(kinds) + " |",
              "|---|---|---|---|" + "---|" * len(kinds)]
     for key in sorted(groups, key=order_key):
@@ -189,7 +199,8 @@ def episode_diagnosis(path: Path) -> dict:
             inside = bool(occ.contains(p[None, :], t_hit)[0])
         out["contact"] = {"person": name, "t": float(t_hit), "status": None if step is None else
                           str(step.plan.get("status", "")), "predicted": occ is not None, "inside": inside,
-                          "overlapped": overlapped, "replan_t": None if step is None else float(step.t)}
+                          "overlapped": overlapped, "replan_t": None if step is None else float(step.t),
+                          "replan_speed": None if step is None else float(step.robot_state[3])}
     return out
 
 
@@ -220,11 +231,11 @@ def diagnosis(rows) -> tuple:
         lines.append("| " + " | ".join(key) + f" | {n} | {_cell(ver, 'success', ci=False)} | "
                      + " | ".join(f"{100 * c.get(k, 0) / n:.0f} %" for k in kinds) + " |")
     clines = ["| window | predictor | calibration | horizon (s) | planner | t (s) | robot speed (m/s) | plan before "
-              "(replan at, s) | person predicted | robot inside its set at the replan | contact point inside the "
-              "prediction |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+              "(replan at, s) | robot speed at the replan (m/s) | person predicted | robot inside its set at the "
+              "replan | contact point inside the prediction |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r, c in sorted(contacts, key=lambda rc: order(rc[0]) + (rc[0]["scenario"],)):
         clines.append(f"| {r['scenario']} | " + " | ".join(key_of(r)) + f" | {c['t']:.1f} | "
-                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} ({c['replan_t']:.1f}) | "
+                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} ({c['replan_t']:.1f}) | {c['replan_speed']:.2f} | "
                       f"{'yes' if c['predicted'] else 'no'} | {yes_no(c['overlapped'])} | {yes_no(c['inside'])} |")
     tlines = ["| predictor | calibration | horizon (s) | planner | timeouts | distance left to the goal (m) | "
               "mean robot speed (m/s) |", "|---|---|---|---|---|---|---|"]
@@ -266,8 +277,8 @@ def why_text(contacts, left) -> str:
                 if moving_status else "")
              + f". The robot disk already overlapped the colliding person's predicted set at that replan in "
              f"{overlapped} of {n}: then no plan can be verified, and the planner returns the exit plan (`escape`, "
-             "the motion out of the sets soonest) or, when braking gets out at least as soon, the braking plan "
-             "(`infeasible`).",
+             "the motion out of the sets soonest that does not drive toward the person in the next 0.5 s) or the "
+             "braking plan (`infeasible`) when braking ranks first.",
              f"- The colliding person was predicted at that replan in {predicted} of {n} collisions, and the contact "
              f"point lay inside that prediction in {inside} of {n}. A contact inside the prediction is not a miss of "
              "the prediction: the robot was caught by a predicted set it could not leave in time (the recorded "
@@ -404,7 +415,8 @@ def main(argv=None) -> int:
     if status_table:
         tables += [("Why the targets are missed", why), ("Plan statuses over all replans", "A verified plan is `ok` or `fallback`; `evasive`, "
                     "`braking` and `infeasible` mean no plan was verified against the predicted sets (sets that "
-                    "block the way).\n\n" + status_table),
+                    "block the way); `escape` is the exit plan of a robot that already overlapped a person's "
+                    "set.\n\n" + status_table),
                    ("Every collision", "The replan before the first contact: its plan status, whether the person "
                     "was predicted (within the sensing range), and whether the person's true position at contact "
                     "lay inside that prediction (a miss of the prediction) or not.\n\n" + contact_table),
@@ -427,10 +439,12 @@ def main(argv=None) -> int:
                           "[the exit plan](../guide/planners.md#when-the-robot-is-already-inside-a-predicted-set-"
                           "the-exit-plan)) and the evasive plan prefers being at rest at an unavoidable contact. "
                           "*page*: the rows of this page as written on 2026-12-15 01:19 UTC (`safeplan sweep "
-                          "recorded_calibrated`, window #0 of each recording, with the contact check of that "
-                          "day's code, which every stopped episode there passed as a collision); *before*: "
-                          + (f"the same sweep with the code before the exit mode and today's contact check "
-                             f"({len(before_rows)} episodes); " if before_rows else "not run; ")
+                          "recorded_calibrated`, the same windows, all 14 configurations; there the contact check "
+                          "found a turning robot's contact a fraction of a millimetre early, and two episodes "
+                          "stopped there did not score as collisions: cv LOSO 1.6 spline and frs none 1.5 nlp, one "
+                          "short in that page's table of how the episodes ended); *before*: "
+                          + (f"this sweep run by the code before the exit mode (commit f617001) with today's "
+                             f"contact check ({len(before_rows)} episodes); " if before_rows else "not run; ")
                           + "*now*: the rows above.\n\n" + before))
     for title, text, *_ in tables:
         print(f"## {title}\n\n{text}\n")
