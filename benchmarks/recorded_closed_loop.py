@@ -127,6 +127,11 @@ def before_after_table(groups, before_groups=()) -> str:
             continue
         cols = [" / ".join("-" if src is None else str(src[j]) for src in (page, ran, now)) for j in range(4)]
         lines.append("| " + " | ".join(key) + " | " + " | ".join(cols) + " |")
+    if before:  # the configurations run both ways, summed
+        keys = [(g["predictor"], g["calibration"], f"{g['horizon']:g}", g["planner"]) for g in groups]
+        both = [(before[k], _counts(g)) for k, g in zip(keys, groups) if k in before]
+        tot = [" / ".join(["-"] + [str(sum(pair[side][j] for pair in both)) for side in (0, 1)]) for j in range(4)]
+        lines.append("| **all run both ways** | | | | " + " | ".join(tot) + " |")
     shown = {(g["predictor"], g["calibration"], f"{g['horizon']:g}", g["planner"]) for g in groups}
     for key in sorted(set(BEFORE) - shown, key=order_key):  # the page's other rows, not run again
         cols = [f"{BEFORE[key][j]} / - / -" for j in range(4)]
