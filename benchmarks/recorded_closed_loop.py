@@ -240,7 +240,8 @@ def diagnosis(rows) -> tuple:
               "replan | contact point inside the prediction |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r, c in sorted(contacts, key=lambda rc: order(rc[0]) + (rc[0]["scenario"],)):
         clines.append(f"| {r['scenario']} | " + " | ".join(key_of(r)) + f" | {c['t']:.1f} | "
-                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} ({c['replan_t']:.1f}) | {c['replan_speed']:.2f} | "
+                      f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} ({c['replan_t']:.1f}) | "
+                      f"{c['replan_speed']:.2f} | "
                       f"{'yes' if c['predicted'] else 'no'} | {yes_no(c['overlapped'])} | {yes_no(c['inside'])} |")
     tlines = ["| predictor | calibration | horizon (s) | planner | timeouts | distance left to the goal (m) | "
               "mean robot speed (m/s) |", "|---|---|---|---|---|---|---|"]
