@@ -3,13 +3,16 @@
 Joint state z = (h_x, h_y, P_1, ..., P_{K-1}) (metres, probabilities; P_K = 1 - sum). The person may take
 any heading that is at least δ-likely under the belief at z, u in U(z) = {u : sum_k P_k P(u | x; λ_k) >= δ},
 and the belief moves with the observations: dP_k/dt = gamma (P+_k(u) - P_k) + rate (ref_k - P_k).
-The Hamiltonian H(z, p) = max over U(z) of [v p_x cos u + v p_y sin u + sum_k p_{P_k} dP_k/dt].
+The Hamiltonian H(z, p) = max over U(z) and speeds v in [v_lo, v_hi] of [v p_x cos u + v p_y sin u +
+sum_k p_{P_k} dP_k/dt]; the speed band is the model's [min_speed, speed] (one speed by default), and the maximum
+over v is v_hi where p_xy . e_u >= 0, v_lo otherwise.
 
 Where no heading is δ-likely (δ above the mixture's peak), nothing can be excluded and every heading is allowed.
 Headings are discretised at n_headings samples u_j; sample j is allowed when the mixture's maximum over
 [u_{j-1}, u_{j+1}] reaches δ (exact for unimodal likelihoods: the peak is used where it falls in the
-window), so the discrete set contains the true one dilated by a full sample spacing. The speed is inflated by
-(1 + Δ²/2), which bounds the second-order error of the sampled maximum in the position part.
+window), so the discrete set contains the true one dilated by a full sample spacing. The top speed is inflated by
+(1 + Δ²/2), which bounds the second-order error of the sampled maximum in the position part; a lowest speed below
+the top one is deflated by the same factor (the conservative side where the dot product is negative).
 """
 from __future__ import annotations
 
@@ -93,13 +96,16 @@ def _cell_at(g, gshape, baxes, K, P):
 _CHUNK = 64
 
 
-def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref, out):
+def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, evlo, delta, gamma, mix_rate, mix_ref,
+                       out):
     """H(z, p) for every cell of a box: p (ndim, ncells), shape/start (ndim,) of the box, out (ncells,);
     or, when `cells` (int64 flat grid indices) is not empty, for those cells (the narrow band).
 
     Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
-    ev (2, nh) = v_eff (cos u_j, sin u_j), all float32 (eight headings per SIMD lane group).
-    H = drift + the maximum over allowed headings j of v_eff p_xy . e_j + sum_k p_Pk gamma P+_k(u_j).
+    ev (2, nh) = v_hi_eff (cos u_j, sin u_j) and evlo (2, nh) = v_lo_eff (cos u_j, sin u_j), all float32 (eight
+    headings per SIMD lane group). The speed is a control in [v_lo, v_hi]: s p_xy . e_j is linear in s, so its
+    maximum is max(v_hi p_xy . e_j, v_lo p_xy . e_j) (v_hi where the dot product is >= 0, v_lo otherwise).
+    H = drift + the maximum over allowed headings j of that + sum_k p_Pk gamma P+_k(u_j).
     """
     ncell = out.shape[0]
     nh = ev.shape[1]
@@ -113,6 +119,8 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta,
         val = np.empty(nh, dtype=np.float32)
         e0 = ev[0]
         e1 = ev[1]
+        l0 = evlo[0]
+        l1 = evlo[1]
         for c in range(ch * _CHUNK, min(ncell, (ch + 1) * _CHUNK)):
             if cells.shape[0] > 0:
                 q = _cell_at(cells[c], gshape, baxes, K, P)
@@ -136,7 +144,7 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, delta,
                     m[j] += pk * Lk[j]
                     mm[j] += pk * Mk[j]
             for j in range(nh):
-                val[j] = px * e0[j] + py * e1[j]
+                val[j] = max(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
             drift = 0.0
             for k in range(K - 1):
                 pb = p[2 + k, c]
@@ -204,6 +212,17 @@ def bafrs_dissipation(gshape, baxes, Lc, Lm, ev, delta, gamma, mix_rate, mix_ref
                 out[2 + k, c] = ab[k] + abs(mix_rate * (mix_ref[k] - P[k]))
 
 
+def speed_band(human) -> tuple:
+    """(v_hi, v_lo): the top and lowest walking speeds (m/s) of a model (`speed`, and `min_speed` if it has one).
+
+    Raises ModelError when min_speed is not in [0, speed]."""
+    v_hi = float(human.speed)
+    v_lo = float(getattr(human, "min_speed", v_hi))
+    if not (math.isfinite(v_lo) and 0.0 <= v_lo <= v_hi):
+        raise ModelError(f"min_speed must be a speed in [0, speed = {v_hi:g}] m/s, got {v_lo!r}")
+    return v_hi, v_lo
+
+
 def _window_max(model, headings, positions, L):
     """Max of each λ's likelihood over [u_{j-1}, u_{j+1}]: (M, nh, K), exact for unimodal likelihoods.
 
@@ -233,7 +252,8 @@ class BAFRSSystem(System):
     Parameters
     ----------
     human : HumanModel
-        The person's heading model with K = `human.n_lambda` hypotheses and a speed (m/s).
+        The person's heading model with K = `human.n_lambda` hypotheses and a speed (m/s), or a speed band
+        [`human.min_speed`, `human.speed`] (m/s).
     grid : Grid
         The (K + 1)-D grid with axes (h_x, h_y, P_1, ..., P_{K-1}): position in m, then the first K - 1
         probabilities of the belief (all belief axes with the same number of points).
@@ -275,8 +295,14 @@ class BAFRSSystem(System):
         nh = int(n_headings)
         self.headings = -np.pi + 2 * np.pi * np.arange(nh) / nh
         dh = 2 * np.pi / nh
-        v_eff = float(human.speed) * (1.0 + dh * dh / 2.0)
+        self.v_hi, self.v_lo = speed_band(human)
+        v_eff = self.v_hi * (1.0 + dh * dh / 2.0)
+        # the lowest speed matters where the dot product is negative: deflated there (the conservative side); one
+        # speed (v_lo = v_hi) keeps the single-speed kernel of v_eff in every direction
+        v_lo_eff = self.v_lo / (1.0 + dh * dh / 2.0) if self.v_lo < self.v_hi else v_eff
         self.ev = np.ascontiguousarray(np.stack([v_eff * np.cos(self.headings), v_eff * np.sin(self.headings)], 0))
+        self.evlo = np.ascontiguousarray(np.stack([v_lo_eff * np.cos(self.headings),
+                                                   v_lo_eff * np.sin(self.headings)], 0))
         X, Y = np.meshgrid(grid.axes[0], grid.axes[1], indexing="ij")
         pos = np.stack([X.ravel(), Y.ravel()], axis=1)
         L = np.asarray(human.likelihood(self.headings, pos), dtype=float)
@@ -292,7 +318,8 @@ class BAFRSSystem(System):
         else:
             self.mix_rate, self.mix_ref = 0.0, np.zeros(K)
         self.shape_arr = np.array(grid.shape, dtype=np.int64)
-        self.Lc32, self.Lm32, self.ev32 = (a.astype(np.float32) for a in (self.Lc, self.Lm, self.ev))
+        self.Lc32, self.Lm32, self.ev32, self.evlo32 = (a.astype(np.float32) for a in (self.Lc, self.Lm, self.ev,
+                                                                                       self.evlo))
         self._alpha = None
 
     def check_grid(self, grid):
@@ -356,8 +383,8 @@ class BAFRSSystem(System):
         kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
             else bafrs_hamiltonian_serial
         kernel(pf, np.array(bshape, dtype=np.int64), np.array([b.start for b in box], dtype=np.int64),
-               _NO_CELLS, self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma,
-               self.mix_rate, self.mix_ref, out)
+               _NO_CELLS, self.shape_arr, self.baxes, self.Lc32, self.Lm32, self.ev32, self.evlo32, self.delta,
+               self.gamma, self.mix_rate, self.mix_ref, out)
         return out.reshape(bshape)
 
     def hamiltonian_cells(self, grid, cells, t, p):
@@ -385,7 +412,8 @@ class BAFRSSystem(System):
         kernel = bafrs_hamiltonian if out.size >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 \
             else bafrs_hamiltonian_serial
         kernel(p, self.shape_arr, self.shape_arr * 0, np.ascontiguousarray(cells, dtype=np.int64), self.shape_arr,
-               self.baxes, self.Lc32, self.Lm32, self.ev32, self.delta, self.gamma, self.mix_rate, self.mix_ref, out)
+               self.baxes, self.Lc32, self.Lm32, self.ev32, self.evlo32, self.delta, self.gamma, self.mix_rate,
+               self.mix_ref, out)
         return out
 
 

@@ -206,7 +206,10 @@ class HumanModel:
     n_lambda : int
         K, the number of hypotheses.
     speed : float
-        Walking speed, m/s.
+        Walking speed, m/s (the top of the speed band when the model has one).
+    min_speed : float
+        The lowest walking speed, m/s, 0 <= min_speed <= speed; equal to `speed` (one speed) unless the model
+        carries a speed band.
     labels : tuple of str
         One name per λ.
     min_angular_scale : float or None
@@ -216,6 +219,11 @@ class HumanModel:
     n_lambda: int
     speed: float
     labels: tuple = ()
+
+    @property
+    def min_speed(self) -> float:
+        """The lowest walking speed (m/s): `speed` for a model of one speed."""
+        return float(self.__dict__.get("_min_speed", self.speed))
     min_angular_scale: float | None = None
 
     def likelihood(self, headings, positions) -> np.ndarray:
@@ -520,22 +528,33 @@ class RationalIrrationalHuman(HumanModel):
         The fixed nominal heading u*, rad (used when no `goal` is given).
     goal : array_like, shape (2,), optional
         A goal (gx, gy), m: u* is then the direction from x toward it (uniform at the goal itself).
+    min_speed : float, optional
+        The lowest walking speed, m/s, in [0, speed]: the person walks at any speed in [min_speed, speed] (a
+        speed band). Default None: one speed, `speed`.
 
     Raises
     ------
     ModelError
-        When `sigma` or `speed` is not a positive scalar, or `goal` / `nominal_heading` is not finite.
+        When `sigma` or `speed` is not a positive scalar, `min_speed` is not in [0, speed], or `goal` /
+        `nominal_heading` is not finite.
 
     Notes
     -----
-    Belief order: (P(λ=0), P(λ=1)); `labels` is ("rational", "irrational").
+    Belief order: (P(λ=0), P(λ=1)); `labels` is ("rational", "irrational"). The heading densities do not depend
+    on the speed: the band changes only how far the person gets, never which headings are likely.
     """
 
-    def __init__(self, sigma: float = 0.1, speed: float = 0.6, nominal_heading: float = 0.0, goal=None):
+    def __init__(self, sigma: float = 0.1, speed: float = 0.6, nominal_heading: float = 0.0, goal=None,
+                 min_speed: float | None = None):
         if np.ndim(sigma) != 0:
             raise ModelError(f"sigma must be a scalar, got {sigma!r}")
         self.sigma = float(_check_positive("sigma", sigma))
         self.speed = float(_check_positive("speed", speed))
+        if min_speed is not None:
+            if isinstance(min_speed, bool) or np.ndim(min_speed) != 0 or not np.isfinite(min_speed) \
+                    or not 0.0 <= float(min_speed) <= self.speed:
+                raise ModelError(f"min_speed must be a speed in [0, speed = {self.speed:g}] m/s, got {min_speed!r}")
+            self._min_speed = float(min_speed)
         if goal is not None:
             g = np.asarray(goal, dtype=float)
             if g.shape != (2,) or not np.all(np.isfinite(g)):
@@ -554,7 +573,27 @@ class RationalIrrationalHuman(HumanModel):
 
     def __repr__(self):
         where = f"goal={self.goal.tolist()}" if self.goal is not None else f"nominal_heading={self.nominal_heading:g}"
-        return f"RationalIrrationalHuman(sigma={self.sigma:g}, speed={self.speed:g}, {where})"
+        band = f", min_speed={self.min_speed:g}" if self.min_speed < self.speed else ""
+        return f"RationalIrrationalHuman(sigma={self.sigma:g}, speed={self.speed:g}{band}, {where})"
+
+    def with_speeds(self, min_speed: float | None, speed: float) -> "RationalIrrationalHuman":
+        """A copy with the speed band [min_speed, speed] (m/s; min_speed None: one speed), same headings.
+
+        Parameters
+        ----------
+        min_speed : float or None
+            The lowest walking speed, m/s, in [0, speed].
+        speed : float
+            The top walking speed, m/s, > 0.
+
+        Returns
+        -------
+        RationalIrrationalHuman
+            The same sigma and nominal heading (or goal), the new speeds.
+        """
+        if self.goal is not None:
+            return RationalIrrationalHuman(self.sigma, speed, goal=self.goal, min_speed=min_speed)
+        return RationalIrrationalHuman(self.sigma, speed, self.nominal_heading, min_speed=min_speed)
 
     def _nominal(self, pos: np.ndarray):
         """Nominal heading (M,) and a mask (M,) of positions where it is undefined (on the goal)."""

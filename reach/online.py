@@ -50,7 +50,9 @@ def with_nominal_heading(model: HumanModel, heading: float) -> HumanModel:
     if isinstance(model, RationalIrrationalHuman):
         if model.goal is not None:
             raise ReachError(f"{model!r} heads to a goal; an observed nominal heading needs a model without one")
-        return RationalIrrationalHuman(sigma=model.sigma, speed=model.speed, nominal_heading=float(heading))
+        band = model.min_speed if model.min_speed < model.speed else None
+        return RationalIrrationalHuman(sigma=model.sigma, speed=model.speed, nominal_heading=float(heading),
+                                       min_speed=band)
     raise ReachError(f"{type(model).__name__} has no nominal heading to follow the observations "
                      f"(observed_heading=True needs a RationalIrrationalHuman or a with_nominal_heading method)")
 
