@@ -41,10 +41,11 @@ from .cv import ConstantVelocityPredictor
 from .online import ObservationError, OnlinePredictor, observed_heading, prediction_times
 from .conformal import CalibrationError, conformal_quantile, make_samples, wilson_interval
 from .calibration import Calibration, calibrate, register_predictor
+from .speed_band import RelativeSpeedBand, fit_relative_speed_band
 
 __all__ += ["ConstantVelocityPredictor", "OnlinePredictor", "ObservationError", "observed_heading",
             "prediction_times", "CalibrationError", "conformal_quantile", "make_samples", "wilson_interval",
-            "Calibration", "calibrate", "register_predictor"]
+            "Calibration", "calibrate", "register_predictor", "RelativeSpeedBand", "fit_relative_speed_band"]
 
 
 

@@ -13,7 +13,10 @@ clipped to the reach disk of the fitted speed) and the final margin per look-ahe
 prediction (`reach.conformal`): coverage >= 1 - alpha at every look-ahead on exchangeable data.
 The same is done for every predictor kind, so that they are compared at equal coverage: "bafrs", "frs" (the
 margin then acts as a speed quantile per look-ahead), "bayes" (the smallest set of `mass`, then the margin) and
-"cv" (the constant-velocity disk, whose radius is the margin). `register_predictor` adds a kind.
+"cv" (the constant-velocity disk, whose radius is the margin). "bafrs:band" is the BA-FRS whose speed is a band
+that follows each person's observed speed (`reach.speed_band`: [a v_obs, b v_obs + c], the coefficients fitted
+on the fitting part; the sets are then cut to the reach disk of the person's own top speed).
+`register_predictor` adds a kind.
 """
 from __future__ import annotations
 
@@ -33,6 +36,7 @@ from .frs import FullFRSPredictor
 from .models import RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
 from .online import OnlinePredictor, observed_heading
 from .solver import Settings
+from .speed_band import RelativeSpeedBand, SpeedBandError, fit_relative_speed_band
 
 #: kind -> (builder(model, options) -> Predictor, default options)
 PREDICTORS = {
@@ -44,6 +48,11 @@ PREDICTORS = {
               dict(mass=0.9, cell=0.1)),
     "cv": (lambda m, o: ConstantVelocityPredictor(radius=o["r0"]), dict()),
 }
+# the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
+PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], dict(delta=0.1, cell=0.4, belief_cells=11, mode="set",
+                                                         band_quantiles=[0.05, 0.95], band_window=0.8))
+#: kinds whose model speeds follow the observed speed: calibrate fits a `reach.RelativeSpeedBand` for them
+RELATIVE_SPEED = {"bafrs:band"}
 #: kinds whose sets are not cut to the reach disk of the model speed by default (the extrapolated disk of a
 #: fast walker may lie outside it and the cut set would be empty)
 NO_CLIP = {"cv"}
@@ -57,10 +66,16 @@ def _bafrs_settings(mode: str) -> Settings:
     return Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8)
 
 
-def register_predictor(kind: str, builder, defaults: dict | None = None) -> None:
+def register_predictor(kind: str, builder, defaults: dict | None = None, relative_speed: bool = False) -> None:
     """Make `kind` calibratable: builder(model, options) -> Predictor, options = gamma, r0 and `defaults`
-    (a cached BA-FRS, say, registers itself here)."""
+    (a cached BA-FRS, say, registers itself here). With `relative_speed` the model's speeds follow each person's
+    observed speed (a fitted `reach.RelativeSpeedBand`; the model passed to the builder then carries the band,
+    and `defaults` may hold band_quantiles (low, high) and band_window (s))."""
     PREDICTORS[str(kind)] = (builder, dict(defaults or {}))
+    if relative_speed:
+        RELATIVE_SPEED.add(str(kind))
+    else:
+        RELATIVE_SPEED.discard(str(kind))
 
 
 def _check_kind(kind: str) -> None:
@@ -162,6 +177,9 @@ class Calibration:
         Tracks the margins were calibrated on.
     data : str, optional
         A description of the tracks.
+    speed_band : tuple of float, optional
+        For a kind whose speeds follow the observed speed (`RELATIVE_SPEED`): the fitted
+        `reach.RelativeSpeedBand` as its six numbers (`to_list`); empty otherwise.
     """
 
     predictor: str
@@ -182,6 +200,10 @@ class Calibration:
     n_fit_tracks: int = 0
     n_calibration_tracks: int = 0
     data: str = ""
+    speed_band: tuple = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "speed_band", tuple(float(x) for x in self.speed_band))
 
     @property
     def lookaheads(self) -> np.ndarray:
@@ -231,10 +253,12 @@ class Calibration:
                    f"more than alpha = {self.alpha} of the {self.n_calibration} calibration samples had an empty "
                    f"predicted set there")
             raise CalibrationError(f"the margins at look-aheads {bad.tolist()} s are infinite: {why}")
+        band = RelativeSpeedBand.from_list(self.speed_band) if self.speed_band else None
+        # with a band the predictor cuts its sets to the reach disk of the person's own top speed
         return OnlinePredictor(self.model(), self.prior, self.factory(), gamma=self.gamma, horizon=self.horizon,
                                step=self.step, observed_heading=True, r0=self.r0,
-                               clip_speed=self.speed if self.clip else None,
-                               margins=np.asarray(self.margins) if calibrated else None)
+                               clip_speed=self.speed if self.clip and band is None else None,
+                               margins=np.asarray(self.margins) if calibrated else None, speed_band=band)
 
     def evaluate(self, tracks, max_samples: int | None = None, seed: int = 0, stride: float | None = None,
                  progress: bool = False) -> dict:
@@ -280,6 +304,7 @@ class Calibration:
         d = asdict(self)
         d["prior"] = list(self.prior)
         d["margins"] = list(self.margins)
+        d["speed_band"] = list(self.speed_band)
         return d
 
     def save(self, path, overwrite: bool = False) -> Path:
@@ -368,11 +393,24 @@ class Calibration:
         if not isinstance(opts, dict):
             raise CalibrationError(f"{source}: options must be a table, got {opts!r}")
         extra = set(raw) - set(kinds) - {"prior", "margins", "options", "n_fit_tracks", "n_calibration_tracks",
-                                         "data"}
+                                         "data", "speed_band"}
         if extra:
             raise CalibrationError(f"{source}: unknown keys {sorted(extra)}")
+        band = raw.get("speed_band", [])
+        if not isinstance(band, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                                 for x in band):
+            raise CalibrationError(f"{source}: speed_band must be a list of numbers, got {band!r}")
+        if band:
+            try:
+                RelativeSpeedBand.from_list(band)
+            except SpeedBandError as exc:
+                raise CalibrationError(f"{source}: speed_band: {exc}") from None
+        if (vals["predictor"] in RELATIVE_SPEED) != bool(band):
+            raise CalibrationError(f"{source}: predictor {vals['predictor']!r} "
+                                   + ("needs a speed_band (six numbers)" if not band else "takes no speed_band"))
         return cls(**vals, options=dict(opts), n_fit_tracks=int(raw.get("n_fit_tracks", 0)),
-                   n_calibration_tracks=int(raw.get("n_calibration_tracks", 0)), data=str(raw.get("data", "")))
+                   n_calibration_tracks=int(raw.get("n_calibration_tracks", 0)), data=str(raw.get("data", "")),
+                   speed_band=tuple(float(x) for x in band))
 
 
 def _toml_value(v) -> str:
@@ -411,7 +449,8 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     tracks : sequence
         (times (N,) s, positions (N, 2) m) pairs or objects with `.times` and `.positions`; at least two.
     predictor : str, optional
-        "bafrs" (default), "frs", "bayes", "cv" or a kind added with `register_predictor`.
+        "bafrs" (default), "bafrs:band" (speeds relative to the observed speed), "frs", "bayes", "cv" or a kind
+        added with `register_predictor`.
     alpha : float, optional
         Miscoverage in (0, 1), default 0.05: the calibrated sets hold the true position with probability
         >= 1 - alpha per look-ahead.
@@ -477,17 +516,29 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     if len(speeds) == 0:
         raise CalibrationError("the fitting tracks have no displacement to fit a speed to")
     speed = max(0.1, float(np.quantile(speeds, speed_quantile)))
-    sigma, w = fit_heading_mixture(heading_deviations(make_samples(fit_tracks, history, horizon, step, stride)))
+    fit_samples = make_samples(fit_tracks, history, horizon, step, stride)
+    sigma, w = fit_heading_mixture(heading_deviations(fit_samples))
     unknown = set(options or {}) - set(PREDICTORS[predictor][1])
     if unknown:
         raise CalibrationError(f"options {sorted(unknown)} are not options of {predictor!r} "
                                f"({sorted(PREDICTORS[predictor][1])})")
+    opts = {**PREDICTORS[predictor][1], **(options or {})}
+    band = ()
+    if predictor in RELATIVE_SPEED:
+        q = opts.get("band_quantiles", (0.05, 0.95))
+        try:
+            band = tuple(fit_relative_speed_band(fit_samples, step, float(q[0]), float(q[1]),
+                                                 window=float(opts.get("band_window", 0.8)),
+                                                 fallback=speed).to_list())
+        except (SpeedBandError, TypeError, IndexError, ValueError) as exc:
+            raise CalibrationError(f"{predictor}: cannot fit the speed band (band_quantiles = {q!r}): {exc}") \
+                from None
     base = Calibration(predictor=predictor, alpha=float(alpha), horizon=float(horizon), step=float(step),
                        history=float(history), speed=speed, sigma=sigma, prior=(w, 1.0 - w), gamma=float(gamma),
                        r0=float(r0), clip=(predictor not in NO_CLIP) if clip is None else bool(clip),
                        margins=(0.0,) * (int(round(horizon / step)) + 1), n_calibration=0, shrink=bool(shrink),
-                       options={**PREDICTORS[predictor][1], **(options or {})},
-                       n_fit_tracks=len(fit_idx), n_calibration_tracks=len(cal_idx), data=str(data))
+                       options=opts, n_fit_tracks=len(fit_idx), n_calibration_tracks=len(cal_idx), data=str(data),
+                       speed_band=band)
     cal_tracks = [tracks[i] for i in cal_idx]
     samples = subsample(make_samples(cal_tracks, history, horizon, step, stride), max_samples, seed, per_track)
     if samples:
@@ -499,4 +550,5 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     d = base.to_dict()
     d.update(margins=tuple(float(m) for m in margins), n_calibration=len(samples))
     d["prior"] = tuple(d["prior"])
+    d["speed_band"] = tuple(d["speed_band"])
     return Calibration(**d)

@@ -99,19 +99,24 @@ class OnlinePredictor:
         An intrinsic change of λ for the belief tracker.
     min_step : float, optional
         Displacements shorter than this (m) carry no heading (default 0.01).
+    speed_band : reach.RelativeSpeedBand or None, optional
+        If given, the model's speeds follow the person: before each prediction the model gets the speed band
+        [v_lo, v_hi] = `speed_band.band(v_obs)` of the speed v_obs observed over the band's window (the model
+        needs a `with_speeds(min_speed, speed)` method, and `predictor` must be a factory).
 
     Raises
     ------
     ReachError
         Naming the value, for a model that is not a `reach.HumanModel`, a non-positive horizon, step or r0, a
         step longer than the horizon, a non-positive clip_speed, a predictor that is neither a predictor nor
-        callable, or margins that are fewer than two, NaN, infinite or too short for the horizon (and for a
-        prior or gamma the belief tracker rejects).
+        callable, or margins that are fewer than two, NaN, infinite or too short for the horizon, a speed band
+        with a model that has no `with_speeds` or a predictor that is not a factory (and for a prior or gamma
+        the belief tracker rejects).
     """
 
     def __init__(self, model: HumanModel, prior, predictor, *, gamma: float = 1.0, horizon: float = 3.2,
                  step: float = 0.4, observed_heading: bool = False, r0: float = 0.1, clip_speed: float | None = None,
-                 margins=None, intrinsic=None, min_step: float = 0.01):
+                 margins=None, intrinsic=None, min_step: float = 0.01, speed_band=None):
         if not isinstance(model, HumanModel):
             raise ReachError(f"model must be a reach.HumanModel, got {model!r}")
         for name, v in (("horizon", horizon), ("step", step), ("r0", r0)):
@@ -148,6 +153,14 @@ class OnlinePredictor:
             if (len(m) - 1) * self.step < self.horizon * (1 - 1e-9):
                 raise ReachError(f"{len(m)} margins every {self.step} s do not reach the horizon {self.horizon} s")
             self.margins = m
+        if speed_band is not None:
+            if not hasattr(speed_band, "band") or not hasattr(model, "with_speeds"):
+                raise ReachError(f"a speed band needs a band(v_obs) object and a model with with_speeds(min_speed, "
+                                 f"speed), got {speed_band!r} and {type(model).__name__}")
+            if self._factory is None:
+                raise ReachError("a speed band needs a predictor factory f(model) -> Predictor (the model's speeds "
+                                 "change with the observations)")
+        self.speed_band = speed_band
         self.last_timing = {}
         self.reset()
 
@@ -160,6 +173,7 @@ class OnlinePredictor:
         self.position: np.ndarray | None = None
         self.heading: float | None = None
         self.velocity: np.ndarray | None = None
+        self._recent: list = []
 
     @property
     def belief(self) -> np.ndarray:
@@ -172,12 +186,31 @@ class OnlinePredictor:
         return self.tracker.model
 
     @property
+    def observed_speed(self) -> float | None:
+        """The speed (m/s) over the speed band's window of the observations since the person was last unseen
+        (default window without a band); None before two observations."""
+        from .speed_band import DEFAULT_WINDOW, observed_speed
+        if len(self._recent) < 2:
+            return None
+        t, p = zip(*self._recent)
+        return observed_speed(t, p, getattr(self.speed_band, "window", DEFAULT_WINDOW))
+
+    @property
+    def speeds(self) -> tuple | None:
+        """(v_lo, v_hi), m/s, of the speed band for the next prediction; None without a speed band."""
+        return None if self.speed_band is None else tuple(self.speed_band.band(self.observed_speed))
+
+    @property
     def predictor(self):
-        """The predictor the next prediction uses (built from the factory for the current model)."""
+        """The predictor the next prediction uses (built from the factory for the current model, and for the
+        observed speed band if any)."""
         if self._factory is not None:
-            if self._predictor is None or getattr(self, "_built_for", None) is not self.tracker.model:
-                self._predictor = self._factory(self.tracker.model)
-                self._built_for = self.tracker.model
+            key = (self.tracker.model, self.speeds)
+            built = getattr(self, "_built_for", None)
+            if self._predictor is None or built is None or built[0] is not key[0] or built[1] != key[1]:
+                model = self.tracker.model if key[1] is None else self.tracker.model.with_speeds(*key[1])
+                self._predictor = self._factory(model)
+                self._built_for = key
         return self._predictor
 
     @property
@@ -229,6 +262,7 @@ class OnlinePredictor:
             raise ObservationError(f"observation times must increase: {t!r} s after {self.time!r} s")
         if position is None:
             self.time, self.position, self.velocity = t, None, None
+            self._recent = []
             return
         p = np.asarray(position, dtype=float).reshape(-1)
         if p.shape != (2,) or not np.all(np.isfinite(p)):
@@ -248,6 +282,10 @@ class OnlinePredictor:
                     self.tracker.observe(self.position, h, dt)
                 self.heading = h
         self.time, self.position = t, p
+        self._recent.append((t, p))
+        keep = getattr(self.speed_band, "window", 0.8) + 1e-6
+        while len(self._recent) > 2 and self._recent[1][0] <= t - keep:
+            self._recent.pop(0)
 
     # -- prediction -------------------------------------------------------------------------------------------
     def times(self, horizon: float | None = None) -> np.ndarray:

@@ -37,7 +37,11 @@ TEST_SCENES = {"biwi_eth": ("biwi_eth",), "biwi_hotel": ("biwi_hotel",), "univ":
 TRAIN_ONLY = ("uni_examples", "crowds_zara03")
 PREDICTOR_KINDS = ("cv", "frs", "bayes", "bafrs")
 #: calibration settings per predictor kind in the standard protocol: (max calibration samples, shrink)
-PROTOCOL = {"cv": (400, False), "frs": (400, True), "bayes": (300, False), "bafrs": (150, False)}
+PROTOCOL = {"cv": (400, False), "frs": (400, True), "bayes": (300, False), "bafrs": (150, False),
+            "bafrs:band": (150, False)}
+#: the predictor names of the command line beyond the kinds: a registered kind, or "kind:label" with options
+EXTRA_PREDICTORS = {"bafrs:tube": "the BA-FRS in tube mode (any speed up to the model's)",
+                    "bafrs:band": "the BA-FRS whose speed band follows the observed speed"}
 
 
 class EvaluationError(SafeplanError):
@@ -108,11 +112,11 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
                         log=None) -> dict:
     """The protocol for every predictor and test scene: {predictor: {"scenes": {test: evaluation}, "pooled":
     evaluation, "calibrations": {test: dict}, "cpu_seconds": {test: (calibrate, evaluate)}}}; `options`:
-    {kind: predictor options}. A predictor name "kind:label" runs `kind` under that label (e.g. "bafrs:tube"
-    with options {"bafrs:tube": {"mode": "tube"}})."""
+    {kind: predictor options}. A predictor name "kind:label" that is not a registered kind itself (as
+    "bafrs:band" is) runs `kind` under that label (e.g. "bafrs:tube" with options {"bafrs:tube": {"mode": "tube"}})."""
     out = {}
     for name in predictors:
-        kind = name.split(":")[0]
+        kind = name if name in reach.calibration.PREDICTORS else name.split(":")[0]
         res = {"scenes": {}, "calibrations": {}, "cpu_seconds": {}}
         for test in tests:
             c0 = time.process_time()
@@ -337,8 +341,8 @@ def main(argv=None) -> int:
     """python -m safeplan.evaluation: the full protocol, a table, a figure and the results page."""
     p = argparse.ArgumentParser(description="Leave-one-scene-out evaluation of the calibrated predictors")
     p.add_argument("--predictors", nargs="+", default=list(PREDICTOR_KINDS),
-                   choices=list(PREDICTOR_KINDS) + ["bafrs:tube"],
-                   help="bafrs:tube is the BA-FRS in tube mode (any speed up to the model's)")
+                   choices=list(PREDICTOR_KINDS) + list(EXTRA_PREDICTORS),
+                   help="; ".join(f"{k} is {v}" for k, v in EXTRA_PREDICTORS.items()))
     p.add_argument("--tests", nargs="+", default=list(TEST_SCENES), choices=list(TEST_SCENES))
     p.add_argument("--alpha", type=float, default=0.05)
     p.add_argument("--max-test", type=int, default=300, help="test samples per scene")
