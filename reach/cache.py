@@ -149,7 +149,9 @@ class CachedBAFRSPredictor(Predictor):
                              f"got {intrinsic!r}")
         self.human = human
         self.heading = float(human.nominal_heading)
-        canonical = RationalIrrationalHuman(sigma=human.sigma, speed=human.speed, nominal_heading=0.0)
+        band = human.min_speed if human.min_speed < human.speed else None   # a speed band is kept
+        canonical = RationalIrrationalHuman(sigma=human.sigma, speed=human.speed, nominal_heading=0.0,
+                                            min_speed=band)
         common = dict(delta=delta, gamma=gamma, cell=cell, pad=pad, belief_cells=belief_cells, r0=r0,
                       n_headings=n_headings, intrinsic=intrinsic, settings=settings, belief_scale=belief_scale,
                       margin=margin)
@@ -179,7 +181,9 @@ class CachedBAFRSPredictor(Predictor):
         d = self.direct
         intr = None if d.intrinsic is None else {"reference": d.intrinsic.reference.tolist(),
                                                   "rate": d.intrinsic.mixing_rate}
-        return {"format": FORMAT_VERSION, "model": "RationalIrrationalHuman", "sigma": d.human.sigma,
+        # a speed band's lowest speed (absent for one speed, so that those keys are unchanged)
+        band = {"min_speed": d.human.min_speed} if d.human.min_speed < d.human.speed else {}
+        return {"format": FORMAT_VERSION, "model": "RationalIrrationalHuman", "sigma": d.human.sigma, **band,
                 "speed": d.human.speed, "delta": d.delta, "gamma": d.gamma, "cell": d.cell, "pad": d.pad,
                 "belief_cells": d.belief_cells, "r0": d.r0, "belief_halfwidth": d.belief_halfwidth,
                 "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
@@ -524,8 +528,9 @@ class HeadingView(Predictor):
         if not math.isfinite(heading):
             raise ModelError(f"heading must be a finite angle (rad), got {heading!r}")
         self.cached, self.heading = cached, heading
-        self.human = RationalIrrationalHuman(sigma=cached.human.sigma, speed=cached.human.speed,
-                                             nominal_heading=heading)
+        h = cached.human
+        self.human = RationalIrrationalHuman(sigma=h.sigma, speed=h.speed, nominal_heading=heading,
+                                             min_speed=h.min_speed if h.min_speed < h.speed else None)
 
     @property
     def last_timing(self) -> dict:

@@ -49,8 +49,8 @@ PREDICTORS = {
     "cv": (lambda m, o: ConstantVelocityPredictor(radius=o["r0"]), dict()),
 }
 # the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
-PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], dict(delta=0.1, cell=0.4, belief_cells=11, mode="set",
-                                                         band_quantiles=[0.05, 0.95], band_window=0.8))
+PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set",
+                                                     "band_quantiles": [0.05, 0.95], "band_window": 0.8})
 #: kinds whose model speeds follow the observed speed: calibrate fits a `reach.RelativeSpeedBand` for them
 RELATIVE_SPEED = {"bafrs:band"}
 #: kinds whose sets are not cut to the reach disk of the model speed by default (the extrapolated disk of a

@@ -576,7 +576,7 @@ class RationalIrrationalHuman(HumanModel):
         band = f", min_speed={self.min_speed:g}" if self.min_speed < self.speed else ""
         return f"RationalIrrationalHuman(sigma={self.sigma:g}, speed={self.speed:g}{band}, {where})"
 
-    def with_speeds(self, min_speed: float | None, speed: float) -> "RationalIrrationalHuman":
+    def with_speeds(self, min_speed: float | None, speed: float) -> RationalIrrationalHuman:
         """A copy with the speed band [min_speed, speed] (m/s; min_speed None: one speed), same headings.
 
         Parameters

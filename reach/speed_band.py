@@ -117,7 +117,7 @@ class RelativeSpeedBand:
         return [self.low_ratio, self.high_ratio, self.high_offset, self.window, self.fallback, self.min_top]
 
     @classmethod
-    def from_list(cls, values) -> "RelativeSpeedBand":
+    def from_list(cls, values) -> RelativeSpeedBand:
         """The band of `to_list` values (six numbers)."""
         v = list(values)
         if len(v) != 6:

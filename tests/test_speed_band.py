@@ -131,7 +131,7 @@ def test_one_speed_band_is_the_single_speed_model_exactly():
 
 def test_lower_speed_band_shrinks_the_set_behind_only():
     times = np.linspace(0.0, 1.6, 3)
-    kw = dict(delta=0.3, cell=0.1, r0=0.15, belief_cells=21, clip=False)
+    kw = {"delta": 0.3, "cell": 0.1, "r0": 0.15, "belief_cells": 21, "clip": False}
     one = reach.BAFRSPredictor(reach.RationalIrrationalHuman(sigma=0.2, speed=1.0), **kw)
     band = reach.BAFRSPredictor(reach.RationalIrrationalHuman(sigma=0.2, speed=1.0, min_speed=0.0), **kw)
     a = one.predict((0, 0), (0.9, 0.1), times).sets[-1]
@@ -151,3 +151,22 @@ def test_observed_heading_keeps_the_band():
     model = reach.RationalIrrationalHuman(sigma=0.3, speed=1.0, min_speed=0.4)
     turned = reach.online.with_nominal_heading(model, 1.0)
     assert (turned.min_speed, turned.speed, turned.nominal_heading) == (0.4, 1.0, 1.0)
+
+
+def test_the_symmetry_cache_keeps_the_band(tmp_path):
+    band = reach.RationalIrrationalHuman(sigma=0.3, speed=1.0, min_speed=0.5, nominal_heading=0.4)
+    one = reach.RationalIrrationalHuman(sigma=0.3, speed=1.0, nominal_heading=0.4)
+    opts = {"delta": 0.1, "cell": 0.2, "r0": 0.2, "belief_cells": 7, "cache_dir": tmp_path, "persist": False}
+    cb, c1 = reach.CachedBAFRSPredictor(band, **opts), reach.CachedBAFRSPredictor(one, **opts)
+    times = np.linspace(0.0, 1.6, 3)
+    assert cb.cache_key(times) != c1.cache_key(times)
+    assert cb.direct.human.min_speed == 0.5
+    # the cached set holds the direct band solve at the model's heading (a rigid motion of the canonical one)
+    direct = reach.BAFRSPredictor(band, delta=0.1, cell=0.2, r0=0.2, belief_cells=7).predict((0, 0), (0.9, 0.1),
+                                                                                           times)
+    cached = cb.predict((0, 0), (0.9, 0.1), times)
+    for g, d in zip(cached.sets[1:], direct.sets[1:]):
+        assert g.buffer(0.2).contains(d)
+    # and it is the band's set, not the single speed's: that one is missing the slower walkers
+    single = c1.predict((0, 0), (0.9, 0.1), times)
+    assert not single.sets[-1].buffer(0.2).contains(direct.sets[-1])
