@@ -123,3 +123,19 @@ def test_online_band_needs_a_factory():
     band = reach.RelativeSpeedBand(0.5, 1.0, 0.1)
     with pytest.raises(reach.ReachError, match="factory"):
         reach.OnlinePredictor(model, (0.9, 0.1), reach.BAFRSPredictor(model, delta=0.1), speed_band=band)
+
+
+def test_a_scenario_with_a_band_calibration_predicts_with_the_band(band_calibration, tmp_path):
+    from safeplan import load_scenario
+    from safeplan.factory import online_predictors
+    path = band_calibration.save(tmp_path / "band.toml")
+    sc = load_scenario("misspecified_goal")
+    object.__setattr__(sc.predictor, "calibration", str(path))     # PredictorConfig.calibration (scenario files)
+    kind, onlines = online_predictors(sc)
+    assert kind == "bafrs:band" and onlines
+    online = onlines[0]
+    t = DT * np.arange(4)
+    online.observe(t, np.column_stack([0.9 * t, 0 * t]))
+    band = reach.RelativeSpeedBand.from_list(band_calibration.speed_band)
+    assert online.speeds == pytest.approx(band.band(0.9))
+    assert online.predictor.human.min_speed == pytest.approx(band.band(0.9)[0])
