@@ -15,7 +15,8 @@ The same is done for every predictor kind, so that they are compared at equal co
 margin then acts as a speed quantile per look-ahead), "bayes" (the smallest set of `mass`, then the margin) and
 "cv" (the constant-velocity disk, whose radius is the margin). "bafrs:band" is the BA-FRS whose speed is a band
 that follows each person's observed speed (`reach.speed_band`: [a v_obs, b v_obs + c], the coefficients fitted
-on the fitting part; the sets are then cut to the reach disk of the person's own top speed).
+on the fitting part; the sets are then cut to the reach disk of the person's own top speed), and "frs:band" the
+full FRS disk of that top speed.
 `register_predictor` adds a kind.
 """
 from __future__ import annotations
@@ -50,9 +51,13 @@ PREDICTORS = {
 }
 # the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
 PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set",
-                                                     "band_quantiles": [0.05, 0.95], "band_window": 0.8})
+                                                     "band_quantiles": [0.05, 0.95], "band_window": 0.8,
+                                                     "speed_scaled": False})
+# the full FRS disk of each person's own top speed (the band's v_hi)
+PREDICTORS["frs:band"] = (PREDICTORS["frs"][0], {"cell": 0.4, "band_quantiles": [0.05, 0.95], "band_window": 0.8,
+                                                 "speed_scaled": False})
 #: kinds whose model speeds follow the observed speed: calibrate fits a `reach.RelativeSpeedBand` for them
-RELATIVE_SPEED = {"bafrs:band"}
+RELATIVE_SPEED = {"bafrs:band", "frs:band"}
 #: kinds whose sets are not cut to the reach disk of the model speed by default (the extrapolated disk of a
 #: fast walker may lie outside it and the cut set would be empty)
 NO_CLIP = {"cv"}
@@ -163,8 +168,8 @@ class Calibration:
     clip : bool
         Whether the sets are cut to the reach disk of `speed`.
     margins : tuple of float
-        The conformal margins (m) at look-aheads k step, k = 0..K, K = horizon / step; inf where the samples
-        are too few.
+        The conformal margins (m; s with the option speed_scaled, see `speed_scaled`) at look-aheads k step,
+        k = 0..K, K = horizon / step; inf where the samples are too few.
     n_calibration : int
         The number of samples behind the margins.
     shrink : bool, optional
@@ -209,6 +214,13 @@ class Calibration:
     def lookaheads(self) -> np.ndarray:
         """The calibrated look-aheads k step (s), k = 0..K."""
         return self.step * np.arange(len(self.margins))
+
+    @property
+    def speed_scaled(self) -> bool:
+        """Whether the margins are seconds, multiplied by each person's top speed (option speed_scaled of a
+        kind with a speed band: scores divided by the person's v_hi, so that fast and slow scenes share one
+        scale)."""
+        return bool(self.speed_band) and bool(self.options.get("speed_scaled", False))
 
     @property
     def ok(self) -> bool:
@@ -258,7 +270,8 @@ class Calibration:
         return OnlinePredictor(self.model(), self.prior, self.factory(), gamma=self.gamma, horizon=self.horizon,
                                step=self.step, observed_heading=True, r0=self.r0,
                                clip_speed=self.speed if self.clip and band is None else None,
-                               margins=np.asarray(self.margins) if calibrated else None, speed_band=band)
+                               margins=np.asarray(self.margins) if calibrated else None, speed_band=band,
+                               margins_per_speed=self.speed_scaled)
 
     def evaluate(self, tracks, max_samples: int | None = None, seed: int = 0, stride: float | None = None,
                  progress: bool = False) -> dict:
@@ -291,7 +304,7 @@ class Calibration:
         samples = subsample(make_samples(tracks, self.history, self.horizon, self.step, stride), max_samples, seed)
         if not samples:
             raise CalibrationError("no sample in the tracks is long enough for the history and the horizon")
-        scores, areas = score_samples(self.online, samples, progress)
+        scores, areas = score_samples(self.online, samples, progress)  # calibrated sets: absolute distances
         covered = (scores <= 1e-9).sum(axis=0)
         n = np.full(scores.shape[1], len(samples))
         lo, hi = wilson_interval(covered, n)
@@ -542,7 +555,8 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     cal_tracks = [tracks[i] for i in cal_idx]
     samples = subsample(make_samples(cal_tracks, history, horizon, step, stride), max_samples, seed, per_track)
     if samples:
-        scores, _ = score_samples(lambda: base.online(calibrated=False), samples, progress, signed=shrink)
+        scores, _ = score_samples(lambda: base.online(calibrated=False), samples, progress, signed=shrink,
+                                  per_speed=base.speed_scaled)
         margins = conformal_quantile(scores, alpha)
         margins[0] = max(margins[0], 0.0)
     else:

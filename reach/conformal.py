@@ -183,9 +183,10 @@ def wilson_interval(successes, n, z: float = 1.959963984540054):
     return np.where(n > 0, np.clip(c - h, 0.0, 1.0), 0.0), np.where(n > 0, np.clip(c + h, 0.0, 1.0), 1.0)
 
 
-def score_samples(make_online, samples, progress: bool = False, signed: bool = False):
+def score_samples(make_online, samples, progress: bool = False, signed: bool = False, per_speed: bool = False):
     """Scores and set areas of samples: each sample's observations go into a fresh `make_online()`
-    (a `reach.OnlinePredictor`), whose prediction from t0 is scored against the truth.
+    (a `reach.OnlinePredictor`), whose prediction from t0 is scored against the truth; with `per_speed` every
+    score is divided by the person's top speed (`online.speeds[1]`, m/s, of its speed band): seconds.
 
     Returns
     -------
@@ -207,7 +208,8 @@ def score_samples(make_online, samples, progress: bool = False, signed: bool = F
         if len(occ.times) != len(s.truth):
             raise CalibrationError(f"the prediction has {len(occ.times)} times, the sample {len(s.truth)} "
                                    f"look-aheads (horizon and step must match)")
-        scores.append(set_scores(occ, s.truth, signed))
+        sc = set_scores(occ, s.truth, signed)
+        scores.append(sc / online.speeds[1] if per_speed else sc)
         areas.append(occ.areas())
     n_k = len(samples[0].truth) if samples else 0
     return np.array(scores).reshape(-1, n_k), np.array(areas).reshape(-1, n_k)

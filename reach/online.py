@@ -103,6 +103,9 @@ class OnlinePredictor:
         If given, the model's speeds follow the person: before each prediction the model gets the speed band
         [v_lo, v_hi] = `speed_band.band(v_obs)` of the speed v_obs observed over the band's window (the model
         needs a `with_speeds(min_speed, speed)` method, and `predictor` must be a factory).
+    margins_per_speed : bool, optional
+        With a speed band: the margins are seconds, multiplied by the person's top speed v_hi (m/s) before they
+        grow the sets (speed-scaled conformal scores, `reach.calibrate` option speed_scaled). Default False.
 
     Raises
     ------
@@ -116,7 +119,8 @@ class OnlinePredictor:
 
     def __init__(self, model: HumanModel, prior, predictor, *, gamma: float = 1.0, horizon: float = 3.2,
                  step: float = 0.4, observed_heading: bool = False, r0: float = 0.1, clip_speed: float | None = None,
-                 margins=None, intrinsic=None, min_step: float = 0.01, speed_band=None):
+                 margins=None, intrinsic=None, min_step: float = 0.01, speed_band=None,
+                 margins_per_speed: bool = False):
         if not isinstance(model, HumanModel):
             raise ReachError(f"model must be a reach.HumanModel, got {model!r}")
         for name, v in (("horizon", horizon), ("step", step), ("r0", r0)):
@@ -160,7 +164,10 @@ class OnlinePredictor:
             if self._factory is None:
                 raise ReachError("a speed band needs a predictor factory f(model) -> Predictor (the model's speeds "
                                  "change with the observations)")
+        if margins_per_speed and speed_band is None:
+            raise ReachError("margins_per_speed needs a speed band (the margins are multiplied by its top speed)")
         self.speed_band = speed_band
+        self.margins_per_speed = bool(margins_per_speed)
         self.last_timing = {}
         self.reset()
 
@@ -330,7 +337,8 @@ class OnlinePredictor:
         if self.clip_speed is not None:
             occ = clip_to_reach(occ, self.position, self.r0, self.clip_speed)
         if self.margins is not None:
-            occ = grow_by_margins(occ, self.margins, self.step)
+            scale = self.speeds[1] if self.margins_per_speed else 1.0
+            occ = grow_by_margins(occ, self.margins * scale, self.step)
         return occ
 
     def __repr__(self):

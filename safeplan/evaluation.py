@@ -38,10 +38,14 @@ TRAIN_ONLY = ("uni_examples", "crowds_zara03")
 PREDICTOR_KINDS = ("cv", "frs", "bayes", "bafrs")
 #: calibration settings per predictor kind in the standard protocol: (max calibration samples, shrink)
 PROTOCOL = {"cv": (400, False), "frs": (400, True), "bayes": (300, False), "bafrs": (150, False),
-            "bafrs:band": (150, False)}
+            "bafrs:band": (150, False), "frs:band": (400, True)}
 #: the predictor names of the command line beyond the kinds: a registered kind, or "kind:label" with options
 EXTRA_PREDICTORS = {"bafrs:tube": "the BA-FRS in tube mode (any speed up to the model's)",
-                    "bafrs:band": "the BA-FRS whose speed band follows the observed speed"}
+                    "bafrs:band": "the BA-FRS whose speed band follows the observed speed",
+                    "frs:band": "the full FRS disk of the top speed of that band",
+                    "bafrs:band:scaled": "bafrs:band with speed-scaled scores (margins in seconds times the "
+                                         "person's top speed)",
+                    "frs:band:scaled": "frs:band with speed-scaled scores"}
 
 
 class EvaluationError(SafeplanError):
@@ -113,10 +117,11 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
     """The protocol for every predictor and test scene: {predictor: {"scenes": {test: evaluation}, "pooled":
     evaluation, "calibrations": {test: dict}, "cpu_seconds": {test: (calibrate, evaluate)}}}; `options`:
     {kind: predictor options}. A predictor name "kind:label" that is not a registered kind itself (as
-    "bafrs:band" is) runs `kind` under that label (e.g. "bafrs:tube" with options {"bafrs:tube": {"mode": "tube"}})."""
+    "bafrs:band" is) runs `kind` under that label (e.g. "bafrs:tube" with options {"bafrs:tube": {"mode": "tube"}},
+    "bafrs:band:scaled" the kind "bafrs:band")."""
     out = {}
     for name in predictors:
-        kind = name if name in reach.calibration.PREDICTORS else name.split(":")[0]
+        kind = name if name in reach.calibration.PREDICTORS else name.rsplit(":", 1)[0]
         res = {"scenes": {}, "calibrations": {}, "cpu_seconds": {}}
         for test in tests:
             c0 = time.process_time()
@@ -353,7 +358,8 @@ def main(argv=None) -> int:
     p.add_argument("--command", default=None, help="with --from-json: the command(s) that produced the file")
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
-    options = {"bafrs:tube": {"mode": "tube"}}
+    options = {"bafrs:tube": {"mode": "tube"}, "bafrs:band:scaled": {"speed_scaled": True},
+               "frs:band:scaled": {"speed_scaled": True}}
     if args.from_json:
         res = json.loads(Path(args.from_json).read_text())
     else:

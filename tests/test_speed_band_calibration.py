@@ -139,3 +139,24 @@ def test_a_scenario_with_a_band_calibration_predicts_with_the_band(band_calibrat
     band = reach.RelativeSpeedBand.from_list(band_calibration.speed_band)
     assert online.speeds == pytest.approx(band.band(0.9))
     assert online.predictor.human.min_speed == pytest.approx(band.band(0.9)[0])
+
+
+def test_speed_scaled_margins_grow_with_the_persons_top_speed():
+    """frs:band with speed-scaled scores: the calibrated set is the disk r0 + v_hi (t + q_k), q_k in seconds."""
+    tracks = changing_speed_walkers(300, np.random.default_rng(8))
+    cal = reach.calibrate(tracks, predictor="frs:band", alpha=0.1, max_samples=100, per_track=1,
+                          options={"speed_scaled": True})
+    assert cal.speed_scaled and cal.ok
+    back = reach.Calibration.from_dict(cal.to_dict())
+    assert back.speed_scaled and back == cal
+    t = DT * np.arange(9)
+    for v in (0.5, 1.5):
+        online = cal.online()
+        online.observe(t, np.column_stack([v * t, 0 * t]))
+        v_hi = online.speeds[1]
+        occ = online.predict()
+        for k in (2, 8):
+            r = cal.r0 + v_hi * (k * DT + cal.margins[k])
+            assert occ.sets[k].area == pytest.approx(math.pi * r * r, rel=0.03), (v, k)
+    with pytest.raises(reach.ReachError, match="speed band"):
+        reach.OnlinePredictor(reach.RationalIrrationalHuman(), (0.9, 0.1), lambda m: None, margins_per_speed=True)
