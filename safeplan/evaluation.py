@@ -45,7 +45,8 @@ EXTRA_PREDICTORS = {"bafrs:tube": "the BA-FRS in tube mode (any speed up to the 
                     "frs:band": "the full FRS disk of the top speed of that band",
                     "bafrs:band:scaled": "bafrs:band with speed-scaled scores (margins in seconds times the "
                                          "person's top speed)",
-                    "frs:band:scaled": "frs:band with speed-scaled scores"}
+                    "frs:band:scaled": "frs:band with speed-scaled scores",
+                    "bafrs:band:q10": "bafrs:band with the band's quantiles 0.1 and 0.9 (a narrower band)"}
 
 
 class EvaluationError(SafeplanError):
@@ -359,7 +360,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
     options = {"bafrs:tube": {"mode": "tube"}, "bafrs:band:scaled": {"speed_scaled": True},
-               "frs:band:scaled": {"speed_scaled": True}}
+               "frs:band:scaled": {"speed_scaled": True}, "bafrs:band:q10": {"band_quantiles": [0.1, 0.9]}}
     if args.from_json:
         res = json.loads(Path(args.from_json).read_text())
     else:
