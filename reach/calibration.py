@@ -317,7 +317,10 @@ class Calibration:
         d = asdict(self)
         d["prior"] = list(self.prior)
         d["margins"] = list(self.margins)
-        d["speed_band"] = list(self.speed_band)
+        if self.speed_band:
+            d["speed_band"] = list(self.speed_band)
+        else:
+            del d["speed_band"]       # files of kinds without a band stay as they were
         return d
 
     def save(self, path, overwrite: bool = False) -> Path:
@@ -564,5 +567,4 @@ def calibrate(tracks, predictor: str = "bafrs", alpha: float = 0.05, horizon: fl
     d = base.to_dict()
     d.update(margins=tuple(float(m) for m in margins), n_calibration=len(samples))
     d["prior"] = tuple(d["prior"])
-    d["speed_band"] = tuple(d["speed_band"])
     return Calibration(**d)
