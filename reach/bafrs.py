@@ -474,7 +474,8 @@ class BAFRSPredictor(Predictor):
     Parameters
     ----------
     human : HumanModel
-        The person's heading model (K = `human.n_lambda` hypotheses, speed in m/s).
+        The person's heading model (K = `human.n_lambda` hypotheses, speed in m/s; with a `min_speed` below
+        `speed` the person walks at any speed in [min_speed, speed]).
     delta : float
         Density threshold δ >= 0, 1/rad (δ = 0 gives the full FRS).
     gamma : float
