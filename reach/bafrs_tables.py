@@ -87,8 +87,9 @@ def _mixture_tables(cells, gshape, baxes, Lc, Lm, delta, R, OK, PB):
                     Rk[j] = Lk[j] / (m[j] + np.float32(1e-30))
 
 
-def _tabulated_hamiltonian(p, R, OK, PB, ev, gamma, mix_rate, mix_ref, out):
-    """H (n,) from the tables of `_mixture_tables` for costates p (ndim, n); ev (2, nh) float32 v_eff e_j."""
+def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, out):
+    """H (n,) from the tables of `_mixture_tables` for costates p (ndim, n); ev, evlo (2, nh) float32: the top
+    and lowest effective speeds times e_j (the position part is the larger of the two dot products)."""
     n = out.shape[0]
     K = PB.shape[1]
     nh = ev.shape[1]
@@ -97,11 +98,13 @@ def _tabulated_hamiltonian(p, R, OK, PB, ev, gamma, mix_rate, mix_ref, out):
         val = np.empty(nh, dtype=np.float32)
         e0 = ev[0]
         e1 = ev[1]
+        l0 = evlo[0]
+        l1 = evlo[1]
         for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
             px = np.float32(p[0, c])
             py = np.float32(p[1, c])
             for j in range(nh):
-                val[j] = px * e0[j] + py * e1[j]
+                val[j] = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
             drift = 0.0
             for k in range(K - 1):
                 pb = p[2 + k, c]
@@ -160,5 +163,5 @@ class MixtureTables:
             self.builds += 1
         out = np.empty(n)
         kernel = tabulated_hamiltonian_parallel if parallel else tabulated_hamiltonian
-        kernel(p, self.R, self.OK, self.PB, s.ev32, s.gamma, s.mix_rate, s.mix_ref, out)
+        kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, out)
         return out

@@ -1,6 +1,6 @@
 """The BA-FRS Hamiltonian kernel against a direct NumPy evaluation of its definition.
 
-H(z, p) = drift(z, p) + max over the allowed headings j of [v_eff p_xy . e_j + sum_k p_Pk gamma P+_k(u_j)], with
+H(z, p) = drift(z, p) + max over the allowed headings j and speeds s in [v_lo, v_hi] of [s p_xy . e_j + sum_k p_Pk gamma P+_k(u_j)], with
 P+_k(u_j) = P_k L_k(u_j) / sum_i P_i L_i(u_j), the allowed headings those whose window-maximum mixture reaches δ
 (all of them where none does), drift = sum_k p_Pk (rate (ref_k - P_k) - gamma P_k). The reference below is
 written from that definition in float64, cell by cell; the kernels work in float32 on vectorised heading loops
@@ -32,7 +32,9 @@ def reference_hamiltonian(system, cells, p):
         allowed = mm >= system.delta
         if not allowed.any():
             allowed[:] = True
-        val = p[0, c] * system.ev[0] + p[1, c] * system.ev[1]
+        # speed in [v_lo, v_hi]: s p_xy . e_j is linear in s, its maximum at one end of the band
+        val = np.maximum(p[0, c] * system.ev[0] + p[1, c] * system.ev[1],
+                         p[0, c] * system.evlo[0] + p[1, c] * system.evlo[1])
         drift = 0.0
         for k in range(K - 1):
             val = val + p[2 + k, c] * system.gamma * P[k] * system.Lc[q, k] / m
@@ -53,14 +55,21 @@ def three_goal_system():
     return BAFRSSystem(human, grid, 0.08, gamma=0.7, n_headings=40)
 
 
+def speed_band_system():
+    human = reach.RationalIrrationalHuman(sigma=0.4, speed=1.2, nominal_heading=0.3, min_speed=0.3)
+    grid = reach.Grid((-2.0, -2.0, 0.0), (2.0, 2.0, 1.0), (17, 21, 15))
+    return BAFRSSystem(human, grid, 0.1, gamma=1.0, n_headings=48)
+
+
 def scale(system):
     return max(np.abs(system.ev).max(), system.gamma) * 4.0
 
 
 @pytest.mark.parametrize("make", [two_goal_system, three_goal_system,
                                   lambda: two_goal_system(delta=5.0),
-                                  lambda: two_goal_system(intrinsic=MixingToward((0.3, 0.7), 0.4))],
-                         ids=["two-goals", "three-goals-4d", "no-heading-likely", "mixing"])
+                                  lambda: two_goal_system(intrinsic=MixingToward((0.3, 0.7), 0.4)),
+                                  speed_band_system],
+                         ids=["two-goals", "three-goals-4d", "no-heading-likely", "mixing", "speed-band"])
 def test_band_kernel_matches_the_definition(make):
     system = make()
     grid = system.grid
@@ -78,7 +87,8 @@ def test_band_kernel_matches_the_definition(make):
     assert system._tables.builds == 3
 
 
-@pytest.mark.parametrize("make", [two_goal_system, three_goal_system], ids=["two-goals", "three-goals-4d"])
+@pytest.mark.parametrize("make", [two_goal_system, three_goal_system, speed_band_system],
+                         ids=["two-goals", "three-goals-4d", "speed-band"])
 def test_box_kernel_matches_the_definition(make):
     system = make()
     grid = system.grid
