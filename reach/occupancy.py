@@ -255,7 +255,7 @@ class Occupancy:
         radii = np.broadcast_to(np.asarray(radii, dtype=float), times.shape)
         if np.any(radii < 0) or not np.all(np.isfinite(radii)):
             raise OccupancyError(f"disk radii must be finite and non-negative, got {radii}")
-        sets = [Point(c).buffer(r, quad_segs=32) if r > 0 else Polygon() for c, r in zip(centers, radii)]
+        sets = [circumscribed_disk(c, r) if r > 0 else Polygon() for c, r in zip(centers, radii)]
         return cls(times, sets)
 
     @classmethod
@@ -649,3 +649,22 @@ def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
         dy = (y[1] - y[0]) / 2 if len(y) > 1 else 1e-3
         polys = [shapely.box(x[i] - dx, y[j] - dy, x[i] + dx, y[j] + dy) for i, j in zip(ix, iy)]
     return _as_polygonal(shapely.union_all(polys))
+
+
+#: Segments per quarter circle of the polygons standing for disks and round buffers.
+DISK_QUAD_SEGS = 32
+
+
+def circumscription_factor(quad_segs: int = DISK_QUAD_SEGS) -> float:
+    """The factor by which a radius grows so that a polygon of `quad_segs` segments per quarter circle, its
+    vertices on the grown circle, contains the circle: 1 / cos(pi / (4 quad_segs)), times (1 + 1e-9) so the
+    tangent points lie strictly inside whatever the rounding of the vertices (1.0003 for 32 segments)."""
+    return (1.0 + 1e-9) / float(np.cos(np.pi / (4 * int(quad_segs))))
+
+
+def circumscribed_disk(center, radius: float, quad_segs: int = DISK_QUAD_SEGS) -> Polygon:
+    """The regular polygon of 4 quad_segs sides circumscribed about the disk of `radius` (m) around `center`
+    (x, y in m): it contains the disk and exceeds it by at most radius (1 / cos(pi / (4 quad_segs)) - 1)."""
+    c = np.asarray(center, dtype=float).reshape(2)
+    return Point(float(c[0]), float(c[1])).buffer(float(radius) * circumscription_factor(quad_segs),
+                                                  quad_segs=int(quad_segs))

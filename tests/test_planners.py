@@ -179,10 +179,18 @@ def test_a_goal_behind_the_robot_is_reached_in_the_receding_horizon(planner):
     assert all(p.ok for p in plans), [(p.status, p.message) for p in plans if not p.ok]
 
 
-def test_without_the_turn_attempt_the_nlp_brakes_for_a_goal_behind():
-    """The failure of issue 16, kept as a regression guard of the attempt that fixes it."""
-    plan = NLPPlanner(ROBOT, turn_first=False, evasive=False).plan([3.0, 0.0, math.pi, 0.3], (5.0, 0.0))
-    assert plan.status == PlanStatus.BRAKING and "Maximum_Iterations_Exceeded" in plan.message
+def test_without_the_turn_attempt_the_nlp_cannot_follow_a_goal_behind():
+    """The failure of issue 16, kept as a regression guard of the attempt that fixes it: the spline leaves along
+    the heading, so alone it either does not converge (braking) or turns around through the creep speed, which
+    the car (v >= 0, |omega| <= omega_max) cannot follow: its executed path departs from the spline by more
+    than 0.3 m. With the turn attempt the executed path is the planned one."""
+    state, goal = [3.0, 0.0, math.pi, 0.3], (5.0, 0.0)
+    alone = NLPPlanner(ROBOT, turn_first=False, evasive=False).plan(state, goal)
+    assert (alone.status == PlanStatus.BRAKING and "IPOPT did not converge" in alone.message
+            or alone.diagnostics["tracking_error"] > 0.3), (alone.status, alone.message)
+    turned = NLPPlanner(ROBOT, evasive=False).plan(state, goal)
+    assert turned.ok and turned.diagnostics["attempt"] == "turn"
+    assert turned.diagnostics["tracking_error"] < 0.05
 
 
 # -- walls, moving and nonconvex sets -----------------------------------------------------------------------

@@ -243,6 +243,11 @@ class NLPPlanner(Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
+    creep_speed : float or None, optional
+        v_eps (m/s), the speed below which the turn-rate and heading rows are relaxed (module docstring),
+        positive; None (default) uses 0.05 v_max.
+    goal_smoothing : float, optional
+        epsilon (m) of the smoothed distance sqrt(d^2 + epsilon^2) in the progress cost, positive; default 0.05.
 
     Raises
     ------
@@ -261,7 +266,8 @@ class NLPPlanner(Planner):
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
                  w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
-                 turn_first: bool = True, evasive: bool = True):
+                 turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
+                 goal_smoothing: float = 0.05):
         self._set_robot_and_horizon(robot, horizon, dt)
         self.turn_first = bool(turn_first)
         n_cp = int(round(self.horizon / 0.3)) + 3 if n_control_points is None else int(n_control_points)
@@ -280,7 +286,10 @@ class NLPPlanner(Planner):
         self.warm_start = bool(warm_start)
         self.max_iter = int(max_iter)
         self.warm_max_iter = int(warm_max_iter)
-        self.creep_speed = 0.02 * self.robot.v_max  # v_eps of the turn-rate rows (m/s), module docstring
+        # v_eps of the turn-rate and heading rows (m/s), module docstring
+        self.creep_speed = (0.05 * self.robot.v_max if creep_speed is None
+                            else _positive_finite("creep_speed", creep_speed))
+        self.goal_smoothing = _positive_finite("goal_smoothing", goal_smoothing)
         self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
         self.tol = _positive_finite("tol", tol)
         self.warm_mu = _positive_finite("warm_mu", warm_mu)
@@ -383,7 +392,7 @@ class NLPPlanner(Planner):
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
         goal = ca.repmat(ca.reshape(par["goal"], 1, 2), N, 1)
-        dist = ca.sqrt(ca.sum2((pos[1:, :] - goal) ** 2) + 1e-4)
+        dist = ca.sqrt(ca.sum2((pos[1:, :] - goal) ** 2) + self.goal_smoothing ** 2)
         cost = (w["progress"] * ca.sum1(dist) / N + w["terminal"] * dist[N - 1]
                 + w["accel"] * self.dt * ca.sum1(ca.sum2(acc ** 2))
                 + w["stop"] * par["stop"] * ca.sum2(vel[N, :] ** 2)
