@@ -4,7 +4,7 @@ import textwrap
 
 import pytest
 
-from safeplan import ScenarioError, load_scenario
+from safeplan import NLPPlanner, ScenarioError, SplinePlanner, load_scenario
 from safeplan.cli import main
 from safeplan.scenario import check_scenario
 from safeplan.simulate import build_planner, build_predictor
@@ -109,19 +109,23 @@ def test_check_names_scenario_keys_the_options_clash_with(tmp_path):
 
 
 def test_check_refuses_a_planner_horizon_too_short_for_the_nlp_planner(tmp_path):
-    # the file's own rule (horizon >= 2 dt) accepts 0.25 s, but the NLP planner needs 5 control points
-    p = write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 0.25\ndt = 0.05\nreplan = 0.25\n")
-    sc = load_scenario(p)
+    # 0.25 s is 5 steps of 0.05 s, but the NLP planner needs 5 control points; the file reader refuses it
+    # already (so `run` does too), naming the key
     with pytest.raises(ValueError):
-        build_planner(sc, "nlp")
+        NLPPlanner(horizon=0.25, dt=0.05)
+    p = write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 0.25\ndt = 0.05\nreplan = 0.25\n")
+    with pytest.raises(ScenarioError, match="planner.horizon: .*0.25"):
+        load_scenario(p)
     msg = check_error(p)
     assert "planner.horizon:" in msg and "n_control_points" in msg
 
 
 def test_check_refuses_a_planner_horizon_that_is_not_a_multiple_of_dt(tmp_path):
-    p = write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 1.05\ndt = 0.1\n")
     with pytest.raises(ValueError):
-        build_planner(load_scenario(p), "spline")
+        SplinePlanner(horizon=1.05, dt=0.1)
+    p = write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 1.05\ndt = 0.1\n")
+    with pytest.raises(ScenarioError, match="planner.horizon: .*1.05"):
+        load_scenario(p)
     msg = check_error(p)
     assert "planner.horizon:" in msg and "multiple" in msg
 

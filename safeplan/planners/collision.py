@@ -23,9 +23,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..plan import Problem, set_at
+from reach import Occupancy
+
+from ..plan import Problem
 from ..robot import DubinsCar
 from .sdf import SDFStack, human_sdf_stack, obstacle_sdf
+
+
+_TIME_TOL = 1e-9  # s, as `reach.Occupancy.at`
+
+
+def sets_around(occ: Occupancy, t: float) -> tuple:
+    """The sets of `occ` whose union is its set at time t (s) (`safeplan.plan.set_at`): the first set before its
+    range, the last after it, set k at output time k (within 1e-9 s), else the two sets around t.
+
+    The grids rasterize each of them as a layer of the same slice (a node is inside the union when it is
+    inside one of them), so the union polygon itself is never computed, and each set's edges are extracted
+    once however many samples it serves (`sdf.geometry_edges` caches them per geometry object)."""
+    times = occ.times
+    if t <= times[0]:
+        return (occ.sets[0],)
+    if t >= times[-1]:
+        return (occ.sets[-1],)
+    i = int(np.searchsorted(times, t))
+    if abs(times[i] - t) <= _TIME_TOL:
+        return (occ.sets[i],)
+    if abs(times[i - 1] - t) <= _TIME_TOL:
+        return (occ.sets[i - 1],)
+    return occ.sets[i - 1], occ.sets[i]
 
 
 @dataclass
@@ -95,7 +120,7 @@ class CollisionModel:
         x0 = problem.state[:2]
         n = len(offsets)
         reach = self.robot.v_max * offsets + self.pad
-        slice_sets = [[set_at(occ, t) for occ in problem.humans] for t in times[1:]]
+        slice_sets = [[g for occ in problem.humans for g in sets_around(occ, t)] for t in times[1:]]
         humans = human_sdf_stack(slice_sets, np.repeat(x0[None], n, axis=0), reach, self.pad, self.grid_size)
         obstacles = self._obstacle_grid(problem, self.robot.v_max * float(offsets[-1]) + self.pad)
         human_clear = self.robot.radius + self.human_margin + 0.5 * humans.spacing

@@ -69,6 +69,13 @@ from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+#: The shortest horizon (s) with the default number of control points, round(horizon / 0.3) + 3 >= 5.
+MIN_HORIZON = 0.45
+
+
+def default_control_points(horizon: float) -> int:
+    """The default number of spline control points for a horizon (s): round(horizon / 0.3) + 3."""
+    return round(float(horizon) / 0.3) + 3
 
 
 class _Layout:
@@ -270,7 +277,14 @@ class NLPPlanner(Planner):
                  goal_smoothing: float = 0.05):
         self._set_robot_and_horizon(robot, horizon, dt)
         self.turn_first = bool(turn_first)
-        n_cp = int(round(self.horizon / 0.3)) + 3 if n_control_points is None else int(n_control_points)
+        if n_control_points is None:
+            n_cp = default_control_points(self.horizon)
+            if n_cp < 5:
+                raise PlannerError(f"horizon ({horizon} s) is too short for the default round(horizon / 0.3) + 3 = "
+                                   f"{n_cp} control points (at least 5): give a horizon of at least "
+                                   f"{MIN_HORIZON} s, or n_control_points")
+        else:
+            n_cp = int(n_control_points)
         if n_cp < 5:
             raise PlannerError(f"n_control_points must be at least 5, got {n_control_points!r}")
         self.n_control_points = n_cp

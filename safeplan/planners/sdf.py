@@ -196,6 +196,43 @@ def _signed_distance_kernel(mask, spacing, far, out):
                 out[k, i, j] = min(max(val, -far), far)
 
 
+@numba.njit(cache=True)
+def _rasterize_union_kernel(edges, layer_start, layer_slice, verts, vert_start, origins, spacing, size, mask):
+    """Inside masks of the union of layers per slice (in place, mask (K, size, size) OR-ed): each layer is filled
+    by the even-odd rule over its own edges edges[layer_start[l]:layer_start[l + 1]] in the window of its slice
+    layer_slice[l]; a layer that holds no node marks its vertices' nearest nodes
+    (verts[vert_start[l]:vert_start[l + 1]]) instead."""
+    counts = np.zeros((size, size + 1), dtype=np.int32)  # [y index, first x index]
+    for layer in range(layer_slice.shape[0]):
+        k = layer_slice[layer]
+        ox, oy, h = origins[k, 0], origins[k, 1], spacing[k]
+        counts[:, :] = 0
+        for e in range(layer_start[layer], layer_start[layer + 1]):
+            x1, y1, x2, y2 = edges[e, 0], edges[e, 1], edges[e, 2], edges[e, 3]
+            ja, jb = (y1 - oy) / h, (y2 - oy) / h
+            lo = int(min(max(np.ceil(min(ja, jb)), 0.0), size))
+            hi = int(min(max(np.ceil(max(ja, jb)), 0.0), size))
+            for j in range(lo, hi):  # rows with min(y1, y2) <= Y < max(y1, y2)
+                y_row = oy + j * h
+                x_cross = x1 + (y_row - y1) / (y2 - y1) * (x2 - x1)
+                col = int(min(max(np.ceil((x_cross - ox) / h), 0.0), size))
+                counts[j, col] += 1
+        any_inside = False
+        for j in range(size):
+            parity = 0
+            for i in range(size):
+                parity += counts[j, i]
+                if parity % 2 == 1:
+                    mask[k, i, j] = True
+                    any_inside = True
+        if not any_inside:  # smaller than a cell: its vertices' nodes count as inside
+            for v in range(vert_start[layer], vert_start[layer + 1]):
+                i = int(np.rint((verts[v, 0] - ox) / h))
+                j = int(np.rint((verts[v, 1] - oy) / h))
+                if 0 <= i < size and 0 <= j < size:
+                    mask[k, i, j] = True
+
+
 def signed_distance_grids(layers, layer_slice, n_slices: int, origins, spacing, size: int) -> np.ndarray:
     """Signed distances (n_slices, size, size) in metres of the union of the layers of each slice.
 
@@ -212,15 +249,12 @@ def signed_distance_grids(layers, layer_slice, n_slices: int, origins, spacing, 
     if not layers:
         return out
     layer_slice = np.asarray(layer_slice, dtype=np.int64)
-    masks = rasterize([(e, np.zeros((0, 2))) for e, _ in layers], origins[layer_slice], spacing[layer_slice], size)
+    edges = np.ascontiguousarray(np.vstack([e for e, _ in layers] + [np.zeros((0, 4))]), dtype=float)
+    verts = np.ascontiguousarray(np.vstack([v for _, v in layers] + [np.zeros((0, 2))]), dtype=float)
+    layer_start = np.concatenate([[0], np.cumsum([len(e) for e, _ in layers])]).astype(np.int64)
+    vert_start = np.concatenate([[0], np.cumsum([len(v) for _, v in layers])]).astype(np.int64)
     mask = np.zeros((n_slices, size, size), dtype=np.bool_)
-    for layer, k in enumerate(layer_slice):
-        mask[k] |= masks[layer]
-        verts = layers[layer][1]
-        if len(verts) and not masks[layer].any():  # smaller than a cell: its vertices' nodes count as inside
-            ij = np.rint((verts - origins[k]) / spacing[k]).astype(int)
-            ok = np.all((ij >= 0) & (ij < size), axis=1)
-            mask[k, ij[ok, 0], ij[ok, 1]] = True
+    _rasterize_union_kernel(edges, layer_start, layer_slice, verts, vert_start, origins, spacing, size, mask)
     _signed_distance_kernel(mask, spacing, SDF_FAR, out)
     return out
 

@@ -147,6 +147,7 @@ def _calibration(t: Table, base: Path) -> str | None:
 
 
 def read_predictor(t: Table, base: Path) -> PredictorConfig:
+    from .validate import predictor_class, refuse_booleans
     kind = t.take("kind", "str", "bafrs", choices=PREDICTOR_KINDS)
     horizon, horizons = _horizon(t)
     step = t.take("step", "float", 0.25, lambda v: 0 < v <= min([horizon, *horizons.values()]),
@@ -163,16 +164,45 @@ def read_predictor(t: Table, base: Path) -> PredictorConfig:
             if bad in opts:
                 t.fail(f"{k}.{bad}", "set by the scenario (predictor.r0, predictor.gamma, humans[].model); "
                                      "remove it here")
+        refuse_booleans(t.source, t.key(k), predictor_class(k), opts)
     return p
 
 
+def _check_planner_horizon(t: Table, key: str, horizon: float, dt: float, dt_key: str, nlp_options: dict) -> None:
+    """Refuse a planner horizon (s) that is not a whole multiple (>= 2) of dt (s), or that is shorter than the NLP
+    planner's `MIN_HORIZON` when [planner.nlp] does not set n_control_points; names `key` and the value."""
+    from ..planners.nlp import MIN_HORIZON, default_control_points
+    steps = horizon / dt
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        t.fail(key, f"must be a whole multiple of {dt_key} = {dt:g} s (the plan's samples), got {horizon!r} "
+                    f"({steps:.4g} steps); e.g. {max(2, math.floor(steps)) * dt:g} or {max(2, math.ceil(steps)) * dt:g}")
+    if round(steps) < 2:
+        t.fail(key, f"must be at least 2 {dt_key} = {2 * dt:g} s, got {horizon!r}")
+    if "n_control_points" not in nlp_options and default_control_points(horizon) < 5:
+        t.fail(key, f"must be at least {MIN_HORIZON:g} s, got {horizon!r}: the NLP planner (used with --planner nlp "
+                    f"too) needs 5 spline control points, round(horizon / 0.3) + 3; or set "
+                    f"planner.nlp.n_control_points")
+
+
 def read_planner(t: Table) -> PlannerConfig:
+    from .validate import planner_class, refuse_booleans
     kind = t.take("kind", "str", "nlp", choices=PLANNER_KINDS)
     dt = t.take("dt", "float", 0.1, positive, "must be positive (s)")
-    horizon = t.take("horizon", "float", 3.0, lambda v: v >= 2 * dt, f"must be at least 2 dt = {2 * dt:g} s")
+    horizon = t.take("horizon", "float", 3.0, positive, "must be positive (s)")
     replan = t.take("replan", "float", 0.5, lambda v: 0 < v <= horizon, f"must lie in (0, horizon = {horizon}] s")
     p = PlannerConfig(kind=kind, horizon=horizon, dt=dt, replan=replan, options=_options(t, PLANNER_KINDS))
     t.done()
+    for k, opts in p.options.items():
+        refuse_booleans(t.source, t.key(k), planner_class(k), opts)
+    nlp_options = p.options.get("nlp", {})
+    _check_planner_horizon(t, "horizon", horizon, dt, "planner.dt", nlp_options)
+    for k, opts in p.options.items():  # [planner.<kind>] may set its own horizon or dt
+        if "horizon" in opts or "dt" in opts:
+            sub = Table(opts, t.source, t.key(k), t.error)
+            h = sub.take("horizon", "float", horizon, positive, "must be positive (s)")
+            d = sub.take("dt", "float", dt, positive, "must be positive (s)")
+            _check_planner_horizon(sub, "horizon" if "horizon" in opts else "dt", h, d,
+                                   sub.key("dt") if "dt" in opts else "planner.dt", nlp_options if k == "nlp" else {})
     return p
 
 

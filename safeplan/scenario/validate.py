@@ -22,12 +22,14 @@ from .spec import PLANNER_KINDS, PREDICTOR_KINDS, Scenario
 _SET_BY_SCENARIO = {"self", "human", "model", "speed", "gamma", "r0", "initial_radius", "robot"}
 
 
-def _predictor_class(kind: str):
+def predictor_class(kind: str):
+    """The predictor class of a [predictor.<kind>] table."""
     import reach
     return {"bafrs": reach.BAFRSPredictor, "bayes": reach.BayesPredictor, "frs": reach.FullFRSPredictor}[kind]
 
 
-def _planner_class(kind: str):
+def planner_class(kind: str):
+    """The planner class of a [planner.<kind>] table."""
     from .. import planners
     return {"nlp": planners.NLPPlanner, "spline": planners.SplinePlanner}[kind]
 
@@ -67,6 +69,35 @@ def _check_option_names(source: str, table: str, cls, opts: dict):
                                 f"got {describe(value)}")
 
 
+def _takes_booleans(param: inspect.Parameter) -> bool:
+    """Whether a keyword argument may be a bool: its default is one, or (default None) its annotation names bool
+    or no number type."""
+    if isinstance(param.default, bool):
+        return True
+    if is_number(param.default):
+        return False
+    note = param.annotation if isinstance(param.annotation, str) else getattr(param.annotation, "__name__", "")
+    return "bool" in note or not ("float" in note or "int" in note)
+
+
+def refuse_booleans(source: str, table: str, cls, opts: dict) -> None:
+    """Raise `ScenarioError` for an option of [table] given as true / false where `cls` takes a number.
+
+    TOML booleans are not numbers, though Python would take them as 1 and 0; this runs when the file is read,
+    so `safeplan run` refuses what `safeplan check` does. Names the source, the key and the value."""
+    import reach
+    params = dict(inspect.signature(cls).parameters)
+    if cls is reach.BAFRSPredictor:
+        params.update({k: v for k, v in inspect.signature(reach.CachedBAFRSPredictor).parameters.items()
+                       if k in _CACHE_OPTIONS["bafrs"]})
+    for key, value in opts.items():
+        if isinstance(value, bool) and key in params and not _takes_booleans(params[key]):
+            default = params[key].default
+            shown = "" if default is inspect.Parameter.empty else f" (default {default!r})"
+            raise ScenarioError(f"{source}: {table}.{key}: must be a number{shown}, got {describe(value)}; "
+                                f"true and false are not numbers")
+
+
 def _message(exc: Exception, table: str) -> str:
     msg = str(exc)
     return msg[len(table) + 2:] if msg.startswith(table + ": ") else msg
@@ -102,7 +133,7 @@ def _check_predictors(sc: Scenario, models):
     for kind in PREDICTOR_KINDS:
         table = f"predictor.{kind}"
         opts = cfg.kwargs(kind)
-        _check_option_names(sc.source, table, _predictor_class(kind), opts)
+        _check_option_names(sc.source, table, predictor_class(kind), opts)
         used = "the scenario's predictor" if kind == cfg.kind else f"used with --predictor {kind}"
         for i, (h, model) in enumerate(zip(sc.humans, models)):
             def build(o, model=model, kind=kind):
@@ -124,7 +155,7 @@ def _check_planners(sc: Scenario):
     for kind in PLANNER_KINDS:
         table = f"planner.{kind}"
         opts = sc.planner.kwargs(kind)
-        _check_option_names(sc.source, table, _planner_class(kind), opts)
+        _check_option_names(sc.source, table, planner_class(kind), opts)
         used = "the scenario's planner" if kind == sc.planner.kind else f"used with --planner {kind}"
 
         def build(o, kind=kind):
