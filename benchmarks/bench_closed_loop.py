@@ -22,19 +22,31 @@ every person present in the recording is predicted). The symmetry table lives in
 whole episode, those solves included), the timed cached episodes find them (warm). Target: a median step of at
 most 0.1 s with the cache.
 
+Code before / after (`--baseline REF`, issue 11's leftovers): the crowd case's cached episodes run again with the
+code of the git revision REF (`git archive REF` into a temporary folder, the episodes in a subprocess whose
+`PYTHONPATH` puts that copy first) and with the working tree, in the same run, alternating `--baseline-rounds`
+times (default 2; before, after, before, after, ...), each round `--crowd-episodes` episodes after an untimed
+warm-up episode; every episode's per-replan CPU medians are pooled per side and their median reported, with
+`speedup_cpu` = before / after of the median CPU step. `--skip-uncached` leaves out the (slow) cache-off rows.
+
     python benchmarks/bench_closed_loop.py [--cases default crowd] [--scenario misspecified_goal]
                                            [--predictors bafrs bayes frs] [--planners nlp spline] [--seed 0]
                                            [--crowd-window students001#0] [--crowd-duration 12]
                                            [--crowd-sensing-range 50] [--crowd-episodes 2] [--repeats 5]
+                                           [--baseline REF] [--baseline-rounds 2] [--skip-uncached]
                                            [--json] [--write-docs]
 """
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -177,7 +189,7 @@ def crowd_case(args) -> None:
             for planner in args.planners:
                 crowd_episode(data, planner, False, args.seed, duration=1.0)  # Numba, CasADi loaded: untimed
                 first = crowd_episode(data, planner, True, args.seed) if not rows else None
-                for cache in (True, False):
+                for cache in (True,) if args.skip_uncached else (True, False):
                     runs = [crowd_episode(data, planner, cache, args.seed)
                             for _ in range(args.crowd_episodes if cache else 1)]
                     best = min(runs, key=lambda r: r["step_cpu_median_s"])
@@ -192,9 +204,11 @@ def crowd_case(args) -> None:
             else:
                 os.environ["SAFEPLAN_CACHE"] = previous
     for planner in args.planners:
-        on, off = [r for r in rows if r["planner"] == planner]
-        on["speedup_cpu"] = off["step_cpu_median_s"] / on["step_cpu_median_s"]
-        on["speedup_wall"] = off["step_median_s"] / on["step_median_s"]
+        pair = [r for r in rows if r["planner"] == planner]
+        if len(pair) == 2:
+            on, off = pair
+            on["speedup_cpu"] = off["step_cpu_median_s"] / on["step_cpu_median_s"]
+            on["speedup_wall"] = off["step_median_s"] / on["step_median_s"]
     cols = ["planner", "bafrs_cache", "steps", "people_median", "step_median_s", "step_cpu_median_s",
             "predict_median_s", "predict_cpu_median_s", "plan_median_s", "plan_cpu_median_s", "step_max_s",
             "first_step_s", "speedup_cpu", "speedup_wall", "episode_wall_s", "episode_cpu_s",
@@ -208,6 +222,70 @@ def crowd_case(args) -> None:
                "step_s": pc["step"], "bafrs": pc["bafrs"], "r0": pc["r0"], "replan_s": data["planner"]["replan"],
                "cached_episodes": args.crowd_episodes, "seed": args.seed, "cpus": os.cpu_count(),
                "load_1min": round(os.getloadavg()[0], 2)})
+
+
+_EPISODE_KEYS = ("step_median_s", "step_cpu_median_s", "predict_cpu_median_s", "plan_median_s", "plan_cpu_median_s",
+                 "step_max_s", "episode_cpu_s")
+
+
+def worker_episodes(args) -> None:
+    """`--crowd-worker PLANNER`: an untimed warm-up episode, then `--crowd-episodes` cached episodes of the crowd
+    window with the code this process imports; prints their results as one JSON list (for `--baseline`)."""
+    data = crowd_window(args.crowd_window, args.crowd_duration)
+    data = {**data, "run": {**data["run"], "sensing_range": args.crowd_sensing_range}}
+    crowd_episode(data, args.crowd_worker, True, args.seed, duration=1.0)
+    crowd_episode(data, args.crowd_worker, True, args.seed)  # builds the symmetry-table entries it needs
+    runs = [crowd_episode(data, args.crowd_worker, True, args.seed) for _ in range(args.crowd_episodes)]
+    print(json.dumps(runs, default=float))
+
+
+def _export(ref: str, folder: str) -> Path:
+    """The repository's files at git revision `ref` (`git archive`), unpacked into `folder`."""
+    repo = Path(__file__).resolve().parent.parent
+    out = Path(folder) / "baseline"
+    out.mkdir()
+    archive = subprocess.run(["git", "-C", str(repo), "archive", "--format=tar", ref], check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(out)], input=archive, check=True)
+    return out
+
+
+def _pooled(runs: list) -> dict:
+    """Medians over episodes of each per-episode figure (each itself a median over the episode's replans)."""
+    return {k: _median([r[k] for r in runs]) for k in _EPISODE_KEYS} | {"episodes": len(runs)}
+
+
+def baseline_case(args) -> None:
+    """Code before (git revision --baseline) and after (the working tree): cached crowd episodes, alternating."""
+    script = Path(__file__).resolve()
+    base_cmd = [sys.executable, str(script), "--crowd-window", args.crowd_window, "--crowd-duration",
+                str(args.crowd_duration), "--crowd-sensing-range", str(args.crowd_sensing_range),
+                "--crowd-episodes", str(args.crowd_episodes), "--seed", str(args.seed)]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-closed-loop-baseline-") as folder:
+        before_tree = _export(args.baseline, folder)
+        env_common = {**os.environ, "SAFEPLAN_CACHE": str(Path(folder) / "cache")}
+        for planner in args.planners:
+            runs = {"before": [], "after": []}
+            for _ in range(args.baseline_rounds):
+                for side, tree in (("before", before_tree), ("after", script.parent.parent)):
+                    env = {**env_common, "PYTHONPATH": os.pathsep.join([str(tree), env_common.get("PYTHONPATH", "")])}
+                    out = subprocess.run(base_cmd + ["--crowd-worker", planner], env=env, cwd=str(tree), check=True,
+                                         capture_output=True, text=True).stdout
+                    runs[side] += json.loads(out.strip().splitlines()[-1])
+            before, after = _pooled(runs["before"]), _pooled(runs["after"])
+            for side, pooled in (("before", before), ("after", after)):
+                row = {"planner": planner, "code": args.baseline if side == "before" else "working tree", **pooled}
+                if side == "after":
+                    row["speedup_cpu"] = before["step_cpu_median_s"] / after["step_cpu_median_s"]
+                    row["plan_speedup_cpu"] = before["plan_cpu_median_s"] / after["plan_cpu_median_s"]
+                rows.append(row)
+    cols = ["planner", "code", "episodes", *_EPISODE_KEYS, "speedup_cpu", "plan_speedup_cpu"]
+    rows = [{c: r.get(c) for c in cols} for r in rows]
+    emit(f"closed-loop step with a crowd, code before ({args.baseline}) and after (working tree): recorded window "
+         f"{args.crowd_window}, BA-FRS cache on", rows, args.json,
+         meta={"baseline": args.baseline, "rounds": args.baseline_rounds, "episodes_per_round": args.crowd_episodes,
+               "seed": args.seed, "cpus": os.cpu_count(), "load_1min": round(os.getloadavg()[0], 2)})
 
 
 def default_case(args) -> None:
@@ -259,7 +337,18 @@ def main(argv=None):
     p.add_argument("--crowd-episodes", type=int, default=2,
                    help="cached episodes per planner in the crowd case (the one with the lowest median CPU step "
                         "is reported; the uncached path runs once)")
+    p.add_argument("--baseline", default=None, metavar="REF",
+                   help="also run the crowd case's cached episodes with the code of git revision REF (before) and "
+                        "the working tree (after), alternating")
+    p.add_argument("--baseline-rounds", type=int, default=2, help="alternations of --baseline (default 2)")
+    p.add_argument("--skip-uncached", action="store_true", help="crowd case: leave out the cache-off episodes")
+    p.add_argument("--crowd-worker", default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.crowd_worker:
+        worker_episodes(args)
+        return
+    if args.baseline and "crowd" in args.cases:
+        baseline_case(args)
     if "default" in args.cases:
         default_case(args)
     if "crowd" in args.cases:

@@ -238,7 +238,8 @@ class Occupancy:
             Disk centres (m).
         radii : float or array_like of float, shape (T,)
             Disk radii (m), finite and non-negative; a scalar applies to every time. A radius of 0 gives an
-            empty set. Disks are polygons with 32 segments per quarter circle, inscribed in the true circle.
+            empty set. Disks are polygons with 32 segments per quarter circle circumscribed about the true
+            circle (`circumscribed_disk`): each contains its disk, and exceeds it by at most 0.03 % of the radius.
 
         Returns
         -------
@@ -408,10 +409,11 @@ class Occupancy:
         Returns
         -------
         Occupancy
-            The grown sets on the same times, with the same `truncated_from`.
+            The grown sets on the same times, with the same `truncated_from`. For a positive distance each
+            polygon contains the exact grown set (every point within `distance` of the set): its round corners
+            are circumscribed (`grown`), never cut inside the arcs.
         """
-        return Occupancy(self.times, [g.buffer(distance) if not g.is_empty else g for g in self.sets],
-                         self.truncated_from)
+        return Occupancy(self.times, [grown(g, distance) for g in self.sets], self.truncated_from)
 
     def shifted_time(self, dt: float) -> "Occupancy":
         """The same sets `dt` seconds later (`truncated_from` shifted with them).
@@ -595,7 +597,7 @@ def apply_edge_policy(occupancy: "Occupancy", edge_time: float | None, grid, on_
 def _grow(g: BaseGeometry, distance: float, simplify: float) -> BaseGeometry:
     if g.is_empty:
         return g
-    out = g.buffer(distance, quad_segs=8) if distance > 0 else g
+    out = grown(g, distance, quad_segs=8) if distance > 0 else g
     if simplify > 0:
         out = _as_polygonal(shapely.make_valid(out.simplify(simplify, preserve_topology=True)))
     return out
@@ -668,3 +670,21 @@ def circumscribed_disk(center, radius: float, quad_segs: int = DISK_QUAD_SEGS) -
     c = np.asarray(center, dtype=float).reshape(2)
     return Point(float(c[0]), float(c[1])).buffer(float(radius) * circumscription_factor(quad_segs),
                                                   quad_segs=int(quad_segs))
+
+
+def grown(geom: BaseGeometry, distance: float, quad_segs: int = 16) -> BaseGeometry:
+    """`geom` buffered by `distance` (m) so that the polygon contains the exact grown set (for distance > 0).
+
+    shapely (GEOS) draws a round join with vertices on the circle of the buffer distance and chords inside it;
+    a join of angle A gets round(A / q) chords, q = pi / (2 quad_segs), so one chord spans up to 1.5 q (a join
+    narrower than q / 2 gets a single chord), and a plain buffer is smaller than the grown set by up to
+    distance (1 - cos(0.75 q)). Buffering by distance / cos(0.75 q) puts every chord at least `distance` from
+    the set (0.27 % more for the default 16). Empty geometries stay empty; a distance <= 0 is a plain buffer
+    (0: the geometry itself).
+    """
+    if geom.is_empty or distance == 0:
+        return geom
+    if distance < 0:
+        return geom.buffer(distance, quad_segs=int(quad_segs))
+    factor = (1.0 + 1e-9) / float(np.cos(0.75 * np.pi / (2 * int(quad_segs))))
+    return geom.buffer(float(distance) * factor, quad_segs=int(quad_segs))

@@ -243,10 +243,11 @@ class DubinsCar:
         Returns
         -------
         shapely.Polygon
-            The disk of radius `radius` (m) around (x, y), 32 segments per quarter circle.
+            The disk of radius `radius` (m) around (x, y): a polygon of 32 segments per quarter circle
+            circumscribed about it (`reach.occupancy.circumscribed_disk`), so it contains the whole disk.
         """
-        from shapely.geometry import Point
-        return Point(float(x), float(y)).buffer(self.radius, quad_segs=32)
+        from reach.occupancy import circumscribed_disk
+        return circumscribed_disk((x, y), self.radius)
 
 
 def rollout_unchecked(state, controls, steps) -> np.ndarray:

@@ -237,7 +237,7 @@ class NLPPlanner(Planner):
     penalty : float, optional
         rho, the weight of the L1 collision slacks (slacks in m), default 20, >= 0.
     tol : float, optional
-        IPOPT's tolerance, default 1e-4.
+        IPOPT's tolerance, default 1e-3 (every returned plan passes the exact check anyway).
     warm_mu : float, optional
         IPOPT's initial barrier parameter on warm starts, default 1e-5.
     ipopt_options : dict or None, optional
@@ -271,7 +271,7 @@ class NLPPlanner(Planner):
                  human_speed: float = 0.6, buffer: float = 0.02, brake_decel: float = 1.0,
                  warm_start: bool = True, max_iter: int = 80, warm_max_iter: int = 40, max_cpu_time: float = 10.0,
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
-                 w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
+                 w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-3, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
                  goal_smoothing: float = 0.05):
@@ -641,8 +641,10 @@ class NLPPlanner(Planner):
         if name == "warm":
             args["lam_g0"], args["lam_x0"] = self._shifted_duals(problem.t0 - self._warm["t0"])
         sol, stats = solver.solve(**args)
-        iters = int(stats.get("iter_count", 0))
         status = str(stats.get("return_status", "unknown"))
+        iters = int(stats.get("iter_count", 0))
+        if not 0 <= iters <= max(self.max_iter, self.warm_max_iter):  # not set when IPOPT refused to start
+            iters = 0
         diag = {"ipopt_status": status, "solver_time": time.perf_counter() - started,
                 "grid_time": ctx["grid_time"], "human_cell": float(np.max(ctx["humans"].spacing)),
                 "obstacle_cell": float(ctx["obstacles"].spacing[0])}

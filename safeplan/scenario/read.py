@@ -5,7 +5,9 @@ import math
 from pathlib import Path
 
 import shapely
-from shapely.geometry import Point, Polygon, box as shapely_box
+from shapely.geometry import Polygon, box as shapely_box
+
+from reach.occupancy import circumscribed_disk
 
 from ..config import REQUIRED, Table, convert, is_number, nonneg, positive
 from ..errors import ScenarioError
@@ -79,7 +81,7 @@ def read_world(t: Table) -> World:
             c = ot.take("circle", "vec3")
             if c[2] <= 0:
                 ot.fail("circle", f"must be [x, y, radius] with radius > 0, got {list(c)}")
-            geom = Point(c[0], c[1]).buffer(c[2], quad_segs=16)
+            geom = circumscribed_disk((c[0], c[1]), c[2], quad_segs=16)  # contains the whole circle
         if not geom.is_valid:
             ot.fail(kind, f"is not a valid polygon ({shapely.is_valid_reason(geom)})")
         if geom.area <= 0:
