@@ -47,17 +47,12 @@ def geometry_edges(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
 def _geometry_edges(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
     if geom is None or geom.is_empty:
         return np.zeros((0, 4)), np.zeros((0, 2))
-    rings = shapely.get_rings(shapely.get_parts(geom))
-    edges, verts = [], []
-    for ring in rings:
-        c = shapely.get_coordinates(ring)
-        if len(c) < 2:
-            continue
-        edges.append(np.hstack([c[:-1], c[1:]]))
-        verts.append(c[:-1])
-    if not edges:
+    coords, ring = shapely.get_coordinates(shapely.get_rings(shapely.get_parts(geom)), return_index=True)
+    follows = ring[1:] == ring[:-1]                    # point i and i + 1 belong to the same ring: an edge
+    if not follows.any():
         return np.zeros((0, 4)), np.zeros((0, 2))
-    return np.vstack(edges), np.vstack(verts)
+    edges = np.hstack([coords[:-1][follows], coords[1:][follows]])
+    return edges, coords[:-1][follows]                 # every ring's points but its closing one
 
 
 @numba.njit(cache=True)
