@@ -139,3 +139,27 @@ def test_nlp_rows_evaluate_the_same_spline():
     np.testing.assert_allclose(rows_h, d_h + x[n_free:n_free + n] - ctx["margin_h"], atol=1e-7)
     np.testing.assert_allclose(rows_o, d_o + x[n_free + n:] - ctx["margin_o"], atol=1e-7)
     assert math.isfinite(float(np.sum(rows_h)))
+
+
+def test_the_sets_around_a_time_are_the_set_in_force_there():
+    """`collision.sets_around` lists the sets whose union is `plan.set_at` (the exact check's semantics): before
+    the range the first set, after it the last, at an output time that set, between two the pair."""
+    from reach import Occupancy
+    from safeplan.plan import set_at
+    from safeplan.planners.collision import sets_around
+    times = np.array([0.0, 0.25, 0.5, 0.75])
+    occ = Occupancy.from_disks(times, np.column_stack([times * 2, np.zeros(4)]), 0.3)
+    for t in [-1.0, 0.0, 1e-10, 0.1, 0.25, 0.25 + 5e-10, 0.3, 0.75 - 1e-10, 0.75, 2.0]:
+        parts = sets_around(occ, t)
+        assert 1 <= len(parts) <= 2
+        assert shapely.union_all(parts).symmetric_difference(set_at(occ, t)).area < 1e-12, t
+
+
+def test_layers_of_one_slice_rasterise_as_their_union():
+    """Two overlapping sets passed as two layers of a slice give the grid of their union polygon (one layer)."""
+    a, b = Point(0.0, 0.0).buffer(0.5), box(0.2, -0.2, 1.2, 0.3)
+    origins, spacing = sdf.square_windows([[0.3, 0.0]], [1.5], 41)
+    layered = sdf.signed_distance_grids([sdf.geometry_edges(a), sdf.geometry_edges(b)], [0, 0], 1, origins,
+                                        spacing, 41)
+    union = sdf.signed_distance_grids([sdf.geometry_edges(a.union(b))], [0], 1, origins, spacing, 41)
+    np.testing.assert_array_equal(layered, union)

@@ -89,3 +89,14 @@ def test_a_planner_tables_own_horizon_is_checked_too(tmp_path):
     path = write(tmp_path, MINIMAL + "\n[planner.nlp]\ndt = 0.07\n", "t.toml")
     msg = load_error(path)
     assert f"{path}: planner.nlp.dt" in msg and "planner.nlp.dt = 0.07 s" in msg, msg
+
+
+def test_only_the_nlp_needs_the_longer_horizon(tmp_path):
+    # the spline planner's own short horizon is fine; the NLP's own horizon replaces planner.horizon for it
+    sc = load_scenario(write(tmp_path, MINIMAL + "\n[planner.spline]\nhorizon = 0.4\n"))
+    assert sc.planner.kwargs("spline")["horizon"] == 0.4
+    sc = load_scenario(write(tmp_path, MINIMAL + "\n[planner]\nhorizon = 0.4\nreplan = 0.2\n[planner.nlp]\n"
+                                                 "horizon = 3.0\n", "t.toml"))
+    assert sc.planner.horizon == 0.4
+    path = write(tmp_path, MINIMAL + "\n[planner.nlp]\nhorizon = 0.3\n", "u.toml")
+    assert f"{path}: planner.nlp.horizon" in load_error(path)

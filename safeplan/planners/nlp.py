@@ -14,9 +14,11 @@ Constraints (N = T / dt samples, t_k = k dt):
 - heading change between samples at most omega_max dt, also division-free:
   |d_k x sigma'(t_{k+1})| <= tan(omega_max dt) (d_k . sigma'(t_{k+1}) + v_eps^2), d_0 = heading,
   d_k = sigma'(t_k); this also forbids reversing through zero speed, which the turn-rate bound alone allows.
-  v_eps = 0.02 v_max: without it both rows of a pair vanish at zero speed, a degenerate pair on which IPOPT
-  stalls whenever the robot waits; below v_eps the car may turn faster, as it can (on the spot at v = 0),
-  and the executed controls are clipped to omega_max anyway;
+  v_eps (`creep_speed`, default 0.05 v_max): without it both rows of a pair vanish at zero speed, a
+  degenerate pair on which IPOPT stalls whenever the robot waits; with 0.02 v_max the rows of the stopped
+  samples of a plan that halts (near the goal, or for a person to pass) were still nearly degenerate and
+  IPOPT hit its iteration limit there (dual infeasibility up to 1e13). Below v_eps the car may turn faster,
+  as it can (on the spot at v = 0), and the executed controls are clipped to omega_max anyway;
 - collisions at every sample: sdf_humans_k(sigma(t_k)) + s_k >= clearance_k and
   sdf_obstacles(sigma(t_k)) + s'_k >= clearance', s >= 0, with rho * sum(s) in the cost (an exact L1
   penalty: IPOPT always has a feasible point and returns the least-violating plan). The clearances include
@@ -35,7 +37,9 @@ parameters and an initial guess. Three measures keep this fast (measured on the 
 CasADi's own `bspline` node with MX coefficients, tried first, was 20 times slower per iteration: its
 derivative sweeps carry the whole coefficient vector.
 
-Cost: mean distance of the samples to a target (progress), the distance at the end of the horizon,
+Cost: mean smoothed distance sqrt(d^2 + epsilon^2) (epsilon = `goal_smoothing`, 5 cm: a smooth bowl at the
+target, which keeps the samples of a stopped plan from being pulled hard into the degenerate region above)
+of the samples to a target (progress), the smoothed distance at the end of the horizon,
 squared acceleration (smoothness), and, when the goal is within reach of the horizon, the squared final
 speed (so the robot stops at the goal instead of passing it). The target is the goal, or, when static
 obstacles hide it, the farthest visible point of the shortest grid path around them (`geodesic.GoalGuide`).

@@ -170,9 +170,9 @@ def read_predictor(t: Table, base: Path) -> PredictorConfig:
     return p
 
 
-def _check_planner_horizon(t: Table, key: str, horizon: float, dt: float, dt_key: str, nlp_options: dict) -> None:
-    """Refuse a planner horizon (s) that is not a whole multiple (>= 2) of dt (s), or that is shorter than the NLP
-    planner's `MIN_HORIZON` when [planner.nlp] does not set n_control_points; names `key` and the value."""
+def _check_planner_horizon(t: Table, key: str, horizon: float, dt: float, dt_key: str, for_nlp: bool) -> None:
+    """Refuse a planner horizon (s) that is not a whole multiple (>= 2) of dt (s), or, when the NLP planner uses it
+    with its default control points (`for_nlp`), one shorter than its `MIN_HORIZON`; names `key` and the value."""
     from ..planners.nlp import MIN_HORIZON, default_control_points
     steps = horizon / dt
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
@@ -180,7 +180,7 @@ def _check_planner_horizon(t: Table, key: str, horizon: float, dt: float, dt_key
                     f"({steps:.4g} steps); e.g. {max(2, math.floor(steps)) * dt:g} or {max(2, math.ceil(steps)) * dt:g}")
     if round(steps) < 2:
         t.fail(key, f"must be at least 2 {dt_key} = {2 * dt:g} s, got {horizon!r}")
-    if "n_control_points" not in nlp_options and default_control_points(horizon) < 5:
+    if for_nlp and default_control_points(horizon) < 5:
         t.fail(key, f"must be at least {MIN_HORIZON:g} s, got {horizon!r}: the NLP planner (used with --planner nlp "
                     f"too) needs 5 spline control points, round(horizon / 0.3) + 3; or set "
                     f"planner.nlp.n_control_points")
@@ -197,14 +197,15 @@ def read_planner(t: Table) -> PlannerConfig:
     for k, opts in p.options.items():
         refuse_booleans(t.source, t.key(k), planner_class(k), opts)
     nlp_options = p.options.get("nlp", {})
-    _check_planner_horizon(t, "horizon", horizon, dt, "planner.dt", nlp_options)
+    default_points = "n_control_points" not in nlp_options
+    _check_planner_horizon(t, "horizon", horizon, dt, "planner.dt", default_points and "horizon" not in nlp_options)
     for k, opts in p.options.items():  # [planner.<kind>] may set its own horizon or dt
         if "horizon" in opts or "dt" in opts:
             sub = Table(opts, t.source, t.key(k), t.error)
             h = sub.take("horizon", "float", horizon, positive, "must be positive (s)")
             d = sub.take("dt", "float", dt, positive, "must be positive (s)")
             _check_planner_horizon(sub, "horizon" if "horizon" in opts else "dt", h, d,
-                                   sub.key("dt") if "dt" in opts else "planner.dt", nlp_options if k == "nlp" else {})
+                                   sub.key("dt") if "dt" in opts else "planner.dt", k == "nlp" and default_points)
     return p
 
 
