@@ -8,13 +8,12 @@ import numpy as np
 import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scenario_text import MINIMAL
 from shapely.geometry import Point, Polygon
 
 from reach import Occupancy
 from reach.occupancy import circumscribed_disk, circumscription_factor, grown
 from safeplan import DubinsCar, load_scenario
-
-from scenario_text import MINIMAL
 
 
 def circle_points(center, radius, n=4096):

@@ -2,12 +2,11 @@
 check`): a TOML boolean where an option takes a number, and a planner horizon that is not a whole multiple of dt
 or is too short for the NLP planner. Each error names the file, the key and the value."""
 import pytest
+from scenario_text import MINIMAL
 
 from safeplan import ScenarioError, load_scenario
 from safeplan.cli import main as cli_main
 from safeplan.planners.nlp import MIN_HORIZON, default_control_points
-
-from scenario_text import MINIMAL
 
 
 def write(tmp_path, text, name="s.toml"):

@@ -29,7 +29,6 @@ from ..plan import Problem
 from ..robot import DubinsCar
 from .sdf import SDFStack, human_sdf_stack, obstacle_sdf
 
-
 _TIME_TOL = 1e-9  # s, as `reach.Occupancy.at`
 
 

@@ -259,6 +259,10 @@ class NLPPlanner(Planner):
         positive; None (default) uses 0.05 v_max.
     goal_smoothing : float, optional
         epsilon (m) of the smoothed distance sqrt(d^2 + epsilon^2) in the progress cost, positive; default 0.05.
+    warm_slack : float, optional
+        The warm attempt keeps the warm barrier and multipliers only while the shifted previous plan misses the
+        new sets' clearances by at most this much in total (m, summed over the samples; default 0.1, >= 0, inf:
+        always); otherwise it starts from the same guess with the cold solver's settings.
 
     Raises
     ------
@@ -278,7 +282,7 @@ class NLPPlanner(Planner):
                  w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-3, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
-                 goal_smoothing: float = 0.05):
+                 goal_smoothing: float = 0.05, warm_slack: float = 0.1):
         self._set_robot_and_horizon(robot, horizon, dt)
         self.turn_first = bool(turn_first)
         if n_control_points is None:
@@ -308,6 +312,8 @@ class NLPPlanner(Planner):
         self.creep_speed = (0.05 * self.robot.v_max if creep_speed is None
                             else _positive_finite("creep_speed", creep_speed))
         self.goal_smoothing = _positive_finite("goal_smoothing", goal_smoothing)
+        self.warm_slack = float(warm_slack) if math.isinf(float(warm_slack)) else _positive_finite(
+            "warm_slack", warm_slack, allow_zero=True)
         self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
         self.tol = _positive_finite("tol", tol)
         self.warm_mu = _positive_finite("warm_mu", warm_mu)
@@ -638,11 +644,15 @@ class NLPPlanner(Planner):
         d_o = ctx["obstacles"].lookup_cubic(pos[1:, None, :])[:, 0]
         slack0 = np.concatenate([np.maximum(0.0, ctx["margin_h"] - d_h), np.maximum(0.0, ctx["margin_o"] - d_o)])
         x_init = np.concatenate([points[2:].ravel(order="F"), slack0])
-        solver = self._solvers["warm" if name == "warm" else "cold"]
+        # a warm start is near the new optimum only if the shifted plan still clears the new sets; one that now
+        # collides (a set appeared or grew) is solved from the same guess with the cold barrier and no multipliers:
+        # from far off, the warm start's tiny barrier parameter makes IPOPT creep
+        warm = name == "warm" and float(slack0.sum()) <= self.warm_slack
+        solver = self._solvers["warm" if warm else "cold"]
         args = dict(x0=x_init, p=ctx["params"], lbg=ctx["lbg"], ubg=ctx["ubg"],
                     lbx=np.concatenate([np.full(self._n_free, -np.inf), np.zeros(2 * self.n_steps)]),
                     ubx=np.full(self._n_x, np.inf))
-        if name == "warm":
+        if warm:
             args["lam_g0"], args["lam_x0"] = self._shifted_duals(problem.t0 - self._warm["t0"])
         sol, stats = solver.solve(**args)
         status = str(stats.get("return_status", "unknown"))
