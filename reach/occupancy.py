@@ -249,11 +249,18 @@ class Occupancy:
         Raises
         ------
         OccupancyError
-            When a radius is negative or not finite, or the times are not strictly increasing.
+            When a radius is negative or not finite, the times are not strictly increasing, or the centres or
+            radii are not one per time.
         """
         times = np.asarray(times, dtype=float).reshape(-1)
-        centers = np.asarray(centers, dtype=float).reshape(len(times), 2)
-        radii = np.broadcast_to(np.asarray(radii, dtype=float), times.shape)
+        centers = np.asarray(centers, dtype=float)
+        if centers.size != 2 * len(times):
+            raise OccupancyError(f"centers must be {len(times)} (x, y) pairs, one per time, got shape {centers.shape}")
+        centers = centers.reshape(len(times), 2)
+        radii = np.asarray(radii, dtype=float)
+        if radii.ndim > 0 and radii.size != len(times):
+            raise OccupancyError(f"radii must be one number or {len(times)}, one per time, got shape {radii.shape}")
+        radii = np.broadcast_to(radii.reshape(-1) if radii.ndim else radii, times.shape)
         if np.any(radii < 0) or not np.all(np.isfinite(radii)):
             raise OccupancyError(f"disk radii must be finite and non-negative, got {radii}")
         sets = [circumscribed_disk(c, r) if r > 0 else Polygon() for c, r in zip(centers, radii)]

@@ -95,3 +95,15 @@ def test_a_circle_obstacle_contains_the_circle(tmp_path):
                                                            "circle = [0.0, 2.0, 0.5]"))
     geom = load_scenario(p).world.obstacles[0].geometry
     assert np.all(shapely.covers(geom, circle_points((0.0, 2.0), 0.5)))
+
+
+def test_from_disks_names_a_shape_mismatch():
+    import pytest
+
+    from reach.errors import OccupancyError
+    with pytest.raises(OccupancyError, match="centers must be 3"):
+        Occupancy.from_disks([0.0, 1.0, 2.0], [(0.0, 0.0), (1.0, 0.0)], 0.3)
+    with pytest.raises(OccupancyError, match="radii must be one number or 3"):
+        Occupancy.from_disks([0.0, 1.0, 2.0], [(0.0, 0.0)] * 3, [0.3, 0.3])
+    with pytest.raises(OccupancyError, match="non-negative"):
+        Occupancy.from_disks([0.0, 1.0], [(0.0, 0.0)] * 2, -0.1)
