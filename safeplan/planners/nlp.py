@@ -14,9 +14,11 @@ Constraints (N = T / dt samples, t_k = k dt):
 - heading change between samples at most omega_max dt, also division-free:
   |d_k x sigma'(t_{k+1})| <= tan(omega_max dt) (d_k . sigma'(t_{k+1}) + v_eps^2), d_0 = heading,
   d_k = sigma'(t_k); this also forbids reversing through zero speed, which the turn-rate bound alone allows.
-  v_eps = 0.02 v_max: without it both rows of a pair vanish at zero speed, a degenerate pair on which IPOPT
-  stalls whenever the robot waits; below v_eps the car may turn faster, as it can (on the spot at v = 0),
-  and the executed controls are clipped to omega_max anyway;
+  v_eps (`creep_speed`, default 0.05 v_max): without it both rows of a pair vanish at zero speed, a
+  degenerate pair on which IPOPT stalls whenever the robot waits; with 0.02 v_max the rows of the stopped
+  samples of a plan that halts (near the goal, or for a person to pass) were still nearly degenerate and
+  IPOPT hit its iteration limit there (dual infeasibility up to 1e13). Below v_eps the car may turn faster,
+  as it can (on the spot at v = 0), and the executed controls are clipped to omega_max anyway;
 - collisions at every sample: sdf_humans_k(sigma(t_k)) + s_k >= clearance_k and
   sdf_obstacles(sigma(t_k)) + s'_k >= clearance', s >= 0, with rho * sum(s) in the cost (an exact L1
   penalty: IPOPT always has a feasible point and returns the least-violating plan). The clearances include
@@ -35,7 +37,9 @@ parameters and an initial guess. Three measures keep this fast (measured on the 
 CasADi's own `bspline` node with MX coefficients, tried first, was 20 times slower per iteration: its
 derivative sweeps carry the whole coefficient vector.
 
-Cost: mean distance of the samples to a target (progress), the distance at the end of the horizon,
+Cost: mean smoothed distance sqrt(d^2 + epsilon^2) (epsilon = `goal_smoothing`, 5 cm: a smooth bowl at the
+target, which keeps the samples of a stopped plan from being pulled hard into the degenerate region above)
+of the samples to a target (progress), the smoothed distance at the end of the horizon,
 squared acceleration (smoothness), and, when the goal is within reach of the horizon, the squared final
 speed (so the robot stops at the goal instead of passing it). The target is the goal, or, when static
 obstacles hide it, the farthest visible point of the shortest grid path around them (`geodesic.GoalGuide`).
@@ -69,6 +73,13 @@ from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
 _ACCEPTED = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+#: The shortest horizon (s) with the default number of control points, round(horizon / 0.3) + 3 >= 5.
+MIN_HORIZON = 0.45
+
+
+def default_control_points(horizon: float) -> int:
+    """The default number of spline control points for a horizon (s): round(horizon / 0.3) + 3."""
+    return round(float(horizon) / 0.3) + 3
 
 
 class _Layout:
@@ -230,7 +241,7 @@ class NLPPlanner(Planner):
     penalty : float, optional
         rho, the weight of the L1 collision slacks (slacks in m), default 20, >= 0.
     tol : float, optional
-        IPOPT's tolerance, default 1e-4.
+        IPOPT's tolerance, default 1e-3 (every returned plan passes the exact check anyway).
     warm_mu : float, optional
         IPOPT's initial barrier parameter on warm starts, default 1e-5.
     ipopt_options : dict or None, optional
@@ -243,6 +254,15 @@ class NLPPlanner(Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
+    creep_speed : float or None, optional
+        v_eps (m/s), the speed below which the turn-rate and heading rows are relaxed (module docstring),
+        positive; None (default) uses 0.05 v_max.
+    goal_smoothing : float, optional
+        epsilon (m) of the smoothed distance sqrt(d^2 + epsilon^2) in the progress cost, positive; default 0.05.
+    warm_slack : float, optional
+        The warm attempt keeps the warm barrier and multipliers only while the shifted previous plan misses the
+        new sets' clearances by at most this much in total (m, summed over the samples; default 0.1, >= 0, inf:
+        always); otherwise it starts from the same guess with the cold solver's settings.
 
     Raises
     ------
@@ -259,12 +279,20 @@ class NLPPlanner(Planner):
                  human_speed: float = 0.6, buffer: float = 0.02, brake_decel: float = 1.0,
                  warm_start: bool = True, max_iter: int = 80, warm_max_iter: int = 40, max_cpu_time: float = 10.0,
                  w_progress: float = 1.0, w_terminal: float = 1.0, w_accel: float = 0.05,
-                 w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-4, warm_mu: float = 1e-5,
+                 w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-3, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
-                 turn_first: bool = True, evasive: bool = True):
+                 turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
+                 goal_smoothing: float = 0.05, warm_slack: float = 0.1):
         self._set_robot_and_horizon(robot, horizon, dt)
         self.turn_first = bool(turn_first)
-        n_cp = int(round(self.horizon / 0.3)) + 3 if n_control_points is None else int(n_control_points)
+        if n_control_points is None:
+            n_cp = default_control_points(self.horizon)
+            if n_cp < 5:
+                raise PlannerError(f"horizon ({horizon} s) is too short for the default round(horizon / 0.3) + 3 = "
+                                   f"{n_cp} control points (at least 5): give a horizon of at least "
+                                   f"{MIN_HORIZON} s, or n_control_points")
+        else:
+            n_cp = int(n_control_points)
         if n_cp < 5:
             raise PlannerError(f"n_control_points must be at least 5, got {n_control_points!r}")
         self.n_control_points = n_cp
@@ -280,7 +308,12 @@ class NLPPlanner(Planner):
         self.warm_start = bool(warm_start)
         self.max_iter = int(max_iter)
         self.warm_max_iter = int(warm_max_iter)
-        self.creep_speed = 0.02 * self.robot.v_max  # v_eps of the turn-rate rows (m/s), module docstring
+        # v_eps of the turn-rate and heading rows (m/s), module docstring
+        self.creep_speed = (0.05 * self.robot.v_max if creep_speed is None
+                            else _positive_finite("creep_speed", creep_speed))
+        self.goal_smoothing = _positive_finite("goal_smoothing", goal_smoothing)
+        self.warm_slack = float(warm_slack) if math.isinf(float(warm_slack)) else _positive_finite(
+            "warm_slack", warm_slack, allow_zero=True)
         self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
         self.tol = _positive_finite("tol", tol)
         self.warm_mu = _positive_finite("warm_mu", warm_mu)
@@ -383,7 +416,7 @@ class NLPPlanner(Planner):
         self._lbg = np.concatenate(lbg)
         self._ubg = np.concatenate(ubg)
         goal = ca.repmat(ca.reshape(par["goal"], 1, 2), N, 1)
-        dist = ca.sqrt(ca.sum2((pos[1:, :] - goal) ** 2) + 1e-4)
+        dist = ca.sqrt(ca.sum2((pos[1:, :] - goal) ** 2) + self.goal_smoothing ** 2)
         cost = (w["progress"] * ca.sum1(dist) / N + w["terminal"] * dist[N - 1]
                 + w["accel"] * self.dt * ca.sum1(ca.sum2(acc ** 2))
                 + w["stop"] * par["stop"] * ca.sum2(vel[N, :] ** 2)
@@ -611,15 +644,21 @@ class NLPPlanner(Planner):
         d_o = ctx["obstacles"].lookup_cubic(pos[1:, None, :])[:, 0]
         slack0 = np.concatenate([np.maximum(0.0, ctx["margin_h"] - d_h), np.maximum(0.0, ctx["margin_o"] - d_o)])
         x_init = np.concatenate([points[2:].ravel(order="F"), slack0])
-        solver = self._solvers["warm" if name == "warm" else "cold"]
+        # a warm start is near the new optimum only if the shifted plan still clears the new sets; one that now
+        # collides (a set appeared or grew) is solved from the same guess with the cold barrier and no multipliers:
+        # from far off, the warm start's tiny barrier parameter makes IPOPT creep
+        warm = name == "warm" and float(slack0.sum()) <= self.warm_slack
+        solver = self._solvers["warm" if warm else "cold"]
         args = dict(x0=x_init, p=ctx["params"], lbg=ctx["lbg"], ubg=ctx["ubg"],
                     lbx=np.concatenate([np.full(self._n_free, -np.inf), np.zeros(2 * self.n_steps)]),
                     ubx=np.full(self._n_x, np.inf))
-        if name == "warm":
+        if warm:
             args["lam_g0"], args["lam_x0"] = self._shifted_duals(problem.t0 - self._warm["t0"])
         sol, stats = solver.solve(**args)
-        iters = int(stats.get("iter_count", 0))
         status = str(stats.get("return_status", "unknown"))
+        iters = int(stats.get("iter_count", 0))
+        if not 0 <= iters <= max(self.max_iter, self.warm_max_iter):  # not set when IPOPT refused to start
+            iters = 0
         diag = {"ipopt_status": status, "solver_time": time.perf_counter() - started,
                 "grid_time": ctx["grid_time"], "human_cell": float(np.max(ctx["humans"].spacing)),
                 "obstacle_cell": float(ctx["obstacles"].spacing[0])}
