@@ -22,14 +22,13 @@ import warnings
 
 import numba
 import numpy as np
-import shapely
 from numba import njit, prange
 
 from .bafrs_tables import MixtureTables
 from .beliefs import MixingToward, validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
+from .occupancy import Occupancy, apply_edge_policy, check_on_edge, circumscribed_disk, window_pad
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
 from .schemes import maxnum32
@@ -774,7 +773,7 @@ class BAFRSPredictor(Predictor):
             x = np.asarray(position, dtype=float)
             sets = list(occ.sets)
             for k in empty:
-                sets[k] = shapely.Point(x).buffer(self.r0 + float(self.human.speed) * (t[k] - t[0]) + margin)
+                sets[k] = circumscribed_disk(x, self.r0 + float(self.human.speed) * (t[k] - t[0]) + margin)
             occ = Occupancy(t, sets)
             warnings.warn(f"BA-FRS empty at {len(empty)} of {len(t) - 1} prediction times (no δ-likely heading, "
                           f"δ = {self.delta}); the full FRS is used there", ReachWarning, stacklevel=2)

@@ -39,7 +39,7 @@ from .cache_store import (FORMAT_VERSION, atomic_write, default_cache_dir, libra
                           source_digest, write_entry)
 from .errors import ModelError, ReachWarning
 from .models import RationalIrrationalHuman
-from .occupancy import Occupancy, _as_polygonal
+from .occupancy import Occupancy, _as_polygonal, grown
 from .predictor import Predictor
 from .reach_disk import reach_disk
 
@@ -470,10 +470,11 @@ def _solve_entry_wkb(args) -> list:
 
 
 def grow(geoms, distance: float) -> list:
-    """Each geometry buffered outward by `distance` (m; none when 0); empty ones stay empty."""
+    """Each geometry grown outward by `distance` (m; none when 0), as a polygon containing the exact grown set
+    (`reach.occupancy.grown`); empty ones stay empty."""
     if distance <= 0:
         return list(geoms)
-    return [g if g.is_empty else g.buffer(distance, quad_segs=8) for g in geoms]
+    return [g if g.is_empty else grown(g, distance, quad_segs=8) for g in geoms]
 
 
 def rigid_motion(geoms, theta: float, offset) -> list:

@@ -23,7 +23,7 @@ import numpy as np
 from .belief_tracker import BeliefTracker
 from .errors import ReachError
 from .models import HumanModel, RationalIrrationalHuman
-from .occupancy import Occupancy
+from .occupancy import Occupancy, grown
 from .reach_disk import clip_to_reach
 
 #: Relative tolerance on look-aheads that fall on the calibration's step grid.
@@ -370,7 +370,7 @@ def grow_by_margins(occ: Occupancy, margins, step: float) -> Occupancy:
         if g.is_empty or q == 0:
             sets.append(g)
         elif q > 0:
-            sets.append(g.buffer(q / math.cos(math.pi / 64), quad_segs=16))
+            sets.append(grown(g, q, quad_segs=16))
         else:
             sets.append(g.buffer(q * math.cos(math.pi / 64), quad_segs=16))
     return occ.replace_sets(sets)
