@@ -132,8 +132,9 @@ def test_the_exit_avoids_other_people_and_obstacles_that_block_the_way_away():
 
 def test_braking_is_kept_when_the_set_moves_off_the_robot_first():
     """The set runs off ahead of a robot at rest at 1.5 m/s: standing still is out as soon as anything is (one plan
-    step), and nothing keeps more clearance right after, so braking (status infeasible) comes back."""
-    centres = np.column_stack([0.35 + 1.5 * TIMES, np.zeros_like(TIMES)])
+    step: the set's edge is 1 cm clear of the robot disk at t = 0.1 s), and nothing keeps more clearance right
+    after, so braking (status infeasible) comes back."""
+    centres = np.column_stack([0.36 + 1.5 * TIMES, np.zeros_like(TIMES)])
     occ = Occupancy.from_disks(TIMES, centres, 0.3)
     problem = make_problem(ROBOT, [0, 0, 0, 0.0], (4, 4), humans=[occ])
     plan = EvasiveFallback(ROBOT).exit_plan(problem, TIMES, "overlap", 0.0)
