@@ -20,8 +20,10 @@ table) and `false` (before: one direct solve per person per replan): `[[recorded
 and one planner (`--planner`), on the local pool with 1 and 2 workers. The cache is warm: a temporary
 `$SAFEPLAN_CACHE` filled first with every table the windows use (one per model speed; built on 2 processes,
 reported as `table_build_wall_s_2proc`, not part of the rates). Rates are episodes per minute of wall time
-(best of `--repeats` interleaved runs); the CPU columns are the episodes' own CPU times. Target: at least 5x
-the episodes per minute with the cache.
+(best of `--repeats` interleaved runs); the CPU columns are the episodes' own CPU times: cpu_s_per_episode over
+all episodes, cpu_s_per_later_episode over all but each worker's first (which also pays the worker's imports and
+its loads of Numba's cache and of the tables: what an episode costs in a long sweep). Target: at least 5x the
+episodes per minute with the cache.
 
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
     python benchmarks/bench_sweep.py --recorded [--scenes students001 crowds_zara02] [--windows 2] [--duration 12]
@@ -108,7 +110,8 @@ def recorded_main(args) -> int:
         off = best[(False, workers)]
         rows.append({"bafrs_cache": cache, "workers": workers, **r,
                      "speedup_vs_cache_off": r["episodes_per_min"] / off["episodes_per_min"],
-                     "cpu_speedup_vs_cache_off": off["cpu_s_per_episode"] / r["cpu_s_per_episode"]})
+                     "cpu_speedup_vs_cache_off": off["cpu_s_per_episode"] / r["cpu_s_per_episode"],
+                     "later_cpu_speedup_vs_cache_off": off["cpu_s_per_later_episode"] / r["cpu_s_per_later_episode"]})
     emit(f"recorded-benchmark sweep throughput, BA-FRS cache on (after) vs off (before); best of {args.repeats} "
          "interleaved runs", rows, args.json,
          meta={"scenes": "+".join(scenes), "windows_per_scene": args.windows, "episodes": len(sweeps[True]),
@@ -126,9 +129,18 @@ def timed(sweep, out: Path, **kwargs) -> dict:
     if run.errors:
         raise SystemExit(f"{run.errors} episodes failed; see {out / 'results.csv'}")
     from safeplan.summary import read_results
-    cpu = sum(r["cpu_time"] for r in read_results(out))
+    rows = read_results(out)
+    cpu = sum(r["cpu_time"] for r in rows)
+    # each worker's first episode also pays its imports and loads (Numba's cache, the tables): the later ones
+    # are what a long sweep costs per episode
+    seen, later = set(), []
+    for r in rows:
+        if r["worker"] in seen:
+            later.append(r["cpu_time"])
+        seen.add(r["worker"])
     return {"episodes": run.ran, "wall_s": wall, "episodes_per_min": 60.0 * run.ran / wall,
-            "cpu_s_per_episode": cpu / run.ran, "cores_busy": cpu / wall}
+            "cpu_s_per_episode": cpu / run.ran,
+            "cpu_s_per_later_episode": sum(later) / len(later) if later else float("nan"), "cores_busy": cpu / wall}
 
 
 def main() -> int:

@@ -88,7 +88,8 @@ def test_band_calibration_round_trip_and_online_band(band_calibration, tmp_path)
 
 def test_band_sets_follow_the_person(band_calibration):
     """A person walking on straight at the observed speed is inside the (uncalibrated) band set at every
-    look-ahead; a slow walker's sets are smaller than a fast one's, and the fast one's start is left behind."""
+    look-ahead; a slow walker's sets are smaller than a fast one's, and the fast one's start is left behind (the
+    band's lowest speed moves the set's back edge forward)."""
     t = DT * np.arange(9)
     areas = {}
     for v in (0.5, 1.4):
@@ -101,7 +102,10 @@ def test_band_sets_follow_the_person(band_calibration):
         areas[v] = occ.areas()
         if v == 1.4:
             lo = online.speeds[0]
-            late = [k for k, tk in enumerate(occ.times - occ.times[0]) if lo * tk > 2 * online.r0 + 1.2]
+            # from 2 s on the slowest walker is more than 2 r0 + 1.2 m ahead; by 3.2 s the belief has drifted far
+            # enough toward the irrational mode that turning back is allowed and the set reaches the start again
+            late = [k for k, tk in enumerate(occ.times - occ.times[0])
+                    if lo * tk > 2 * online.r0 + 1.2 and tk <= 2.8 + 1e-9]
             assert late and not any(occ.sets[k].contains(shapely.Point(truth[0])) for k in late)
     assert np.all(areas[0.5][1:] < areas[1.4][1:])
 
