@@ -73,7 +73,7 @@ def with_method(rows) -> list:
         scene = TEST_SCENE.get(str(r["scenario"]).split("#")[0], str(r["scenario"]).split("#")[0])
         cal = r.get(CAL_COLUMN)
         if cal:
-            kind = Path(cal).stem.split("-")[0]
+            kind = calibration_kind(cal)
             horizon = 3.2 if "h3.2" in Path(cal).parts else 1.6
             out.append(dict(r, predictor=kind, calibration="LOSO", horizon=horizon, scene=scene))
         else:
@@ -81,12 +81,18 @@ def with_method(rows) -> list:
     return out
 
 
+def calibration_kind(path) -> str:
+    """The predictor kind of a calibration file named `<kind>-<test scene>.toml`, where a kind's ':' is written
+    '-' (calibrations/bafrs-band-univ.toml: 'bafrs:band'; test scenes have no '-')."""
+    return Path(path).stem.rsplit("-", 1)[0].replace("-", ":")
+
+
 def key_of(r) -> tuple:
     return (r["predictor"], r["calibration"], f"{r['horizon']:g}", r["planner"])
 
 
 def order(g) -> tuple:
-    kinds = ["cv", "frs", "bafrs", "bayes"]
+    kinds = ["cv", "frs", "bafrs", "bafrs:band", "bayes"]
     return (g.get("calibration") != "LOSO", kinds.index(g["predictor"]) if g["predictor"] in kinds else 9,
             float(g.get("horizon") or 0), g.get("planner"), g.get("scene", ""))
 
@@ -298,15 +304,17 @@ def why_text(contacts, left) -> str:
     return "\n".join(lines)
 
 
-def calibration_table() -> str:
-    """The calibration files of the sweep: fitted speed, sigma, P(rational), margins at 0.8 s, 1.6 s and the last
-    look-ahead, number of calibration samples."""
+def calibration_table(kinds=None) -> str:
+    """The calibration files of the sweep (those of the predictor kinds `kinds`, default all): fitted speed, sigma,
+    P(rational), margins at 0.8 s, 1.6 s and the last look-ahead, number of calibration samples."""
     import reach
     folder = REPO / "safeplan" / "sweeps" / "calibrations"
     cals = []
     for f in folder.rglob("*.toml"):
+        kind, scene = calibration_kind(f), f.stem.rsplit("-", 1)[1]
+        if kinds is not None and kind not in kinds:
+            continue
         cal = reach.Calibration.load(f)
-        kind, scene = f.stem.split("-", 1)
         cals.append((order({"predictor": kind, "calibration": "LOSO", "horizon": cal.horizon, "planner": ""})
                      + (scene,), kind, scene, cal))
     lines = ["| predictor | horizon (s) | test scene | speed (m/s) | sigma (rad) | P(rational) | margin at 0.8 s (m) | "
@@ -362,23 +370,17 @@ def _raw_ids(folder: Path) -> list:
     return out
 
 
-def main(argv=None) -> int:
-    import argparse
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--from", dest="source", nargs="+", metavar="DIR",
-                     help="finished sweep folder(s) of recorded_calibrated (several: their rows are pooled)")
-    src.add_argument("--run", help="run (or resume) the sweep into this folder, episodes saved, then tabulate")
-    p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--sweep", default=SWEEP, help=f"the sweep the folders ran (default {SWEEP})")
-    p.add_argument("--before", nargs="+", default=(), metavar="DIR",
-                   help="folder(s) of the same sweep run by the code before the exit mode, for the comparison")
-    add_docs_option(p)
-    args = p.parse_args(argv)
-    folders = [Path(d) for d in (args.source or [args.run])]
-    if args.run:
-        from safeplan.sweep import find_sweep, load_sweep, run_sweep
-        run_sweep(load_sweep(find_sweep(args.sweep)), folders[0], workers=args.workers, resume=True, save_episodes=True)
+#: the labelled sections `--add-section` writes into the page beside its rows: name -> (heading, what it holds)
+SECTIONS = {"band": ("The speed-band BA-FRS (bafrs:band), run separately",
+                     ("The LOSO-calibrated speed-band BA-FRS (`bafrs:band`, 1.6 s ahead; [the speed band]"
+                     "(../guide/real_people.md#a-speed-band-that-follows-the-person-bafrsband)) on the same windows, "
+                     "run after the rows above by the same code and tabulated by the same code path; the folders of "
+                     "the rows above are not kept, so the page keeps them as written and adds these rows here."))}
+SECTION_START, SECTION_END = "<!-- section {}: start -->", "<!-- section {}: end -->"
+
+
+def read_rows(folders) -> list:
+    """The rows of the sweep folders, pooled (an episode id once), with `with_method`'s columns and '_folder'."""
     rows, seen = [], set()
     for folder in folders:
         ids = _raw_ids(folder)                 # read_results types an all-digit id as a number
@@ -387,25 +389,20 @@ def main(argv=None) -> int:
             if eid not in seen:
                 seen.add(eid)
                 rows.append(dict(r, episode_id=eid, _folder=str(folder)))
-    rows = with_method(rows)
-    if not rows:
-        print(f"{', '.join(map(str, folders))}: no results", file=sys.stderr)
-        return 2
-    from safeplan.sweep import find_sweep, load_sweep
-    sweep_ids = {e.episode_id for e in load_sweep(find_sweep(args.sweep)).episodes}
-    have = {r["episode_id"] for r in rows}
-    provenance = (f"{len(have & sweep_ids)} of the {len(sweep_ids)} episodes of `safeplan sweep {args.sweep}`"
-                  + (f" (pooled from {len(folders)} sweep folders run in parts; the episode ids are the sweep's)"
-                     if len(folders) > 1 else "")
-                  + (f"; {len(have - sweep_ids)} rows that are not episodes of the sweep" if have - sweep_ids else "")
-                  + ". ")
+    return with_method(rows)
+
+
+def result_tables(rows, provenance: str, figure: Path | None) -> list:
+    """The page's (title, Markdown) tables from the rows: overall (with the figure, if given), targets, how the
+    episodes ended, per scene, and from saved episodes why targets are missed, plan statuses, every collision and
+    the timeouts; then the calibration files of the rows' calibrated kinds."""
     by = ["predictor", "calibration", "horizon", "planner"]
     overall = sorted(summarize(rows, by, METRICS), key=order)
     per_scene = sorted(summarize(rows, ["scene"] + by, ("success", "collision", "collision_moving")),
                        key=lambda g: (g["scene"],) + order(g))
     windows = sorted({r["scenario"] for r in rows})
     status_table, contact_table, timeout_table, why = diagnosis(rows)
-    figure = plot(overall, FIGURE) if args.write_docs else None
+    figure = plot(overall, figure) if figure is not None else None
     tables = [("Closed loop on the recorded test-scene windows",
                provenance + f"{len(windows)} windows ({', '.join(windows)}), 12 s each; predictors calibrated leaving the "
                "window's scene out (LOSO) or uncalibrated (none). Rates with 95 % Wilson intervals, means with 95 % "
@@ -413,7 +410,7 @@ def main(argv=None) -> int:
                "settings with today's code; the earlier 16-window results are on the [comparison sweep page]"
                "(sweep.md#recorded-pedestrians-ethucy).\n\n"
                + markdown_table(overall, by, METRICS)
-               + (f"\n\n![success and collision rates](figures/{FIGURE.name})" if figure else "")),
+               + (f"\n\n![success and collision rates](figures/{figure.name})" if figure else "")),
               ("Targets (issue 12)", targets_table(overall)),
               ("How the episodes ended", end_reasons_table(rows)),
               ("Per test scene", markdown_table(per_scene, ["scene"] + by, ("success", "collision",
@@ -429,9 +426,93 @@ def main(argv=None) -> int:
                    ("Episodes that ran out of time", "Neither the goal nor a contact within the episode: how far "
                     "the robot still was from the goal at the end, and its mean speed over the episode (95 % t "
                     "intervals).\n\n" + timeout_table)]
+    kinds = {r["predictor"] for r in rows if r["calibration"] == "LOSO"}
     tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon H "
                    "--step 0.4` (alpha 0.05; H = 1.6 s, or 3.2 s in calibrations/h3.2/), one file per predictor and "
-                   "test scene (safeplan/sweeps/calibrations/).\n\n" + calibration_table()))
+                   "test scene (safeplan/sweeps/calibrations/, `<kind>-<scene>.toml`, a kind's ':' written '-').\n\n"
+                   + calibration_table(kinds)))
+    return tables
+
+
+def section_text(name: str, tables: list, command: str, date: str) -> str:
+    """The Markdown of a labelled section: its heading (##), what it holds, the command and date, and every table
+    as a ### subsection, between the markers SECTION_START / SECTION_END with the name."""
+    heading, about = SECTIONS[name]
+    lines = [SECTION_START.format(name), f"## {heading}", "", about, "", f"Command: `{command}` ({date}).", ""]
+    for title, text in tables:
+        lines += [f"### {title}", "", text, ""]
+    return "\n".join(lines + [SECTION_END.format(name)]) + "\n"
+
+
+def insert_section(page: str, name: str, section: str) -> str:
+    """The page with the section `name` replaced by `section`, or, the first time, inserted before the page's
+    closing '## What is measured' (at the end without one). The rest of the page is kept as it is."""
+    start, end = SECTION_START.format(name), SECTION_END.format(name)
+    if start in page and end in page:
+        a, b = page.index(start), page.index(end) + len(end)
+        return page[:a] + section.rstrip("\n") + page[b:]
+    marker = "\n## What is measured\n"
+    if marker in page:
+        a = page.index(marker) + 1
+        return page[:a] + section + "\n" + page[a:]
+    return page.rstrip("\n") + "\n\n" + section
+
+
+def main(argv=None) -> int:
+    import argparse
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--from", dest="source", nargs="+", metavar="DIR",
+                     help="finished sweep folder(s) of recorded_calibrated (several: their rows are pooled)")
+    src.add_argument("--run", help="run (or resume) the sweep into this folder, episodes saved, then tabulate")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--sweep", default=SWEEP, help=f"the sweep the folders ran (default {SWEEP})")
+    p.add_argument("--before", nargs="+", default=(), metavar="DIR",
+                   help="folder(s) of the same sweep run by the code before the exit mode, for the comparison")
+    p.add_argument("--add-section", choices=sorted(SECTIONS), default=None,
+                   help="with --write-docs: write these rows as the page's labelled section of that name "
+                        "(replacing it, or added before 'What is measured') and keep the rest of the page")
+    add_docs_option(p)
+    args = p.parse_args(argv)
+    folders = [Path(d) for d in (args.source or [args.run])]
+    if args.run:
+        from safeplan.sweep import find_sweep, load_sweep, run_sweep
+        run_sweep(load_sweep(find_sweep(args.sweep)), folders[0], workers=args.workers, resume=True, save_episodes=True)
+    rows = read_rows(folders)
+    if not rows:
+        print(f"{', '.join(map(str, folders))}: no results", file=sys.stderr)
+        return 2
+    from safeplan.sweep import find_sweep, load_sweep
+    sweep_ids = {e.episode_id for e in load_sweep(find_sweep(args.sweep)).episodes}
+    have = {r["episode_id"] for r in rows}
+    provenance = (f"{len(have & sweep_ids)} of the {len(sweep_ids)} episodes of `safeplan sweep {args.sweep}`"
+                  + (f" (pooled from {len(folders)} sweep folders run in parts; the episode ids are the sweep's)"
+                     if len(folders) > 1 else "")
+                  + (f"; {len(have - sweep_ids)} rows that are not episodes of the sweep" if have - sweep_ids else "")
+                  + ". ")
+    figure = None
+    if args.write_docs:
+        figure = FIGURE if args.add_section is None else FIGURE.with_name(f"{FIGURE.stem}_{args.add_section}.png")
+    tables = result_tables(rows, provenance, figure)
+    if args.add_section is not None:
+        for title, text in tables:
+            print(f"## {title}\n\n{text}\n")
+        if args.write_docs:
+            from datetime import UTC, datetime
+
+            from _common import command_line
+            page = Path(args.write_docs) / "recorded_closed_loop.md"
+            if not page.is_file():
+                print(f"{page}: no page to add the section to (write the page first)", file=sys.stderr)
+                return 2
+            date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+            section = section_text(args.add_section, tables, command_line(), date)
+            page.write_text(insert_section(page.read_text(), args.add_section, section))
+            print(f"wrote {page} (section {args.add_section})", file=sys.stderr)
+        json.dump({"windows": sorted({r["scenario"] for r in rows}), "episodes": len(rows)}, sys.stderr)
+        return 0
+    by = ["predictor", "calibration", "horizon", "planner"]
+    overall = sorted(summarize(rows, by, METRICS), key=order)
     before_rows = []
     for folder in args.before:
         before_rows += [dict(r, _folder=str(folder)) for r in read_results(folder)]
@@ -455,7 +536,7 @@ def main(argv=None) -> int:
     for title, text, *_ in tables:
         print(f"## {title}\n\n{text}\n")
     write_docs(args, "recorded_closed_loop", [(t, x, {}) for t, x in tables])
-    json.dump({"windows": windows, "episodes": len(rows)}, sys.stderr)
+    json.dump({"windows": sorted({r["scenario"] for r in rows}), "episodes": len(rows)}, sys.stderr)
     return 0
 
 

@@ -1,0 +1,88 @@
+"""The recorded closed-loop benchmark (benchmarks/recorded_closed_loop.py) and its shipped sweeps: calibration
+kinds read from the file names, a separately run section written into the page without touching the rest, and
+the band-only sweep holding exactly the bafrs:band episodes of recorded_exit (same ids, so their rows pool)."""
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from safeplan.sweep import SWEEP_DIR, list_sweeps, load_sweep
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    spec = importlib.util.spec_from_file_location("recorded_closed_loop",
+                                                  REPO / "benchmarks" / "recorded_closed_loop.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("path, kind", [("calibrations/cv-crowds_zara01.toml", "cv"),
+                                        ("calibrations/h3.2/cv-univ.toml", "cv"),
+                                        ("calibrations/bafrs-biwi_eth.toml", "bafrs"),
+                                        ("calibrations/bafrs-band-univ.toml", "bafrs:band"),
+                                        ("calibrations/frs-band-crowds_zara02.toml", "frs:band")])
+def test_calibration_kind_from_the_file_name(bench, path, kind):
+    assert bench.calibration_kind(path) == kind
+
+
+def test_with_method_names_kind_horizon_and_test_scene(bench):
+    rows = bench.with_method([
+        {"scenario": "students003#0", "predictor": "bafrs", "predictor.calibration": "calibrations/bafrs-band-univ.toml"},
+        {"scenario": "biwi_eth#0", "predictor": "cv", "predictor.calibration": "calibrations/h3.2/cv-biwi_eth.toml"},
+        {"scenario": "crowds_zara02#0", "predictor": "bafrs", "predictor.calibration": "", "predictor.horizon": 3.0}])
+    assert [(r["predictor"], r["calibration"], r["horizon"], r["scene"]) for r in rows] == [
+        ("bafrs:band", "LOSO", 1.6, "univ"), ("cv", "LOSO", 3.2, "biwi_eth"), ("bafrs", "none", 3.0, "crowds_zara02")]
+    # the band rows sort right after the single-speed BA-FRS, before the uncalibrated ones
+    keys = [("bafrs:band", "LOSO", "1.6", "nlp"), ("bafrs", "none", "1.5", "nlp"), ("bafrs", "LOSO", "1.6", "nlp"),
+            ("cv", "LOSO", "1.6", "nlp")]
+    assert sorted(keys, key=bench.order_key) == [keys[3], keys[2], keys[0], keys[1]]
+
+
+PAGE = ("# recorded_closed_loop\n\n| | |\n|---|---|\n| command | `python x` |\n\n## Closed loop\n\n| a |\n|---|\n"
+        "| 1 |\n\n## The calibrations\n\ntext\n\n## What is measured\n\nThe docstring.\n")
+
+
+def test_a_section_goes_before_what_is_measured_and_the_rest_stays(bench):
+    first = bench.section_text("band", [("Targets", "| t |\n|---|\n| yes |")], "python b --add-section band",
+                               "2026-12-15 03:50 UTC")
+    page = bench.insert_section(PAGE, "band", first)
+    head, tail = PAGE.split("## What is measured")
+    assert page.startswith(head) and page.endswith("## What is measured" + tail)     # nothing else changed
+    assert page.index("### Targets") < page.index("## What is measured")
+    assert page.count(bench.SECTION_START.format("band")) == 1
+    # written again, the section is replaced, not added twice
+    second = bench.section_text("band", [("Targets", "| t |\n|---|\n| no |")], "python b", "2026-12-15 04:00 UTC")
+    again = bench.insert_section(page, "band", second)
+    assert again.count("## " + bench.SECTIONS["band"][0]) == 1
+    assert "| no |" in again and "| yes |" not in again
+    assert again.startswith(head) and again.endswith("## What is measured" + tail)
+    # a page without the closing section gets it at the end
+    short = "# p\n\n## t\n\nx\n"
+    assert bench.insert_section(short, "band", first).startswith(short.rstrip("\n") + "\n\n<!-- section band")
+
+
+def test_every_shipped_sweep_loads():
+    names = list_sweeps()
+    assert {"recorded_exit", "recorded_exit_band"} <= set(names)
+    for name in names:
+        assert len(load_sweep(name)) > 0, name
+
+
+def test_the_band_sweep_is_the_band_episodes_of_recorded_exit():
+    full = load_sweep(SWEEP_DIR / "recorded_exit.toml")
+    band = load_sweep(SWEEP_DIR / "recorded_exit_band.toml")
+    in_full = {e.episode_id: e for e in full.episodes}
+    band_of_full = {e.episode_id for e in full.episodes
+                    if "bafrs-band-" in str(dict(e.overrides).get("predictor.calibration", ""))}
+    assert len(band) == 12 and {e.episode_id for e in band.episodes} == band_of_full
+    for e in band.episodes:     # each window with its own scene's calibration, both planners
+        assert in_full[e.episode_id].overrides == e.overrides
+        scene = Path(str(dict(e.overrides)["predictor.calibration"])).stem.rsplit("-", 1)[1]
+        assert scene == {"students001": "univ", "students003": "univ"}.get(e.scenario.split("#")[0],
+                                                                          e.scenario.split("#")[0])
+    assert {e.planner for e in band.episodes} == {"nlp", "spline"}
+    assert len(full) == 60
