@@ -27,6 +27,15 @@ the same sweep run by the code before the exit mode:
     safeplan sweep sweeps/recorded_exit.toml --out out/recorded-exit --workers 1 --save-episodes
     python benchmarks/recorded_closed_loop.py --sweep recorded_exit --from out/recorded-exit \
         --before out/recorded-before --write-docs
+
+`--add-section NAME` writes the rows of the folders as a labelled section of the existing page (replacing that
+section, or added before "What is measured"), keeps the rest of the page as it is, and lists those rows in the
+page's first table beside its own: configurations run later than the page's folders, e.g. the 12 bafrs:band
+episodes of recorded_exit (the sweep recorded_exit_band holds them alone, with the same episode ids):
+
+    safeplan sweep sweeps/recorded_exit_band.toml --out out/recorded-exit-band --workers 1 --save-episodes
+    python benchmarks/recorded_closed_loop.py --sweep recorded_exit --from out/recorded-exit-band \
+        --add-section band --write-docs
 """
 from __future__ import annotations
 
@@ -444,6 +453,41 @@ def section_text(name: str, tables: list, command: str, date: str) -> str:
     return "\n".join(lines + [SECTION_END.format(name)]) + "\n"
 
 
+def page_table(page: str, title: str) -> list:
+    """The lines of the first Markdown table under the heading `## title` of a page (header, rule, rows); [] when
+    the page has no such heading or table."""
+    lines = page.splitlines()
+    try:
+        i = lines.index(f"## {title}")
+    except ValueError:
+        return []
+    table = []
+    for line in lines[i + 1:]:
+        if line.startswith("## "):
+            break
+        if line.startswith("|"):
+            table.append(line)
+        elif table:
+            break
+    return table
+
+
+def beside_page_rows(page: str, title: str, table: str) -> str:
+    """The rows of `table` (Markdown, header + rule + rows) merged into the page's table under `## title` with the
+    same header, each row in `order_key` order of its first four cells (predictor, calibration, horizon, planner);
+    '' when the page has no table with that header."""
+    old, new = page_table(page, title), table.splitlines()
+    if len(old) < 2 or len(new) < 2 or old[0] != new[0]:
+        return ""
+    cells = [c.strip() for c in old[0].strip("|").split("|")]
+    if cells[:4] != ["predictor", "calibration", "horizon", "planner"]:
+        return ""
+
+    def key(line):
+        return order_key(tuple(c.strip() for c in line.strip("|").split("|")[:4]))
+    return "\n".join(old[:2] + sorted(old[2:] + new[2:], key=key))
+
+
 def insert_section(page: str, name: str, section: str) -> str:
     """The page with the section `name` replaced by `section`, or, the first time, inserted before the page's
     closing '## What is measured' (at the end without one). The rest of the page is kept as it is."""
@@ -506,8 +550,16 @@ def main(argv=None) -> int:
                 print(f"{page}: no page to add the section to (write the page first)", file=sys.stderr)
                 return 2
             date = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+            text = page.read_text()
+            start, end = SECTION_START.format(args.add_section), SECTION_END.format(args.add_section)
+            rest = text[:text.index(start)] + text[text.index(end):] if start in text and end in text else text
+            overall_table = "\n".join(line for line in tables[0][1].splitlines() if line.startswith("|"))
+            merged = beside_page_rows(rest, tables[0][0], overall_table)
+            if merged:
+                tables.insert(1, ("Beside the configurations above", "The first table of this page with these "
+                                  "rows added in their place (the other rows as written above).\n\n" + merged))
             section = section_text(args.add_section, tables, command_line(), date)
-            page.write_text(insert_section(page.read_text(), args.add_section, section))
+            page.write_text(insert_section(text, args.add_section, section))
             print(f"wrote {page} (section {args.add_section})", file=sys.stderr)
         json.dump({"windows": sorted({r["scenario"] for r in rows}), "episodes": len(rows)}, sys.stderr)
         return 0

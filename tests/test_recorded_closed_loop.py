@@ -86,3 +86,16 @@ def test_the_band_sweep_is_the_band_episodes_of_recorded_exit():
                                                                           e.scenario.split("#")[0])
     assert {e.planner for e in band.episodes} == {"nlp", "spline"}
     assert len(full) == 60
+
+
+def test_band_rows_merge_into_the_page_table_in_order(bench):
+    head = "| predictor | calibration | horizon | planner | n |\n|---|---|---|---|---|"
+    page = (f"# p\n\n## Closed loop\n\nText.\n\n{head}\n| cv | LOSO | 1.6 | nlp | 6 |\n| bafrs | LOSO | 1.6 | nlp | 6 |\n"
+            "| bafrs | none | 1.5 | nlp | 6 |\n\n![figure](f.png)\n\n## Targets\n\n| x |\n|---|\n")
+    merged = bench.beside_page_rows(page, "Closed loop", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |")
+    assert [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in merged.splitlines()[2:]] == \
+        ["cv LOSO", "bafrs LOSO", "bafrs:band LOSO", "bafrs none"]
+    assert merged.splitlines()[:2] == head.splitlines()
+    # another header (other columns) or no such heading: nothing to merge into
+    assert bench.beside_page_rows(page, "Closed loop", "| predictor | n |\n|---|---|\n| x | 1 |") == ""
+    assert bench.beside_page_rows(page, "Nope", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |") == ""
