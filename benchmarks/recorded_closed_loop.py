@@ -536,7 +536,8 @@ def main(argv=None) -> int:
                   + ". ")
     figure = None
     if args.write_docs:
-        figure = FIGURE if args.add_section is None else FIGURE.with_name(f"{FIGURE.stem}_{args.add_section}.png")
+        figure = FIGURE if args.add_section is None else \
+            Path(args.write_docs) / "figures" / f"{FIGURE.stem}_{args.add_section}.png"
     tables = result_tables(rows, provenance, figure)
     if args.add_section is not None:
         for title, text in tables:

@@ -99,3 +99,52 @@ def test_band_rows_merge_into_the_page_table_in_order(bench):
     # another header (other columns) or no such heading: nothing to merge into
     assert bench.beside_page_rows(page, "Closed loop", "| predictor | n |\n|---|---|\n| x | 1 |") == ""
     assert bench.beside_page_rows(page, "Nope", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |") == ""
+
+
+HEADER = ("episode_id,scenario,predictor,planner,predictor.calibration,seed,status,end_reason,contact_speed,n_humans,"
+          "success,collision,reached_goal,time_to_goal,path_length,min_distance,coverage,error")
+
+
+def test_add_section_writes_the_band_rows_beside_the_page_rows(bench, tmp_path):
+    """End to end on a made-up results folder of two band episodes (ids of recorded_exit_band): the page's own
+    text is kept byte for byte, the section holds their counts, and a second run replaces it."""
+    band = load_sweep(SWEEP_DIR / "recorded_exit_band.toml").episodes
+    nlp = next(e for e in band if e.planner == "nlp" and e.scenario.startswith("biwi_eth"))
+    spline = next(e for e in band if e.planner == "spline" and e.scenario.startswith("biwi_hotel"))
+    folder = tmp_path / "run"
+    folder.mkdir()
+    rows = [(f"{nlp.episode_id},{nlp.scenario},bafrs:band,nlp,calibrations/bafrs-band-biwi_eth.toml,0,ok,goal,,6,"
+            "True,False,True,8.5,8.2,0.77,0.98,"),
+            (f"{spline.episode_id},{spline.scenario},bafrs:band,spline,calibrations/bafrs-band-biwi_hotel.toml,0,ok,"
+            "collision,0.0,6,False,True,False,,4.0,0.0,0.97,")]
+    (folder / "results.csv").write_text("\n".join([HEADER] + rows) + "\n")
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    head = ("| predictor | calibration | horizon | planner | n | success | collision | collision (robot moving) | "
+            "min_distance (m) | time_to_goal (s) | path_length (m) | coverage |")
+    page = ("# recorded_closed_loop\n\n## Closed loop on the recorded test-scene windows\n\nText.\n\n" + head + "\n"
+            + "|---" * 12 + "|\n| bafrs | LOSO | 1.6 | nlp | 6 | 17 % | 50 % | 17 % | 0.961 | 10.9 | 4.98 | 92 % |\n"
+            "| bafrs | none | 1.5 | nlp | 6 | 83 % | 0 % | 0 % | 1.08 | 10.8 | 9.79 | 86 % |\n\n"
+            "## What is measured\n\nThe docstring.\n")
+    (docs / "recorded_closed_loop.md").write_text(page)
+    argv = ["--sweep", "recorded_exit", "--from", str(folder), "--add-section", "band", "--write-docs", str(docs)]
+    assert bench.main(argv) == 0
+    text = (docs / "recorded_closed_loop.md").read_text()
+    before, after = page.split("## What is measured")
+    assert text.startswith(before) and text.endswith("## What is measured" + after)
+    section = text[len(before):-len("## What is measured" + after)]
+    assert "2 of the 60 episodes of `safeplan sweep recorded_exit`" in section
+    targets = section[section.index("### Targets"):section.index("### How the episodes ended")]
+    assert "| bafrs:band | LOSO | 1.6 | nlp | 1 | yes (0 %) | yes (0 %) | yes (100 %) |" in targets
+    assert "| bafrs:band | LOSO | 1.6 | spline | 1 | yes (0 %) | **no** (100 %) | **no** (0 %) |" in targets
+    ended = section[section.index("### How the episodes ended"):section.index("### Per test scene")]
+    assert "| bafrs:band | LOSO | 1.6 | spline | 0 | 0 | 1 | 0 |" in ended       # a stopped robot's contact
+    beside = section[section.index("### Beside"):section.index("### Targets")].splitlines()
+    order = [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in beside
+             if line.startswith("| bafrs")]
+    assert order == ["bafrs LOSO", "bafrs:band LOSO", "bafrs:band LOSO", "bafrs none"]
+    assert (docs / "figures" / "recorded_closed_loop_band.png").is_file()
+    assert bench.main(argv) == 0                                       # again: replaced, not added twice
+    again = (docs / "recorded_closed_loop.md").read_text()
+    assert again.count(bench.SECTION_START.format("band")) == 1 and again.count("### Beside") == 1
+    assert again.startswith(before) and again.endswith("## What is measured" + after)
