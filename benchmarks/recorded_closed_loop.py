@@ -31,7 +31,8 @@ the same sweep run by the code before the exit mode:
 `--add-section NAME` writes the rows of the folders as a labelled section of the existing page (replacing that
 section, or added before "What is measured"), keeps the rest of the page as it is, and lists those rows in the
 page's first table beside its own: configurations run later than the page's folders, e.g. the 12 bafrs:band
-episodes of recorded_exit (the sweep recorded_exit_band holds them alone, with the same episode ids):
+episodes of recorded_exit beside its 12 bafrs episodes run again (the sweep recorded_exit_band holds these 24
+alone, with the same episode ids):
 
     safeplan sweep sweeps/recorded_exit_band.toml --out out/recorded-exit-band --workers 1 --save-episodes
     python benchmarks/recorded_closed_loop.py --sweep recorded_exit --from out/recorded-exit-band \
@@ -382,9 +383,13 @@ def _raw_ids(folder: Path) -> list:
 #: the labelled sections `--add-section` writes into the page beside its rows: name -> (heading, what it holds)
 SECTIONS = {"band": ("The speed-band BA-FRS (bafrs:band), run separately",
                      ("The LOSO-calibrated speed-band BA-FRS (`bafrs:band`, 1.6 s ahead; [the speed band]"
-                     "(../guide/real_people.md#a-speed-band-that-follows-the-person-bafrsband)) on the same windows, "
-                     "run after the rows above by the same code and tabulated by the same code path; the folders of "
-                     "the rows above are not kept, so the page keeps them as written and adds these rows here."))}
+                      "(../guide/real_people.md#a-speed-band-that-follows-the-person-bafrsband)) on the same windows "
+                      "(`safeplan sweep recorded_exit_band`: its episodes of `recorded_exit`), run later than the "
+                      "rows above and tabulated by the same code path. The sweep folders of the rows above are not "
+                      "kept, so the page keeps those rows as written and adds these here. The single-speed BA-FRS "
+                      "calibrated the same way (`bafrs`, LOSO) runs again beside the band, by the same code in the "
+                      "same run: the difference between its rows here and its rows above is what the code changed "
+                      "in between, and the band is compared with the rows of this section."))}
 SECTION_START, SECTION_END = "<!-- section {}: start -->", "<!-- section {}: end -->"
 
 
@@ -472,10 +477,11 @@ def page_table(page: str, title: str) -> list:
     return table
 
 
-def beside_page_rows(page: str, title: str, table: str) -> str:
+def beside_page_rows(page: str, title: str, table: str, mark: str = ", this section") -> str:
     """The rows of `table` (Markdown, header + rule + rows) merged into the page's table under `## title` with the
-    same header, each row in `order_key` order of its first four cells (predictor, calibration, horizon, planner);
-    '' when the page has no table with that header."""
+    same header, each row in `order_key` order of its first four cells (predictor, calibration, horizon, planner),
+    the calibration cell of each added row followed by `mark` (a configuration both in the page and in `table`
+    keeps both rows, the page's first); '' when the page has no table with that header."""
     old, new = page_table(page, title), table.splitlines()
     if len(old) < 2 or len(new) < 2 or old[0] != new[0]:
         return ""
@@ -485,7 +491,13 @@ def beside_page_rows(page: str, title: str, table: str) -> str:
 
     def key(line):
         return order_key(tuple(c.strip() for c in line.strip("|").split("|")[:4]))
-    return "\n".join(old[:2] + sorted(old[2:] + new[2:], key=key))
+
+    def marked(line):
+        cells = line.split("|")
+        cells[2] = f" {cells[2].strip()}{mark} "
+        return "|".join(cells)
+    rows = [(key(line), 0, line) for line in old[2:]] + [(key(line), 1, marked(line)) for line in new[2:]]
+    return "\n".join(old[:2] + [line for _, _, line in sorted(rows, key=lambda r: r[:2])])
 
 
 def insert_section(page: str, name: str, section: str) -> str:

@@ -1,6 +1,7 @@
 """The recorded closed-loop benchmark (benchmarks/recorded_closed_loop.py) and its shipped sweeps: calibration
 kinds read from the file names, a separately run section written into the page without touching the rest, and
-the band-only sweep holding exactly the bafrs:band episodes of recorded_exit (same ids, so their rows pool)."""
+the band sweep holding exactly the bafrs and bafrs:band episodes of recorded_exit (same ids, so their rows
+pool)."""
 import importlib.util
 from pathlib import Path
 
@@ -72,13 +73,16 @@ def test_every_shipped_sweep_loads():
         assert len(load_sweep(name)) > 0, name
 
 
-def test_the_band_sweep_is_the_band_episodes_of_recorded_exit():
+def test_the_band_sweep_is_the_bafrs_and_band_episodes_of_recorded_exit():
     full = load_sweep(SWEEP_DIR / "recorded_exit.toml")
     band = load_sweep(SWEEP_DIR / "recorded_exit_band.toml")
     in_full = {e.episode_id: e for e in full.episodes}
-    band_of_full = {e.episode_id for e in full.episodes
-                    if "bafrs-band-" in str(dict(e.overrides).get("predictor.calibration", ""))}
-    assert len(band) == 12 and {e.episode_id for e in band.episodes} == band_of_full
+    bafrs_of_full = {e.episode_id for e in full.episodes
+                     if Path(str(dict(e.overrides).get("predictor.calibration", ""))).parent.name == "calibrations"
+                     and Path(str(dict(e.overrides)["predictor.calibration"])).stem.startswith("bafrs-")}
+    assert len(band) == 24 and {e.episode_id for e in band.episodes} == bafrs_of_full
+    kinds = [Path(str(dict(e.overrides)["predictor.calibration"])).stem.rsplit("-", 1)[0] for e in band.episodes]
+    assert kinds.count("bafrs-band") == 12 and kinds.count("bafrs") == 12
     for e in band.episodes:     # each window with its own scene's calibration, both planners
         assert in_full[e.episode_id].overrides == e.overrides
         scene = Path(str(dict(e.overrides)["predictor.calibration"])).stem.rsplit("-", 1)[1]
@@ -92,9 +96,11 @@ def test_band_rows_merge_into_the_page_table_in_order(bench):
     head = "| predictor | calibration | horizon | planner | n |\n|---|---|---|---|---|"
     page = (f"# p\n\n## Closed loop\n\nText.\n\n{head}\n| cv | LOSO | 1.6 | nlp | 6 |\n| bafrs | LOSO | 1.6 | nlp | 6 |\n"
             "| bafrs | none | 1.5 | nlp | 6 |\n\n![figure](f.png)\n\n## Targets\n\n| x |\n|---|\n")
-    merged = bench.beside_page_rows(page, "Closed loop", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |")
+    merged = bench.beside_page_rows(page, "Closed loop", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |\n"
+                                    "| bafrs | LOSO | 1.6 | nlp | 5 |", mark=" (new)")
     assert [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in merged.splitlines()[2:]] == \
-        ["cv LOSO", "bafrs LOSO", "bafrs:band LOSO", "bafrs none"]
+        ["cv LOSO", "bafrs LOSO", "bafrs LOSO (new)", "bafrs:band LOSO (new)", "bafrs none"]
+    assert "| bafrs | LOSO (new) | 1.6 | nlp | 5 |" in merged and "| bafrs | LOSO | 1.6 | nlp | 6 |" in merged
     assert merged.splitlines()[:2] == head.splitlines()
     # another header (other columns) or no such heading: nothing to merge into
     assert bench.beside_page_rows(page, "Closed loop", "| predictor | n |\n|---|---|\n| x | 1 |") == ""
@@ -142,7 +148,7 @@ def test_add_section_writes_the_band_rows_beside_the_page_rows(bench, tmp_path):
     beside = section[section.index("### Beside"):section.index("### Targets")].splitlines()
     order = [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in beside
              if line.startswith("| bafrs")]
-    assert order == ["bafrs LOSO", "bafrs:band LOSO", "bafrs:band LOSO", "bafrs none"]
+    assert order == ["bafrs LOSO", "bafrs:band LOSO, this section", "bafrs:band LOSO, this section", "bafrs none"]
     assert (docs / "figures" / "recorded_closed_loop_band.png").is_file()
     assert bench.main(argv) == 0                                       # again: replaced, not added twice
     again = (docs / "recorded_closed_loop.md").read_text()
