@@ -417,11 +417,13 @@ def result_tables(rows, provenance: str, figure: Path | None) -> list:
     windows = sorted({r["scenario"] for r in rows})
     status_table, contact_table, timeout_table, why = diagnosis(rows)
     figure = plot(overall, figure) if figure is not None else None
+    uncalibrated = any(r["calibration"] == "none" for r in rows)
     tables = [("Closed loop on the recorded test-scene windows",
                provenance + f"{len(windows)} windows ({', '.join(windows)}), 12 s each; predictors calibrated leaving the "
-               "window's scene out (LOSO) or uncalibrated (none). Rates with 95 % Wilson intervals, means with 95 % "
-               "Student t intervals; time to goal over the successful episodes. The uncalibrated rows are the windows' own "
-               "settings with today's code; the earlier 16-window results are on the [comparison sweep page]"
+               "window's scene out (LOSO)" + (" or uncalibrated (none)" if uncalibrated else "") + ". Rates with 95 % "
+               "Wilson intervals, means with 95 % Student t intervals; time to goal over the successful episodes. "
+               + ("The uncalibrated rows are the windows' own settings with today's code; " if uncalibrated else "")
+               + "the earlier 16-window results are on the [comparison sweep page]"
                "(sweep.md#recorded-pedestrians-ethucy).\n\n"
                + markdown_table(overall, by, METRICS)
                + (f"\n\n![success and collision rates](figures/{figure.name})" if figure else "")),
