@@ -1,0 +1,156 @@
+"""The recorded closed-loop benchmark (benchmarks/recorded_closed_loop.py) and its shipped sweeps: calibration
+kinds read from the file names, a separately run section written into the page without touching the rest, and
+the band sweep holding exactly the bafrs and bafrs:band episodes of recorded_exit (same ids, so their rows
+pool)."""
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from safeplan.sweep import SWEEP_DIR, list_sweeps, load_sweep
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def bench():
+    spec = importlib.util.spec_from_file_location("recorded_closed_loop",
+                                                  REPO / "benchmarks" / "recorded_closed_loop.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("path, kind", [("calibrations/cv-crowds_zara01.toml", "cv"),
+                                        ("calibrations/h3.2/cv-univ.toml", "cv"),
+                                        ("calibrations/bafrs-biwi_eth.toml", "bafrs"),
+                                        ("calibrations/bafrs-band-univ.toml", "bafrs:band"),
+                                        ("calibrations/frs-band-crowds_zara02.toml", "frs:band")])
+def test_calibration_kind_from_the_file_name(bench, path, kind):
+    assert bench.calibration_kind(path) == kind
+
+
+def test_with_method_names_kind_horizon_and_test_scene(bench):
+    rows = bench.with_method([
+        {"scenario": "students003#0", "predictor": "bafrs", "predictor.calibration": "calibrations/bafrs-band-univ.toml"},
+        {"scenario": "biwi_eth#0", "predictor": "cv", "predictor.calibration": "calibrations/h3.2/cv-biwi_eth.toml"},
+        {"scenario": "crowds_zara02#0", "predictor": "bafrs", "predictor.calibration": "", "predictor.horizon": 3.0}])
+    assert [(r["predictor"], r["calibration"], r["horizon"], r["scene"]) for r in rows] == [
+        ("bafrs:band", "LOSO", 1.6, "univ"), ("cv", "LOSO", 3.2, "biwi_eth"), ("bafrs", "none", 3.0, "crowds_zara02")]
+    # the band rows sort right after the single-speed BA-FRS, before the uncalibrated ones
+    keys = [("bafrs:band", "LOSO", "1.6", "nlp"), ("bafrs", "none", "1.5", "nlp"), ("bafrs", "LOSO", "1.6", "nlp"),
+            ("cv", "LOSO", "1.6", "nlp")]
+    assert sorted(keys, key=bench.order_key) == [keys[3], keys[2], keys[0], keys[1]]
+
+
+PAGE = ("# recorded_closed_loop\n\n| | |\n|---|---|\n| command | `python x` |\n\n## Closed loop\n\n| a |\n|---|\n"
+        "| 1 |\n\n## The calibrations\n\ntext\n\n## What is measured\n\nThe docstring.\n")
+
+
+def test_a_section_goes_before_what_is_measured_and_the_rest_stays(bench):
+    first = bench.section_text("band", [("Targets", "| t |\n|---|\n| yes |")], "python b --add-section band",
+                               "2026-12-15 03:50 UTC")
+    page = bench.insert_section(PAGE, "band", first)
+    head, tail = PAGE.split("## What is measured")
+    assert page.startswith(head) and page.endswith("## What is measured" + tail)     # nothing else changed
+    assert page.index("### Targets") < page.index("## What is measured")
+    assert page.count(bench.SECTION_START.format("band")) == 1
+    # written again, the section is replaced, not added twice
+    second = bench.section_text("band", [("Targets", "| t |\n|---|\n| no |")], "python b", "2026-12-15 04:00 UTC")
+    again = bench.insert_section(page, "band", second)
+    assert again.count("## " + bench.SECTIONS["band"][0]) == 1
+    assert "| no |" in again and "| yes |" not in again
+    assert again.startswith(head) and again.endswith("## What is measured" + tail)
+    # a page without the closing section gets it at the end
+    short = "# p\n\n## t\n\nx\n"
+    assert bench.insert_section(short, "band", first).startswith(short.rstrip("\n") + "\n\n<!-- section band")
+
+
+def test_every_shipped_sweep_loads():
+    names = list_sweeps()
+    assert {"recorded_exit", "recorded_exit_band"} <= set(names)
+    for name in names:
+        assert len(load_sweep(name)) > 0, name
+
+
+def test_the_band_sweep_is_the_bafrs_and_band_episodes_of_recorded_exit():
+    full = load_sweep(SWEEP_DIR / "recorded_exit.toml")
+    band = load_sweep(SWEEP_DIR / "recorded_exit_band.toml")
+    in_full = {e.episode_id: e for e in full.episodes}
+    bafrs_of_full = {e.episode_id for e in full.episodes
+                     if Path(str(dict(e.overrides).get("predictor.calibration", ""))).parent.name == "calibrations"
+                     and Path(str(dict(e.overrides)["predictor.calibration"])).stem.startswith("bafrs-")}
+    assert len(band) == 24 and {e.episode_id for e in band.episodes} == bafrs_of_full
+    kinds = [Path(str(dict(e.overrides)["predictor.calibration"])).stem.rsplit("-", 1)[0] for e in band.episodes]
+    assert kinds.count("bafrs-band") == 12 and kinds.count("bafrs") == 12
+    for e in band.episodes:     # each window with its own scene's calibration, both planners
+        assert in_full[e.episode_id].overrides == e.overrides
+        scene = Path(str(dict(e.overrides)["predictor.calibration"])).stem.rsplit("-", 1)[1]
+        assert scene == {"students001": "univ", "students003": "univ"}.get(e.scenario.split("#")[0],
+                                                                          e.scenario.split("#")[0])
+    assert {e.planner for e in band.episodes} == {"nlp", "spline"}
+    assert len(full) == 60
+
+
+def test_band_rows_merge_into_the_page_table_in_order(bench):
+    head = "| predictor | calibration | horizon | planner | n |\n|---|---|---|---|---|"
+    page = (f"# p\n\n## Closed loop\n\nText.\n\n{head}\n| cv | LOSO | 1.6 | nlp | 6 |\n| bafrs | LOSO | 1.6 | nlp | 6 |\n"
+            "| bafrs | none | 1.5 | nlp | 6 |\n\n![figure](f.png)\n\n## Targets\n\n| x |\n|---|\n")
+    merged = bench.beside_page_rows(page, "Closed loop", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |\n"
+                                    "| bafrs | LOSO | 1.6 | nlp | 5 |", mark=" (new)")
+    assert [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in merged.splitlines()[2:]] == \
+        ["cv LOSO", "bafrs LOSO", "bafrs LOSO (new)", "bafrs:band LOSO (new)", "bafrs none"]
+    assert "| bafrs | LOSO (new) | 1.6 | nlp | 5 |" in merged and "| bafrs | LOSO | 1.6 | nlp | 6 |" in merged
+    assert merged.splitlines()[:2] == head.splitlines()
+    # another header (other columns) or no such heading: nothing to merge into
+    assert bench.beside_page_rows(page, "Closed loop", "| predictor | n |\n|---|---|\n| x | 1 |") == ""
+    assert bench.beside_page_rows(page, "Nope", head + "\n| bafrs:band | LOSO | 1.6 | nlp | 6 |") == ""
+
+
+HEADER = ("episode_id,scenario,predictor,planner,predictor.calibration,seed,status,end_reason,contact_speed,n_humans,"
+          "success,collision,reached_goal,time_to_goal,path_length,min_distance,coverage,error")
+
+
+def test_add_section_writes_the_band_rows_beside_the_page_rows(bench, tmp_path):
+    """End to end on a made-up results folder of two band episodes (ids of recorded_exit_band): the page's own
+    text is kept byte for byte, the section holds their counts, and a second run replaces it."""
+    band = load_sweep(SWEEP_DIR / "recorded_exit_band.toml").episodes
+    nlp = next(e for e in band if e.planner == "nlp" and e.scenario.startswith("biwi_eth"))
+    spline = next(e for e in band if e.planner == "spline" and e.scenario.startswith("biwi_hotel"))
+    folder = tmp_path / "run"
+    folder.mkdir()
+    rows = [(f"{nlp.episode_id},{nlp.scenario},bafrs:band,nlp,calibrations/bafrs-band-biwi_eth.toml,0,ok,goal,,6,"
+            "True,False,True,8.5,8.2,0.77,0.98,"),
+            (f"{spline.episode_id},{spline.scenario},bafrs:band,spline,calibrations/bafrs-band-biwi_hotel.toml,0,ok,"
+            "collision,0.0,6,False,True,False,,4.0,0.0,0.97,")]
+    (folder / "results.csv").write_text("\n".join([HEADER] + rows) + "\n")
+    docs = tmp_path / "docs"
+    docs.mkdir()
+    head = ("| predictor | calibration | horizon | planner | n | success | collision | collision (robot moving) | "
+            "min_distance (m) | time_to_goal (s) | path_length (m) | coverage |")
+    page = ("# recorded_closed_loop\n\n## Closed loop on the recorded test-scene windows\n\nText.\n\n" + head + "\n"
+            + "|---" * 12 + "|\n| bafrs | LOSO | 1.6 | nlp | 6 | 17 % | 50 % | 17 % | 0.961 | 10.9 | 4.98 | 92 % |\n"
+            "| bafrs | none | 1.5 | nlp | 6 | 83 % | 0 % | 0 % | 1.08 | 10.8 | 9.79 | 86 % |\n\n"
+            "## What is measured\n\nThe docstring.\n")
+    (docs / "recorded_closed_loop.md").write_text(page)
+    argv = ["--sweep", "recorded_exit", "--from", str(folder), "--add-section", "band", "--write-docs", str(docs)]
+    assert bench.main(argv) == 0
+    text = (docs / "recorded_closed_loop.md").read_text()
+    before, after = page.split("## What is measured")
+    assert text.startswith(before) and text.endswith("## What is measured" + after)
+    section = text[len(before):-len("## What is measured" + after)]
+    assert "2 of the 60 episodes of `safeplan sweep recorded_exit`" in section
+    targets = section[section.index("### Targets"):section.index("### How the episodes ended")]
+    assert "| bafrs:band | LOSO | 1.6 | nlp | 1 | yes (0 %) | yes (0 %) | yes (100 %) |" in targets
+    assert "| bafrs:band | LOSO | 1.6 | spline | 1 | yes (0 %) | **no** (100 %) | **no** (0 %) |" in targets
+    ended = section[section.index("### How the episodes ended"):section.index("### Per test scene")]
+    assert "| bafrs:band | LOSO | 1.6 | spline | 0 | 0 | 1 | 0 |" in ended       # a stopped robot's contact
+    beside = section[section.index("### Beside"):section.index("### Targets")].splitlines()
+    order = [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in beside
+             if line.startswith("| bafrs")]
+    assert order == ["bafrs LOSO", "bafrs:band LOSO, this section", "bafrs:band LOSO, this section", "bafrs none"]
+    assert (docs / "figures" / "recorded_closed_loop_band.png").is_file()
+    assert bench.main(argv) == 0                                       # again: replaced, not added twice
+    again = (docs / "recorded_closed_loop.md").read_text()
+    assert again.count(bench.SECTION_START.format("band")) == 1 and again.count("### Beside") == 1
+    assert again.startswith(before) and again.endswith("## What is measured" + after)
