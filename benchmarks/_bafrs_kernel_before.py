@@ -145,8 +145,18 @@ bafrs_hamiltonian_before_serial = njit(cache=True, parallel=False, fastmath=True
 def use_kernel_before():
     """Within the block, `reach.bafrs.BAFRSSystem` evaluates its Hamiltonian with the kernel of before issue 11."""
     saved = reach.bafrs.bafrs_hamiltonian, reach.bafrs.bafrs_hamiltonian_serial
+
+    def one_speed(kernel):
+        # the kernel of before had one speed: BAFRSSystem now also passes the band's lowest speeds (after ev),
+        # empty for a single-speed model, which is what the benchmark predicts
+        def call(*args):
+            if args[9].shape[1] != 0:
+                raise TypeError("the kernel of before has one speed; this model has a speed band")
+            return kernel(*args[:9], *args[10:])
+        return call
+
     reach.bafrs.bafrs_hamiltonian, reach.bafrs.bafrs_hamiltonian_serial = \
-        bafrs_hamiltonian_before, bafrs_hamiltonian_before_serial
+        one_speed(bafrs_hamiltonian_before), one_speed(bafrs_hamiltonian_before_serial)
     try:
         yield
     finally:

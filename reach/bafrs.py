@@ -91,7 +91,7 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, evlo, 
     or, when `cells` (int64 flat grid indices) is not empty, for those cells (the narrow band).
 
     Lc (nxy, K, nh) likelihoods at the heading samples, Lm (nxy, K, nh) their window maxima,
-    ev (2, nh) = v_hi_eff (cos u_j, sin u_j) and evlo (2, nh) = v_lo_eff (cos u_j, sin u_j), all float32 (8 or 16
+    ev (2, nh) = v_hi_eff (cos u_j, sin u_j) and evlo (2, nh) = v_lo_eff (cos u_j, sin u_j) (or (2, 0) for one speed), all float32 (8 or 16
     headings per SIMD instruction). The speed is a control in [v_lo, v_hi]: s p_xy . e_j is linear in s, so its
     maximum is max(v_hi p_xy . e_j, v_lo p_xy . e_j) (v_hi where the dot product is >= 0, v_lo otherwise).
     H = drift + the maximum over allowed headings j of that + sum_k p_Pk gamma P+_k(u_j).
@@ -113,6 +113,7 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, evlo, 
         val = np.empty(nh, dtype=np.float32)
         e0 = ev[0]
         e1 = ev[1]
+        banded = evlo.shape[1] > 0  # an empty evlo: one speed
         l0 = evlo[0]
         l1 = evlo[1]
         prev = -2
@@ -162,8 +163,12 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, evlo, 
                 for j in range(nh):
                     m[j] += pk * Lk[j]
                     mm[j] += pk * Mk[j]
-            for j in range(nh):
-                val[j] = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
+            if banded:  # speeds in [v_lo, v_hi]: the larger end of the band's dot products
+                for j in range(nh):
+                    val[j] = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
+            else:
+                for j in range(nh):
+                    val[j] = px * e0[j] + py * e1[j]
             drift = 0.0
             for k in range(K - 1):
                 pb = p[2 + k, c]
@@ -340,6 +345,8 @@ class BAFRSSystem(System):
         self.shape_arr = np.array(grid.shape, dtype=np.int64)
         self.Lc32, self.Lm32, self.ev32, self.evlo32 = (a.astype(np.float32) for a in (self.Lc, self.Lm, self.ev,
                                                                                        self.evlo))
+        if self.v_lo >= self.v_hi:  # one speed: the kernels skip the band's second dot product (an empty evlo)
+            self.evlo32 = np.zeros((2, 0), dtype=np.float32)
         self._alpha = None
         #: evaluate `hamiltonian_cells` from per-cell heading tables kept while the cells stay the same
         #: (`reach.bafrs_tables`); False recomputes them at every call (the same H up to float32 rounding)

@@ -89,7 +89,8 @@ def _mixture_tables(cells, gshape, baxes, Lc, Lm, delta, R, OK, PB):
 
 def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, out):
     """H (n,) from the tables of `_mixture_tables` for costates p (ndim, n); ev, evlo (2, nh) float32: the top
-    and lowest effective speeds times e_j (the position part is the larger of the two dot products)."""
+    and lowest effective speeds times e_j (the position part is the larger of the two dot products; evlo (2, 0):
+    one speed)."""
     n = out.shape[0]
     K = PB.shape[1]
     nh = ev.shape[1]
@@ -98,13 +99,18 @@ def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, out
         val = np.empty(nh, dtype=np.float32)
         e0 = ev[0]
         e1 = ev[1]
+        banded = evlo.shape[1] > 0  # an empty evlo: one speed
         l0 = evlo[0]
         l1 = evlo[1]
         for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
             px = np.float32(p[0, c])
             py = np.float32(p[1, c])
-            for j in range(nh):
-                val[j] = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
+            if banded:  # speeds in [v_lo, v_hi]: the larger end of the band's dot products
+                for j in range(nh):
+                    val[j] = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
+            else:
+                for j in range(nh):
+                    val[j] = px * e0[j] + py * e1[j]
             drift = 0.0
             for k in range(K - 1):
                 pb = p[2 + k, c]
