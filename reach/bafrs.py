@@ -563,7 +563,8 @@ class BAFRSPredictor(Predictor):
     Notes
     -----
     The initial set is the disk of radius r0 around the measured position times the belief box of
-    half-width `belief_halfwidth` around the current belief. The occupancy is the projection onto (x, y) by a
+    half-width `belief_halfwidth` around the current belief (clipped to [0, 1]), grown by half a belief cell on
+    each side and at least two cells wide, so that every node of the box lies at least half a cell inside. The occupancy is the projection onto (x, y) by a
     minimum over the belief axes, buffered outward by `margin`. At a time where the BA-FRS is empty (no
     δ-likely heading) the full FRS disk is used instead, with a `reach.ReachWarning`: the answer is never
     empty.
@@ -681,10 +682,15 @@ class BAFRSPredictor(Predictor):
         scale = self.belief_scale
         if scale is None:
             scale = float(min(grid.spacing[:2]) / grid.spacing[2])
-        lo = np.clip(belief[:-1] - self.belief_halfwidth, 0.0, 1.0)
-        hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0)
-        # keep at least two belief cells inside the box
-        hi = np.maximum(hi, lo + grid.spacing[2] * 1.0001)
+        # the belief box [b - w, b + w] (within [0, 1]) grown by half a belief cell on each side, at least two
+        # cells wide: every node of the box is then at least half a cell inside. An edge on a node (a belief at an
+        # axis end, or w a multiple of the spacing) leaves a set of zero thickness along the belief axis that the
+        # dissipation erodes: with belief (0, 1) and 5 or 11 belief cells the set grew at 0.9 of the person's speed.
+        # A larger initial set only adds reachable states (monotonicity), so the set stays an over-approximation.
+        sp = grid.spacing[2]
+        lo = np.clip(belief[:-1] - self.belief_halfwidth, 0.0, 1.0) - 0.5 * sp
+        hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0) + 0.5 * sp
+        hi = np.maximum(hi, lo + 2.0 * sp)
         box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
         return np.maximum(disk, box)
 

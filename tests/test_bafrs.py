@@ -229,3 +229,20 @@ def test_an_intrinsic_change_the_kernel_cannot_represent_is_refused():
     human = reach.GoalDirectedHuman([(2.0, 2.0), (2.0, -2.0)])
     with pytest.raises(reach.ModelError, match="MixingToward"):
         reach.BAFRSPredictor(human, delta=0.1, intrinsic=object()).predict((0, 0), (0.5, 0.5), [0.0, 0.5])
+
+
+@pytest.mark.parametrize("belief_cells", [5, 11, 21])
+@pytest.mark.parametrize("belief", [(0.0, 1.0), (1e-3, 1.0 - 1e-3)])
+def test_irrational_person_on_a_coarse_belief_grid_reaches_the_whole_disk(belief_cells, belief):
+    """A person believed irrational (P(rational) at the belief axis' end) may take any heading and stays believed
+    irrational (any heading is likely, the belief hardly moves), so the BA-FRS is the disk r0 + v t (closed form).
+    On coarse belief grids the initial belief box would have an edge on a node (zero thickness along the belief
+    axis) without its half-cell growth; the set then grew at 0.9 of the speed, 0.17 m short at 1.5 s."""
+    human = reach.RationalIrrationalHuman(sigma=0.25, speed=1.0, nominal_heading=0.0)
+    occ = reach.BAFRSPredictor(human, delta=0.1, gamma=1.0, cell=0.1, belief_cells=belief_cells,
+                               r0=0.2).predict((0.0, 0.0), belief, np.array([0.0, 0.5, 1.0, 1.5]))
+    for t, g in zip(occ.times, occ.sets):
+        radius = 0.2 + 1.0 * t
+        ring = [(radius * np.cos(a), radius * np.sin(a)) for a in np.linspace(0, 2 * np.pi, 72, endpoint=False)]
+        # every point of the true set's boundary is within half a cell of the predicted set
+        assert max(g.distance(shapely.Point(p)) for p in ring) <= 0.05, (belief_cells, belief, t)
