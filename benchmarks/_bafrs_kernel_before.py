@@ -2,7 +2,7 @@
 per cell), kept verbatim so that `bench_predict.py` can time it against the current kernel in the same run.
 
 `use_kernel_before()` swaps it into `reach.bafrs` for the duration of a `with` block; it computes the same
-numbers as `reach.bafrs.bafrs_hamiltonian_serial` (the benchmark checks the final sets' areas agree).
+numbers as `reach.bafrs_system.bafrs_hamiltonian_serial` (the benchmark checks the final sets' areas agree).
 """
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import contextlib
 import numpy as np
 from numba import njit, prange
 
-import reach.bafrs
+import reach.bafrs_system
 
 
 @njit(cache=True, inline="always")
@@ -143,8 +143,8 @@ bafrs_hamiltonian_before_serial = njit(cache=True, parallel=False, fastmath=True
 
 @contextlib.contextmanager
 def use_kernel_before():
-    """Within the block, `reach.bafrs.BAFRSSystem` evaluates its Hamiltonian with the kernel of before issue 11."""
-    saved = reach.bafrs.bafrs_hamiltonian, reach.bafrs.bafrs_hamiltonian_serial
+    """Within the block, `reach.bafrs_system.BAFRSSystem` evaluates H with the kernel of before issue 11."""
+    saved = reach.bafrs_system.bafrs_hamiltonian, reach.bafrs_system.bafrs_hamiltonian_serial
 
     def one_speed(kernel):
         # the kernel of before had one speed: BAFRSSystem now also passes the band's lowest speeds (after ev),
@@ -155,9 +155,9 @@ def use_kernel_before():
             return kernel(*args[:9], *args[10:])
         return call
 
-    reach.bafrs.bafrs_hamiltonian, reach.bafrs.bafrs_hamiltonian_serial = \
+    reach.bafrs_system.bafrs_hamiltonian, reach.bafrs_system.bafrs_hamiltonian_serial = \
         one_speed(bafrs_hamiltonian_before), one_speed(bafrs_hamiltonian_before_serial)
     try:
         yield
     finally:
-        reach.bafrs.bafrs_hamiltonian, reach.bafrs.bafrs_hamiltonian_serial = saved
+        reach.bafrs_system.bafrs_hamiltonian, reach.bafrs_system.bafrs_hamiltonian_serial = saved

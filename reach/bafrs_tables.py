@@ -5,7 +5,7 @@ Between two rebuilds of the narrow band the solver evaluates H on the same cells
 the cell alone: its belief P, the allowed headings (the window-maximum mixture reaches δ, or none does) and the
 posterior ratios R_kj = L_k(u_j) / sum_i P_i L_i(u_j). `MixtureTables` keeps them for the current cells, so a
 stage only adds v_eff p_xy . e_j + sum_k p_Pk gamma P_k R_kj and takes the maximum over the allowed headings.
-Same H as `reach.bafrs.bafrs_hamiltonian` up to float32 rounding (w (L / m) instead of (w L) / m).
+Same H as `reach.bafrs_kernels.bafrs_hamiltonian` up to float32 rounding (w (L / m) instead of (w L) / m).
 """
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
   tube-mode minimum;
 - `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field.
 
-`maxnum32` is the float32 maximum that lets the systems' heading loops vectorise (`reach.bafrs`).
+`maxnum32` is the float32 maximum that lets the systems' heading loops vectorise (`reach.bafrs_kernels`).
 """
 import numpy as np
 from llvmlite import ir as llvm_ir

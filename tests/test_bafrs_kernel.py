@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import reach
-from reach.bafrs import BAFRSSystem
+from reach.bafrs_system import BAFRSSystem
 from reach.beliefs import MixingToward
 
 
