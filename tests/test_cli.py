@@ -251,3 +251,16 @@ def test_calibrate_refuses_bad_numbers_before_reading_anything(capsys, tmp_path,
         main(["calibrate", "--train", "crowds_zara01", "--predictor", "cv", "--out", str(out), *argv])
     assert exc.value.code == 2 and not out.exists()
     assert argv[0] in capsys.readouterr().err
+
+
+def test_check_validates_sweep_files_too(tmp_path, capsys):
+    """`safeplan check` on a sweep file (path or shipped name) loads it as `safeplan sweep` would (every scenario
+    built with every episode's overrides) and says how many episodes; a broken one names the file and the key."""
+    code, out, err = run(capsys, "check", "tiny", "misspecified_goal")
+    assert code == 0, err
+    assert "tiny.toml: ok (sweep 'tiny':" in out and "episodes" in out and "misspecified_goal.toml: ok" in out
+    bad = tmp_path / "bad_sweep.toml"
+    bad.write_text('name = "bad"\n[[scenarios]]\nfile = "misspecified_goal"\n[set]\n"predictor.bafrs.delat" = 0.1\n'
+                   '[axes]\npredictor = ["bafrs"]\n')
+    code, out, err = run(capsys, "check", str(bad))
+    assert code == 1 and "bad_sweep.toml" in err and "delat" in err, err
