@@ -259,31 +259,8 @@ class EvasiveFallback:
 
     def exit_plan(self, problem: Problem, times, reason: str, started: float, iterations: int = 0,
                   planner: str = "", diagnostics: dict | None = None) -> Plan:
-        """The exit plan (`planners.escape`, with this fallback's candidates and parameters) for a problem whose
-        start overlaps people's sets at t0 (and no static obstacle), over the plan times (N+1,) s.
-
-        Parameters
-        ----------
-        problem : safeplan.plan.Problem
-            The validated query; the robot disk at problem.state overlaps at least one person's set at t0.
-        times : array_like of float, shape (N+1,)
-            The plan times (s), times[0] = problem.t0.
-        reason : str
-            Why no collision-free plan exists (starts the message).
-        started : float
-            perf_counter() at the start of the planning call (for solve_time).
-        iterations : int, optional
-            Planner iterations spent so far.
-        planner : str, optional
-            The planner's name.
-        diagnostics : dict, optional
-            Carried into the plan's diagnostics, with "exit" added (overlapped people, choice, exit times).
-
-        Returns
-        -------
-        Plan
-            Status `escape` with the chosen motion, or the braking plan with status `infeasible` when braking
-            ranks first (or every other candidate is rejected). Never collision-free.
-        """
+        """The exit plan of `safeplan.planners.escape.exit_plan` with this fallback's candidates and parameters:
+        for a problem whose start overlaps people's sets at t0 (and no static obstacle). Parameters and result as
+        there (status `escape`, or the braking plan with status `infeasible`; never collision-free)."""
         from .escape import exit_plan
         return exit_plan(self, problem, times, reason, started, iterations, planner, diagnostics)
