@@ -96,7 +96,7 @@ def main():
     for case in CASES:
         for old in (True, False):
             rows.append(run_case(*case, args.repeats, old))
-    emit("grid-edge guard", rows, args.json, {"repeats": args.repeats, "edge_cells": reach.occupancy.EDGE_CELLS})
+    emit("grid-edge guard", rows, args.json, {"repeats": args.repeats, "edge_cells": reach.grid_edges.EDGE_CELLS})
 
 
 if __name__ == "__main__":

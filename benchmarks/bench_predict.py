@@ -36,7 +36,7 @@ from _bafrs_kernel_before import use_kernel_before
 from _common import emit, median_time, parser, write_docs
 
 import reach
-from reach.models import GoalDirectedHuman
+from reach.goal_directed_human import GoalDirectedHuman
 
 TIMES = np.linspace(0.0, 1.5, 16)
 PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 41)}

@@ -5,7 +5,8 @@
 from .errors import (GridError, ModelError, OccupancyError, ReachError, ReachWarning, SettingsError,
                      TruncatedPredictionError)
 from .grid import Grid
-from .occupancy import Occupancy, contour_set
+from .contours import contour_set
+from .occupancy import Occupancy
 
 __all__ = ["Grid", "Occupancy", "contour_set", "ReachError", "GridError", "SettingsError", "OccupancyError",
            "ModelError", "ReachWarning", "TruncatedPredictionError"]
@@ -19,7 +20,11 @@ from .frs import FullFRSPredictor
 from .reach_disk import clip_to_reach, reach_disk
 
 __all__ += ["Predictor", "BAFRSPredictor", "BAFRSSystem", "FullFRSPredictor", "reach_disk", "clip_to_reach"]
-from .models import GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
+from .angles import wrap_angle
+from .goal_directed_human import GoalDirectedHuman
+from .human_model import HumanModel
+from .rational_irrational_human import RationalIrrationalHuman
+from .wrapped_normal import wrapped_normal_pdf
 from .beliefs import bayes_update, belief_flow, belief_rate, observation_flow, posterior_table, validate_belief
 from .intrinsic import IntrinsicChange, MixingToward
 from .belief_tracker import BeliefTracker

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .models import TWO_PI, wrap_angle
+from .angles import TWO_PI, wrap_angle
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,9 @@ from .bafrs_system import BAFRSSystem
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .occupancy import Occupancy, apply_edge_policy, check_on_edge, circumscribed_disk, window_pad
+from .circumscribed import circumscribed_disk
+from .grid_edges import apply_edge_policy, check_on_edge, window_pad
+from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
 from .solver import Settings, default_margin, solve

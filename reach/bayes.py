@@ -12,7 +12,7 @@ The set at a time is the smallest one holding `mass` of the probability: {p >= Î
 the mass of the cells sorted by decreasing value first reaches `mass`, outlined by `reach.contour_set`.
 
 The grid ends the computation: probability that moves off it is lost. A set is cut by the grid from the first
-output time at which it comes within `reach.occupancy.EDGE_CELLS` cells of the grid's edge or more than
+output time at which it comes within `reach.grid_edges.EDGE_CELLS` cells of the grid's edge or more than
 `LOST_MASS_TOL` of the probability has left the grid; `on_edge` then raises or marks, as for the other
 predictors.
 """
@@ -29,9 +29,12 @@ from .bafrs import _check_position, _check_times
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory
-from .models import TWO_PI, HumanModel
+from .angles import TWO_PI
+from .human_model import HumanModel
 from .montecarlo import DEFAULT_HEADING_DT
-from .occupancy import Occupancy, apply_edge_policy, check_on_edge, contour_set, window_pad
+from .contours import contour_set
+from .grid_edges import apply_edge_policy, check_on_edge, window_pad
+from .occupancy import Occupancy
 from .predictor import Predictor
 
 _TIME_TOL = 1e-9

@@ -14,7 +14,8 @@ from .belief_checks import _check_gamma, validate_belief
 from .beliefs import bayes_update, belief_flow
 from .errors import ModelError
 from .intrinsic import IntrinsicChange, _check_intrinsic
-from .models import HumanModel, as_positions
+from .human_model import HumanModel
+from .model_inputs import as_positions
 
 
 class BeliefTracker:

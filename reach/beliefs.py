@@ -20,7 +20,8 @@ import numpy as np
 from .belief_checks import BELIEF_SUM_TOL, _check_gamma, validate_belief, validate_belief_vector  # noqa: F401
 from .errors import ModelError
 from .intrinsic import IntrinsicChange, MixingToward, _check_intrinsic  # noqa: F401
-from .models import HumanModel, as_headings, as_positions
+from .human_model import HumanModel
+from .model_inputs import as_headings, as_positions
 
 
 def _posterior_from_likelihood(belief: np.ndarray, lik: np.ndarray) -> np.ndarray:

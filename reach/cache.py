@@ -38,8 +38,10 @@ from .beliefs import MixingToward, validate_belief
 from .cache_store import (FORMAT_VERSION, atomic_write, default_cache_dir, library_version, read_entry,
                           source_digest, write_entry)
 from .errors import ModelError, ReachWarning
-from .models import RationalIrrationalHuman
-from .occupancy import Occupancy, _as_polygonal, grown
+from .rational_irrational_human import RationalIrrationalHuman
+from .circumscribed import grown
+from .occupancy import Occupancy
+from .polygonal import as_polygonal as _as_polygonal
 from .predictor import Predictor
 from .reach_disk import reach_disk
 

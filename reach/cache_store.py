@@ -22,8 +22,10 @@ from shapely.geometry import MultiPolygon, Polygon
 FORMAT_VERSION = 1
 # modules whose source determines the sets: their bytes are part of every key, so a changed solver never
 # serves a stale table
-SOURCES = ("bafrs.py", "beliefs.py", "grid.py", "models.py", "occupancy.py", "schemes.py", "solver.py",
-           "systems.py", "cache.py", "cache_store.py")
+SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py", "beliefs.py", "grid.py",
+           "models.py", "angles.py", "wrapped_normal.py", "model_inputs.py", "human_model.py",
+           "rational_irrational_human.py", "occupancy.py", "polygonal.py", "contours.py", "circumscribed.py",
+           "grid_edges.py", "schemes.py", "solver.py", "systems.py", "cache.py", "cache_store.py")
 
 
 def default_cache_dir() -> Path:

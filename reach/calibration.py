@@ -34,7 +34,9 @@ from .conformal import (CalibrationError, as_tracks, conformal_quantile, make_sa
                         split_tracks, subsample, wilson_interval)
 from .cv import ConstantVelocityPredictor
 from .frs import FullFRSPredictor
-from .models import RationalIrrationalHuman, wrap_angle, wrapped_normal_pdf
+from .angles import wrap_angle
+from .rational_irrational_human import RationalIrrationalHuman
+from .wrapped_normal import wrapped_normal_pdf
 from .online import OnlinePredictor, observed_heading
 from .solver import Settings
 from .speed_band import RelativeSpeedBand, SpeedBandError, fit_relative_speed_band

@@ -21,7 +21,9 @@ import numpy as np
 from .belief_checks import validate_belief
 from .errors import ModelError
 from .arcs import ArcSet, _normalise_arcs
-from .models import TWO_PI, HumanModel, as_positions, wrap_angle
+from .angles import TWO_PI, wrap_angle
+from .human_model import HumanModel
+from .model_inputs import as_positions
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _CHUNK = 4096  # cells per chunk when sampling densities (bounds memory to chunk x samples x K)

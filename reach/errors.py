@@ -28,7 +28,7 @@ class ReachWarning(UserWarning):
 class TruncatedPredictionError(GridError):
     """A predicted set reached the edge of the grid it was computed on, so the person may be outside it.
 
-    `time` (s) is the first output time at which the set came within `reach.occupancy.EDGE_CELLS` cells of the
+    `time` (s) is the first output time at which the set came within `reach.grid_edges.EDGE_CELLS` cells of the
     boundary of the (x, y) grid; `bounds` = (xmin, ymin, xmax, ymax) of that grid (m).
     """
 

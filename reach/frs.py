@@ -8,7 +8,8 @@ import numpy as np
 from .bafrs import _check_position, _check_times, check_initial_radius, window_axis
 from .errors import GridError, ModelError
 from .grid import Grid, check_memory, solve_bytes
-from .occupancy import Occupancy, apply_edge_policy, check_on_edge, window_pad
+from .grid_edges import apply_edge_policy, check_on_edge, window_pad
+from .occupancy import Occupancy
 from .reach_disk import clip_to_reach
 from .predictor import Predictor
 from .solver import Settings, default_margin, solve
@@ -39,7 +40,7 @@ class FullFRSPredictor(Predictor):
     margin : float, optional
         Outward buffer of every set, m; default `reach.default_margin` for tube mode (half a cell).
     on_edge : {"raise", "mark"}
-        When the set reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells), where the person
+        When the set reaches the edge of the grid (within `reach.grid_edges.EDGE_CELLS` cells), where the person
         may be outside it: raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the
         occupancy `truncated_from` that time.
     clip : bool

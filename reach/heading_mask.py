@@ -12,7 +12,9 @@ import numpy as np
 from .belief_checks import validate_belief
 from .controls import _CHUNK, _CellDensities, _check_delta, _check_samples, _golden_max, _peak_candidates
 from .errors import ModelError
-from .models import TWO_PI, HumanModel, as_positions
+from .angles import TWO_PI
+from .human_model import HumanModel
+from .model_inputs import as_positions
 
 
 def sample_headings(n_headings: int, offset: float = -math.pi) -> np.ndarray:

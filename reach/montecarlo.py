@@ -17,7 +17,9 @@ from .beliefs import observation_flow
 from .intrinsic import IntrinsicChange, _check_intrinsic
 from .controls import _check_delta, allowed_arcs_many, default_samples
 from .errors import ModelError
-from .models import HumanModel, as_positions, wrap_angle
+from .angles import wrap_angle
+from .human_model import HumanModel
+from .model_inputs import as_positions
 
 DEFAULT_HEADING_DT = 0.1  # s; the person redraws a heading this often (shared with reach.BayesPredictor)
 DEFAULT_STRATEGIES = {"uniform": 0.2, "switching": 0.25, "edge": 0.25, "goal": 0.15, "constant": 0.15}

@@ -11,28 +11,16 @@ from functools import lru_cache
 
 import numpy as np
 import shapely
-from contourpy import FillType, contour_generator
-from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .errors import OccupancyError, SettingsError, TruncatedPredictionError
+from .circumscribed import circumscribed_disk, grown, grown_simplified
+from .contours import contour_set
+from .errors import OccupancyError
+from .grid_edges import EDGE_CELLS, edge_contact
+from .polygonal import as_polygonal
 
 _TIME_TOL = 1e-9
-#: A predicted set counts as reaching the edge of its grid when a grid node at most this many cells from the
-#: boundary of the (x, y) grid lies in the set (periodic axes have no edge).
-EDGE_CELLS = 2
-
-
-def _as_polygonal(geom: BaseGeometry) -> BaseGeometry:
-    """Keep only the areal part of a geometry (a union may return collections)."""
-    if geom.is_empty:
-        return Polygon()
-    if isinstance(geom, (Polygon, MultiPolygon)):
-        return geom
-    parts = [g for g in getattr(geom, "geoms", []) if isinstance(g, (Polygon, MultiPolygon)) and not g.is_empty]
-    if not parts:
-        return Polygon()
-    return shapely.union_all(parts)
 
 
 class Occupancy:
@@ -93,13 +81,13 @@ class Occupancy:
                 raise OccupancyError(f"truncated_from must be finite, got {truncated_from!r}")
         self.truncated_from = truncated_from
         self.times = times
-        self.sets = [_as_polygonal(shapely.make_valid(g)) if not g.is_valid else _as_polygonal(g) for g in sets]
+        self.sets = [as_polygonal(shapely.make_valid(g)) if not g.is_valid else as_polygonal(g) for g in sets]
         self._between = lru_cache(maxsize=256)(self._union_pair)
 
     # -- construction -------------------------------------------------------------------------
     @classmethod
     def from_values(cls, grid, times, values, dims=(0, 1), level: float = 0.0, margin: float = 0.0,
-                    simplify: float = 0.0) -> "Occupancy":
+                    simplify: float = 0.0) -> Occupancy:
         """Sets {z : V(t, z) <= level} projected onto grid axes `dims` (a minimum over the others).
 
         `simplify` simplifies the polygons with that tolerance *after* buffering by it, so the result
@@ -150,7 +138,7 @@ class Occupancy:
             x, y = y, x
         sets = [contour_set(x, y, proj[k], level=level) for k in range(len(times))]
         if margin > 0 or simplify > 0:
-            sets = [_grow(g, margin + simplify, simplify) for g in sets]
+            sets = [grown_simplified(g, margin + simplify, simplify) for g in sets]
         return cls(times, sets)
 
     @classmethod
@@ -190,7 +178,7 @@ class Occupancy:
         k = np.flatnonzero(hit)
         return float(np.asarray(times, dtype=float).reshape(-1)[k[0]]) if len(k) else None
 
-    def replace_sets(self, sets) -> "Occupancy":
+    def replace_sets(self, sets) -> Occupancy:
         """A new occupancy on the same times with other `sets` (one per time), keeping `truncated_from`.
 
         Parameters
@@ -227,7 +215,7 @@ class Occupancy:
         return self.truncated_from is not None and self.truncated_from <= float(t) + _TIME_TOL
 
     @classmethod
-    def from_disks(cls, times, centers, radii) -> "Occupancy":
+    def from_disks(cls, times, centers, radii) -> Occupancy:
         """Disks of radius radii[k] (metres) around centers[k]: a synthetic occupancy.
 
         Parameters
@@ -267,7 +255,7 @@ class Occupancy:
         return cls(times, sets)
 
     @classmethod
-    def static(cls, geometry: BaseGeometry, t0: float = 0.0, t1: float = 1e9) -> "Occupancy":
+    def static(cls, geometry: BaseGeometry, t0: float = 0.0, t1: float = 1e9) -> Occupancy:
         """The same geometry over [t0, t1].
 
         Parameters
@@ -311,7 +299,7 @@ class Occupancy:
         return self.times[0] - _TIME_TOL <= t <= self.times[-1] + _TIME_TOL
 
     def _union_pair(self, i: int) -> BaseGeometry:
-        return _as_polygonal(shapely.union(self.sets[i], self.sets[i + 1]))
+        return as_polygonal(shapely.union(self.sets[i], self.sets[i + 1]))
 
     def at(self, t: float) -> BaseGeometry:
         """The occupied set at time t (seconds): exact at output times, the union of the neighbours between.
@@ -405,7 +393,7 @@ class Occupancy:
         """
         return np.array([g.area for g in self.sets])
 
-    def buffer(self, distance: float) -> "Occupancy":
+    def buffer(self, distance: float) -> Occupancy:
         """Every set grown by `distance` metres (a robot radius, a safety margin).
 
         Parameters
@@ -422,7 +410,7 @@ class Occupancy:
         """
         return Occupancy(self.times, [grown(g, distance) for g in self.sets], self.truncated_from)
 
-    def shifted_time(self, dt: float) -> "Occupancy":
+    def shifted_time(self, dt: float) -> Occupancy:
         """The same sets `dt` seconds later (`truncated_from` shifted with them).
 
         Parameters
@@ -438,7 +426,7 @@ class Occupancy:
         cut = None if self.truncated_from is None else self.truncated_from + dt
         return Occupancy(self.times + dt, self.sets, cut)
 
-    def union(self, other: "Occupancy") -> "Occupancy":
+    def union(self, other: Occupancy) -> Occupancy:
         """Pointwise union with another occupancy on the same times; truncated from the earlier of the two
         `truncated_from` (a union is only as complete as its least complete part).
 
@@ -460,7 +448,7 @@ class Occupancy:
         if len(other.times) != len(self.times) or not np.allclose(other.times, self.times):
             raise OccupancyError("union needs occupancies on the same times")
         cuts = [c for c in (self.truncated_from, other.truncated_from) if c is not None]
-        return Occupancy(self.times, [_as_polygonal(shapely.union(a, b)) for a, b in zip(self.sets, other.sets)],
+        return Occupancy(self.times, [as_polygonal(shapely.union(a, b)) for a, b in zip(self.sets, other.sets)],
                          min(cuts) if cuts else None)
 
     def bounds(self) -> tuple:
@@ -499,7 +487,7 @@ class Occupancy:
                 "truncated_from": self.truncated_from}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Occupancy":
+    def from_dict(cls, d: dict) -> Occupancy:
         """The inverse of `to_dict`.
 
         Also reads the older layout with WKT strings under "wkt" (coordinates as rounded when it was written);
@@ -537,161 +525,3 @@ class Occupancy:
                 raise OccupancyError(f"occupancy '{kind}'[{i}] is not a valid {kind.upper()} geometry "
                                      f"({str(text)[:40]!r}: {exc})") from None
         return cls(d["times"], sets, d.get("truncated_from"))
-
-
-def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDGE_CELLS) -> np.ndarray:
-    """Per time, whether {V <= level} reaches the edge of the grid over axes `dims`: (T,) bool.
-
-    values (T, *grid.shape). A time counts when any node at most `cells` cells from a non-periodic end of one of
-    the `dims` axes has V <= level (for every value of the other axes). Such a set may have been cut by the
-    grid: the level-set solution is not a prediction beyond the grid, so the true set may extend past it.
-    """
-    values = np.asarray(values)
-    if values.ndim != grid.ndim + 1 or values.shape[1:] != tuple(grid.shape):
-        raise OccupancyError(f"values of shape {values.shape} do not match a grid of shape {grid.shape}")
-    cells = int(cells)
-    hit = np.zeros(values.shape[0], dtype=bool)
-    for d in dims:
-        if grid.periodic[d]:
-            continue
-        n = grid.shape[d]
-        band = np.r_[0:min(cells + 1, n), max(n - cells - 1, 0):n]
-        sub = np.take(values, band, axis=d + 1)
-        hit |= (sub <= level).reshape(values.shape[0], -1).any(axis=1)
-    return hit
-
-
-def window_pad(pad: float, cell: float, spread_cells: float = 0.0) -> float:
-    """The pad (m) an automatic window adds around the farthest reachable point: `pad`, but at least
-    EDGE_CELLS + 1/2 + `spread_cells` cells of size `cell` (m), so that a set reaching no farther than
-    `spread_cells` cells beyond that point never comes within EDGE_CELLS cells of the window's edge."""
-    return max(float(pad), (EDGE_CELLS + 0.5 + float(spread_cells)) * float(cell))
-
-
-#: What a predictor may do when its set reaches the edge of its grid (see `apply_edge_policy`).
-ON_EDGE_CHOICES = ("raise", "mark")
-
-
-def check_on_edge(on_edge) -> str:
-    """`on_edge` checked: "raise" or "mark"; SettingsError otherwise."""
-    if on_edge not in ON_EDGE_CHOICES:
-        raise SettingsError(f"on_edge must be one of {ON_EDGE_CHOICES}, got {on_edge!r}")
-    return on_edge
-
-
-def apply_edge_policy(occupancy: "Occupancy", edge_time: float | None, grid, on_edge: str,
-                      who: str) -> "Occupancy":
-    """Apply a predictor's `on_edge` choice to its `occupancy` whose set first reached the grid's edge at
-    `edge_time` (s; None: never).
-
-    "raise": a TruncatedPredictionError naming the time and the (x, y) bounds of `grid` (its axes 0 and 1);
-    "mark": the occupancy with `truncated_from` = the earlier of `edge_time` and its own `truncated_from`.
-    """
-    if edge_time is None:
-        return occupancy
-    bounds = (grid.lo[0], grid.lo[1], grid.hi[0], grid.hi[1])
-    if on_edge == "raise":
-        raise TruncatedPredictionError(
-            f"{who}: the predicted set reaches the edge of its grid x in [{bounds[0]:g}, {bounds[2]:g}] m, "
-            f"y in [{bounds[1]:g}, {bounds[3]:g}] m at t = {edge_time:g} s (within {EDGE_CELLS} cells of it), so "
-            f"the person may be outside it from then on; use a larger grid (or the automatic window, grid=None), "
-            f"or pass on_edge='mark' to get the occupancy marked truncated_from = {edge_time:g} s",
-            edge_time, bounds)
-    cut = edge_time if occupancy.truncated_from is None else min(edge_time, occupancy.truncated_from)
-    return occupancy.__class__(occupancy.times, occupancy.sets, cut)
-
-
-def _grow(g: BaseGeometry, distance: float, simplify: float) -> BaseGeometry:
-    if g.is_empty:
-        return g
-    out = grown(g, distance, quad_segs=8) if distance > 0 else g
-    if simplify > 0:
-        out = _as_polygonal(shapely.make_valid(out.simplify(simplify, preserve_topology=True)))
-    return out
-
-
-def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
-    """The region {z <= level} of a 2-D field z as shapely geometry.
-
-    Extracted with contourpy's filled contours (linear interpolation along cell edges); holes and
-    several parts are kept. A region thinner than a cell, which yields no contour, is returned as the cell-sized
-    squares around the grid nodes where z <= level, so it is never lost.
-
-    Parameters
-    ----------
-    x : array_like of float, shape (nx,)
-        Increasing node coordinates (m) along the first axis.
-    y : array_like of float, shape (ny,)
-        Increasing node coordinates (m) along the second axis.
-    z : array_like of float, shape (nx, ny)
-        The field at the nodes, 'ij' indexing: z[i, j] at (x[i], y[j]).
-    level : float, optional
-        The level (default 0).
-
-    Returns
-    -------
-    shapely.geometry.base.BaseGeometry
-        A Polygon or MultiPolygon (m); an empty Polygon when no node has z <= level.
-    """
-    z = np.asarray(z, dtype=float)
-    if not np.any(z <= level):
-        return Polygon()
-    zt = np.ascontiguousarray(z.T)  # contourpy wants z[y, x]
-    lower = float(min(zt.min(), level) - 1.0)
-    gen = contour_generator(np.asarray(x, float), np.asarray(y, float), zt, fill_type=FillType.OuterOffset,
-                            name="serial")
-    points, offsets = gen.filled(lower, level)
-    polys = []
-    for pts, offs in zip(points, offsets):
-        rings = [pts[offs[j]:offs[j + 1]] for j in range(len(offs) - 1)]
-        rings = [r for r in rings if len(r) >= 4]
-        if not rings:
-            continue
-        p = Polygon(rings[0], rings[1:])
-        if not p.is_valid:
-            p = shapely.make_valid(p)
-        polys.append(p)
-    if not polys:
-        # the set is thinner than a cell: keep the grid points themselves as tiny squares
-        ix, iy = np.nonzero(z <= level)
-        dx = (x[1] - x[0]) / 2 if len(x) > 1 else 1e-3
-        dy = (y[1] - y[0]) / 2 if len(y) > 1 else 1e-3
-        polys = [shapely.box(x[i] - dx, y[j] - dy, x[i] + dx, y[j] + dy) for i, j in zip(ix, iy)]
-    return _as_polygonal(shapely.union_all(polys))
-
-
-#: Segments per quarter circle of the polygons standing for disks and round buffers.
-DISK_QUAD_SEGS = 32
-
-
-def circumscription_factor(quad_segs: int = DISK_QUAD_SEGS) -> float:
-    """The factor by which a radius grows so that a polygon of `quad_segs` segments per quarter circle, its
-    vertices on the grown circle, contains the circle: 1 / cos(pi / (4 quad_segs)), times (1 + 1e-9) so the
-    tangent points lie strictly inside whatever the rounding of the vertices (1.0003 for 32 segments)."""
-    return (1.0 + 1e-9) / float(np.cos(np.pi / (4 * int(quad_segs))))
-
-
-def circumscribed_disk(center, radius: float, quad_segs: int = DISK_QUAD_SEGS) -> Polygon:
-    """The regular polygon of 4 quad_segs sides circumscribed about the disk of `radius` (m) around `center`
-    (x, y in m): it contains the disk and exceeds it by at most radius (1 / cos(pi / (4 quad_segs)) - 1)."""
-    c = np.asarray(center, dtype=float).reshape(2)
-    return Point(float(c[0]), float(c[1])).buffer(float(radius) * circumscription_factor(quad_segs),
-                                                  quad_segs=int(quad_segs))
-
-
-def grown(geom: BaseGeometry, distance: float, quad_segs: int = 16) -> BaseGeometry:
-    """`geom` buffered by `distance` (m) so that the polygon contains the exact grown set (for distance > 0).
-
-    shapely (GEOS) draws a round join with vertices on the circle of the buffer distance and chords inside it;
-    a join of angle A gets round(A / q) chords, q = pi / (2 quad_segs), so one chord spans up to 1.5 q (a join
-    narrower than q / 2 gets a single chord), and a plain buffer is smaller than the grown set by up to
-    distance (1 - cos(0.75 q)). Buffering by distance / cos(0.75 q) puts every chord at least `distance` from
-    the set (0.27 % more for the default 16). Empty geometries stay empty; a distance <= 0 is a plain buffer
-    (0: the geometry itself).
-    """
-    if geom.is_empty or distance == 0:
-        return geom
-    if distance < 0:
-        return geom.buffer(distance, quad_segs=int(quad_segs))
-    factor = (1.0 + 1e-9) / float(np.cos(0.75 * np.pi / (2 * int(quad_segs))))
-    return geom.buffer(float(distance) * factor, quad_segs=int(quad_segs))

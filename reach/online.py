@@ -22,8 +22,10 @@ import numpy as np
 
 from .belief_tracker import BeliefTracker
 from .errors import ReachError
-from .models import HumanModel, RationalIrrationalHuman
-from .occupancy import Occupancy, grown
+from .human_model import HumanModel
+from .rational_irrational_human import RationalIrrationalHuman
+from .circumscribed import grown
+from .occupancy import Occupancy
 from .reach_disk import clip_to_reach
 
 #: Relative tolerance on look-aheads that fall on the calibration's step grid.

@@ -9,7 +9,7 @@
 - the people: `human_names`, `human_radii` (H,), `human_times` (K,) s and `human_positions` (H, K, 2) m (their
   true paths, linear between these knots, logged beyond the episode's end by the prediction horizon so the
   predictions can be scored), `human_active` (H, K) whether each is present;
-- one `Step` per replan: the robot state, per person what the robot observed, its belief, the predicted
+- one `Step` per replan (`safeplan.episode_steps`): the robot state, per person what the robot observed, its belief, the predicted
   `reach.Occupancy` and the prediction's wall time and timing split, the plan (`Plan.to_dict()`) and its time;
 - `outcome`: end_reason ("goal", "timeout", "collision"), end_time, time_to_goal, collisions, wall_time.
 
@@ -27,95 +27,15 @@ from pathlib import Path
 
 import numpy as np
 
-from reach import Occupancy
-
+from .episode_steps import HumanStep, Step
 from .errors import EpisodeError, SafeplanError
+from .jsonable import to_jsonable
 from .metrics import compute_metrics, robot_positions_at
 from .scenario import Scenario, scenario_from_dict
 
 FORMAT_VERSION = 1
-
-
-@dataclass
-class HumanStep:
-    """What the robot knew and predicted about one person at one replan.
-
-    Parameters
-    ----------
-    observed : list of float or None, optional
-        The measured position (x, y) (m); None when the person was not observed (absent or out of range).
-    belief : list of float or None, optional
-        The belief over the person model's hypotheses after the observations (probabilities summing to 1);
-        None when the model has none.
-    occupancy : reach.Occupancy or None, optional
-        The prediction (m, s); None when the person was not predicted.
-    predict_time : float, optional
-        Wall time of `predictor.predict` (s), default 0.
-    timing : dict, optional
-        The predictor's `last_timing` split (phase name -> s).
-    """
-
-    observed: list | None = None          # (x, y) measured position, None if not observed (absent/far)
-    belief: list | None = None            # the belief over the model's hypotheses, after the observations
-    occupancy: Occupancy | None = None    # the prediction, None if not predicted
-    predict_time: float = 0.0             # wall time of predictor.predict (s)
-    timing: dict = field(default_factory=dict)   # the predictor's last_timing split
-
-    def to_dict(self) -> dict:
-        return {"observed": self.observed, "belief": self.belief,
-                "occupancy": None if self.occupancy is None else self.occupancy.to_dict(),
-                "predict_time": self.predict_time, "timing": _jsonable(self.timing)}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "HumanStep":
-        occ = d.get("occupancy")
-        return cls(d.get("observed"), d.get("belief"), None if occ is None else Occupancy.from_dict(occ),
-                   float(d.get("predict_time", 0.0)), dict(d.get("timing", {})))
-
-
-@dataclass
-class Step:
-    """One replan: at time t (s) from robot_state (4,), the people's predictions, and the plan.
-
-    Parameters
-    ----------
-    t : float
-        The replan time (s).
-    robot_state : list of float
-        The robot state (x, y, heading, speed) at `t`, in m, m, rad, m/s.
-    humans : list of HumanStep
-        One entry per person of the scenario, in its order.
-    plan : dict
-        The plan, as `Plan.to_dict()`.
-    plan_time : float
-        Wall time of `planner.plan` (s).
-    """
-
-    t: float
-    robot_state: list
-    humans: list
-    plan: dict
-    plan_time: float
-
-    @property
-    def predict_time(self) -> float:
-        """Summed prediction wall time over the people predicted at this step (s)."""
-        return float(sum(h.predict_time for h in self.humans))
-
-    @property
-    def step_time(self) -> float:
-        return self.predict_time + self.plan_time
-
-    def to_dict(self) -> dict:
-        return {"t": self.t, "robot_state": list(self.robot_state), "humans": [h.to_dict() for h in self.humans],
-                "plan": self.plan, "plan_time": self.plan_time}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "Step":
-        return cls(float(d["t"]), list(d["robot_state"]), [HumanStep.from_dict(h) for h in d["humans"]],
-                   dict(d["plan"]), float(d["plan_time"]))
-
-
+# HumanStep and Step live in `safeplan.episode_steps`; `safeplan.episode.HumanStep` / `.Step` keep working
+__all__ = ["Episode", "HumanStep", "Step", "FORMAT_VERSION"]
 _ARRAYS = ("times", "states", "controls", "human_radii", "human_times", "human_positions", "human_active")
 
 
@@ -301,10 +221,10 @@ class Episode:
         return {"format": "safeplan-episode", "version": FORMAT_VERSION, "scenario": self.scenario.to_dict(),
                 "predictor": self.predictor, "planner": self.planner, "seed": self.seed,
                 "human_names": list(self.human_names), "steps": [s.to_dict() for s in self.steps],
-                "outcome": _jsonable(self.outcome), "info": _jsonable(self.info)}
+                "outcome": to_jsonable(self.outcome), "info": to_jsonable(self.info)}
 
     @classmethod
-    def from_dict(cls, d: dict, source: str = "<dict>") -> "Episode":
+    def from_dict(cls, d: dict, source: str = "<dict>") -> Episode:
         """The episode of a dict written by `to_dict`.
 
         Parameters
@@ -388,7 +308,7 @@ class Episode:
         return p
 
     @classmethod
-    def load(cls, path) -> "Episode":
+    def load(cls, path) -> Episode:
         """Read an episode written by `save` (.json or .npz; no pickle).
 
         Files whose occupancies were written as WKT by earlier versions are read too.
@@ -444,16 +364,3 @@ class Episode:
         except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
             raise EpisodeError(f"{p}: not a readable npz episode (cut or corrupted: {exc})") from None
         return cls.from_dict(d, source=str(p))
-
-
-def _jsonable(x):
-    """Numpy scalars and arrays to plain Python, recursively."""
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    return x

@@ -244,9 +244,9 @@ class DubinsCar:
         -------
         shapely.Polygon
             The disk of radius `radius` (m) around (x, y): a polygon of 32 segments per quarter circle
-            circumscribed about it (`reach.occupancy.circumscribed_disk`), so it contains the whole disk.
+            circumscribed about it (`reach.circumscribed.circumscribed_disk`), so it contains the whole disk.
         """
-        from reach.occupancy import circumscribed_disk
+        from reach.circumscribed import circumscribed_disk
         return circumscribed_disk((x, y), self.radius)
 
 

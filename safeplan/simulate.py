@@ -33,7 +33,8 @@ import reach
 from reach import clip_to_reach, reach_disk  # re-exported: the exact full-FRS disk lives in reach
 
 from .agents import make_agents
-from .episode import Episode, HumanStep, Step
+from .episode import Episode
+from .episode_steps import HumanStep, Step
 from .factory import PREDICTOR_DEFAULTS, build_planner, build_predictor, online_predictors, planner_kind
 from .metrics import first_time_within
 from .robot import execute_plan, truncate_log

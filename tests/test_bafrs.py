@@ -4,7 +4,7 @@ import pytest
 import shapely
 
 import reach
-from reach.models import GoalDirectedHuman
+from reach.goal_directed_human import GoalDirectedHuman
 
 PAPER_GOALS = [(2.0, 2.0), (2.0, -2.0)]
 TIMES = np.linspace(0.0, 1.5, 16)

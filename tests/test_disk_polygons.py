@@ -1,5 +1,5 @@
 """Polygons standing for disks and round buffers contain the exact set (a predicted set, an obstacle or the robot
-is never silently smaller than the truth): `Occupancy.from_disks`, `Occupancy.buffer`, `reach.occupancy.grown`,
+is never silently smaller than the truth): `Occupancy.from_disks`, `Occupancy.buffer`, `reach.circumscribed.grown`,
 the robot footprint and a scenario's circle obstacle. The truth is analytic: points at exactly the radius (or
 at exactly the buffer distance from a polygon, by shapely's exact point-polygon distance) must be covered."""
 import math
@@ -12,7 +12,7 @@ from scenario_text import MINIMAL
 from shapely.geometry import Point, Polygon
 
 from reach import Occupancy
-from reach.occupancy import circumscribed_disk, circumscription_factor, grown
+from reach.circumscribed import circumscribed_disk, circumscription_factor, grown
 from safeplan import DubinsCar, load_scenario
 
 

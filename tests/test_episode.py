@@ -8,7 +8,7 @@ from shapely.geometry import Point
 
 from reach import Occupancy
 from safeplan import Episode, load_scenario
-from safeplan.episode import HumanStep, Step
+from safeplan.episode_steps import HumanStep, Step
 from safeplan.scenario import Scenario
 from safeplan.errors import EpisodeError, SafeplanError
 

@@ -7,7 +7,8 @@ from shapely.geometry import Point
 
 from reach import Occupancy
 from safeplan import metrics
-from safeplan.episode import Episode, HumanStep, Step
+from safeplan.episode import Episode
+from safeplan.episode_steps import HumanStep, Step
 from safeplan.scenario import load_scenario
 
 

@@ -6,7 +6,7 @@ import pytest
 
 import reach
 from reach import GoalDirectedHuman, ModelError, RationalIrrationalHuman
-from reach.models import wrapped_normal_curvature_bound
+from reach.wrapped_normal import wrapped_normal_curvature_bound
 
 
 def fourier_wrapped_normal(d, sigma, n_terms=400):

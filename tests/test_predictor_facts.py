@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import reach
-from reach.models import GoalDirectedHuman
+from reach.goal_directed_human import GoalDirectedHuman
 
 TIMES = np.linspace(0.0, 1.5, 16)
 

@@ -14,7 +14,7 @@ from shapely.geometry import Point
 import reach
 from reach import (BAFRSPredictor, BayesPredictor, FullFRSPredictor, GoalDirectedHuman, Grid, GridError, Occupancy,
                    ReachWarning, SettingsError, TruncatedPredictionError)
-from reach.occupancy import EDGE_CELLS, edge_contact
+from reach.grid_edges import EDGE_CELLS, edge_contact
 from safeplan import DubinsCar, NLPPlanner, PlanStatus, SplinePlanner
 
 HUMAN = GoalDirectedHuman([(2, 2), (2, -2)], speed=0.6, sigma=math.pi / 4)
@@ -211,7 +211,7 @@ def test_planners_plan_when_the_cut_is_beyond_the_horizon(planner):
 def test_an_episode_log_keeps_the_mark():
     import json
 
-    from safeplan.episode import HumanStep
+    from safeplan.episode_steps import HumanStep
     for mark in (1.5, None):
         step = HumanStep(observed=[0.0, 0.0], belief=[1.0], occupancy=far_person(mark))
         back = HumanStep.from_dict(json.loads(json.dumps(step.to_dict())))

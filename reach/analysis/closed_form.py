@@ -9,7 +9,10 @@ import numpy as np
 from ..beliefs import observation_flow, validate_belief
 from ..controls import allowed_arcs
 from ..errors import ModelError
-from ..models import TWO_PI, GoalDirectedHuman, HumanModel, RationalIrrationalHuman, wrap_angle
+from ..angles import TWO_PI, wrap_angle
+from ..goal_directed_human import GoalDirectedHuman
+from ..human_model import HumanModel
+from ..rational_irrational_human import RationalIrrationalHuman
 
 #: Default horizons (s): the 1-D belief problem is cheap; the joint one sizes its (x, y) window by it.
 DEFAULT_HORIZON_BELIEF = 30.0

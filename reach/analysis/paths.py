@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from ..controls import allowed_arcs_many
-from ..models import wrap_angle
+from ..angles import wrap_angle
 from .closed_form import _flow_rate, _ratio, belief_travel_time
 from .results import BeliefPath
 from .systems import headings_for

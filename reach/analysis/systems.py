@@ -7,7 +7,7 @@ from numba import njit, prange
 from ..controls import allowed_arcs_many
 from ..errors import GridError
 from ..grid import Grid
-from ..models import as_positions
+from ..model_inputs import as_positions
 from ..systems import System
 from .closed_form import _arc_headings, _flow_rate, _no_allowed_heading
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import shapely
 from shapely.geometry import Polygon, box as shapely_box
 
-from reach.occupancy import circumscribed_disk
+from reach.circumscribed import circumscribed_disk
 
 from ..config import REQUIRED, Table, convert, is_number, nonneg, positive
 from ..errors import ScenarioError

@@ -1,0 +1,60 @@
+"""Sub-level sets of a value function on a 2-D grid as shapely polygons (contourpy filled contours)."""
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from contourpy import FillType, contour_generator
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from .polygonal import as_polygonal
+
+
+def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
+    """The region {z <= level} of a 2-D field z as shapely geometry.
+
+    Extracted with contourpy's filled contours (linear interpolation along cell edges); holes and
+    several parts are kept. A region thinner than a cell, which yields no contour, is returned as the cell-sized
+    squares around the grid nodes where z <= level, so it is never lost.
+
+    Parameters
+    ----------
+    x : array_like of float, shape (nx,)
+        Increasing node coordinates (m) along the first axis.
+    y : array_like of float, shape (ny,)
+        Increasing node coordinates (m) along the second axis.
+    z : array_like of float, shape (nx, ny)
+        The field at the nodes, 'ij' indexing: z[i, j] at (x[i], y[j]).
+    level : float, optional
+        The level (default 0).
+
+    Returns
+    -------
+    shapely.geometry.base.BaseGeometry
+        A Polygon or MultiPolygon (m); an empty Polygon when no node has z <= level.
+    """
+    z = np.asarray(z, dtype=float)
+    if not np.any(z <= level):
+        return Polygon()
+    zt = np.ascontiguousarray(z.T)  # contourpy wants z[y, x]
+    lower = float(min(zt.min(), level) - 1.0)
+    gen = contour_generator(np.asarray(x, float), np.asarray(y, float), zt, fill_type=FillType.OuterOffset,
+                            name="serial")
+    points, offsets = gen.filled(lower, level)
+    polys = []
+    for pts, offs in zip(points, offsets):
+        rings = [pts[offs[j]:offs[j + 1]] for j in range(len(offs) - 1)]
+        rings = [r for r in rings if len(r) >= 4]
+        if not rings:
+            continue
+        p = Polygon(rings[0], rings[1:])
+        if not p.is_valid:
+            p = shapely.make_valid(p)
+        polys.append(p)
+    if not polys:
+        # the set is thinner than a cell: keep the grid points themselves as tiny squares
+        ix, iy = np.nonzero(z <= level)
+        dx = (x[1] - x[0]) / 2 if len(x) > 1 else 1e-3
+        dy = (y[1] - y[0]) / 2 if len(y) > 1 else 1e-3
+        polys = [shapely.box(x[i] - dx, y[j] - dy, x[i] + dx, y[j] + dy) for i, j in zip(ix, iy)]
+    return as_polygonal(shapely.union_all(polys))
