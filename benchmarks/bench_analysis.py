@@ -8,9 +8,12 @@
   δ = 0.3, target 0.9, horizon 4 s, solved over (x, y, belief) on the default grid (0.2 m, 51 belief cells) and a
   coarse one (0.4 m, 26 belief cells, the test's).
 
-Reports the median wall time of whole `analyze_belief_times` calls (both HJ solves, both sequences), the split of
-the last call (solve_s: both HJ solves; paths_s: both sequences), the solver steps of the t_min / t_max solves,
-and the answers with their error against the closed form. The 1-minute load average before and after goes into
+Reports the median wall time and the median CPU time (`time.process_time`, all threads) of whole
+`analyze_belief_times` calls (both HJ solves, both sequences), the split of the last call (solve_s: both HJ
+solves; paths_s: both sequences), the solver steps of the t_min / t_max solves, and the answers with their error
+against the closed form. The joint cases run twice in the same process: with the joint Hamiltonian kernel in use
+(`reach.analysis.joint_kernels.joint_hamiltonian`, kernel "after") and with the earlier loop order
+(`joint_hamiltonian_before`, kernel "before"). The 1-minute load average before and after goes into
 the meta data: on this 2-core machine a busy neighbour slows every parallel Numba kernel call by a scheduler time
 slice (measured: 12 ms a call instead of 1-2), so compare runs only at similar load, or use --threads 1.
 
@@ -20,12 +23,18 @@ from __future__ import annotations
 
 import math
 import os
+import statistics
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _common import emit, median_time, parser, write_docs  # noqa: E402
+from _common import emit, parser, write_docs  # noqa: E402
 
 import reach  # noqa: E402
+from reach.analysis.joint_kernels import joint_hamiltonian, joint_hamiltonian_before  # noqa: E402
+from reach.analysis.systems import JointBeliefSystem  # noqa: E402
+
+KERNELS = {"after": joint_hamiltonian, "before": joint_hamiltonian_before}
 
 RATIONAL = reach.RationalIrrationalHuman(sigma=0.1, speed=0.2)
 GOALS = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=math.pi / 4)
@@ -47,6 +56,18 @@ def cases():
         GOALS, (0.5, 0.5), 0, 0.3, 0.9, horizon=4.0)
 
 
+def timed(fn, repeats: int):
+    """One untimed warm-up call, then `repeats` calls: (median wall s, median CPU s, last result)."""
+    result = fn()
+    wall, cpu = [], []
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        result = fn()
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu), result
+
+
 def main(argv=None):
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--joint-repeats", type=int, default=3, help="timed runs of each joint case")
@@ -59,25 +80,31 @@ def main(argv=None):
     load0 = os.getloadavg()[0]
     rows = []
     cf = reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET)
-    med, _, _ = median_time(lambda: reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET),
-                            args.repeats)
-    rows.append({"case": "closed form", "grid": "-", "median_s": med, "solve_s": None,
+    med, cpu, _ = timed(lambda: reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET),
+                        args.repeats)
+    rows.append({"case": "closed form", "kernel": "-", "grid": "-", "median_s": med, "cpu_s": cpu, "solve_s": None,
                  "paths_s": None, "steps": "-", "t_min_s": cf.t_min, "t_max_s": cf.t_max,
                  "err_min_%": 0.0, "err_max_%": 0.0})
     for name, fn in cases():
         joint = name.startswith("joint")
         if args.only and (args.only == "joint") != joint:
             continue
-        med, _, res = median_time(fn, args.joint_repeats if joint else args.repeats)
-        row = {"case": name, "grid": "x".join(str(n) for n in res.grid.shape), "median_s": med,
-               "solve_s": res.stats["solve_s"], "paths_s": res.stats["paths_s"],
-               "steps": "/".join(str(s) for s in res.stats["steps"]), "t_min_s": res.t_min, "t_max_s": res.t_max}
-        if res.closed_form is not None:
-            row["err_min_%"] = 100 * (res.t_min / cf.t_min - 1)
-            row["err_max_%"] = 100 * (res.t_max / cf.t_max - 1)
-        else:
-            row["err_min_%"] = row["err_max_%"] = None
-        rows.append(row)
+        for kernel in (("before", "after") if joint else ("-",)):
+            JointBeliefSystem.hamiltonian_kernel = staticmethod(KERNELS.get(kernel, joint_hamiltonian))
+            try:
+                med, cpu, res = timed(fn, args.joint_repeats if joint else args.repeats)
+            finally:
+                JointBeliefSystem.hamiltonian_kernel = staticmethod(joint_hamiltonian)
+            row = {"case": name, "kernel": kernel, "grid": "x".join(str(n) for n in res.grid.shape),
+                   "median_s": med, "cpu_s": cpu, "solve_s": res.stats["solve_s"], "paths_s": res.stats["paths_s"],
+                   "steps": "/".join(str(s) for s in res.stats["steps"]), "t_min_s": res.t_min,
+                   "t_max_s": res.t_max}
+            if res.closed_form is not None:
+                row["err_min_%"] = 100 * (res.t_min / cf.t_min - 1)
+                row["err_max_%"] = 100 * (res.t_max / cf.t_max - 1)
+            else:
+                row["err_min_%"] = row["err_max_%"] = None
+            rows.append(row)
     emit("prediction analysis (t_min / t_max of the belief)", rows, args.json,
          meta={"repeats": args.repeats, "joint_repeats": args.joint_repeats, "cpus": os.cpu_count(),
                "numba_threads": numba.get_num_threads(), "load_before": round(load0, 2),

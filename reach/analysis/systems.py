@@ -1,8 +1,8 @@
-"""The HJ systems of the analysis: the 1-D belief system and the joint (x, y, q) system, with their kernels."""
+"""The HJ systems of the analysis: the 1-D belief system and the joint (x, y, q) system (its kernels in
+`reach.analysis.joint_kernels`)."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
 
 from ..controls import allowed_arcs_many
 from ..errors import GridError
@@ -10,6 +10,7 @@ from ..grid import Grid
 from ..model_inputs import as_positions
 from ..systems import System
 from .closed_form import _arc_headings, _flow_rate, _no_allowed_heading
+from .joint_kernels import joint_dissipation, joint_hamiltonian
 
 
 class BeliefSystem(System):
@@ -67,76 +68,17 @@ class BeliefSystem(System):
                 f"monotone={self.monotone})")
 
 
-@njit(cache=True, parallel=True, fastmath=True)
-def _joint_hamiltonian(p, start, bshape, ny, qaxis, gq, ev, Ls, Dl, maximise, out):
-    """H over a box of the (x, y, q) grid: p (3, ncell) in box order, out (ncell,).
-
-    ev (nxy, 2, nh) = v (cos u, sin u) of each cell's heading samples, Ls (nxy, nh) = P(u|λ'), Dl = P(u|λ*) - P(u|λ')
-    (so q' = gq(q) Dl / (Ls + q Dl), gq = gamma q (1 - q)). H = max (maximise) or min over the samples of
-    p_x ev_x + p_y ev_y + p_q q'. The inner loop runs along q (the contiguous axis), one heading at a time.
-    """
-    nbx, nby, nbq = bshape[0], bshape[1], bshape[2]
-    nh = Ls.shape[1]
-    q0 = start[2]
-    for r in prange(nbx * nby):
-        ix = r // nby + start[0]
-        iy = r % nby + start[1]
-        cxy = ix * ny + iy
-        o = r * nbq
-        for kq in range(nbq):
-            out[o + kq] = -1e300 if maximise else 1e300
-        for j in range(nh):
-            lo = Ls[cxy, j]
-            d = Dl[cxy, j]
-            ex = ev[cxy, 0, j]
-            ey = ev[cxy, 1, j]
-            if maximise:
-                for kq in range(nbq):
-                    c = o + kq
-                    den = max(lo + qaxis[q0 + kq] * d, 1e-300)
-                    v = p[0, c] * ex + p[1, c] * ey + p[2, c] * gq[q0 + kq] * d / den
-                    out[c] = max(out[c], v)
-            else:
-                for kq in range(nbq):
-                    c = o + kq
-                    den = max(lo + qaxis[q0 + kq] * d, 1e-300)
-                    v = p[0, c] * ex + p[1, c] * ey + p[2, c] * gq[q0 + kq] * d / den
-                    out[c] = min(out[c], v)
-
-
-@njit(cache=True, parallel=True)
-def _joint_dissipation(nx, ny, qaxis, gq, ev, Lo, Dl, out):
-    """Per-cell bounds of |f_i| over the heading samples: out (3, nx, ny, nq)."""
-    nh = Lo.shape[1]
-    nq = qaxis.shape[0]
-    for r in prange(nx * ny):
-        ix = r // ny
-        iy = r % ny
-        ax = 0.0
-        ay = 0.0
-        for j in range(nh):
-            ax = max(ax, abs(ev[r, 0, j]))
-            ay = max(ay, abs(ev[r, 1, j]))
-        for kq in range(nq):
-            q = qaxis[kq]
-            aq = 0.0
-            for j in range(nh):
-                den = max(Lo[r, j] + q * Dl[r, j], 1e-300)
-                aq = max(aq, abs(gq[kq] * Dl[r, j] / den))
-            out[0, ix, iy, kq] = ax
-            out[1, ix, iy, kq] = ay
-            out[2, ix, iy, kq] = aq
-
-
 class JointBeliefSystem(System):
     """(x, y, q) dynamics under the headings δ-likely under λ*: x' = v (cos u, sin u), q' as in `BeliefSystem`.
 
     grid axes (h_x, h_y, q = P(λ*)). At every (x, y) cell the allowed arcs {u : P(u|x;λ*) >= δ} are found exactly
     (`reach.allowed_arcs_many`) and sampled by `n_headings` headings, arc ends included; H = max (control "max")
     or min ("min") over them of p . f. Sampling inside the true set never adds a heading that is not allowed.
+    `hamiltonian_kernel` is the compiled kernel that evaluates H (`reach.analysis.joint_kernels`).
     """
 
     ndim_min = 3
+    hamiltonian_kernel = staticmethod(joint_hamiltonian)
 
     def __init__(self, human, lam: int, grid: Grid, delta: float, gamma: float = 1.0, control: str = "max",
                  n_headings: int = 48, arc_samples: int = 180):
@@ -168,7 +110,7 @@ class JointBeliefSystem(System):
         self.gq = np.ascontiguousarray(self.gamma * self.qaxis * (1.0 - self.qaxis))
         self._alpha = None
 
-    def with_control(self, control: str) -> "JointBeliefSystem":
+    def with_control(self, control: str) -> JointBeliefSystem:
         """The same system (shared tables) with the other control."""
         other = object.__new__(JointBeliefSystem)
         other.__dict__.update(self.__dict__)
@@ -183,7 +125,7 @@ class JointBeliefSystem(System):
         if self._alpha is None:
             nx, ny, nq = grid.shape
             out = np.empty((3, nx, ny, nq))
-            _joint_dissipation(nx, ny, self.qaxis, self.gq, self.ev, self.Lo, self.Dl, out)
+            joint_dissipation(nx, ny, self.qaxis, self.gq, self.ev, self.Lo, self.Dl, out)
             self._alpha = out
         return self._alpha
 
@@ -191,9 +133,9 @@ class JointBeliefSystem(System):
         bshape = p.shape[1:]
         pf = np.ascontiguousarray(p.reshape(3, -1))
         out = np.empty(pf.shape[1])
-        _joint_hamiltonian(pf, np.array([b.start for b in box], dtype=np.int64), np.array(bshape, dtype=np.int64),
-                           grid.shape[1], self.qaxis, self.gq, self.ev, self.Lo, self.Dl,
-                           self.control == "max", out)
+        self.hamiltonian_kernel(pf, np.array([b.start for b in box], dtype=np.int64),
+                                np.array(bshape, dtype=np.int64), grid.shape[1], self.qaxis, self.gq, self.ev,
+                                self.Lo, self.Dl, self.control == "max", out)
         return out.reshape(bshape)
 
     def __repr__(self):
