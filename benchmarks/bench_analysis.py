@@ -13,7 +13,8 @@ Reports the median wall time and the median CPU time (`time.process_time`, all t
 solves; paths_s: both sequences), the solver steps of the t_min / t_max solves, and the answers with their error
 against the closed form. The joint cases run twice in the same process: with the joint Hamiltonian kernel in use
 (`reach.analysis.joint_kernels.joint_hamiltonian`, kernel "after") and with the earlier loop order
-(`joint_hamiltonian_before`, kernel "before"). The 1-minute load average before and after goes into
+(`joint_hamiltonian_before`, kernel "before"). A second table times the two kernels alone: one evaluation of H
+over the whole joint grid (both controls) at random costates, median CPU time, and their largest difference. The 1-minute load average before and after goes into
 the meta data: on this 2-core machine a busy neighbour slows every parallel Numba kernel call by a scheduler time
 slice (measured: 12 ms a call instead of 1-2), so compare runs only at similar load, or use --threads 1.
 
@@ -29,6 +30,8 @@ import time
 
 sys.path.insert(0, os.path.dirname(__file__))
 from _common import emit, parser, write_docs  # noqa: E402
+
+import numpy as np  # noqa: E402
 
 import reach  # noqa: E402
 from reach.analysis.joint_kernels import joint_hamiltonian, joint_hamiltonian_before  # noqa: E402
@@ -68,6 +71,35 @@ def timed(fn, repeats: int):
     return statistics.median(wall), statistics.median(cpu), result
 
 
+def kernel_rows(grids, repeats: int) -> list:
+    """The joint Hamiltonian kernels alone on `grids` (the joint cases'): median CPU ms of one max and one min
+    evaluation over the whole grid at random costates, and the largest |H_after - H_before| relative to max |H|."""
+    rows = []
+    for grid in grids:
+        system = JointBeliefSystem(GOALS, 0, grid, 0.3)
+        p = np.ascontiguousarray(np.random.default_rng(0).standard_normal((3, int(np.prod(grid.shape)))))
+        args = (p, np.zeros(3, dtype=np.int64), np.array(grid.shape, dtype=np.int64), grid.shape[1], system.qaxis,
+                system.gq, system.ev, system.Lo, system.Dl)
+        values = {}
+        for kernel in ("before", "after"):
+            fn = KERNELS[kernel]
+
+            def both(fn=fn):
+                out_max, out_min = np.empty(p.shape[1]), np.empty(p.shape[1])
+                fn(*args, True, out_max)
+                fn(*args, False, out_min)
+                return out_max, out_min
+
+            _, cpu, values[kernel] = timed(both, repeats)
+            rows.append({"grid": "x".join(str(n) for n in grid.shape), "headings": system.ev.shape[2],
+                         "kernel": kernel, "cpu_ms": 1e3 * cpu, "speed-up": None, "max_rel_diff": None})
+        diff = max(float(np.abs(a - b).max()) for a, b in zip(values["before"], values["after"]))
+        scale = max(float(np.abs(a).max()) for a in values["before"])
+        rows[-1]["speed-up"] = rows[-2]["cpu_ms"] / rows[-1]["cpu_ms"]
+        rows[-1]["max_rel_diff"] = diff / scale
+    return rows
+
+
 def main(argv=None):
     p = parser(__doc__.splitlines()[0])
     p.add_argument("--joint-repeats", type=int, default=3, help="timed runs of each joint case")
@@ -79,6 +111,7 @@ def main(argv=None):
         numba.set_num_threads(args.threads)
     load0 = os.getloadavg()[0]
     rows = []
+    joint_grids = []
     cf = reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET)
     med, cpu, _ = timed(lambda: reach.belief_time_closed_form(RATIONAL, (0.1, 0.9), 0, 0.3, PAPER_TARGET),
                         args.repeats)
@@ -105,10 +138,15 @@ def main(argv=None):
             else:
                 row["err_min_%"] = row["err_max_%"] = None
             rows.append(row)
+        if joint:
+            joint_grids.append(res.grid)
     emit("prediction analysis (t_min / t_max of the belief)", rows, args.json,
          meta={"repeats": args.repeats, "joint_repeats": args.joint_repeats, "cpus": os.cpu_count(),
                "numba_threads": numba.get_num_threads(), "load_before": round(load0, 2),
                "load_after": round(os.getloadavg()[0], 2), "paper_target": PAPER_TARGET})
+    if args.only != "belief":
+        emit("the joint Hamiltonian kernel alone (one max and one min evaluation over the grid)",
+             kernel_rows(joint_grids, max(args.repeats, 5)), args.json, meta={"numba_threads": numba.get_num_threads()})
     write_docs(args, "bench_analysis")
 
 
