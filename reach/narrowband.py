@@ -33,11 +33,12 @@ _PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
 
 
 @njit(**_SERIAL)
-def build_band(V, strides, lo, bshape, gshape, periodic, width, mark, line, seg_base, seg_len, seg_off, cells):
+def build_band(V, strides, lo, bshape, gshape, periodic, widths, mark, line, seg_base, seg_len, seg_off, cells):
     """Find the band inside the box (lo, bshape) of the padded flat values V; return (n_segments, n_cells).
 
     strides (ndim,): strides of the padded array in elements; gshape (ndim,): the unpadded grid shape;
-    periodic (ndim,) bool: axes that wrap (the box spans them whole); width: band half-width in cells;
+    periodic (ndim,) bool: axes that wrap (the box spans them whole); widths (ndim,) int64: the band's half-width
+    along each axis, in cells;
     mark, line (uint8, >= box cells) and the int64 arrays seg_base, seg_len, seg_off, cells (>= box cells):
     work arrays, filled with the segments and the band's grid indices. The box is handled as a C-order block:
     along axis d, a line is `n = bshape[d]` slabs of `L = prod(bshape[d+1:])` contiguous cells, so every loop
@@ -90,7 +91,7 @@ def build_band(V, strides, lo, bshape, gshape, periodic, width, mark, line, seg_
                     if line[a + j] != line[b + j]:
                         mark[a + j] = 1
                         mark[b + j] = 1
-    # dilate by `width` along each axis in turn (a Chebyshev ball is the product of intervals): a cell is in
+    # dilate by widths[d] along each axis d in turn (a Chebyshev ball is the product of intervals): a cell is in
     # when a marked cell is at most `width` slabs before or after it; line holds the result of the axis
     L = nbox
     for d in range(nd):
@@ -98,6 +99,7 @@ def build_band(V, strides, lo, bshape, gshape, periodic, width, mark, line, seg_
         L //= n
         wrap = periodic[d] and n == gshape[d]
         nout = nbox // (n * L)
+        width = widths[d]
         last = np.empty(L, dtype=np.int64)
         for ob in range(nout):
             o = ob * n * L
@@ -147,7 +149,7 @@ def build_band(V, strides, lo, bshape, gshape, periodic, width, mark, line, seg_
 
 
 @njit(**_SERIAL)
-def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark):
+def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark, axes):
     """Overwrite the GHOST cells beyond every end of the band along every axis by linear extrapolation.
 
     Along each axis, where a run of band cells ends, the next GHOST cells outside the band (the cells its
@@ -155,7 +157,8 @@ def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark):
     f inside the band: the boundary condition of the grid's edges (`reach.schemes.fill_ghosts_axis`), which
     never makes a zero crossing. Without it the stencils would read values frozen since the band left them,
     whose growing jump to the band's values leaks into the band through the dissipation.
-    mark (uint8, box cells, C order): 1 for the band's cells (as left by `build_band`).
+    mark (uint8, box cells, C order): 1 for the band's cells (as left by `build_band`); axes (ndim,) bool: the
+    axes along which to extrapolate (the others keep their frozen values).
     """
     nd = bshape.shape[0]
     nbox = 1
@@ -168,6 +171,8 @@ def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark):
         s = strides[d]
         wrap = periodic[d] and n == gshape[d]
         nout = nbox // (n * L)
+        if not axes[d]:
+            continue
         for ob in range(nout):
             for j in range(L):
                 c0 = ob * n * L + j
@@ -270,10 +275,11 @@ def band_gather_parallel(V, seg_base, seg_len, seg_off, out):
 class Band:
     """The current narrow band of one solve: its segments, its cells' grid indices and its work arrays."""
 
-    def __init__(self, grid_shape, periodic, width: int):
+    def __init__(self, grid_shape, periodic, width):
         self.gshape = np.array(grid_shape, dtype=np.int64)
         self.periodic = np.array(periodic, dtype=np.bool_)
-        self.width = int(width)
+        self.widths = np.broadcast_to(np.asarray(width, dtype=np.int64), self.gshape.shape).copy()
+        self.width = int(self.widths.min())
         n = int(np.prod(grid_shape))
         self.mark = np.zeros(n, dtype=np.uint8)
         self.line = np.zeros(n, dtype=np.uint8)
@@ -286,7 +292,7 @@ class Band:
 
     def rebuild(self, Vf, strides, lo, bshape):
         """Recompute the band inside the box (lo, bshape) from the padded flat values Vf."""
-        ns, nc = build_band(Vf, strides, lo, bshape, self.gshape, self.periodic, self.width, self.mark, self.line,
+        ns, nc = build_band(Vf, strides, lo, bshape, self.gshape, self.periodic, self.widths, self.mark, self.line,
                             self._base, self._len, self._off, self._cells)
         self.seg_base, self.seg_len, self.seg_off = self._base[:ns], self._len[:ns], self._off[:ns]
         self.cells = self._cells[:nc]
@@ -294,9 +300,10 @@ class Band:
         self.n_cells = int(nc)
         self.rebuilds += 1
 
-    def extrapolate(self, Vf, strides):
-        """Refresh the cells beyond the band's ends that its stencils read (`extrapolate_band_edges`)."""
-        extrapolate_band_edges(Vf, strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark)
+    def extrapolate(self, Vf, strides, axes):
+        """Refresh the cells beyond the band's ends along `axes` (ndim,) bool that its stencils read
+        (`extrapolate_band_edges`)."""
+        extrapolate_band_edges(Vf, strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark, axes)
 
     def kernels(self, parallel: bool):
         """(lf_terms, rk_update, gather) on the band, serial or parallel."""

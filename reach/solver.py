@@ -21,6 +21,9 @@ from .grid import Grid
 from .narrowband import Band
 from .occupancy import Occupancy
 from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_axis
+from .settings import _STAGES, Settings
+
+__all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hamiltonian_on_cells", "solve"]
 
 # Boxes with fewer cells than this use the serial kernels; larger ones the parallel kernels, on
 # numba.get_num_threads() threads (NUMBA_NUM_THREADS=1 keeps every solve on one core). On a busy machine (a
@@ -28,112 +31,6 @@ from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_axis
 # machine, 2 threads made a 201^2 solve 10-15x slower when the other core was busy, and gained at most 25 % on the
 # 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
 PARALLEL_MIN_CELLS = 1_000_000
-
-_INTEGRATORS = {"rk1": 1, "rk2": 2, "rk3": 3, "euler": 1}
-# TVD Runge-Kutta (Shu-Osher) as stages V <- a u0 + (1 - a) (V + dt L(V)), L evaluated at t + c dt
-_STAGES = {"rk1": ((0.0, 0.0),), "euler": ((0.0, 0.0),),
-           "rk2": ((0.0, 0.0), (0.5, 1.0)),
-           "rk3": ((0.0, 0.0), (0.75, 1.0), (1.0 / 3.0, 0.5))}
-
-
-@dataclass(frozen=True)
-class Settings:
-    """Numerical settings of `solve` (immutable).
-
-    Parameters
-    ----------
-    scheme : {"weno5", "eno2", "first"}
-        Upwind approximation of the spatial derivatives (order 5, 2 or 1).
-    integrator : {"rk3", "rk2", "rk1"}
-        TVD Runge-Kutta time integrator of that order ("euler" is an alias of "rk1").
-    cfl : float
-        CFL number in (0, 1]: each step is cfl / max(sum_i alpha_i / dx_i) seconds, alpha_i the dissipation
-        bounds (units of axis i per s).
-    mode : {"set", "tube"}
-        "set": the set at exactly t; "tube": the set reached by time t (V only decreases).
-    direction : {"forward", "backward"}
-        "forward": reachable from the initial set; "backward": can reach the target set.
-    dissipation : {"local", "global"}
-        Lax-Friedrichs bounds per cell from the system, or their maximum over the grid.
-    active_box : bool
-        Update only a box around {V <= 0} widened by `box_margin` cells. The front moves less than a cell
-        per step, so it never leaves the box.
-    box_margin : int
-        Widening of the active box, in cells, at least 2 GHOST = 6. The frozen values outside the box still
-        leak in through the stencils: with 12 cells the growing disk's front moved by 0.02 cells at 201^2;
-        with the default 20 the results equal the full grid's to 0.001 cells at 101^2 to 401^2.
-    band : int or None
-        None (update the whole active box) or a half-width w in cells, at least GHOST + 1 = 4: update only the
-        cells within w cells (in every axis) of a cell where V changes sign, inside the active box (the
-        narrow-band method). The box margin used with a band is at least w + 2 cells. Needs
-        ``active_box=True``.
-    band_rebuild : int or None
-        Steps between two rebuilds of the band, >= 1; None: automatic, see `band_rebuild_steps`.
-    band_edges : {"extrapolate", "freeze"}
-        What the stencils at the band's ends read beyond it: "extrapolate" refreshes those cells at every stage
-        by sign-preserving linear extrapolation (`reach.narrowband.extrapolate_band_edges`, suited to values
-        that grow like a distance away from the front); "freeze" leaves their last values. Neither changes a
-        sign outside the band.
-
-    Raises
-    ------
-    SettingsError
-        When a value is not one of those allowed (the message names it).
-    """
-
-    scheme: str = "weno5"
-    integrator: str = "rk3"
-    cfl: float = 0.75
-    mode: str = "set"
-    direction: str = "forward"
-    dissipation: str = "local"
-    active_box: bool = True
-    box_margin: int = 20
-    band: int | None = None
-    band_rebuild: int | None = None
-    band_edges: str = "extrapolate"
-
-    def __post_init__(self):
-        if self.scheme not in SCHEMES:
-            raise SettingsError(f"unknown scheme {self.scheme!r}; choose one of {sorted(SCHEMES)}")
-        if self.integrator not in _INTEGRATORS:
-            raise SettingsError(f"unknown integrator {self.integrator!r}; choose one of rk1, rk2, rk3")
-        if not (isinstance(self.cfl, (int, float)) and np.isfinite(self.cfl) and 0 < self.cfl <= 1):
-            raise SettingsError(f"cfl must be in (0, 1], got {self.cfl}")
-        if self.mode not in ("set", "tube"):
-            raise SettingsError(f"unknown mode {self.mode!r}; choose 'set' or 'tube'")
-        if self.direction not in ("forward", "backward"):
-            raise SettingsError(f"unknown direction {self.direction!r}; choose 'forward' or 'backward'")
-        if self.dissipation not in ("local", "global"):
-            raise SettingsError(f"unknown dissipation {self.dissipation!r}; choose 'local' or 'global'")
-        if int(self.box_margin) < 2 * GHOST:
-            raise SettingsError(f"box_margin must be at least {2 * GHOST} cells, got {self.box_margin}")
-        if self.band is not None and not (isinstance(self.band, (int, np.integer)) and self.band >= GHOST + 1):
-            raise SettingsError(f"band must be None or a whole number of cells >= {GHOST + 1}, got {self.band!r}")
-        if self.band_rebuild is not None and not (isinstance(self.band_rebuild, (int, np.integer))
-                                                  and self.band_rebuild >= 1):
-            raise SettingsError(f"band_rebuild must be None or a whole number of steps >= 1, got "
-                                f"{self.band_rebuild!r}")
-        if self.band_edges not in ("extrapolate", "freeze"):
-            raise SettingsError(f"unknown band_edges {self.band_edges!r}; choose 'extrapolate' or 'freeze'")
-        if self.band is not None and not self.active_box:
-            raise SettingsError("band needs active_box=True (the band is searched inside the active box)")
-
-    def band_rebuild_steps(self) -> int:
-        """Steps between two rebuilds of the narrow band.
-
-        Returns
-        -------
-        int
-            `band_rebuild` when given; otherwise the largest number of steps over which the front (at most
-            `cfl` cells per step along any axis) stays GHOST + 1 cells inside the band:
-            max(1, floor((band - GHOST - 1) / cfl)). 0 when there is no band.
-        """
-        if self.band is None:
-            return 0
-        if self.band_rebuild is not None:
-            return int(self.band_rebuild)
-        return max(1, int((self.band - GHOST - 1) / self.cfl))
 
 
 @dataclass
@@ -333,11 +230,12 @@ class _Stepper:
                       "t_other": 0.0, "cpu_derivatives": 0.0, "cpu_hamiltonian": 0.0, "cpu_other": 0.0}
         self.band = None
         if settings.band is not None:
-            self.band = Band(self.shape, grid.periodic, settings.band)
+            self.band = Band(self.shape, grid.periodic, settings.band_widths(nd))
             self.rebuild_every = settings.band_rebuild_steps()
             self.steps_since_rebuild = 0
             self.stats.update(band_rebuilds=0, t_band=0.0, cpu_band=0.0)
             self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
+            self.extrapolate_axes = settings.band_extrapolated_axes(nd)
 
     def _setup_alpha(self, alpha, use_global):
         """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
@@ -383,7 +281,7 @@ class _Stepper:
         if not self.kernels.box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
             self.box = None
             return
-        m = self.s.box_margin if self.band is None else max(self.s.box_margin, self.s.band + 2)
+        m = self.s.box_margin if self.band is None else max(self.s.box_margin, int(self.band.widths.max()) + 2)
         self.box = tuple(slice(0, n) if self.grid.periodic[d] else
                          slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
                          for d, n in enumerate(self.shape))
@@ -400,8 +298,8 @@ class _Stepper:
         t0 = _clock()
         box = self.box
         k = self.kernels
-        if self.band is not None and self.s.band_edges == "extrapolate":
-            self.band.extrapolate(self.Vf, self.strides)
+        if self.band is not None and self.extrapolate_axes.any():
+            self.band.extrapolate(self.Vf, self.strides, self.extrapolate_axes)
         for d in range(self.nd):
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
                 fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
