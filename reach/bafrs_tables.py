@@ -5,6 +5,7 @@ Between two rebuilds of the narrow band the solver evaluates H on the same cells
 the cell alone: its belief P, the allowed headings (the window-maximum mixture reaches δ, or none does) and the
 posterior ratios R_kj = L_k(u_j) / sum_i P_i L_i(u_j). `MixtureTables` keeps them for the current cells, so a
 stage only adds v_eff p_xy . e_j + sum_k p_Pk gamma P_k R_kj and takes the maximum over the allowed headings.
+When the band is rebuilt, the rows of the cells it keeps are copied from the previous tables.
 Same H as `reach.bafrs_kernels.bafrs_hamiltonian` up to float32 rounding (w (L / m) instead of (w L) / m).
 """
 from __future__ import annotations
@@ -20,9 +21,12 @@ _CHUNK = 64  # cells per parallel task
 TABLE_BYTES_MAX = 128 * 2 ** 20
 
 
-def _mixture_tables(cells, gshape, baxes, Lc, Lm, delta, R, OK, PB):
+def _mixture_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_R, old_OK, old_PB, R, OK, PB):
     """Fill, for the flat grid indices `cells` (n,), PB (n, K) the projected beliefs, OK (n, nh) uint8 the
-    allowed headings (1: allowed) and R (n, K - 1, nh) float32 the ratios L_k(u_j) / (m_j + 1e-30)."""
+    allowed headings (1: allowed) and R (n, K - 1, nh) float32 the ratios L_k(u_j) / (m_j + 1e-30).
+
+    A cell with match[c] >= 0 is row match[c] of the previous tables old_R, old_OK, old_PB: its rows are copied
+    instead of recomputed (the same numbers)."""
     n = cells.shape[0]
     K = Lc.shape[1]
     nh = Lc.shape[2]
@@ -37,6 +41,13 @@ def _mixture_tables(cells, gshape, baxes, Lc, Lm, delta, R, OK, PB):
         prev = -2
         for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
             g = cells[c]
+            o = match[c]
+            if o >= 0:
+                R[c] = old_R[o]
+                OK[c] = old_OK[o]
+                PB[c] = old_PB[o]
+                prev = -2
+                continue
             if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
                 idx[nd - 1] += 1
             else:
@@ -137,6 +148,10 @@ tabulated_hamiltonian_parallel = njit(parallel=True, **_OPTIONS)(_tabulated_hami
 class MixtureTables:
     """The heading tables of the cells of the last call, rebuilt when the cells change.
 
+    A rebuild of the narrow band keeps most of its cells (the front moves by a few cells between rebuilds), so a
+    rebuild of the tables copies the rows of the cells it already has and computes only the new ones
+    (`incremental`; `copied` counts the rows copied at the last rebuild).
+
     Parameters
     ----------
     system : BAFRSSystem
@@ -147,6 +162,9 @@ class MixtureTables:
         self.system = system
         self.cells = None
         self.builds = 0
+        #: copy the rows of the cells already in the tables at a rebuild (False: recompute every row)
+        self.incremental = True
+        self.copied = 0
 
     @staticmethod
     def fits(system, n_cells: int) -> bool:
@@ -155,19 +173,41 @@ class MixtureTables:
         return n_cells * (4 * nh * max(K - 1, 1) + nh + 8 * K) <= TABLE_BYTES_MAX
 
     def hamiltonian(self, cells, p, parallel: bool) -> np.ndarray:
-        """H (n,) at flat grid indices `cells` (n,) int64 for costates p (ndim, n), float64."""
+        """H (n,) at flat grid indices `cells` (n,) int64 for costates p (ndim, n), float64.
+
+        The tables are rebuilt when the cells differ from the last call's; with `incremental` (the default) the
+        rows of the cells that were already there are copied, the others computed."""
         s = self.system
         n = len(cells)
         if self.cells is None or len(self.cells) != n or not np.array_equal(self.cells, cells):
             nh, K = s.ev.shape[1], s.K
-            self.R = np.empty((n, max(K - 1, 1), nh), dtype=np.float32)
-            self.OK = np.empty((n, nh), dtype=np.uint8)
-            self.PB = np.empty((n, K))
+            match = self._match(cells)
+            R = np.empty((n, max(K - 1, 1), nh), dtype=np.float32)
+            OK = np.empty((n, nh), dtype=np.uint8)
+            PB = np.empty((n, K))
+            old = (self.R, self.OK, self.PB) if self.cells is not None else (R[:0], OK[:0], PB[:0])
             build = mixture_tables_parallel if parallel else mixture_tables
-            build(cells, s.shape_arr, s.baxes, s.Lc32, s.Lm32, s.delta, self.R, self.OK, self.PB)
+            build(cells, match, s.shape_arr, s.baxes, s.Lc32, s.Lm32, s.delta, *old, R, OK, PB)
+            self.R, self.OK, self.PB = R, OK, PB
             self.cells = cells.copy()
             self.builds += 1
         out = np.empty(n)
         kernel = tabulated_hamiltonian_parallel if parallel else tabulated_hamiltonian
         kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, out)
         return out
+
+    def _match(self, cells) -> np.ndarray:
+        """For each of `cells`, its row in the current tables, or -1 (every row -1 without `incremental`)."""
+        match = np.full(len(cells), -1, dtype=np.int64)
+        old = self.cells
+        if not self.incremental or old is None or len(old) == 0 or len(cells) == 0:
+            self.copied = 0
+            return match
+        sorter = None if np.all(old[1:] > old[:-1]) else np.argsort(old, kind="stable")
+        pos = np.minimum(np.searchsorted(old, cells, sorter=sorter), len(old) - 1)
+        if sorter is not None:
+            pos = sorter[pos]
+        hit = old[pos] == cells
+        match[hit] = pos[hit]
+        self.copied = int(np.count_nonzero(hit))
+        return match

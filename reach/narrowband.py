@@ -149,21 +149,22 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, mark, line, seg
 
 
 @njit(**_SERIAL)
-def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark, axes):
-    """Overwrite the GHOST cells beyond every end of the band along every axis by linear extrapolation.
+def band_edge_list(strides, lo, bshape, gshape, periodic, mark, axes, end, inner, step, count):
+    """The ends of the band's runs along the axes `axes`, and the cells beyond them that its stencils read.
 
-    Along each axis, where a run of band cells ends, the next GHOST cells outside the band (the cells its
-    stencils read) get e + k slope, e the end cell's value and slope = copysign(|e - f|, e) from its neighbour
-    f inside the band: the boundary condition of the grid's edges (`reach.schemes.fill_ghosts_axis`), which
-    never makes a zero crossing. Without it the stencils would read values frozen since the band left them,
-    whose growing jump to the band's values leaks into the band through the dissipation.
-    mark (uint8, box cells, C order): 1 for the band's cells (as left by `build_band`); axes (ndim,) bool: the
-    axes along which to extrapolate (the others keep their frozen values).
+    Along each axis d with axes[d], where a run of band cells ends (or starts), edge r gets: end[r] the padded
+    flat index of the run's end cell, inner[r] that of its neighbour inside the run (the end cell itself for a
+    run of one cell), step[r] = +strides[d] or -strides[d] (outward) and count[r] the number of cells beyond the
+    end to refresh: up to GHOST, fewer where another band cell or the padded array's end comes first. The order
+    is that in which `extrapolate_band_edges` must apply them (a cell between two close runs takes the later
+    value). mark (uint8, box cells, C order): 1 for the band's cells (as left by `build_band`). Returns the
+    number of edges (the arrays need at most 2 ndim n_cells entries).
     """
     nd = bshape.shape[0]
     nbox = 1
     for d in range(nd):
         nbox *= bshape[d]
+    ne = 0
     L = nbox
     for d in range(nd):
         n = bshape[d]
@@ -189,29 +190,58 @@ def extrapolate_band_edges(V, strides, lo, bshape, gshape, periodic, mark, axes)
                     after = i + 1 < n and mark[c0 + (i + 1) * L] == 1
                     before = i > 0 and mark[c0 + (i - 1) * L] == 1
                     if not after:  # the run ends at i: extrapolate forward
-                        e0 = V[p0 + i * s]
-                        f0 = V[p0 + (i - 1) * s] if before else e0
-                        slope = abs(e0 - f0) if e0 >= 0.0 else -abs(e0 - f0)
-                        for k in range(1, GHOST + 1):
-                            ii = i + k
+                        k = 0
+                        while k < GHOST:
+                            ii = i + k + 1
                             if ii < n:
                                 if mark[c0 + ii * L] == 1:
                                     break
                             elif wrap or lo[d] + ii >= gshape[d] + GHOST:
                                 break
-                            V[p0 + ii * s] = e0 + k * slope
+                            k += 1
+                        if k > 0:
+                            end[ne] = p0 + i * s
+                            inner[ne] = p0 + (i - 1) * s if before else p0 + i * s
+                            step[ne] = s
+                            count[ne] = k
+                            ne += 1
                     if not before:  # the run starts at i: extrapolate backward
-                        e0 = V[p0 + i * s]
-                        f0 = V[p0 + (i + 1) * s] if after else e0
-                        slope = abs(e0 - f0) if e0 >= 0.0 else -abs(e0 - f0)
-                        for k in range(1, GHOST + 1):
-                            ii = i - k
+                        k = 0
+                        while k < GHOST:
+                            ii = i - k - 1
                             if ii >= 0:
                                 if mark[c0 + ii * L] == 1:
                                     break
                             elif wrap or lo[d] + ii < -GHOST:
                                 break
-                            V[p0 + ii * s] = e0 + k * slope
+                            k += 1
+                        if k > 0:
+                            end[ne] = p0 + i * s
+                            inner[ne] = p0 + (i + 1) * s if after else p0 + i * s
+                            step[ne] = -s
+                            count[ne] = k
+                            ne += 1
+    return ne
+
+
+@njit(**_SERIAL)
+def extrapolate_band_edges(V, end, inner, step, count):
+    """Overwrite the cells beyond the band's ends (the edges of `band_edge_list`) by linear extrapolation.
+
+    Beyond each end, cell k = 1..count gets e + k slope, e the end cell's value and slope = copysign(|e - f|, e)
+    from its neighbour f inside the band: the boundary condition of the grid's edges
+    (`reach.schemes.fill_ghosts_axis`), which never makes a zero crossing. Without it the stencils would read
+    values frozen since the band left them, whose growing jump to the band's values leaks into the band through
+    the dissipation. Only cells outside the band are written, and in the list's order.
+    """
+    for r in range(end.shape[0]):
+        e0 = V[end[r]]
+        f0 = V[inner[r]]
+        slope = abs(e0 - f0) if e0 >= 0.0 else -abs(e0 - f0)
+        b = end[r]
+        s = step[r]
+        for k in range(1, count[r] + 1):
+            V[b + k * s] = e0 + k * slope
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -289,6 +319,7 @@ class Band:
         self._cells = np.zeros(n, dtype=np.int64)
         self.n_cells = 0
         self.rebuilds = 0
+        self._edges = None
 
     def rebuild(self, Vf, strides, lo, bshape):
         """Recompute the band inside the box (lo, bshape) from the padded flat values Vf."""
@@ -299,11 +330,19 @@ class Band:
         self.lo, self.bshape = lo.copy(), bshape.copy()  # the box that `mark` is laid out on
         self.n_cells = int(nc)
         self.rebuilds += 1
+        self._edges = None
 
     def extrapolate(self, Vf, strides, axes):
         """Refresh the cells beyond the band's ends along `axes` (ndim,) bool that its stencils read
-        (`extrapolate_band_edges`)."""
-        extrapolate_band_edges(Vf, strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark, axes)
+        (`extrapolate_band_edges`; the list of ends is made once per rebuild, `band_edge_list`)."""
+        if self._edges is None or not np.array_equal(self._edge_axes, axes):
+            m = 2 * len(self.gshape) * max(self.n_cells, 1)
+            end, inner, step, count = (np.empty(m, dtype=np.int64) for _ in range(4))
+            ne = band_edge_list(strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark, axes, end,
+                                inner, step, count)
+            self._edges = (end[:ne], inner[:ne], step[:ne], count[:ne])
+            self._edge_axes = np.array(axes, dtype=np.bool_)
+        extrapolate_band_edges(Vf, *self._edges)
 
     def kernels(self, parallel: bool):
         """(lf_terms, rk_update, gather) on the band, serial or parallel."""

@@ -53,8 +53,11 @@ class Settings:
         of half-widths w_i in index space) of a cell where V changes sign, inside the active box (the
         narrow-band method). The box margin used with a band is at least max(w_i) + 2 cells. Needs
         ``active_box=True``.
-    band_rebuild : int or None
-        Steps between two rebuilds of the band, >= 1; None: automatic, see `band_rebuild_steps`.
+    band_rebuild : int, "front" or None
+        Steps between two rebuilds of the band, >= 1; None: automatic, see `band_rebuild_steps`; "front": a
+        rebuild whenever the front may have moved, since the last one, by w_i - GHOST - 1 cells along some
+        axis i (its speed along i bounded by the largest dissipation bound of that axis, alpha_i / dx_i cells
+        per s), so that an axis along which the front moves slowly does not force rebuilds.
     band_edges : {"extrapolate", "freeze"} or tuple of them
         What the stencils at the band's ends read beyond it, for every axis or one entry per axis:
         "extrapolate" refreshes the cells beyond the band's ends along that axis at every stage by
@@ -77,7 +80,7 @@ class Settings:
     active_box: bool = True
     box_margin: int = 20
     band: int | tuple | None = None
-    band_rebuild: int | None = None
+    band_rebuild: int | str | None = None
     band_edges: str | tuple = "extrapolate"
 
     def __post_init__(self):
@@ -104,9 +107,10 @@ class Settings:
                 isinstance(w, (int, np.integer)) and not isinstance(w, bool) and w >= GHOST + 1 for w in widths)):
             raise SettingsError(f"band must be None, a whole number of cells >= {GHOST + 1} or a tuple of them "
                                 f"(one per axis), got {self.band!r}")
-        if self.band_rebuild is not None and not (isinstance(self.band_rebuild, (int, np.integer))
-                                                  and self.band_rebuild >= 1):
-            raise SettingsError(f"band_rebuild must be None or a whole number of steps >= 1, got "
+        if self.band_rebuild is not None and self.band_rebuild != "front" and not (
+                isinstance(self.band_rebuild, (int, np.integer)) and not isinstance(self.band_rebuild, bool)
+                and self.band_rebuild >= 1):
+            raise SettingsError(f"band_rebuild must be None, 'front' or a whole number of steps >= 1, got "
                                 f"{self.band_rebuild!r}")
         edges = self.band_edges if isinstance(self.band_edges, tuple) else (self.band_edges,)
         if len(edges) == 0 or any(e not in ("extrapolate", "freeze") for e in edges):
@@ -121,13 +125,13 @@ class Settings:
         Returns
         -------
         int
-            `band_rebuild` when given; otherwise the largest number of steps over which the front (at most
+            `band_rebuild` when it is a number; otherwise the largest number of steps over which the front (at most
             `cfl` cells per step along any axis) stays GHOST + 1 cells inside the band along its narrowest
             axis: max(1, floor((min_i w_i - GHOST - 1) / cfl)). 0 when there is no band.
         """
         if self.band is None:
             return 0
-        if self.band_rebuild is not None:
+        if isinstance(self.band_rebuild, (int, np.integer)):
             return int(self.band_rebuild)
         return max(1, int((min(self._widths()) - GHOST - 1) / self.cfl))
 

@@ -233,6 +233,9 @@ class _Stepper:
             self.band = Band(self.shape, grid.periodic, settings.band_widths(nd))
             self.rebuild_every = settings.band_rebuild_steps()
             self.steps_since_rebuild = 0
+            # "front": cells the front may have moved along each axis since the last rebuild, and the slack
+            self.front_moved = None
+            self.front_slack = self.band.widths - (GHOST + 1)
             self.stats.update(band_rebuilds=0, t_band=0.0, cpu_band=0.0)
             self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
             self.extrapolate_axes = settings.band_extrapolated_axes(nd)
@@ -241,6 +244,7 @@ class _Stepper:
         """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
         nd = self.nd
         amax = alpha.reshape(nd, -1).max(axis=1)
+        self.axis_speed = amax * self.inv_dx  # the largest front speed along each axis, cells per s
         self.alpha_c = np.repeat(amax[:, None], self.shape[-1], axis=1)  # one row per axis (see lf_terms)
         self.alpha_row = np.full(nd, -1, dtype=np.int64)
         # an axis whose bound is zero everywhere is one the Hamiltonian does not depend on: skip its derivatives
@@ -355,6 +359,17 @@ class _Stepper:
         st["stages"] += 1
         st["cells_updated"] += n
 
+    def rebuild_due(self, dt):
+        """Whether the band must be rebuilt before a step of dt seconds (`Settings.band_rebuild`)."""
+        if self.s.band_rebuild != "front":
+            return self.steps_since_rebuild % self.rebuild_every == 0
+        travel = dt * self.axis_speed  # cells along each axis, at most, in this step
+        if self.front_moved is None or np.any(self.front_moved + travel > self.front_slack):
+            self.front_moved = travel
+            return True
+        self.front_moved = self.front_moved + travel
+        return False
+
     def step(self, t, t_stop):
         """One TVD Runge-Kutta step from t, no further than t_stop; returns the new time."""
         had_set = self.box is not None
@@ -380,7 +395,7 @@ class _Stepper:
         self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
         if self.band is not None:
             tb = _clock()
-            if self.steps_since_rebuild % self.rebuild_every == 0:
+            if self.rebuild_due(dt):
                 self.band.rebuild(self.Vf, self.strides, lo, bshape)
                 self.stats["band_rebuilds"] += 1
             self.steps_since_rebuild += 1
