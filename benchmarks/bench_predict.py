@@ -10,9 +10,15 @@ that follows the person. In the same run, on one Numba thread:
 - `band6`: the same band with the current kernel;
 - `default-no-tables`: the predictor's default settings (band `reach.bafrs.DEFAULT_BAND` with frozen edges)
   without the per-cell heading tables (`BAFRSSystem.tabulate = False`);
-- `default`: the predictor's default settings.
+- `default-tables-before`: the predictor's default settings with the heading tables as they were before
+  (`MixtureTables.fused = False`, `MixtureTables.incremental = False`: separate loops over the headings, every
+  row recomputed at a rebuild);
+- `default`: the predictor's default settings;
+- `axes`: a band of 7 cells along x and y with extrapolated edges and of 10 cells along the belief axis with
+  frozen edges, rebuilt when the front may have moved (`AXES_BAND`, `axes_settings`).
 
-Reports the median wall and CPU time per prediction, the CPU time split of the last run (derivatives and
+The timed runs go round the cases (one run of each case in turn, `--repeats` rounds). Reports the median
+wall and CPU time per prediction, the median CPU time split per phase (derivatives and
 band-edge ghost cells, Hamiltonian, band rebuilds, other solver work, contouring), the solver's step count and
 cell updates, the final area, the largest distance of the raw zero level sets to the full grid's (in cells;
 one full-grid solve per grid) and the peak memory of a fresh process.
@@ -33,17 +39,30 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
 from _bafrs_kernel_before import use_kernel_before
-from _common import emit, median_time, parser, write_docs
+from _common import emit, parser, write_docs
 
 import reach
 from reach.models import GoalDirectedHuman
 
 TIMES = np.linspace(0.0, 1.5, 16)
+# the CPU time per phase (`Solution.stats`, `BAFRSPredictor.last_timing`), each the median over the timed runs
+PHASES = ("cpu_derivatives", "cpu_hamiltonian", "cpu_band", "cpu_other", "cpu_contour")
 PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 41)}
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
-         "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default", "bafrs-window-box", "bafrs-window-band6",
-         "bafrs-window-default", "frs-window")
+         "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before", "bafrs-paper-grid-default",
+         "bafrs-paper-grid-axes", "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before",
+         "bafrs-window-default", "bafrs-window-axes", "frs-window")
+
+# the per-axis band of the `axes` cases: (x, y) half-width and edges, belief axes half-width and edges
+AXES_BAND = {"xy": (7, "extrapolate"), "belief": (10, "freeze")}
+
+
+def axes_settings(base, n_belief_axes: int = 1):
+    """`base` with the per-axis band `AXES_BAND` on (x, y, belief...) and rebuilds when the front may have moved."""
+    (wxy, exy), (wb, eb) = AXES_BAND["xy"], AXES_BAND["belief"]
+    return dataclasses.replace(base, band=(wxy, wxy) + (wb,) * n_belief_axes,
+                               band_edges=(exy, exy) + (eb,) * n_belief_axes, band_rebuild="front")
 
 
 def settings_for(case: str):
@@ -53,6 +72,8 @@ def settings_for(case: str):
         return old
     if "-band6" in case:
         return dataclasses.replace(old, band=6)
+    if case.endswith("-axes"):
+        return axes_settings(make(case.replace("-axes", "-default")).settings)
     return None
 
 
@@ -73,8 +94,13 @@ def make_for_timing(case: str):
     """The predictor of a case, its system set up as the case says: the kernel of before and the default
     without tables recompute the heading data at every stage."""
     pred = make(case)
+    if not case.startswith("bafrs"):
+        return pred
+    system = pred.system_for(pred.grid_for((0.0, 0.0), TIMES[-1] - TIMES[0]))
     if case.endswith(("-kernel-before", "-no-tables")):
-        pred.system_for(pred.grid_for((0.0, 0.0), TIMES[-1] - TIMES[0])).tabulate = False
+        system.tabulate = False
+    if case.endswith("-tables-before"):
+        system._tables.fused = system._tables.incremental = False
     return pred
 
 
@@ -106,44 +132,51 @@ def peak_memory_mb(case: str) -> float:
     return float(out.stdout.strip().splitlines()[-1])
 
 
+def timed_predict(pred, case):
+    """One prediction of a case: (wall s, CPU s, occupancy, the predictor's `last_timing`)."""
+    with kernel_context(case):
+        w0, c0 = time.perf_counter(), time.process_time()
+        occ = pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
+        return time.perf_counter() - w0, time.process_time() - c0, occ, dict(pred.last_timing)
+
+
 def main(argv=None):
     args = parser(__doc__.splitlines()[0]).parse_args(argv)
     numba.set_num_threads(1)
-    references = {}
-    rows = []
-    for case in CASES:
+    preds = {}
+    for case in CASES:  # set up and warm up every case
         pred = make_for_timing(case)
         try:
-            with kernel_context(case):
-                med, _, occ = median_time(lambda pred=pred: pred.predict((0.0, 0.0), (0.5, 0.5), TIMES),
-                                          args.repeats)
-                cpus = []
-                for _ in range(args.repeats):
-                    c0 = time.process_time()
-                    pred.predict((0.0, 0.0), (0.5, 0.5), TIMES)
-                    cpus.append(time.process_time() - c0)
+            timed_predict(pred, case)
         except TypeError as err:  # the kernel of before no longer takes the arguments BAFRSSystem passes
             if not case.endswith("-kernel-before"):
                 raise
             print(f"{case}: skipped, the kernel of before does not match reach.bafrs any more ({err})",
                   file=sys.stderr)
             continue
-        tm = dict(pred.last_timing)
+        preds[case] = pred
+    # the timed runs go round the cases, so that a change of the machine's load falls on every case alike
+    runs = {case: [] for case in preds}
+    for _ in range(args.repeats):
+        for case, pred in preds.items():
+            runs[case].append(timed_predict(pred, case))
+    references = {}
+    rows = []
+    for case, pred in preds.items():
+        walls, cpus, occs, timings = zip(*runs[case])
+        tm, occ = timings[-1], occs[-1]
         distance = float("nan")
         if case.startswith("bafrs"):
             key = case.split("-")[1]
-            if key not in references:
+            if key not in references:  # the full grid (no active box, no band)
                 references[key] = full_grid_values(case)
             distance = front_distance_cells(pred.last_solution.grid, references[key], pred.last_solution.values)
         rows.append({
             "case": case,
-            "median_s": med,
+            "median_s": float(np.median(walls)),
             "cpu_median_s": float(np.median(cpus)),
-            "cpu_derivatives_s": tm.get("cpu_derivatives", float("nan")),
-            "cpu_hamiltonian_s": tm.get("cpu_hamiltonian", float("nan")),
-            "cpu_band_s": tm.get("cpu_band", 0.0),
-            "cpu_other_s": tm.get("cpu_other", float("nan")),
-            "cpu_contour_s": tm.get("cpu_contour", float("nan")),
+            **{k + "_s": float(np.median([t.get(k, 0.0 if k == "cpu_band" else float("nan")) for t in timings]))
+               for k in PHASES},
             "steps": tm.get("steps", 0),
             "cells_updated_M": tm.get("cells_updated", 0) / 1e6,
             "ns_per_cell_update": 1e9 * float(np.median(cpus)) / max(tm.get("cells_updated", 0), 1),

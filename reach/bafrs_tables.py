@@ -98,10 +98,11 @@ def _mixture_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_R, old_OK, o
                     Rk[j] = Lk[j] / (m[j] + np.float32(1e-30))
 
 
-def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, out):
+def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, fused, out):
     """H (n,) from the tables of `_mixture_tables` for costates p (ndim, n); ev, evlo (2, nh) float32: the top
     and lowest effective speeds times e_j (the position part is the larger of the two dot products; evlo (2, 0):
-    one speed)."""
+    one speed). With `fused` and one belief axis (K = 2), one pass over the headings computes each heading's
+    value and the maximum (about half the time of the separate loops, the same numbers)."""
     n = out.shape[0]
     K = PB.shape[1]
     nh = ev.shape[1]
@@ -116,6 +117,23 @@ def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, out
         for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
             px = np.float32(p[0, c])
             py = np.float32(p[1, c])
+            if fused and K == 2:  # one belief axis: one pass over the headings
+                pb = p[2, c]
+                P0 = PB[c, 0]
+                w = np.float32(pb * gamma * P0)
+                R0 = R[c, 0]
+                okc = OK[c]
+                best = np.float32(-3e38)
+                if banded:
+                    for j in range(nh):
+                        v = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j]) + w * R0[j]
+                        best = maxnum32(best, v if okc[j] else np.float32(-3e38))
+                else:
+                    for j in range(nh):
+                        v = px * e0[j] + py * e1[j] + w * R0[j]
+                        best = maxnum32(best, v if okc[j] else np.float32(-3e38))
+                out[c] = pb * (mix_rate * (mix_ref[0] - P0) - gamma * P0) + best
+                continue
             if banded:  # speeds in [v_lo, v_hi]: the larger end of the band's dot products
                 for j in range(nh):
                     val[j] = maxnum32(px * e0[j] + py * e1[j], px * l0[j] + py * l1[j])
@@ -150,7 +168,9 @@ class MixtureTables:
 
     A rebuild of the narrow band keeps most of its cells (the front moves by a few cells between rebuilds), so a
     rebuild of the tables copies the rows of the cells it already has and computes only the new ones
-    (`incremental`; `copied` counts the rows copied at the last rebuild).
+    (`incremental`; `copied` counts the rows copied at the last rebuild). With one belief axis the Hamiltonian
+    takes one pass over the headings per cell (`fused`). Both are on by default; switched off, the tables give
+    the same numbers as before they existed.
 
     Parameters
     ----------
@@ -164,6 +184,8 @@ class MixtureTables:
         self.builds = 0
         #: copy the rows of the cells already in the tables at a rebuild (False: recompute every row)
         self.incremental = True
+        #: one pass over the headings per cell with one belief axis (False: the separate loops of the general case)
+        self.fused = True
         self.copied = 0
 
     @staticmethod
@@ -193,7 +215,7 @@ class MixtureTables:
             self.builds += 1
         out = np.empty(n)
         kernel = tabulated_hamiltonian_parallel if parallel else tabulated_hamiltonian
-        kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, out)
+        kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, self.fused, out)
         return out
 
     def _match(self, cells) -> np.ndarray:

@@ -336,7 +336,8 @@ class Band:
         """Refresh the cells beyond the band's ends along `axes` (ndim,) bool that its stencils read
         (`extrapolate_band_edges`; the list of ends is made once per rebuild, `band_edge_list`)."""
         if self._edges is None or not np.array_equal(self._edge_axes, axes):
-            m = 2 * len(self.gshape) * max(self.n_cells, 1)
+            nbox = int(np.prod(self.bshape))
+            m = 2 * len(self.gshape) * max(int(np.count_nonzero(self.mark[:nbox])), 1)  # two ends per cell and axis
             end, inner, step, count = (np.empty(m, dtype=np.int64) for _ in range(4))
             ne = band_edge_list(strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark, axes, end,
                                 inner, step, count)

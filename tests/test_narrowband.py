@@ -75,6 +75,15 @@ def test_bafrs_default_band_is_within_a_hundredth_of_a_cell_of_the_full_grid(gri
     b = default.solve((0.0, 0.0), (0.5, 0.5), times)
     assert front_shift_cells(a.grid, times, a.values, b.values) <= 0.01
     assert b.stats["cells_updated"] < 0.85 * a.stats["cells_updated"]
+    # a band of 7 cells along x and y (extrapolated edges: V grows like a distance there) and 10 along the
+    # belief axis (frozen edges), rebuilt when the front may have moved: also within 1/100 of a cell, with a
+    # third fewer cell updates than the default band
+    axes = reach.BAFRSPredictor(human, delta=0.1, grid=grid, settings=dataclasses.replace(
+        default.settings, band=(7, 7, 10), band_edges=("extrapolate", "extrapolate", "freeze"), band_rebuild="front"))
+    c = axes.solve((0.0, 0.0), (0.5, 0.5), times)
+    assert front_shift_cells(a.grid, times, a.values, c.values) <= 0.01
+    assert c.stats["cells_updated"] < 0.7 * b.stats["cells_updated"]
+    assert c.stats["band_rebuilds"] < b.stats["band_rebuilds"]
 
 
 def test_bafrs_extrapolated_and_frozen_band_edges_match_the_full_grid():
@@ -128,7 +137,9 @@ def test_translation_system_without_hamiltonian_cells_uses_the_bounding_box():
 
 
 def _reference_band(V, width, periodic):
-    """Cells within `width` (Chebyshev, index space) of a pair of axis neighbours of different signs."""
+    """Cells within `width` (one number, or one per axis: a box in index space) of a pair of axis neighbours of
+    different signs."""
+    widths = np.broadcast_to(width, (V.ndim,))
     neg = V <= 0
     inter = np.zeros_like(neg)
     for d in range(V.ndim):
@@ -145,16 +156,18 @@ def _reference_band(V, width, periodic):
     out = inter.copy()
     for d in range(V.ndim):  # separable dilation, wrapping on periodic axes
         size = [1] * V.ndim
-        size[d] = 2 * width + 1
+        size[d] = 2 * int(widths[d]) + 1
         out = ndimage.maximum_filter(out.astype(np.uint8), size=size, mode=mode[d]).astype(bool)
     return out
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(2, 4), st.integers(4, 7), st.integers(0, 2 ** 31 - 1), st.booleans())
-def test_band_cells_are_the_dilated_interface(ndim, width, seed, periodic_last):
+@given(st.integers(2, 4), st.integers(4, 7), st.integers(0, 2 ** 31 - 1), st.booleans(), st.booleans())
+def test_band_cells_are_the_dilated_interface(ndim, width, seed, periodic_last, per_axis):
     rng = np.random.default_rng(seed)
     shape = tuple(int(n) for n in rng.integers(5, 12, ndim))
+    if per_axis:  # one half-width per axis
+        width = tuple(int(w) for w in rng.integers(4, 8, ndim))
     periodic = (False,) * (ndim - 1) + (periodic_last,)
     V = rng.normal(size=shape) + 0.7  # scattered negative cells: many interfaces
     padded = np.zeros(tuple(n + 2 * GHOST for n in shape))
@@ -174,7 +187,13 @@ def test_band_cells_are_the_dilated_interface(ndim, width, seed, periodic_last):
 @pytest.mark.parametrize("kw,words", [({"band": 3}, "band"), ({"band": 2.5}, "band"),
                                       ({"band": 6, "band_rebuild": 0}, "band_rebuild"),
                                       ({"band": 6, "active_box": False}, "active_box"),
-                                      ({"band": 6, "band_edges": "linear"}, "band_edges")])
+                                      ({"band": 6, "band_edges": "linear"}, "band_edges"),
+                                      ({"band": (6, 3)}, "band"), ({"band": ()}, "band"),
+                                      ({"band": (6, 6.5)}, "band"), ({"band": (6, True)}, "band"),
+                                      ({"band": 6, "band_edges": ("freeze", "linear")}, "band_edges"),
+                                      ({"band": 6, "band_edges": ()}, "band_edges"),
+                                      ({"band": 6, "band_rebuild": "often"}, "band_rebuild"),
+                                      ({"band": 6, "band_rebuild": True}, "band_rebuild")])
 def test_bad_band_settings(kw, words):
     with pytest.raises(SettingsError, match=words):
         Settings(**kw)
@@ -185,6 +204,106 @@ def test_rebuild_interval_keeps_the_front_inside_the_band():
     assert Settings(band=4).band_rebuild_steps() == 1
     assert Settings(band=6, band_rebuild=5).band_rebuild_steps() == 5
     assert Settings().band_rebuild_steps() == 0
+    assert Settings(band=(9, 6, 12)).band_rebuild_steps() == 2  # the narrowest axis
+
+
+def test_per_axis_band_settings_are_checked_against_the_grid():
+    """A tuple of widths or edges must have one entry per axis; one value applies to every axis."""
+    s = Settings(band=[5, 6], band_edges=["extrapolate", "freeze"])
+    assert s.band == (5, 6) and s.band_edges == ("extrapolate", "freeze")  # lists become tuples (hashable)
+    np.testing.assert_array_equal(s.band_widths(2), [5, 6])
+    np.testing.assert_array_equal(s.band_extrapolated_axes(2), [True, False])
+    np.testing.assert_array_equal(Settings(band=5).band_widths(3), [5, 5, 5])
+    np.testing.assert_array_equal(Settings(band=5, band_edges="freeze").band_extrapolated_axes(3), [False] * 3)
+    grid = Grid((-1, -1, -1), (1, 1, 1), (11, 11, 11))
+    for kw, words in (({"band": (5, 6)}, "band = \\(5, 6\\) has 2 entries for a 3-D grid"),
+                      ({"band": 5, "band_edges": ("freeze", "freeze")}, "band_edges")):
+        with pytest.raises(SettingsError, match=words):
+            solve(ConstantSpeedHuman(1.0), grid, grid.ball((0, 0, 0), 0.5), [0.0, 0.1], Settings(**kw))
+
+
+def test_front_rebuilds_follow_the_slowest_axis_and_keep_the_front_inside_the_band():
+    """band_rebuild="front": a drift along x only (alpha_y = 0) moves the front by at most 0.5 dt / dx cells per
+    step along x and not at all along y, so rebuilds come when the x slack (w_x - GHOST - 1 cells) is used up,
+    and at every step the zero crossings are at least GHOST + 1 cells inside the band along x."""
+    class DriftX:
+        def dissipation(self, grid):
+            return np.array([0.5, 0.0]).reshape(2, 1, 1)
+
+        def hamiltonian(self, grid, box, t, p):
+            return 0.5 * p[0]
+
+    grid = Grid((-2, -2), (2, 2), (81, 81))
+    wx, wy = 8, 5
+    settings = Settings(band=(wx, wy), band_rebuild="front", cfl=0.45)
+    st = _Stepper(DriftX(), grid, settings, grid.ball((0, 0), 0.5))
+    t, rebuilt_at = 0.0, []
+    for k in range(40):
+        before = st.stats.get("band_rebuilds", 0)
+        t = st.step(t, 10.0)
+        if st.stats["band_rebuilds"] > before:
+            rebuilt_at.append(k)
+        inside = np.zeros(grid.size, dtype=bool)
+        inside[st.band.cells] = True
+        inside = inside.reshape(grid.shape)
+        neg = st.V[st.inner] <= 0
+        cross = np.zeros_like(neg)
+        cross[1:] |= neg[1:] != neg[:-1]
+        cross[:-1] |= neg[1:] != neg[:-1]
+        ix, iy = np.nonzero(cross)
+        for dx in range(-(GHOST + 1), GHOST + 2):
+            assert np.all(inside[np.clip(ix + dx, 0, 80), iy]), (k, dx)
+    expected = int((wx - GHOST - 1) / settings.cfl)  # the front moves dt alpha_x / dx = cfl cells per step
+    assert len(rebuilt_at) >= 4 and np.all(np.diff(rebuilt_at) == expected)
+    assert settings.band_rebuild_steps() < expected  # the rule without "front": the narrowest axis, y
+
+
+def test_extrapolated_band_edges_follow_the_linear_rule():
+    """Beyond each end of a run of band cells along an extrapolated axis, the next cells (up to GHOST, up to
+    the next band cell) hold e + k copysign(|e - f|, e), e the end value and f its neighbour in the run; along
+    a frozen axis nothing outside the band changes. Checked against a direct loop over the lines."""
+    rng = np.random.default_rng(5)
+    shape = (14, 17)
+    V = rng.normal(size=shape) + 0.5
+    padded = np.zeros(tuple(n + 2 * GHOST for n in shape))
+    inner = tuple(slice(GHOST, GHOST + n) for n in shape)
+    padded[inner] = V
+    strides = np.array([s // 8 for s in padded.strides], dtype=np.int64)
+    band = Band(shape, (False, False), (4, 4))
+    lo, bshape = np.zeros(2, dtype=np.int64), np.array(shape, dtype=np.int64)
+    mark = rng.random(shape) < 0.6  # an arbitrary band: runs of every length, gaps of one and more cells
+    band.rebuild(padded.reshape(-1), strides, lo, bshape)
+    band.mark[:] = mark.reshape(-1)
+    band._edges = None
+    for axes in ((True, False), (False, True), (True, True)):
+        got = padded.copy()
+        band.extrapolate(got.reshape(-1), strides, np.array(axes))
+        want = padded.copy()
+        for d in range(2):
+            if not axes[d]:
+                continue
+            for j in range(shape[1 - d]):  # each line along axis d, in order; later writes win
+                line = np.moveaxis(want, d, 0)[:, GHOST + j]
+                m = mark[:, j] if d == 0 else mark[j, :]
+                n = shape[d]
+                for i in np.flatnonzero(m):
+                    after = i + 1 < n and m[i + 1]
+                    before = i > 0 and m[i - 1]
+                    for direction, has_next, neighbour in ((1, after, i - 1), (-1, before, i + 1)):
+                        if has_next:
+                            continue
+                        e = line[GHOST + i]
+                        f = line[GHOST + neighbour] if (before if direction == 1 else after) else e
+                        slope = abs(e - f) if e >= 0 else -abs(e - f)
+                        for k in range(1, GHOST + 1):
+                            ii = i + direction * k
+                            if 0 <= ii < n and m[ii]:
+                                break
+                            if not -GHOST <= ii < n + GHOST:
+                                break
+                            line[GHOST + ii] = e + k * slope
+        np.testing.assert_array_equal(got, want)
+        assert np.array_equal(got[inner][mark], V[mark])  # the band itself is untouched
 
 
 def test_parallel_band_kernels_give_the_serial_results(monkeypatch):
