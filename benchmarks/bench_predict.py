@@ -123,10 +123,15 @@ def front_distance_cells(grid, a, b) -> float:
 
 
 def peak_memory_mb(case: str) -> float:
-    """Peak resident memory (MB) of a fresh process that makes one prediction."""
+    """Peak resident memory (MB) of a fresh process that makes one prediction.
+
+    Read from the process's VmHWM (Linux): `ru_maxrss` keeps the peak of the process image before `exec`, i.e.
+    of this benchmark's own process at the fork, whenever that is the larger."""
     code = (f"import sys, resource; sys.path.insert(0, {os.path.dirname(__file__)!r}); import bench_predict as b; "
             f"import numpy as np; p = b.make({case!r}); p.predict((0.0, 0.0), (0.5, 0.5), b.TIMES); "
-            f"print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
+            f"hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')] "
+            f"if sys.platform.startswith('linux') else []; "
+            f"print(int(hwm[0].split()[1]) / 1024 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**os.environ, "NUMBA_NUM_THREADS": "1"})
     return float(out.stdout.strip().splitlines()[-1])
