@@ -16,6 +16,8 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
 
 `maxnum32` is the float32 maximum that lets the systems' heading loops vectorise (`reach.bafrs_kernels`).
 """
+import math
+
 import numpy as np
 from llvmlite import ir as llvm_ir
 from numba import njit, prange, types
@@ -381,3 +383,43 @@ def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) ->
         slope = np.copysign(np.abs(e - f), e)
         for k in range(1, GHOST + 1):
             view[sl(n + GHOST - 1 + k)] = e + k * slope
+
+
+@njit(cache=True, error_model="numpy")
+def fill_ghosts_box(V, strides, pshape, lo, bshape, axis, periodic):
+    """`fill_ghosts_axis` as a kernel on the flat padded values V: the ghost layers on both sides of `axis`, on
+    the lines through the box (lo, bshape) (unpadded indices) along the other axes; the same numbers.
+
+    strides (ndim,) in elements and pshape (ndim,) the padded array's; periodic: wrap instead of extrapolating.
+    """
+    nd = bshape.shape[0]
+    nlines = 1
+    for d in range(nd):
+        if d != axis:
+            nlines *= bshape[d]
+    s = strides[axis]
+    n = pshape[axis] - 2 * GHOST
+    for r in range(nlines):
+        rem = r
+        base = 0
+        for d in range(nd - 1, -1, -1):
+            if d == axis:
+                continue
+            i = rem % bshape[d]
+            rem //= bshape[d]
+            base += (lo[d] + GHOST + i) * strides[d]
+        if periodic:
+            for k in range(GHOST):
+                V[base + k * s] = V[base + (n + k) * s]
+                V[base + (n + GHOST + k) * s] = V[base + (GHOST + k) * s]
+        else:
+            e = V[base + GHOST * s]
+            f = V[base + (GHOST + 1) * s]
+            slope = math.copysign(abs(e - f), e)
+            for k in range(1, GHOST + 1):
+                V[base + (GHOST - k) * s] = e + k * slope
+            e = V[base + (n + GHOST - 1) * s]
+            f = V[base + (n + GHOST - 2) * s]
+            slope = math.copysign(abs(e - f), e)
+            for k in range(1, GHOST + 1):
+                V[base + (n + GHOST - 1 + k) * s] = e + k * slope

@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .narrowband import Band
-from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_axis
+from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_box
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
 
@@ -96,6 +96,7 @@ class _Stepper:
         self.sign = 1.0 if settings.direction == "forward" else -1.0
         self.scheme = SCHEMES[settings.scheme]
         self.pshape = tuple(n + 2 * GHOST for n in self.shape)
+        self.pshape_arr = np.array(self.pshape, dtype=np.int64)
         self.V = np.zeros(self.pshape)
         self.Vf = self.V.reshape(-1)
         self.strides = np.array([s // self.V.itemsize for s in self.V.strides], dtype=np.int64)
@@ -194,7 +195,7 @@ class _Stepper:
             self.band.extrapolate(self.Vf, self.strides, self.extrapolate_axes)
         for d in range(self.nd):
             if self.active[d] and (box[d].start < GHOST or box[d].stop > self.shape[d] - GHOST):
-                fill_ghosts_axis(self.V, d, self.grid.periodic[d], box)
+                fill_ghosts_box(self.Vf, self.strides, self.pshape_arr, lo, bshape, d, self.grid.periodic[d])
         if self.band is not None:
             return self.band_stage(t, dt, a, u0, p, diss, last, t0)
         k.lf_terms(self.Vf, self.strides, lo, bshape, self.inv_dx, self.scheme, self.sign, self.active,

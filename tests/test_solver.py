@@ -524,3 +524,28 @@ def test_old_name_dubinscar_is_a_deprecated_alias_of_the_hj_system():
         reach.no_such_name
     import safeplan
     assert safeplan.DubinsCar is not DubinsCarSystem      # the robot keeps its name
+
+
+@pytest.mark.parametrize("ndim", [2, 3, 4])
+def test_ghost_kernel_gives_the_numpy_ghost_layers(ndim):
+    """reach.schemes.fill_ghosts_box (the solver's kernel) writes the ghost layers that fill_ghosts_axis (NumPy,
+    written from the boundary rule) writes, on the lines through random boxes, along every axis, periodic or
+    not, with values of both signs (the extrapolation's sign rule) and exact zeros."""
+    from reach.schemes import GHOST, fill_ghosts_axis, fill_ghosts_box
+    rng = np.random.default_rng(ndim)
+    for _ in range(6):
+        shape = tuple(int(n) for n in rng.integers(4, 9, ndim))
+        padded = rng.normal(size=tuple(n + 2 * GHOST for n in shape))
+        padded[rng.random(padded.shape) < 0.05] = 0.0
+        lo = np.array([rng.integers(0, n - 1) for n in shape], dtype=np.int64)
+        hi = np.array([rng.integers(lo[d] + 1, n + 1) for d, n in enumerate(shape)], dtype=np.int64)
+        box = tuple(slice(int(a), int(b)) for a, b in zip(lo, hi))
+        strides = np.array([s // padded.itemsize for s in padded.strides], dtype=np.int64)
+        for axis in range(ndim):
+            for periodic in (False, True):
+                want, got = padded.copy(), padded.copy()
+                fill_ghosts_axis(want, axis, periodic, box)
+                fill_ghosts_box(got.reshape(-1), strides, np.array(padded.shape, dtype=np.int64), lo, hi - lo,
+                                axis, periodic)
+                np.testing.assert_array_equal(got, want)
+                assert not np.array_equal(got, padded)  # something was written
