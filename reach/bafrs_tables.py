@@ -42,10 +42,14 @@ def _mixture_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_R, old_OK, o
         for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
             g = cells[c]
             o = match[c]
-            if o >= 0:
-                R[c] = old_R[o]
-                OK[c] = old_OK[o]
-                PB[c] = old_PB[o]
+            if o >= 0:  # element loops: a row assignment of array views costs several times more
+                for k in range(R.shape[1]):
+                    for j in range(nh):
+                        R[c, k, j] = old_R[o, k, j]
+                for j in range(nh):
+                    OK[c, j] = old_OK[o, j]
+                for k in range(K):
+                    PB[c, k] = old_PB[o, k]
                 prev = -2
                 continue
             if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
