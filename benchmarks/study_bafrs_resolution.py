@@ -104,13 +104,116 @@ def tightness(args):
                "reference_raw_area_m2": ref_area})
 
 
-def main(argv=None):
-    ap = parser(__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one case (prior 0.8, δ 0.2) and fewer configurations")
-    ap.add_argument("--tightness", action="store_true", help="the tightness study instead (see above)")
-    args = ap.parse_args(argv)
-    if args.tightness:
-        return tightness(args)
+# --- the configurations users get: belief cells x xy cell x prior x mode x model, against converged references ---
+
+USER_BELIEF_CELLS = (11, 15, 21, 31, 41)
+USER_CELLS = (0.1, 0.2, 0.25)
+USER_PRIORS = (0.5, 0.9, 0.98)
+USER_MODES = ("set", "tube")
+#: reference: the same xy cell, a fine belief grid and a thin interval (a thinner interval only removes states, so
+#: the reference contains the BA-FRS of the point belief once converged in the belief cells); its convergence is
+#: checked against the next coarser belief grid with the same interval
+REF_BELIEF_CELLS, REF_CHECK_CELLS, REF_HALFWIDTH = 161, 81, 0.05
+
+
+def user_model(name):
+    """(human, delta, gamma, r0 (m), horizon (s)) of a model as the shipped configurations use it: the two-goal
+    model of the scenarios (goals (2, +-2), sigma pi/4, 0.6 m/s, δ 0.2, 3 s) or the observed-heading model of the
+    recorded windows (rational / irrational, sigma 0.3, heading 0, δ 0.1, 1.5 s; speed 1.0 m/s)."""
+    if name == "two_goal":
+        return reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4), 0.2, 1.0, 0.15, 3.0
+    if name == "observed":
+        return reach.RationalIrrationalHuman(sigma=0.3, speed=1.0, nominal_heading=0.0), 0.1, 1.0, 0.2, 1.5
+    raise SystemExit(f"unknown model {name!r}; choose two_goal or observed")
+
+
+def user_predictor(human, delta, gamma, r0, cell, belief_cells, halfwidth, mode, **kw):
+    settings = reach.Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8,
+                              band=reach.bafrs.DEFAULT_BAND, band_edges=reach.bafrs.DEFAULT_BAND_EDGES)
+    return reach.BAFRSPredictor(human, delta=delta, gamma=gamma, cell=cell, belief_cells=belief_cells,
+                                belief_halfwidth=halfwidth, r0=max(r0, 0.75 * cell), settings=settings, **kw)
+
+
+def raw_sets(pred, position, times):
+    """The raw zero level sets (margin 0) of the predictor's last solution, clipped to the exact reach disk."""
+    sol = pred.last_solution
+    raw = reach.Occupancy.from_values(sol.grid, times, sol.values, dims=(0, 1), margin=0.0)
+    return reach.clip_to_reach(raw, position, pred.r0, float(pred.human.speed)).sets
+
+
+def worst_sticks_out(ref_sets, sets) -> float:
+    """The largest distance (m) of a reference point outside `sets`, over the times after the first."""
+    return max(sticks_out(r, s) for r, s in zip(ref_sets[1:], sets[1:]) if not r.is_empty)
+
+
+def lag_rate(ref_sets, raw, times, speed, spacing) -> float:
+    """The largest lag of the raw sets behind the reference, per (speed x elapsed time x belief spacing)."""
+    return max(sticks_out(r, s) / (speed * (t - times[0]) * spacing)
+               for r, s, t in zip(ref_sets[1:], raw[1:], times[1:]) if not r.is_empty)
+
+
+def users(args):
+    """The belief-resolution table over the configurations users get (see the module docstring)."""
+    models = args.models.split(",")
+    cells = [float(c) for c in args.cells.split(",")]
+    priors = [float(p) for p in args.priors.split(",")]
+    modes = args.modes.split(",")
+    nbs = [int(n) for n in args.belief_cells.split(",")]
+    rows = []
+    rng = np.random.default_rng(0)
+    position = np.zeros(2)
+    for name in models:
+        human, delta, gamma, r0, horizon = user_model(name)
+        times = np.linspace(0.0, horizon, int(round(horizon / 0.25)) + 1)
+        for prior in priors:
+            belief = (prior, 1.0 - prior)
+            paths = reach.sample_delta_likely_paths(human, position, belief, times, delta, gamma=gamma, n=args.paths,
+                                                    rng=rng, initial_radius=0.0, return_info=True)
+            pos, valid = paths[0], paths[2]["valid"]
+            for mode in modes:
+                for cell in cells:
+                    refs = {}
+                    for nb in (REF_CHECK_CELLS, REF_BELIEF_CELLS):
+                        ref = user_predictor(human, delta, gamma, r0, cell, nb, REF_HALFWIDTH, mode, margin=0.0,
+                                             belief_margin=0.0)
+                        c0 = time.process_time()
+                        ref.predict(position, belief, times)
+                        refs[nb] = (raw_sets(ref, position, times), time.process_time() - c0)
+                    ref_sets, ref_cpu = refs[REF_BELIEF_CELLS]
+                    ref_conv = worst_sticks_out(ref_sets, refs[REF_CHECK_CELLS][0])
+                    for nb in nbs:
+                        pred = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode)
+                        c0 = time.process_time()
+                        occ = pred.predict(position, belief, times)
+                        cpu = time.process_time() - c0
+                        raw = raw_sets(pred, position, times)
+                        xy_margin = reach.default_margin(pred.last_solution.grid, (0, 1), mode)
+                        xy_only = reach.clip_to_reach(
+                            reach.Occupancy.from_values(pred.last_solution.grid, times, pred.last_solution.values,
+                                                        margin=xy_margin), position, pred.r0, float(human.speed))
+                        spacing = 1.0 / (nb - 1)
+                        inside = np.mean([occ.contains(pos[valid, k], t) for k, t in enumerate(times)])
+                        rows.append({
+                            "model": name, "prior": prior, "mode": mode, "cell_m": cell, "belief_cells": nb,
+                            "raw_lag_m": worst_sticks_out(ref_sets, raw),
+                            "lag_rate": lag_rate(ref_sets, raw, times, float(human.speed), spacing),
+                            "out_xy_margin_m": worst_sticks_out(ref_sets, xy_only.sets),
+                            "out_default_m": worst_sticks_out(ref_sets, occ.sets),
+                            "belief_margin_T_m": float(pred.belief_margins(pred.last_solution.grid, times)[-1]),
+                            "mc_inside": float(inside),
+                            "area_T_m2": float(occ.sets[-1].area), "xy_margin_area_T_m2": float(xy_only.sets[-1].area),
+                            "ref_area_T_m2": float(ref_sets[-1].area), "ref_conv_m": ref_conv,
+                            "cpu_s": cpu, "ref_cpu_s": ref_cpu})
+                        print(rows[-1], file=sys.stderr, flush=True)
+    emit("BA-FRS belief resolution of the shipped configurations vs converged references", rows, args.json,
+         meta={"interval": 0.2, "reference": f"{REF_BELIEF_CELLS} belief cells +-{REF_HALFWIDTH}, same xy cell",
+               "reference_check": f"{REF_CHECK_CELLS} belief cells", "belief_lag_rate": reach.bafrs.BELIEF_LAG_RATE,
+               "belief_safety": reach.bafrs.BELIEF_SAFETY, "mc_paths": args.paths})
+    return rows
+
+
+def intervals(args):
+    """The belief-interval study on the paper grid (xy cell 0.1 m, 1.5 s) against a 161-cell reference."""
     human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     cases = [(0.8, 0.2)] if args.quick else [(0.9, 0.2), (0.8, 0.05), (0.5, 0.1)]
     configs = [(41, 0.1), (41, 0.2), (81, 0.1)] if args.quick else [(21, 0.1), (41, 0.1), (41, 0.15), (41, 0.2),
@@ -124,7 +227,7 @@ def main(argv=None):
         paths = reach.sample_delta_likely_paths(human, (0.0, 0.0), belief, TIMES, delta, n=400, rng=rng)
         pos = paths[0] if isinstance(paths, tuple) else paths
         for nb, hw in configs:
-            pred = reach.BAFRSPredictor(human, delta=delta, belief_cells=nb, belief_halfwidth=hw)
+            pred = reach.BAFRSPredictor(human, delta=delta, belief_cells=nb, belief_halfwidth=hw, belief_margin=0.0)
             t0 = time.perf_counter()
             occ = pred.predict((0.0, 0.0), belief, TIMES)
             wall = time.perf_counter() - t0
@@ -137,8 +240,32 @@ def main(argv=None):
                 "area_T_m2": float(occ.sets[-1].area), "ref_area_T_m2": float(ref.sets[-1].area),
                 "wall_s": wall,
             })
-    emit("BA-FRS belief resolution and interval vs a 161-cell reference", rows, args.json,
+    emit("BA-FRS belief resolution and interval vs a 161-cell reference (xy margin only)", rows, args.json,
          meta={"xy_cell_m": 0.1, "margin_m": 0.1, "horizon_s": 1.5})
+
+
+def main(argv=None):
+    ap = parser(__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="a small run: the two-goal model, prior 0.5, set mode, xy cell 0.25 m, 11 and 21 belief cells")
+    ap.add_argument("--tightness", action="store_true", help="the tightness study instead (see above)")
+    ap.add_argument("--intervals", action="store_true",
+                    help="also the belief-interval study on the paper grid (the table behind the ±0.2 default)")
+    ap.add_argument("--models", default="two_goal,observed", help="comma-separated: two_goal, observed")
+    ap.add_argument("--cells", default=",".join(map(str, USER_CELLS)), help="xy cells, m, comma-separated")
+    ap.add_argument("--priors", default=",".join(map(str, USER_PRIORS)), help="P(first hypothesis), comma-separated")
+    ap.add_argument("--modes", default=",".join(USER_MODES), help="set, tube")
+    ap.add_argument("--belief-cells", default=",".join(map(str, USER_BELIEF_CELLS)), help="comma-separated")
+    ap.add_argument("--paths", type=int, default=300, help="Monte-Carlo δ-likely paths per model and prior")
+    args = ap.parse_args(argv)
+    if args.tightness:
+        return tightness(args)
+    if args.quick:
+        args.models, args.cells, args.priors, args.modes, args.belief_cells, args.paths = \
+            "two_goal", "0.25", "0.5", "set", "11,21", 100
+    users(args)
+    if args.intervals:
+        intervals(args)
     write_docs(args, "study_bafrs_resolution")
 
 

@@ -16,7 +16,7 @@ from .bafrs_system import BAFRSSystem
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .occupancy import Occupancy, apply_edge_policy, check_on_edge, circumscribed_disk, window_pad
+from .occupancy import Occupancy, apply_edge_policy, check_on_edge, circumscribed_disk, grown, window_pad
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
 from .solver import Settings, default_margin, solve
@@ -72,6 +72,38 @@ def window_axis(center: float, half_width: float, cell: float):
 DEFAULT_BAND = 10
 DEFAULT_BAND_EDGES = "freeze"
 
+# The belief-resolution allowance (docs/guide/bafrs_numerics.md, "The belief resolution"). On a belief grid of
+# spacing db the BA-FRS's (x, y) projection converges from below: the thin, contracting slab of beliefs is eroded
+# by the scheme, and the set falls short of the converged one by up to about BELIEF_LAG_RATE * v * (t - t0) * db
+# (the largest ratio measured by benchmarks/study_bafrs_resolution.py over the shipped configurations, gamma 1 / s).
+# Every set is grown by BELIEF_SAFETY times that (gamma above 1 / s scales it in proportion) on top of the xy margin.
+BELIEF_LAG_RATE = 3.0
+BELIEF_SAFETY = 1.5
+
+
+def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float = 1.0) -> np.ndarray:
+    """The outward allowance (m) for the belief resolution of a BA-FRS at the given times since the measurement.
+
+    Parameters
+    ----------
+    speed : float
+        The person's top speed, m/s.
+    elapsed : array_like, shape (T,)
+        Times since the measurement, s (>= 0).
+    belief_spacing : float
+        Spacing of the belief axes, probability (1 / (belief_cells - 1) on the automatic window).
+    gamma : float
+        Observation rate, 1/s; rates below 1 / s use the allowance of 1 / s.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T,)
+        BELIEF_SAFETY * BELIEF_LAG_RATE * speed * elapsed * belief_spacing * max(gamma, 1), m: zero at the
+        measurement, growing linearly with the time since it.
+    """
+    el = np.maximum(np.asarray(elapsed, dtype=float), 0.0)
+    return BELIEF_SAFETY * BELIEF_LAG_RATE * float(speed) * el * float(belief_spacing) * max(float(gamma), 1.0)
+
 
 class BAFRSPredictor(Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
@@ -111,7 +143,12 @@ class BAFRSPredictor(Predictor):
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
     margin : float, optional
-        Outward buffer of every set, m; default `reach.default_margin` (one xy cell).
+        Outward buffer of every set for the (x, y) resolution, m; default `reach.default_margin` (one xy cell).
+    belief_margin : float, optional
+        Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default
+        `belief_allowance` (growing with the time since the measurement and the belief spacing: a coarse belief
+        grid's set falls short of the converged one); a number gives that buffer at every time after the
+        measurement (0: none).
     on_edge : {"raise", "mark"}
         When the (x, y) projection reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells):
         raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy
@@ -133,7 +170,8 @@ class BAFRSPredictor(Predictor):
     The initial set is the disk of radius r0 around the measured position times the belief box of
     half-width `belief_halfwidth` around the current belief (clipped to [0, 1]), grown by half a belief cell on
     each side and at least two cells wide, so that every node of the box lies at least half a cell inside. The occupancy is the projection onto (x, y) by a
-    minimum over the belief axes, buffered outward by `margin`. At a time where the BA-FRS is empty (no
+    minimum over the belief axes, buffered outward by `margin` and, at each time, by the belief allowance
+    (`belief_margin`). At a time where the BA-FRS is empty (no
     δ-likely heading) the full FRS disk is used instead, with a `reach.ReachWarning`: the answer is never
     empty.
     """
@@ -144,7 +182,7 @@ class BAFRSPredictor(Predictor):
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
-                 clip: bool = True):
+                 clip: bool = True, belief_margin: float | None = None):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
@@ -157,6 +195,8 @@ class BAFRSPredictor(Predictor):
                 raise ModelError(f"{name} must be positive, got {val}")
         if int(belief_cells) < 5:
             raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
+        if belief_margin is not None and not (np.isfinite(belief_margin) and belief_margin >= 0):
+            raise ModelError(f"belief_margin must be a non-negative length (m) or None, got {belief_margin!r}")
         check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.human, self.delta, self.gamma = human, float(delta), float(gamma)
         self.K = int(human.n_lambda)
@@ -168,6 +208,7 @@ class BAFRSPredictor(Predictor):
                                              box_margin=8, band=DEFAULT_BAND, band_edges=DEFAULT_BAND_EDGES)
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
+        self.belief_margin = None if belief_margin is None else float(belief_margin)
         self.last_solution = None
         self.last_timing = {}
         self._system_cache = {}
@@ -262,6 +303,28 @@ class BAFRSPredictor(Predictor):
         box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
         return np.maximum(disk, box)
 
+    def belief_margins(self, grid: Grid, times) -> np.ndarray:
+        """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.
+
+        Parameters
+        ----------
+        grid : Grid
+            The prediction's grid (its belief spacing is used).
+        times : array_like, shape (T,)
+            Absolute prediction times, s; times[0] is the time of the measurement.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T,)
+            Zero at times[0]; then `belief_margin` when it was given, else `belief_allowance` (zero for K = 1).
+        """
+        t = np.asarray(times, dtype=float)
+        if self.K == 1:
+            return np.zeros(len(t))
+        if self.belief_margin is not None:
+            return np.where(t > t[0], self.belief_margin, 0.0)
+        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), self.gamma)
+
     def solve(self, position, belief, times):
         """The joint-space solution over (x, y, P_1..P_{K-1}).
 
@@ -345,6 +408,9 @@ class BAFRSPredictor(Predictor):
         t2, c2 = _time.perf_counter(), _time.process_time()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
+        extra = self.belief_margins(sol.grid, t)
+        if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
+            occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
         edge = Occupancy.first_edge_time(sol.grid, t, sol.values, dims=(0, 1))
         empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
