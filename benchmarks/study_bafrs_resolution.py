@@ -113,7 +113,7 @@ USER_MODES = ("set", "tube")
 #: reference: the same xy cell, a fine belief grid and a thin interval (a thinner interval only removes states, so
 #: the reference contains the BA-FRS of the point belief once converged in the belief cells); its convergence is
 #: checked against the next coarser belief grid with the same interval
-REF_BELIEF_CELLS, REF_CHECK_CELLS, REF_HALFWIDTH = 161, 81, 0.05
+REF_BELIEF_CELLS, REF_CHECK_CELLS, REF_HALFWIDTH = 161, 81, 0.1
 
 
 def user_model(name):
@@ -146,10 +146,12 @@ def worst_sticks_out(ref_sets, sets) -> float:
     return max(sticks_out(r, s) for r, s in zip(ref_sets[1:], sets[1:]) if not r.is_empty)
 
 
-def lag_rate(ref_sets, raw, times, speed, spacing) -> float:
-    """The largest lag of the raw sets behind the reference, per (speed x elapsed time x belief spacing)."""
-    return max(sticks_out(r, s) / (speed * (t - times[0]) * spacing)
-               for r, s, t in zip(ref_sets[1:], raw[1:], times[1:]) if not r.is_empty)
+def lag_rate(ref_sets, check_sets, raw, times, speed, spacing) -> float:
+    """The largest lag of the raw sets behind the converged set per (speed x elapsed time x belief spacing): at
+    each time the lag behind the reference plus the reference's own last refinement step (how far it sticks out
+    of the reference-check set), an estimate of how far the reference still is from convergence."""
+    return max((sticks_out(r, s) + sticks_out(r, c)) / (speed * (t - times[0]) * spacing)
+               for r, c, s, t in zip(ref_sets[1:], check_sets[1:], raw[1:], times[1:]) if not r.is_empty)
 
 
 def users(args):
@@ -164,7 +166,7 @@ def users(args):
     position = np.zeros(2)
     for name in models:
         human, delta, gamma, r0, horizon = user_model(name)
-        times = np.linspace(0.0, horizon, int(round(horizon / 0.25)) + 1)
+        times = np.linspace(0.0, horizon, round(horizon / 0.25) + 1)
         for prior in priors:
             belief = (prior, 1.0 - prior)
             paths = reach.sample_delta_likely_paths(human, position, belief, times, delta, gamma=gamma, n=args.paths,
@@ -196,7 +198,8 @@ def users(args):
                         rows.append({
                             "model": name, "prior": prior, "mode": mode, "cell_m": cell, "belief_cells": nb,
                             "raw_lag_m": worst_sticks_out(ref_sets, raw),
-                            "lag_rate": lag_rate(ref_sets, raw, times, float(human.speed), spacing),
+                            "lag_rate": lag_rate(ref_sets, refs[REF_CHECK_CELLS][0], raw, times, float(human.speed),
+                                                 spacing),
                             "out_xy_margin_m": worst_sticks_out(ref_sets, xy_only.sets),
                             "out_default_m": worst_sticks_out(ref_sets, occ.sets),
                             "belief_margin_T_m": float(pred.belief_margins(pred.last_solution.grid, times)[-1]),
@@ -256,7 +259,7 @@ def main(argv=None):
     ap.add_argument("--priors", default=",".join(map(str, USER_PRIORS)), help="P(first hypothesis), comma-separated")
     ap.add_argument("--modes", default=",".join(USER_MODES), help="set, tube")
     ap.add_argument("--belief-cells", default=",".join(map(str, USER_BELIEF_CELLS)), help="comma-separated")
-    ap.add_argument("--paths", type=int, default=300, help="Monte-Carlo δ-likely paths per model and prior")
+    ap.add_argument("--paths", type=int, default=200, help="Monte-Carlo δ-likely paths per model and prior")
     args = ap.parse_args(argv)
     if args.tightness:
         return tightness(args)

@@ -73,15 +73,17 @@ DEFAULT_BAND = 10
 DEFAULT_BAND_EDGES = "freeze"
 
 # The belief-resolution allowance (docs/guide/bafrs_numerics.md, "The belief resolution"). On a belief grid of
-# spacing db the BA-FRS's (x, y) projection converges from below: the thin, contracting slab of beliefs is eroded
-# by the scheme, and the set falls short of the converged one by up to about BELIEF_LAG_RATE * v * (t - t0) * db
-# (the largest ratio measured by benchmarks/study_bafrs_resolution.py over the shipped configurations, gamma 1 / s).
-# Every set is grown by BELIEF_SAFETY times that (gamma above 1 / s scales it in proportion) on top of the xy margin.
-BELIEF_LAG_RATE = 3.0
+# spacing db the BA-FRS's (x, y) projection converges from below, at first order: the thin, contracting slab of
+# beliefs is eroded by the scheme, and the set falls short of the converged one by up to about
+# rate * v * (t - t0) * db. BELIEF_LAG_RATE is the largest rate measured by benchmarks/study_bafrs_resolution.py
+# over the shipped configurations (gamma 1 / s); every set is grown by BELIEF_SAFETY times that allowance on top
+# of the xy margin.
+BELIEF_LAG_RATE = 4.5
 BELIEF_SAFETY = 1.5
 
 
-def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float = 1.0) -> np.ndarray:
+def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float = 1.0,
+                     rate: float = BELIEF_LAG_RATE) -> np.ndarray:
     """The outward allowance (m) for the belief resolution of a BA-FRS at the given times since the measurement.
 
     Parameters
@@ -89,20 +91,22 @@ def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float 
     speed : float
         The person's top speed, m/s.
     elapsed : array_like, shape (T,)
-        Times since the measurement, s (>= 0).
+        Times since the measurement, s (negative values count as 0).
     belief_spacing : float
         Spacing of the belief axes, probability (1 / (belief_cells - 1) on the automatic window).
     gamma : float
         Observation rate, 1/s; rates below 1 / s use the allowance of 1 / s.
+    rate : float
+        The lag of the set per (m/s x s x belief spacing), dimensionless; default `BELIEF_LAG_RATE`.
 
     Returns
     -------
     numpy.ndarray, shape (T,)
-        BELIEF_SAFETY * BELIEF_LAG_RATE * speed * elapsed * belief_spacing * max(gamma, 1), m: zero at the
-        measurement, growing linearly with the time since it.
+        BELIEF_SAFETY * rate * speed * elapsed * belief_spacing * max(gamma, 1), m: zero at the measurement,
+        growing linearly with the time since it.
     """
     el = np.maximum(np.asarray(elapsed, dtype=float), 0.0)
-    return BELIEF_SAFETY * BELIEF_LAG_RATE * float(speed) * el * float(belief_spacing) * max(float(gamma), 1.0)
+    return BELIEF_SAFETY * float(rate) * float(speed) * el * float(belief_spacing) * max(float(gamma), 1.0)
 
 
 class BAFRSPredictor(Predictor):
@@ -145,10 +149,14 @@ class BAFRSPredictor(Predictor):
     margin : float, optional
         Outward buffer of every set for the (x, y) resolution, m; default `reach.default_margin` (one xy cell).
     belief_margin : float, optional
-        Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default
-        `belief_allowance` (growing with the time since the measurement and the belief spacing: a coarse belief
-        grid's set falls short of the converged one); a number gives that buffer at every time after the
-        measurement (0: none).
+        Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
+        the default `margin`, `belief_allowance` (growing with the time since the measurement and the belief
+        spacing: a coarse belief grid's set falls short of the converged one); with a `margin` given, none (the
+        given margin is the whole buffer, so ``margin=0`` gives the raw zero level sets). A number gives that
+        buffer at every time after the measurement (0: none).
+    belief_lag_rate : float
+        The convergence rate of the default `belief_margin` (see `belief_allowance`), >= 0; default
+        `BELIEF_LAG_RATE`, the largest measured over the shipped configurations.
     on_edge : {"raise", "mark"}
         When the (x, y) projection reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells):
         raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy
@@ -182,7 +190,7 @@ class BAFRSPredictor(Predictor):
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
-                 clip: bool = True, belief_margin: float | None = None):
+                 clip: bool = True, belief_margin: float | None = None, belief_lag_rate: float = BELIEF_LAG_RATE):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
@@ -197,6 +205,8 @@ class BAFRSPredictor(Predictor):
             raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
         if belief_margin is not None and not (np.isfinite(belief_margin) and belief_margin >= 0):
             raise ModelError(f"belief_margin must be a non-negative length (m) or None, got {belief_margin!r}")
+        if not (np.isfinite(belief_lag_rate) and belief_lag_rate >= 0):
+            raise ModelError(f"belief_lag_rate must be a non-negative number, got {belief_lag_rate!r}")
         check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.human, self.delta, self.gamma = human, float(delta), float(gamma)
         self.K = int(human.n_lambda)
@@ -209,6 +219,7 @@ class BAFRSPredictor(Predictor):
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.belief_margin = None if belief_margin is None else float(belief_margin)
+        self.belief_lag_rate = float(belief_lag_rate)
         self.last_solution = None
         self.last_timing = {}
         self._system_cache = {}
@@ -316,14 +327,18 @@ class BAFRSPredictor(Predictor):
         Returns
         -------
         numpy.ndarray, shape (T,)
-            Zero at times[0]; then `belief_margin` when it was given, else `belief_allowance` (zero for K = 1).
+            Zero at times[0]; then `belief_margin` when it was given, else zero when `margin` was given, else
+            `belief_allowance` (zero for K = 1).
         """
         t = np.asarray(times, dtype=float)
         if self.K == 1:
             return np.zeros(len(t))
         if self.belief_margin is not None:
             return np.where(t > t[0], self.belief_margin, 0.0)
-        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), self.gamma)
+        if self.margin is not None:
+            return np.zeros(len(t))
+        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), self.gamma,
+                                self.belief_lag_rate)
 
     def solve(self, position, belief, times):
         """The joint-space solution over (x, y, P_1..P_{K-1}).

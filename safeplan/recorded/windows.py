@@ -10,6 +10,11 @@ import numpy as np
 
 from .ethucy import SCENES, Recording, RecordingError, load_recording
 
+#: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 31 belief cells keep the
+#: belief-resolution allowance of `reach.bafrs.belief_allowance` at 0.05 m per m/s of walking speed over the 1.5 s
+#: horizon (15 cells: 0.11 m per m/s); see the guide page "BA-FRS numerics", section "The belief resolution".
+BAFRS_OPTIONS = {"cell": 0.25, "belief_cells": 31}
+
 
 @dataclass(frozen=True)
 class Window:
@@ -312,7 +317,7 @@ def _scenario_dict(rec: Recording, w: dict, duration: float, robot_speed: float,
                   "goal_tolerance": 0.3, "v_max": float(robot_speed), "omega_max": float(omega_max), "radius": 0.2},
         "humans": humans,
         "predictor": {"kind": "bafrs", "horizon": 1.5, "step": 0.25, "gamma": 1.0, "r0": float(r0),
-                      "bafrs": {"delta": float(delta), "cell": 0.25, "belief_cells": 15},
+                      "bafrs": {"delta": float(delta), **BAFRS_OPTIONS},
                       "bayes": {"mass": 0.95, "cell": 0.05}, "frs": {"cell": 0.25}},
         "planner": {"kind": "nlp", "horizon": 3.0, "dt": 0.1, "replan": 0.5},
         "run": {"duration": float(duration), "seed": 0, "sense_dt": 0.1, "sensing_range": float(sensing_range),
