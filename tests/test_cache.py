@@ -95,7 +95,9 @@ def test_lookup_contains_the_direct_solve_at_heading_zero(tmp_path):
 def test_containment_needs_the_wider_box_and_the_margin(tmp_path):
     """The test above can fail: the direct solve at the far end of the interval is not contained in the set
     computed around the interval's start alone (the belief matters), so containment needs the widened box."""
-    pred = make(tmp_path, belief_intervals=2)  # wide intervals: [0, 0.5], [0.5, 1]
+    # wide intervals: [0, 0.5], [0.5, 1]; without the belief-resolution allowance, which would hide the belief's
+    # effect on this coarse belief grid
+    pred = make(tmp_path, belief_intervals=2, belief_margin=0.0)
     start_only = pred.direct.predict((0.0, 0.0), (0.5, 0.5), TIMES)
     far_end = pred.direct.predict((0.0, 0.0), (0.0, 1.0), TIMES)
     assert excess(far_end.sets[-1], start_only.sets[-1]) > CELL
@@ -103,7 +105,7 @@ def test_containment_needs_the_wider_box_and_the_margin(tmp_path):
     assert excess(far_end.sets[-1], looked_up.sets[-1]) <= TOL
     # the solver is not exactly monotone (WENO5): without the containment margin, direct sets reached up to 0.19
     # cells beyond their entry here; the default margin (half a cell) covers that
-    raw = make(tmp_path, containment_margin=0.0)
+    raw = make(tmp_path, containment_margin=0.0, belief_margin=0.0)
     worst = 0.0
     for p in (0.1, 0.3, 0.5, 0.6):
         looked_up = raw.predict((0.0, 0.0), (p, 1 - p), TIMES)

@@ -36,10 +36,11 @@ def reference(human):
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
 
 
-def test_occupancy_is_at_most_a_quarter_larger_than_the_converged_raw_set(default_occupancy, reference):
+def test_occupancy_is_at_most_two_fifths_larger_than_the_converged_raw_set(default_occupancy, reference):
     occ, ref = default_occupancy.sets[-1], reference.sets[-1]
     assert 0.93 < ref.area < 1.0  # the offline convergence (0.957-0.986 m^2 over four refinements)
-    assert occ.area <= 1.25 * ref.area, (occ.area, ref.area)
+    # 1.14 with the xy margin alone; the belief-resolution allowance (0.12 m at T on 41 belief cells) adds the rest
+    assert occ.area <= 1.4 * ref.area, (occ.area, ref.area)
 
 
 def test_occupancy_holds_the_finer_reference(default_occupancy, reference):
