@@ -76,8 +76,8 @@ DEFAULT_BAND_EDGES = "freeze"
 # spacing db the BA-FRS's (x, y) projection converges from below, at first order: the thin, contracting slab of
 # beliefs is eroded by the scheme, and the set falls short of the converged one by up to about
 # rate * v * (t - t0) * db. BELIEF_LAG_RATE is the largest rate measured by benchmarks/study_bafrs_resolution.py
-# over the shipped configurations (gamma 1 / s); every set is grown by BELIEF_SAFETY times that allowance on top
-# of the xy margin.
+# over the shipped configurations (gamma 1 / s; the allowance scales with the belief's rate of change); every set
+# is grown by BELIEF_SAFETY times that allowance on top of the xy margin.
 BELIEF_LAG_RATE = 4.5
 BELIEF_SAFETY = 1.5
 
@@ -95,18 +95,20 @@ def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float 
     belief_spacing : float
         Spacing of the belief axes, probability (1 / (belief_cells - 1) on the automatic window).
     gamma : float
-        Observation rate, 1/s; rates below 1 / s use the allowance of 1 / s.
+        The rate at which the belief moves, 1/s: the observation rate γ plus the rate of an intrinsic change. The
+        allowance is proportional to it (measured: the lag at γ = 0.25 and 0.5 / s is 0.13-0.39 times the lag at
+        1 / s, at 2 / s 0.8-1.1 times), and zero for a belief that does not move.
     rate : float
         The lag of the set per (m/s x s x belief spacing), dimensionless; default `BELIEF_LAG_RATE`.
 
     Returns
     -------
     numpy.ndarray, shape (T,)
-        BELIEF_SAFETY * rate * speed * elapsed * belief_spacing * max(gamma, 1), m: zero at the measurement,
-        growing linearly with the time since it.
+        BELIEF_SAFETY * rate * speed * elapsed * belief_spacing * gamma (gamma in 1/s), m: zero at the
+        measurement, growing linearly with the time since it.
     """
     el = np.maximum(np.asarray(elapsed, dtype=float), 0.0)
-    return BELIEF_SAFETY * float(rate) * float(speed) * el * float(belief_spacing) * max(float(gamma), 1.0)
+    return BELIEF_SAFETY * float(rate) * float(speed) * el * float(belief_spacing) * max(float(gamma), 0.0)
 
 
 class BAFRSPredictor(Predictor):
@@ -337,7 +339,8 @@ class BAFRSPredictor(Predictor):
             return np.where(t > t[0], self.belief_margin, 0.0)
         if self.margin is not None:
             return np.zeros(len(t))
-        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), self.gamma,
+        moving = self.gamma + (0.0 if self.intrinsic is None else float(self.intrinsic.mixing_rate))
+        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), moving,
                                 self.belief_lag_rate)
 
     def solve(self, position, belief, times):

@@ -128,10 +128,13 @@ def _upper_over_lower(geom):
 
 def test_biased_toward_likelier_goal(human):
     """The paper's figure 3: with a prior on g1 = (2, 2) the set leans toward it, more so for a larger δ."""
-    sym = reach.BAFRSPredictor(human, delta=0.2).predict((0.0, 0.0), (0.5, 0.5), TIMES).sets[-1]
+    # the shape of the set with the xy margin (the belief-resolution allowance, the same in every direction,
+    # would dilute the lean it measures)
+    sym = reach.BAFRSPredictor(human, delta=0.2, belief_margin=0.0).predict((0.0, 0.0), (0.5, 0.5), TIMES).sets[-1]
     assert abs(_upper_over_lower(sym) - 1.0) < 0.02          # symmetric goals, symmetric prior
-    mild = reach.BAFRSPredictor(human, delta=0.2).predict((0.0, 0.0), (0.9, 0.1), TIMES).sets[-1]
-    strong = reach.BAFRSPredictor(human, delta=0.3).predict((0.0, 0.0), (0.8, 0.2), TIMES).sets[-1]
+    mild = reach.BAFRSPredictor(human, delta=0.2, belief_margin=0.0).predict((0.0, 0.0), (0.9, 0.1), TIMES).sets[-1]
+    strong = reach.BAFRSPredictor(human, delta=0.3, belief_margin=0.0).predict((0.0, 0.0), (0.8, 0.2),
+                                                                             TIMES).sets[-1]
     # (the sets are clipped to the exact full-FRS disk, which trims the margin most at the front, toward the
     # likelier goal: 1.24 and 1.83 here against 1.28 and 2.18 unclipped)
     assert _upper_over_lower(mild) > 1.15

@@ -88,10 +88,21 @@ def reference(kind, cell, r0, delta, belief, belief_cells=81):
 
 def test_belief_allowance_closed_form():
     el = np.array([0.0, 0.5, 1.5, -1.0])
-    got = belief_allowance(0.6, el, 0.05, gamma=0.5)
+    got = belief_allowance(0.6, el, 0.05, gamma=1.0)
     want = BELIEF_SAFETY * BELIEF_LAG_RATE * 0.6 * np.array([0.0, 0.5, 1.5, 0.0]) * 0.05
     np.testing.assert_allclose(got, want, rtol=1e-12)
     np.testing.assert_allclose(belief_allowance(0.6, el, 0.05, gamma=2.0), 2.0 * want, rtol=1e-12)
+    np.testing.assert_allclose(belief_allowance(0.6, el, 0.05, gamma=0.0), 0.0)  # a belief that does not move
+
+
+def test_the_allowance_moves_with_the_belief_rate():
+    times = np.array([0.0, 1.0])
+    grid = predictor("goal_directed", 0.25, 11, 0.2, 0.2).grid_for(ORIGIN, 1.0)
+    frozen = predictor("goal_directed", 0.25, 11, 0.2, 0.2, gamma=0.0)
+    assert np.all(frozen.belief_margins(grid, times) == 0.0)
+    mixing = predictor("goal_directed", 0.25, 11, 0.2, 0.2, gamma=0.0,
+                       intrinsic=reach.MixingToward((0.5, 0.5), 0.5))
+    np.testing.assert_allclose(mixing.belief_margins(grid, times), [0.0, belief_allowance(0.6, 1.0, 0.1, 0.5)])
 
 
 def test_belief_margins_of_a_prediction():

@@ -156,14 +156,16 @@ def test_observed_heading_keeps_the_band():
 def test_the_symmetry_cache_keeps_the_band(tmp_path):
     band = reach.RationalIrrationalHuman(sigma=0.3, speed=1.0, min_speed=0.5, nominal_heading=0.4)
     one = reach.RationalIrrationalHuman(sigma=0.3, speed=1.0, nominal_heading=0.4)
-    opts = {"delta": 0.1, "cell": 0.2, "r0": 0.2, "belief_cells": 7, "cache_dir": tmp_path, "persist": False}
+    # without the belief-resolution allowance (on 7 belief cells it nearly fills the full FRS, hiding the band)
+    opts = {"delta": 0.1, "cell": 0.2, "r0": 0.2, "belief_cells": 7, "cache_dir": tmp_path, "persist": False,
+            "belief_margin": 0.0}
     cb, c1 = reach.CachedBAFRSPredictor(band, **opts), reach.CachedBAFRSPredictor(one, **opts)
     times = np.linspace(0.0, 1.6, 3)
     assert cb.cache_key(times) != c1.cache_key(times)
     assert cb.direct.human.min_speed == 0.5
     # the cached set holds the direct band solve at the model's heading (a rigid motion of the canonical one)
-    direct = reach.BAFRSPredictor(band, delta=0.1, cell=0.2, r0=0.2, belief_cells=7).predict((0, 0), (0.9, 0.1),
-                                                                                           times)
+    direct = reach.BAFRSPredictor(band, delta=0.1, cell=0.2, r0=0.2, belief_cells=7,
+                                  belief_margin=0.0).predict((0, 0), (0.9, 0.1), times)
     cached = cb.predict((0, 0), (0.9, 0.1), times)
     for g, d in zip(cached.sets[1:], direct.sets[1:]):
         assert g.buffer(0.2).contains(d)
