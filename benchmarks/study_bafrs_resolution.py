@@ -210,8 +210,9 @@ def users(args):
                         print(rows[-1], file=sys.stderr, flush=True)
     emit("BA-FRS belief resolution of the shipped configurations vs converged references", rows, args.json,
          meta={"interval": 0.2, "reference": f"{REF_BELIEF_CELLS} belief cells +-{REF_HALFWIDTH}, same xy cell",
-               "reference_check": f"{REF_CHECK_CELLS} belief cells", "belief_lag_rate": reach.bafrs.BELIEF_LAG_RATE,
-               "belief_safety": reach.bafrs.BELIEF_SAFETY, "mc_paths": args.paths})
+               "reference_check": f"{REF_CHECK_CELLS} belief cells",
+               "belief_lag_rate": reach.belief_resolution.BELIEF_LAG_RATE,
+               "belief_safety": reach.belief_resolution.BELIEF_SAFETY, "mc_paths": args.paths})
     return rows
 
 

@@ -13,10 +13,18 @@ import warnings
 import numpy as np
 
 from .bafrs_system import BAFRSSystem
+from .belief_resolution import BELIEF_LAG_RATE, belief_allowance
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .occupancy import Occupancy, apply_edge_policy, check_on_edge, circumscribed_disk, grown, window_pad
+from .occupancy import (
+    Occupancy,
+    apply_edge_policy,
+    check_on_edge,
+    circumscribed_disk,
+    grown,
+    window_pad,
+)
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
 from .solver import Settings, default_margin, solve
@@ -72,45 +80,6 @@ def window_axis(center: float, half_width: float, cell: float):
 DEFAULT_BAND = 10
 DEFAULT_BAND_EDGES = "freeze"
 
-# The belief-resolution allowance (docs/guide/bafrs_numerics.md, "The belief resolution"). On a belief grid of
-# spacing db the BA-FRS's (x, y) projection converges from below, at first order: the thin, contracting slab of
-# beliefs is eroded by the scheme, and the set falls short of the converged one by up to about
-# rate * v * (t - t0) * db. BELIEF_LAG_RATE is the largest rate measured by benchmarks/study_bafrs_resolution.py
-# over the shipped configurations (gamma 1 / s; the allowance scales with the belief's rate of change); every set
-# is grown by BELIEF_SAFETY times that allowance on top of the xy margin.
-BELIEF_LAG_RATE = 4.5
-BELIEF_SAFETY = 1.5
-
-
-def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float = 1.0,
-                     rate: float = BELIEF_LAG_RATE) -> np.ndarray:
-    """The outward allowance (m) for the belief resolution of a BA-FRS at the given times since the measurement.
-
-    Parameters
-    ----------
-    speed : float
-        The person's top speed, m/s.
-    elapsed : array_like, shape (T,)
-        Times since the measurement, s (negative values count as 0).
-    belief_spacing : float
-        Spacing of the belief axes, probability (1 / (belief_cells - 1) on the automatic window).
-    gamma : float
-        The rate at which the belief moves, 1/s: the observation rate γ plus the rate of an intrinsic change. The
-        allowance is proportional to it (measured: the lag at γ = 0.25 and 0.5 / s is 0.13-0.39 times the lag at
-        1 / s, at 2 / s 0.8-1.1 times), and zero for a belief that does not move.
-    rate : float
-        The lag of the set per (m/s x s x belief spacing), dimensionless; default `BELIEF_LAG_RATE`.
-
-    Returns
-    -------
-    numpy.ndarray, shape (T,)
-        BELIEF_SAFETY * rate * speed * elapsed * belief_spacing * gamma (gamma in 1/s), m: zero at the
-        measurement, growing linearly with the time since it.
-    """
-    el = np.maximum(np.asarray(elapsed, dtype=float), 0.0)
-    return BELIEF_SAFETY * float(rate) * float(speed) * el * float(belief_spacing) * max(float(gamma), 0.0)
-
-
 class BAFRSPredictor(Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
@@ -158,7 +127,7 @@ class BAFRSPredictor(Predictor):
         buffer at every time after the measurement (0: none).
     belief_lag_rate : float
         The convergence rate of the default `belief_margin` (see `belief_allowance`), >= 0; default
-        `BELIEF_LAG_RATE`, the largest measured over the shipped configurations.
+        `reach.belief_resolution.BELIEF_LAG_RATE`, the largest measured over the shipped configurations.
     on_edge : {"raise", "mark"}
         When the (x, y) projection reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells):
         raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy
@@ -192,7 +161,8 @@ class BAFRSPredictor(Predictor):
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
-                 clip: bool = True, belief_margin: float | None = None, belief_lag_rate: float = BELIEF_LAG_RATE):
+                 clip: bool = True, belief_margin: float | None = None,
+                 belief_lag_rate: float = BELIEF_LAG_RATE):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")

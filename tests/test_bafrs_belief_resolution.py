@@ -1,11 +1,11 @@
 """The BA-FRS on the coarse belief grids the library ships contains the converged set.
 
 On a coarse belief grid the BA-FRS's (x, y) projection converges from below (the belief slab is eroded), so every
-set is grown by the belief-resolution allowance of `reach.bafrs.belief_allowance` on top of the xy margin. These
-tests check, on small cases, that the shipped configurations (the scenarios' and the recorded windows' cell,
-belief cells, r0 and δ) with the library's margins contain a reference on a fine belief grid, that without the
-allowance they do not (so the allowance is needed and the test can fail), and that Monte-Carlo δ-likely paths
-of the observed-heading model stay inside at 15 belief cells.
+set is grown by the belief-resolution allowance of `reach.belief_resolution.belief_allowance` on top of the xy
+margin. These tests check, on small cases, that the shipped configurations (the scenarios' and the recorded
+windows' cell, belief cells, r0 and δ) with the library's margins contain a reference on a fine belief grid, that
+without the allowance they do not (so the allowance is needed and the test can fail), and that Monte-Carlo δ-likely
+paths of the observed-heading model stay inside at 15 belief cells.
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import pytest
 import shapely
 
 import reach
-from reach.bafrs import BELIEF_LAG_RATE, BELIEF_SAFETY, belief_allowance
+from reach.belief_resolution import BELIEF_LAG_RATE, BELIEF_SAFETY, belief_allowance
 from safeplan.recorded.windows import BAFRS_OPTIONS
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "safeplan" / "scenarios"
@@ -154,13 +154,13 @@ def test_the_reference_converges_from_below(long_reference):
     # the last refinement step moves the reference by less than the allowance of 81 cells at T: the lag that
     # remains is covered by the safety factor of the coarser grids' allowances (and it is a lag: 81 cells stick
     # out of 41 cells, the convergence is from below)
-    ref, step = long_reference
+    _, step = long_reference
     assert 0.0 < step < belief_allowance(0.6, 3.0, 1 / 80)
 
 
 @pytest.mark.parametrize("belief_cells", [11, 15, 21, 31])
 def test_coarse_belief_grids_contain_the_reference(long_reference, belief_cells):
-    ref, step = long_reference
+    ref, _ = long_reference
     _, occ = long_case(belief_cells)
     assert worst(ref, occ.sets) <= 1e-6
 

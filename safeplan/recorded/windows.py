@@ -10,9 +10,10 @@ import numpy as np
 
 from .ethucy import SCENES, Recording, RecordingError, load_recording
 
-#: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 31 belief cells keep the
-#: belief-resolution allowance of `reach.bafrs.belief_allowance` at 0.05 m per m/s of walking speed over the 1.5 s
-#: horizon (15 cells: 0.11 m per m/s); see the guide page "BA-FRS numerics", section "The belief resolution".
+#: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 31 belief cells halve the
+#: belief-resolution allowance of `reach.belief_resolution.belief_allowance` against 15 (0.34 m instead of 0.72 m
+#: per m/s of walking speed at the end of the 1.5 s horizon); see the guide page "BA-FRS numerics", section "The
+#: belief resolution".
 BAFRS_OPTIONS = {"cell": 0.25, "belief_cells": 31}
 
 
