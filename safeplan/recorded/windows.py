@@ -10,11 +10,11 @@ import numpy as np
 
 from .ethucy import SCENES, Recording, RecordingError, load_recording
 
-#: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 31 belief cells halve the
-#: belief-resolution allowance of `reach.belief_resolution.belief_allowance` against 15 (0.34 m instead of 0.72 m
-#: per m/s of walking speed at the end of the 1.5 s horizon); see the guide page "BA-FRS numerics", section "The
-#: belief resolution".
-BAFRS_OPTIONS = {"cell": 0.25, "belief_cells": 31}
+#: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 41 belief cells cut the
+#: belief-resolution allowance of `reach.belief_resolution.belief_allowance` to 0.25 m per m/s of walking speed at
+#: the end of the 1.5 s horizon (15 cells: 0.72 m) for about twice the CPU time per prediction; see the guide page
+#: "BA-FRS numerics", section "The belief resolution".
+BAFRS_OPTIONS = {"cell": 0.25, "belief_cells": 41}
 
 
 @dataclass(frozen=True)
