@@ -1,12 +1,26 @@
-"""Refinement study behind the BA-FRS defaults: belief resolution and initial belief interval (issue 3).
+"""Refinement study of the BA-FRS belief resolution: the shipped configurations against converged references.
 
-For the paper's two-goal example (sigma pi/4, speed 0.6 m/s, horizon 1.5 s), each configuration's occupancy
-is compared with a reference computed on 161 belief cells with the thin interval +-0.1: the area of the
-reference that the configuration misses (worst over time) and how far the reference's final set sticks out
-of it (m). Also the share of Monte-Carlo δ-likely paths' points inside (reach.sample_delta_likely_paths).
+For the configurations users get (belief cells 11, 15, 21, 31, 41 with the default interval +-0.2 and the default
+margins: the one-cell xy margin and the belief-resolution allowance of reach.belief_resolution), at xy cells 0.1,
+0.2 and 0.25 m, priors 0.5 / 0.9 / 0.98, set and tube modes, for the scenarios' two-goal model (goals (2, +-2),
+sigma pi/4, 0.6 m/s, δ 0.2, r0 0.15 m, 3 s) and the recorded windows' observed-heading model (rational /
+irrational, sigma 0.3, heading 0, 1 m/s, δ 0.1, r0 0.2 m, 1.5 s), each at γ = 1 / s: how far a reference sticks
+out of the configuration's raw set (`raw_lag_m`), of its set with the xy margin alone (`out_xy_margin_m`) and of
+the set with the library's default margins (`out_default_m`, 0 = contained), worst over the output times (every
+0.25 s). The reference is the raw set (margin 0, clipped to the exact reach disk) on the same xy cell with 161
+belief cells and the thinner interval +-0.1; `ref_conv_m` is how far it sticks out of the same on 81 cells (its
+own last refinement step). `lag_rate`: the largest over the times of (lag + the reference's step) / (v (t - t0)
+db), the rate the allowance must cover. `mc_inside`: the share of valid Monte-Carlo δ-likely path points
+(reach.sample_delta_likely_paths) inside the default occupancy. Areas at the last time; CPU seconds per
+prediction.
 
-    python benchmarks/study_bafrs_resolution.py [--json] [--quick]
+    python benchmarks/study_bafrs_resolution.py [--json] [--quick] [--write-docs]
+        [--models two_goal,observed] [--cells 0.1,0.2,0.25] [--priors 0.5,0.9,0.98] [--modes set,tube]
+        [--belief-cells 11,15,21,31,41] [--paths 200] [--intervals]
     python benchmarks/study_bafrs_resolution.py --tightness [--json] [--quick]
+
+With --intervals: also the belief-interval study on the paper grid (two goals, xy cell 0.1 m, 1.5 s, the xy
+margin alone) against a 161-cell reference with the interval +-0.1, behind the +-0.2 default.
 
 With --tightness: the occupancy area of the predictor's configurations on the tightness case (goals (2.5, 1) and
 (2.5, -2), sigma pi/5, speed 0.6 m/s, δ 0.15, prior (0.7, 0.3), 1.2 s) against converged raw references (margin
