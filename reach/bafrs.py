@@ -80,6 +80,20 @@ def window_axis(center: float, half_width: float, cell: float):
 DEFAULT_BAND = 10
 DEFAULT_BAND_EDGES = "freeze"
 
+
+def _non_negative(name: str, value, unit: str) -> float:
+    """`value` as a finite float >= 0; ModelError naming `name` and the value otherwise."""
+    if isinstance(value, bool) or np.ndim(value) != 0:
+        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}")
+    return v
+
+
 class BAFRSPredictor(Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
@@ -175,10 +189,8 @@ class BAFRSPredictor(Predictor):
                 raise ModelError(f"{name} must be positive, got {val}")
         if int(belief_cells) < 5:
             raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
-        if belief_margin is not None and not (np.isfinite(belief_margin) and belief_margin >= 0):
-            raise ModelError(f"belief_margin must be a non-negative length (m) or None, got {belief_margin!r}")
-        if not (np.isfinite(belief_lag_rate) and belief_lag_rate >= 0):
-            raise ModelError(f"belief_lag_rate must be a non-negative number, got {belief_lag_rate!r}")
+        belief_margin = None if belief_margin is None else _non_negative("belief_margin", belief_margin, "m")
+        belief_lag_rate = _non_negative("belief_lag_rate", belief_lag_rate, "dimensionless")
         check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.human, self.delta, self.gamma = human, float(delta), float(gamma)
         self.K = int(human.n_lambda)
@@ -190,8 +202,7 @@ class BAFRSPredictor(Predictor):
                                              box_margin=8, band=DEFAULT_BAND, band_edges=DEFAULT_BAND_EDGES)
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
-        self.belief_margin = None if belief_margin is None else float(belief_margin)
-        self.belief_lag_rate = float(belief_lag_rate)
+        self.belief_margin, self.belief_lag_rate = belief_margin, belief_lag_rate
         self.last_solution = None
         self.last_timing = {}
         self._system_cache = {}

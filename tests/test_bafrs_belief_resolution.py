@@ -115,7 +115,7 @@ def test_belief_margins_of_a_prediction():
     np.testing.assert_allclose(fixed.belief_margins(grid, times), [0.0, 0.3, 0.3])
 
 
-@pytest.mark.parametrize("value", [-0.1, float("nan"), float("inf")])
+@pytest.mark.parametrize("value", [-0.1, float("nan"), float("inf"), "wide", True, [0.1]])
 def test_bad_belief_margin_is_a_model_error(value):
     with pytest.raises(reach.ModelError, match="belief_margin"):
         predictor("goal_directed", 0.25, 11, 0.2, 0.2, belief_margin=value)
