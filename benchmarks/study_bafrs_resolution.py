@@ -16,7 +16,7 @@ prediction.
 
     python benchmarks/study_bafrs_resolution.py [--json] [--quick] [--write-docs]
         [--models two_goal,observed] [--cells 0.1,0.2,0.25] [--priors 0.5,0.9,0.98] [--modes set,tube]
-        [--belief-cells 11,15,21,31,41] [--paths 200] [--intervals]
+        [--belief-cells 11,15,21,31,41] [--gamma 1.0] [--paths 200] [--intervals]
     python benchmarks/study_bafrs_resolution.py --tightness [--json] [--quick]
 
 With --intervals: also the belief-interval study on the paper grid (two goals, xy cell 0.1 m, 1.5 s, the xy
@@ -180,6 +180,7 @@ def users(args):
     position = np.zeros(2)
     for name in models:
         human, delta, gamma, r0, horizon = user_model(name)
+        gamma = gamma if args.gamma is None else args.gamma
         times = np.linspace(0.0, horizon, round(horizon / 0.25) + 1)
         for prior in priors:
             belief = (prior, 1.0 - prior)
@@ -274,6 +275,7 @@ def main(argv=None):
     ap.add_argument("--priors", default=",".join(map(str, USER_PRIORS)), help="P(first hypothesis), comma-separated")
     ap.add_argument("--modes", default=",".join(USER_MODES), help="set, tube")
     ap.add_argument("--belief-cells", default=",".join(map(str, USER_BELIEF_CELLS)), help="comma-separated")
+    ap.add_argument("--gamma", type=float, default=None, help="observation rate, 1/s (default 1)")
     ap.add_argument("--paths", type=int, default=200, help="Monte-Carlo δ-likely paths per model and prior")
     args = ap.parse_args(argv)
     if args.tightness:
