@@ -3,8 +3,9 @@
 On a belief grid of spacing db the BA-FRS's (x, y) projection converges from below, at first order: the thin,
 contracting slab of beliefs is eroded by the scheme, and the set falls short of the converged one by up to about
 rate * v * (t - t0) * db * (the belief's rate of change). `BELIEF_LAG_RATE` is the largest rate of that lag
-measured by benchmarks/study_bafrs_resolution.py over the shipped configurations (γ = 1 / s; 4.3); with the
-reference's own last refinement step added the largest is 5.2, which `BELIEF_SAFETY` covers. By default
+measured by benchmarks/study_bafrs_resolution.py over the shipped configurations (γ = 1 / s; at most 3.3 at the
+last time; 4.5 leaves room); with the reference's own last refinement step added the largest is 5.6, which
+`BELIEF_SAFETY` covers (4.5 x 1.5 = 6.75). By default
 `reach.BAFRSPredictor` grows every set by the allowance on top of its xy margin (docs/guide/bafrs_numerics.md,
 "The belief resolution").
 """
@@ -34,8 +35,8 @@ def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float 
         Spacing of the belief axes, probability (1 / (belief_cells - 1) on the automatic window).
     gamma : float
         The rate at which the belief moves, 1/s: the observation rate γ plus the rate of an intrinsic change. The
-        allowance is proportional to it (measured: the lag at γ = 0.25 and 0.5 / s is 0.13-0.39 times the lag at
-        1 / s, at 2 / s 0.8-1.1 times), and zero for a belief that does not move.
+        allowance is proportional to it (measured: the lag at γ = 0.25 and 0.5 / s is 0.11-0.38 times the lag at
+        1 / s, at 2 / s 0.85-1.16 times), and zero for a belief that does not move.
     rate : float
         The lag of the set per (m/s x s x belief spacing), dimensionless; default `BELIEF_LAG_RATE`.
 
