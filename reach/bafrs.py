@@ -141,7 +141,7 @@ class BAFRSPredictor(Predictor):
         buffer at every time after the measurement (0: none).
     belief_lag_rate : float
         The convergence rate of the default `belief_margin` (see `belief_allowance`), >= 0; default
-        `reach.belief_resolution.BELIEF_LAG_RATE`, the largest measured over the shipped configurations.
+        `reach.belief_resolution.BELIEF_LAG_RATE`, which bounds the rates measured over the shipped configurations.
     on_edge : {"raise", "mark"}
         When the (x, y) projection reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells):
         raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy

@@ -2,10 +2,10 @@
 
 On a belief grid of spacing db the BA-FRS's (x, y) projection converges from below, at first order: the thin,
 contracting slab of beliefs is eroded by the scheme, and the set falls short of the converged one by up to about
-rate * v * (t - t0) * db * (the belief's rate of change). `BELIEF_LAG_RATE` is the largest rate of that lag
-measured by benchmarks/study_bafrs_resolution.py over the shipped configurations (γ = 1 / s; at most 3.3 at the
-last time; 4.5 leaves room); with the reference's own last refinement step added the largest is 5.6, which
-`BELIEF_SAFETY` covers (4.5 x 1.5 = 6.75). By default
+rate * v * (t - t0) * db * (the belief's rate of change). `BELIEF_LAG_RATE` bounds the rate of that lag measured
+by benchmarks/study_bafrs_resolution.py over the shipped configurations (γ = 1 / s; at most 3.3 at the last
+time); with the reference's own last refinement step added the largest is 5.6, which `BELIEF_SAFETY` covers
+(4.5 x 1.5 = 6.75). By default
 `reach.BAFRSPredictor` grows every set by the allowance on top of its xy margin (docs/guide/bafrs_numerics.md,
 "The belief resolution").
 """
