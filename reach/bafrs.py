@@ -13,10 +13,11 @@ import warnings
 import numpy as np
 
 from .bafrs_system import BAFRSSystem
+from .belief_resolution import BELIEF_LAG_RATE, belief_allowance
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .circumscribed import circumscribed_disk
+from .circumscribed import circumscribed_disk, grown
 from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
@@ -75,6 +76,19 @@ DEFAULT_BAND = 10
 DEFAULT_BAND_EDGES = "freeze"
 
 
+def _non_negative(name: str, value, unit: str) -> float:
+    """`value` as a finite float >= 0; ModelError naming `name` and the value otherwise."""
+    if isinstance(value, bool) or np.ndim(value) != 0:
+        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}") from None
+    if not (math.isfinite(v) and v >= 0):
+        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}")
+    return v
+
+
 class BAFRSPredictor(Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
@@ -113,9 +127,18 @@ class BAFRSPredictor(Predictor):
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
     margin : float, optional
-        Outward buffer of every set, m; default `reach.default_margin` (one xy cell).
+        Outward buffer of every set for the (x, y) resolution, m; default `reach.default_margin` (one xy cell).
+    belief_margin : float, optional
+        Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
+        the default `margin`, `belief_allowance` (growing with the time since the measurement and the belief
+        spacing: a coarse belief grid's set falls short of the converged one); with a `margin` given, none (the
+        given margin is the whole buffer, so ``margin=0`` gives the raw zero level sets). A number gives that
+        buffer at every time after the measurement (0: none).
+    belief_lag_rate : float
+        The convergence rate of the default `belief_margin` (see `belief_allowance`), >= 0; default
+        `reach.belief_resolution.BELIEF_LAG_RATE`, which bounds the rates measured over the shipped configurations.
     on_edge : {"raise", "mark"}
-        When the (x, y) projection reaches the edge of the grid (within `reach.occupancy.EDGE_CELLS` cells):
+        When the (x, y) projection reaches the edge of the grid (within `reach.grid_edges.EDGE_CELLS` cells):
         raise a `reach.TruncatedPredictionError` naming the time and the grid, or mark the occupancy
         `truncated_from` that time.
     clip : bool
@@ -135,7 +158,8 @@ class BAFRSPredictor(Predictor):
     The initial set is the disk of radius r0 around the measured position times the belief box of
     half-width `belief_halfwidth` around the current belief (clipped to [0, 1]), grown by half a belief cell on
     each side and at least two cells wide, so that every node of the box lies at least half a cell inside. The occupancy is the projection onto (x, y) by a
-    minimum over the belief axes, buffered outward by `margin`. At a time where the BA-FRS is empty (no
+    minimum over the belief axes, buffered outward by `margin` and, at each time, by the belief allowance
+    (`belief_margin`). At a time where the BA-FRS is empty (no
     δ-likely heading) the full FRS disk is used instead, with a `reach.ReachWarning`: the answer is never
     empty.
     """
@@ -146,7 +170,8 @@ class BAFRSPredictor(Predictor):
                  pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
-                 clip: bool = True):
+                 clip: bool = True, belief_margin: float | None = None,
+                 belief_lag_rate: float = BELIEF_LAG_RATE):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
@@ -159,6 +184,8 @@ class BAFRSPredictor(Predictor):
                 raise ModelError(f"{name} must be positive, got {val}")
         if int(belief_cells) < 5:
             raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
+        belief_margin = None if belief_margin is None else _non_negative("belief_margin", belief_margin, "m")
+        belief_lag_rate = _non_negative("belief_lag_rate", belief_lag_rate, "dimensionless")
         check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.human, self.delta, self.gamma = human, float(delta), float(gamma)
         self.K = int(human.n_lambda)
@@ -170,6 +197,7 @@ class BAFRSPredictor(Predictor):
                                              box_margin=8, band=DEFAULT_BAND, band_edges=DEFAULT_BAND_EDGES)
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
+        self.belief_margin, self.belief_lag_rate = belief_margin, belief_lag_rate
         self.last_solution = None
         self.last_timing = {}
         self._system_cache = {}
@@ -264,6 +292,33 @@ class BAFRSPredictor(Predictor):
         box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
         return np.maximum(disk, box)
 
+    def belief_margins(self, grid: Grid, times) -> np.ndarray:
+        """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.
+
+        Parameters
+        ----------
+        grid : Grid
+            The prediction's grid (its belief spacing is used).
+        times : array_like, shape (T,)
+            Absolute prediction times, s; times[0] is the time of the measurement.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T,)
+            Zero at times[0]; then `belief_margin` when it was given, else zero when `margin` was given, else
+            `belief_allowance` (zero for K = 1).
+        """
+        t = np.asarray(times, dtype=float)
+        if self.K == 1:
+            return np.zeros(len(t))
+        if self.belief_margin is not None:
+            return np.where(t > t[0], self.belief_margin, 0.0)
+        if self.margin is not None:
+            return np.zeros(len(t))
+        moving = self.gamma + (0.0 if self.intrinsic is None else float(self.intrinsic.mixing_rate))
+        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), moving,
+                                self.belief_lag_rate)
+
     def solve(self, position, belief, times):
         """The joint-space solution over (x, y, P_1..P_{K-1}).
 
@@ -347,6 +402,9 @@ class BAFRSPredictor(Predictor):
         t2, c2 = _time.perf_counter(), _time.process_time()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
+        extra = self.belief_margins(sol.grid, t)
+        if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
+            occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
         edge = Occupancy.first_edge_time(sol.grid, t, sol.values, dims=(0, 1))
         empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
