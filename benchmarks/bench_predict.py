@@ -8,14 +8,15 @@ that follows the person. In the same run, on one Numba thread:
 - `band6-kernel-before`: the narrow band of 6 cells with extrapolated edges (the default before issue 11) and
   the Hamiltonian kernel of before issue 11 (`_bafrs_kernel_before.py`);
 - `band6`: the same band with the current kernel;
-- `default-no-tables`: the predictor's default settings (band `reach.bafrs.DEFAULT_BAND` with frozen edges)
+- `uniform10`: the uniform band of 10 cells with frozen edges on every axis (`reach.bafrs.UNIFORM_BAND`, the
+  predictor's default before the per-axis band);
+- `default-no-tables`: the predictor's default settings (the per-axis band of `reach.bafrs.default_band_settings`)
   without the per-cell heading tables (`BAFRSSystem.tabulate = False`);
 - `default-tables-before`: the predictor's default settings with the heading tables as they were before
   (`MixtureTables.fused = False`, `MixtureTables.incremental = False`: separate loops over the headings, every
   row recomputed at a rebuild);
-- `default`: the predictor's default settings;
-- `axes`: a band of 7 cells along x and y with extrapolated edges and of 10 cells along the belief axis with
-  frozen edges, rebuilt when the front may have moved (`AXES_BAND`, `axes_settings`).
+- `default`: the predictor's default settings: a band of 7 cells along x and y with extrapolated edges and of
+  10 cells along the belief axis with frozen edges, rebuilt when the front may have moved.
 
 The timed runs go round the cases (one run of each case in turn, `--repeats` rounds). Reports the median
 wall and CPU time per prediction, the median CPU time split per phase (derivatives and
@@ -51,19 +52,8 @@ PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
          "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before", "bafrs-paper-grid-default",
-         "bafrs-paper-grid-axes", "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before",
-         "bafrs-window-default", "bafrs-window-axes", "frs-window")
-
-# the per-axis band of the `axes` cases: (x, y) half-width and edges, belief axes half-width and edges
-AXES_BAND = {"xy": (7, "extrapolate"), "belief": (10, "freeze")}
-
-
-def axes_settings(base, n_belief_axes: int = 1):
-    """`base` with the per-axis band `AXES_BAND` on (x, y, belief...) and rebuilds when the front may have moved."""
-    (wxy, exy), (wb, eb) = AXES_BAND["xy"], AXES_BAND["belief"]
-    return dataclasses.replace(base, band=(wxy, wxy) + (wb,) * n_belief_axes,
-                               band_edges=(exy, exy) + (eb,) * n_belief_axes, band_rebuild="front")
-
+         "bafrs-paper-grid-uniform10", "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before",
+         "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
 
 def settings_for(case: str):
     """The solver settings of a BA-FRS case (None: the predictor's default)."""
@@ -72,8 +62,10 @@ def settings_for(case: str):
         return old
     if "-band6" in case:
         return dataclasses.replace(old, band=6)
-    if case.endswith("-axes"):
-        return axes_settings(make(case.replace("-axes", "-default")).settings)
+    if case.endswith("-uniform10"):
+        base = make(case.replace("-uniform10", "-default")).settings
+        return dataclasses.replace(base, band=reach.bafrs.UNIFORM_BAND, band_edges=reach.bafrs.UNIFORM_BAND_EDGES,
+                                   band_rebuild=None)
     return None
 
 
@@ -191,7 +183,8 @@ def main(argv=None):
         })
     emit("BA-FRS prediction (paper setting)", rows, args.json,
          meta={"delta": 0.1, "horizon_s": 1.5, "output_times": 16, "numba_threads": 1,
-               "default_band": reach.bafrs.DEFAULT_BAND, "default_band_edges": reach.bafrs.DEFAULT_BAND_EDGES,
+               "default_band": str(reach.bafrs.default_band_settings(1)["band"]),
+               "default_band_edges": str(reach.bafrs.default_band_settings(1)["band_edges"]),
                "cpus": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2)})
     write_docs(args, "bench_predict")
 

@@ -57,12 +57,15 @@ def tightness_human():
     return reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
 
 
-def tightness_case(cell, belief_cells, halfwidth, band=8, clip=True, margin=None, pad=0.3, band_edges="extrapolate"):
-    """The tightness case's (occupancy, raw set at T, CPU seconds) for one configuration."""
+def tightness_case(cell, belief_cells, halfwidth, band=8, clip=True, margin=None, pad=0.3, band_edges="extrapolate",
+                   band_rebuild=None):
+    """The tightness case's (occupancy, raw set at T, CPU seconds) for one configuration (`band`: one half-width
+    in cells or one per axis)."""
+    widest = max(band) if isinstance(band, tuple) else band
     pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, cell=cell, belief_cells=belief_cells,
                                 belief_halfwidth=halfwidth, pad=pad, clip=clip, margin=margin,
-                                settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=max(8, band + 2),
-                                                        band=band, band_edges=band_edges))
+                                settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=max(8, widest + 2),
+                                                        band=band, band_edges=band_edges, band_rebuild=band_rebuild))
     c0 = time.process_time()
     occ = pred.predict((0.0, 0.0), (0.7, 0.3), TIGHT_TIMES)
     cpu = time.process_time() - c0
@@ -85,16 +88,17 @@ def tightness(args):
         prev = raw
         print(rows[-1], file=sys.stderr, flush=True)
     ref_area = float(prev.area)
-    default = {"band": reach.bafrs.DEFAULT_BAND, "band_edges": reach.bafrs.DEFAULT_BAND_EDGES}
+    default = reach.bafrs.default_band_settings(1)
     configs = [("former default (box, no clip)", {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "clip": False, "band": None}),
                ("former default (band 6, clipped)", {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "band": 6}),
-               (f"default (band {default['band']}, {default['band_edges']} edges, clipped)",
+               (f"default (band {default['band']}, clipped)",
                 dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
                ("interval +-0.1", dict(cell=0.1, belief_cells=41, halfwidth=0.1, **default)),
                ("cell 0.05", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default))]
     for name, kw in configs:
         band = kw.pop("band")
         edges = kw.pop("band_edges", "extrapolate")
+        rebuild = kw.pop("band_rebuild", None)
         if band is None:
             pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, belief_cells=kw["belief_cells"],
                                         belief_halfwidth=kw["halfwidth"], cell=kw["cell"], clip=kw["clip"],
@@ -106,7 +110,7 @@ def tightness(args):
             raw = reach.Occupancy.from_values(sol.grid, TIGHT_TIMES, sol.values, margin=0.0).sets[-1]
         else:
             occ, raw, cpu = tightness_case(kw["cell"], kw["belief_cells"], kw["halfwidth"], band=band, pad=0.5,
-                                           clip=kw.get("clip", True), band_edges=edges)
+                                           clip=kw.get("clip", True), band_edges=edges, band_rebuild=rebuild)
         rows.append({"config": name, "raw_area_T_m2": float(raw.area), "occupancy_area_T_m2": float(occ.sets[-1].area),
                      "sym_diff_to_previous_m2": float("nan"), "cpu_s": cpu,
                      "ratio_to_reference": float(occ.sets[-1].area) / ref_area})
@@ -143,7 +147,7 @@ def user_model(name):
 
 def user_predictor(human, delta, gamma, r0, cell, belief_cells, halfwidth, mode, **kw):
     settings = reach.Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8,
-                              band=reach.bafrs.DEFAULT_BAND, band_edges=reach.bafrs.DEFAULT_BAND_EDGES)
+                              **reach.bafrs.default_band_settings(1))
     return reach.BAFRSPredictor(human, delta=delta, gamma=gamma, cell=cell, belief_cells=belief_cells,
                                 belief_halfwidth=halfwidth, r0=max(r0, 0.75 * cell), settings=settings, **kw)
 

@@ -67,13 +67,34 @@ def window_axis(center: float, half_width: float, cell: float):
     return lo, hi, n
 
 
-# Narrow band of the predictors' default settings: half-width (cells) and what the stencils read beyond it. On
-# the paper grid and on the default window its sets are within 0.003 cells of the full grid's (1/100 of a cell
-# is the requirement); with extrapolated edges bands 8 to 11 stay at 0.010-0.011 cells and band 6 is at 0.019,
-# with frozen edges band 9 is at 0.009, and the former default (active box, margin 8) is at 0.033
-# (docs/guide/bafrs_numerics.md; tests/test_narrowband.py).
-DEFAULT_BAND = 10
-DEFAULT_BAND_EDGES = "freeze"
+# Narrow band of the predictors' default settings, per axis: half-width (cells) and what the stencils read beyond
+# it. Along x and y 7 cells with extrapolated edges (V grows like a distance there), along each belief axis 10 cells
+# with frozen edges, rebuilt when the front may have used up the band's slack (`Settings(band_rebuild="front")`).
+# On the paper grid its sets are within 0.0041 cells of the full grid's (0.0035 on the default window; 1/100 of a
+# cell is the requirement) with 37 % fewer cell updates than the uniform band of 10 cells with frozen edges
+# (`UNIFORM_BAND`, the default before; 0.0024 cells) (docs/guide/solver.md; tests/test_narrowband.py).
+DEFAULT_BAND_XY, DEFAULT_BAND_XY_EDGES = 7, "extrapolate"
+DEFAULT_BAND_BELIEF, DEFAULT_BAND_BELIEF_EDGES = 10, "freeze"
+UNIFORM_BAND, UNIFORM_BAND_EDGES = 10, "freeze"
+
+
+def default_band_settings(n_belief_axes: int) -> dict:
+    """The narrow-band fields of the BA-FRS predictors' default `Settings` for a grid (x, y, belief...).
+
+    Parameters
+    ----------
+    n_belief_axes : int
+        Belief axes of the grid (the model's number of hypotheses less one), >= 1.
+
+    Returns
+    -------
+    dict
+        `band` and `band_edges` (one entry per axis: x, y, then the belief axes) and `band_rebuild` ("front").
+    """
+    n = int(n_belief_axes)
+    return {"band": (DEFAULT_BAND_XY,) * 2 + (DEFAULT_BAND_BELIEF,) * n,
+            "band_edges": (DEFAULT_BAND_XY_EDGES,) * 2 + (DEFAULT_BAND_BELIEF_EDGES,) * n,
+            "band_rebuild": "front"}
 
 
 def _non_negative(name: str, value, unit: str) -> float:
@@ -121,8 +142,8 @@ class BAFRSPredictor(Predictor):
     intrinsic : MixingToward, optional
         An intrinsic belief change; default none.
     settings : Settings, optional
-        Solver settings. Default: WENO5, RK2, set mode, local dissipation, box margin 8 and a narrow band of
-        `DEFAULT_BAND` cells around the zero level set with frozen edges (`DEFAULT_BAND_EDGES`).
+        Solver settings. Default: WENO5, RK2, set mode, local dissipation, box margin 8 and the per-axis narrow
+        band of `default_band_settings` (7 cells along x and y, 10 along each belief axis).
     belief_scale : float, optional
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
@@ -194,7 +215,8 @@ class BAFRSPredictor(Predictor):
         self.belief_halfwidth = float(belief_halfwidth)
         self.n_headings, self.intrinsic = int(n_headings), intrinsic
         self.settings = settings or Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local",
-                                             box_margin=8, band=DEFAULT_BAND, band_edges=DEFAULT_BAND_EDGES)
+                                             box_margin=8,
+                                             **default_band_settings(self.K - 1))
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.belief_margin, self.belief_lag_rate = belief_margin, belief_lag_rate

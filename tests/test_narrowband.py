@@ -61,27 +61,27 @@ PAPER_GRID = Grid((-4.0, -4.0, 0.0), (4.0, 4.0, 1.0), (81, 81, 41))
 
 @pytest.mark.parametrize("grid", [None, PAPER_GRID], ids=["window", "paper-grid"])
 def test_bafrs_default_band_is_within_a_hundredth_of_a_cell_of_the_full_grid(grid):
-    """The BA-FRS predictor's default settings (narrow band reach.bafrs.DEFAULT_BAND with frozen edges), on the
-    default window and on the paper's grid: their sets are within 1/100 of a cell of the full grid's, with fewer
-    cell updates (a fifth fewer on the window, seven times fewer on the paper's grid). The former default, the
-    active box with margin 8, is 0.033 cells away."""
+    """The BA-FRS predictor's default settings (the per-axis narrow band of reach.bafrs.default_band_settings: 7
+    cells along x and y with extrapolated edges, 10 along the belief axis with frozen edges, rebuilt when the front
+    may have moved), on the default window and on the paper's grid: their sets are within 1/100 of a cell of the
+    full grid's, with fewer cell updates than the full grid and a third fewer than the uniform band of before
+    (10 cells with frozen edges on every axis, also within 1/100 of a cell), and fewer band rebuilds."""
     human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     times = np.linspace(0.0, 1.5, 16)
     default = reach.BAFRSPredictor(human, delta=0.1, grid=grid)
-    assert default.settings.band == reach.bafrs.DEFAULT_BAND
+    assert default.settings.band == (7, 7, 10)
+    assert default.settings.band_edges == ("extrapolate", "extrapolate", "freeze")
     full = reach.BAFRSPredictor(human, delta=0.1, grid=grid,
                                 settings=dataclasses.replace(default.settings, band=None, active_box=False))
+    uniform = reach.BAFRSPredictor(human, delta=0.1, grid=grid, settings=dataclasses.replace(
+        default.settings, band=reach.bafrs.UNIFORM_BAND, band_edges=reach.bafrs.UNIFORM_BAND_EDGES,
+        band_rebuild=None))
     a = full.solve((0.0, 0.0), (0.5, 0.5), times)
-    b = default.solve((0.0, 0.0), (0.5, 0.5), times)
+    b = uniform.solve((0.0, 0.0), (0.5, 0.5), times)
+    c = default.solve((0.0, 0.0), (0.5, 0.5), times)
     assert front_shift_cells(a.grid, times, a.values, b.values) <= 0.01
-    assert b.stats["cells_updated"] < 0.85 * a.stats["cells_updated"]
-    # a band of 7 cells along x and y (extrapolated edges: V grows like a distance there) and 10 along the
-    # belief axis (frozen edges), rebuilt when the front may have moved: also within 1/100 of a cell, with a
-    # third fewer cell updates than the default band
-    axes = reach.BAFRSPredictor(human, delta=0.1, grid=grid, settings=dataclasses.replace(
-        default.settings, band=(7, 7, 10), band_edges=("extrapolate", "extrapolate", "freeze"), band_rebuild="front"))
-    c = axes.solve((0.0, 0.0), (0.5, 0.5), times)
     assert front_shift_cells(a.grid, times, a.values, c.values) <= 0.01
+    assert b.stats["cells_updated"] < 0.85 * a.stats["cells_updated"]
     assert c.stats["cells_updated"] < 0.7 * b.stats["cells_updated"]
     assert c.stats["band_rebuilds"] < b.stats["band_rebuilds"]
 
