@@ -94,7 +94,8 @@ def build_planner(scenario: Scenario, kind: str | None = None):
     """The planner of `kind` for the scenario's robot, horizon and dt, with the keyword arguments of
     [planner.nlp] / [planner.spline].
 
-    `human_speed` defaults to the fastest speed of the scenario's people and their models (m/s).
+    `human_speed` defaults to the fastest speed of the scenario's people and their models (m/s); the spline
+    planner's `goal_tolerance` to the robot's (m).
 
     Parameters
     ----------
@@ -127,6 +128,7 @@ def build_planner(scenario: Scenario, kind: str | None = None):
             return NLPPlanner(car, **opts)
         if kind == "spline":
             from .planners import SplinePlanner
+            opts.setdefault("goal_tolerance", scenario.robot.goal_tolerance)   # the episode ends within it
             return SplinePlanner(car, **opts)
     except TypeError as exc:
         raise ScenarioError(f"planner.{kind}: {exc} (these keys are passed to the {kind} planner)") from None

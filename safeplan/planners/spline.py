@@ -113,6 +113,13 @@ class SplinePlanner(Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
+    goal_tolerance : float, optional
+        Distance (m) from the goal within which the robot has arrived (the closed loop ends there; the scenario's
+        `robot.goal_tolerance`); default 0 (the goal point). With a positive tolerance the goal costs count a
+        sample's distance to the goal disk, zero from a candidate's first sample inside the disk on (what the
+        candidate does after arriving does not matter), and candidates that drive through the goal disk without
+        stopping at its centre are added (`goal_waypoints`): a spline ending at rest on the goal slows down over
+        its last metre and, replanned every half second, creeps toward the goal for seconds.
 
     Raises
     ------
@@ -130,8 +137,9 @@ class SplinePlanner(Planner):
                  buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
-                 turn_first: bool = True, evasive: bool = True):
+                 turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.goal_tolerance = _positive_finite("goal_tolerance", goal_tolerance, allow_zero=True)
         self.turn_first = bool(turn_first)
         for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
                             ("feasibility_samples", feasibility_samples), ("n_checked", n_checked)):
@@ -306,6 +314,34 @@ class SplinePlanner(Planner):
         y = ((a2 * p + b2) * p + c2) * p
         return np.stack([x, y], axis=-1)
 
+    def goal_waypoints(self, goal_local) -> np.ndarray:
+        """The candidates' waypoints (K, 3) at the goal, in the robot's frame (m, m, rad), from the goal's position
+        `goal_local` (2,) in that frame: the goal itself at 9 headings when it is within reach (v_max horizon,
+        farther than 5 cm); with a positive `goal_tolerance` also 0.5 m and 1 m beyond the goal along the line from
+        the robot, at the heading of the arc through them and 0.4 rad either side (splines that cross the goal
+        disk at speed). Empty (0, 3) when the goal is out of reach."""
+        gap = float(np.hypot(*goal_local))
+        if gap <= 0.05 or gap > self.robot.v_max * self.horizon:
+            return np.zeros((0, 3))
+        heads = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 9)
+        out = [np.column_stack([np.repeat(np.asarray(goal_local, float)[None], len(heads), axis=0), heads])]
+        if self.goal_tolerance > 0:
+            bearing = math.atan2(goal_local[1], goal_local[0])
+            for beyond in (0.5, 1.0):
+                p = np.asarray(goal_local, float) * (1.0 + beyond / gap)
+                out.append(np.array([[p[0], p[1], 2 * bearing + off] for off in (-0.4, 0.0, 0.4)]))
+        return np.vstack(out)
+
+    def goal_gap(self, goal_distance) -> np.ndarray:
+        """The goal costs' distances (C, N+1) m from the candidates' goal distances `goal_distance` (C, N+1) m at
+        the plan times: unchanged for goal_tolerance 0; otherwise the distance to the goal disk (goal distance
+        minus the tolerance, floored at 0) and zero from each candidate's first sample inside the disk on."""
+        if self.goal_tolerance <= 0:
+            return goal_distance
+        gap = np.maximum(np.asarray(goal_distance, dtype=float) - self.goal_tolerance, 0.0)
+        arrived = np.logical_or.accumulate(gap <= 0.0, axis=1)
+        return np.where(arrived, 0.0, gap)
+
     # -- planning ----------------------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the cached grids (the planner keeps no warm start)."""
@@ -347,12 +383,7 @@ class SplinePlanner(Planner):
         rel_goal = problem.goal - problem.state[:2]
         c, s = math.cos(th0), math.sin(th0)
         goal_local = np.array([c * rel_goal[0] + s * rel_goal[1], -s * rel_goal[0] + c * rel_goal[1]])
-        # the goal itself (at several headings) is a candidate when it is within reach
-        extra = np.zeros((0, 3))
-        if np.hypot(*goal_local) > 0.05 and np.hypot(*goal_local) <= self.robot.v_max * self.horizon:
-            heads = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 9)
-            extra = np.column_stack([np.repeat(goal_local[None], len(heads), axis=0), heads])
-        waypoints = np.vstack([self.waypoints, extra])
+        waypoints = np.vstack([self.waypoints, self.goal_waypoints(goal_local)])
         coef, f = self.coefficients(waypoints, v0)
         # durations: the larger of the tabulated ones at the neighbouring start speeds, then verified at v0
         # (the goal candidates are computed directly)
@@ -378,7 +409,7 @@ class SplinePlanner(Planner):
         short_o = grids.obstacle_clearance - d_o
         free = np.all(short_h <= 0, axis=1) & np.all(short_o <= 0, axis=1)
         w = self.weights
-        goal_dist = ctx["goal_distance"](world)
+        goal_dist = self.goal_gap(ctx["goal_distance"](world))
         turn = np.abs(np.angle(np.exp(1j * waypoints[:, 2])))
         cost = (w["goal"] * goal_dist[:, -1] + w["progress"] * goal_dist[:, 1:].mean(axis=1)
                 + w["obstacle"] * np.sum(np.maximum(short_o + self.comfort, 0) ** 2, axis=1)
