@@ -23,8 +23,14 @@ the goal. When no candidate is collision-free: first, passive safety for an immi
 meets a predicted set within `imminent` seconds (the closed loop's replan period by default: a contact that
 soon cannot be undone by the next replan) while still moving (faster than `at_rest` m/s over the step of the
 contact) ranks after every candidate that does not (one at rest when the set reaches it, or meeting it later),
-so that if a contact comes, the robot is not the one driving into it; then the one that meets a predicted set
-latest (sampled at the plan times, `contact_times`), then the largest clearance. A negative clearance only
+so that if a contact comes, the robot is not the one driving into it; then the one that keeps farthest from where
+the people most likely are (`likely_gaps`: the smallest distance over the horizon from the robot centre to the
+centroid of each person's set at the same time, capped at `likely_enough` m and compared to 1 cm); then the one
+that meets a predicted set latest (sampled at the plan times, `contact_times`), then the largest clearance. A
+predicted set that blocks every motion is much wider than the person in it: "latest" alone lets the robot drive
+across the person's likely path (e.g. sideways into the lane of a person walking at it) because the far edge of
+the set is met a little later; the distance to the centroids ranks that motion after the ones that stay clear of
+the lane. A negative clearance only
 measures how deep the disk goes into a set, and "least deep" alone favours driving head-on through a growing
 set to its thin far side; "latest" keeps the robot out of the sets for as long as possible and leaves the most
 time to the next replan.
@@ -62,14 +68,15 @@ class EvasiveFallback:
     screen_spacing, spacing: path spacing (m) of the screening and of the final exact check; n_refined: how
     many of the best screened candidates get the final check; imminent (s), at_rest (m/s): a contact sooner
     than `imminent` with the robot faster than `at_rest` is ranked last among unsafe candidates (passive safety,
-    module docstring).
+    module docstring); likely_enough (m): the distance from the people's likely positions (their sets' centroids)
+    beyond which unsafe candidates are not told apart by it (module docstring).
     """
 
     def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
                  turn_rates=(-1.0, -0.5, 0.0, 0.5, 1.0), turn_angles=(0.25 * math.pi, 0.5 * math.pi,
                                                                       0.75 * math.pi, math.pi),
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
-                 n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05):
+                 n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0):
         self.robot = robot
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
@@ -82,6 +89,7 @@ class EvasiveFallback:
         self.n_refined = max(1, int(n_refined))
         self.imminent = _positive_finite("imminent", imminent, allow_zero=True)
         self.at_rest = _positive_finite("at_rest", at_rest, allow_zero=True)
+        self.likely_enough = _positive_finite("likely_enough", likely_enough, allow_zero=True)
 
     # -- candidates ---------------------------------------------------------------------------------------
     def _away_turns(self, problem: Problem) -> list:
@@ -137,6 +145,23 @@ class EvasiveFallback:
                 hit = shapely.distance(g, shapely.points(positions[:, k])) < self.robot.radius
                 first = np.where(hit & (first > times[k] - times[0]), times[k] - times[0], first)
         return first
+
+    def likely_gaps(self, problem: Problem, times, positions) -> np.ndarray:
+        """The smallest distance (m) over the plan times (N+1,) s from each candidate's centre to the centroid of
+        any person's set at that time (`set_at`), where the person most likely is (C,); inf without people.
+
+        positions (C, N+1, 2): the candidates' centres at the plan times. Ranks candidates; proves nothing.
+        """
+        times = np.asarray(times, dtype=float)
+        gap = np.full(len(positions), np.inf)
+        for occ in problem.humans:
+            for k in range(len(times)):
+                g = set_at(occ, float(times[k]))
+                if g.is_empty:
+                    continue
+                c = np.asarray(g.centroid.coords[0])
+                gap = np.minimum(gap, np.hypot(*(positions[:, k] - c).T))
+        return gap
 
     # -- the choice -----------------------------------------------------------------------------------------
     def _standing_problem(self, problem: Problem) -> Problem:
@@ -220,11 +245,12 @@ class EvasiveFallback:
         speed_at = np.array([float(u[k - 1, 0]) if k > 0 else float(problem.state[3])
                              for (_, u), k in zip(cands, k_hit)])
         rams = np.isfinite(contact) & (contact <= self.imminent + 1e-9) & (speed_at > self.at_rest)
+        likely = np.round(np.minimum(self.likely_gaps(problem, times, poses), self.likely_enough), 2)
 
         def rank_key(i, clearance):
             if clearance >= 0:
-                return (0, -round(min(clearance, self.enough), 3), 0.0, i != 0, goal_gap[i])
-            return (1, bool(rams[i]), -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
+                return (0, -round(min(clearance, self.enough), 3), 0.0, 0.0, i != 0, goal_gap[i])
+            return (1, bool(rams[i]), -likely[i], -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
 
         kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]
         best = sorted(kept, key=lambda i: rank_key(i, screened[i][1]))[:self.n_refined]
