@@ -252,3 +252,27 @@ def test_an_imminent_unavoidable_contact_finds_the_robot_at_rest():
     plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
     t_hit, v_hit = first_contact(plan, occ)
     assert t_hit < math.inf and v_hit <= 0.05 and not plan.safe
+
+
+@pytest.mark.parametrize("x0, y0, grow, heading", [(-0.6, 1.2, 0.8, 0.85 * math.pi), (-0.6, 1.5, 0.6, math.pi),
+                                                   (-0.5, 2.0, 0.7, 2.6)])
+def test_when_every_motion_meets_the_set_the_robot_keeps_out_of_the_persons_lane(x0, y0, grow, heading):
+    """A person walks at 1.3 m/s along the line x = x0 toward the robot's side, predicted by a disk around their
+    true position growing 0.4 + grow t m: every motion of the robot (at 0.5 m/s, heading toward the line) meets
+    the set. Ranked by the latest contact alone (likely_enough = 0) the plan's centre comes closer to the true
+    person; ranked first by the distance to the set's centroid (the true position here) it stays at least 0.4 m
+    (the two radii) from them: judged every 10 ms against the analytic track."""
+    robot = DubinsCar(v_max=1.0)
+
+    def track(t):
+        return np.column_stack([np.full_like(t, x0), y0 - 1.3 * t])
+    occ = Occupancy.from_disks(TIMES, track(TIMES), 0.4 + grow * TIMES)
+    problem = make_problem(robot, [0, 0, heading, 0.5], (-4, 0), humans=[occ])
+    gaps = []
+    for fallback in (EvasiveFallback(robot), EvasiveFallback(robot, likely_enough=0.0)):
+        plan = fallback.plan(problem, TIMES, "test", 0.0)
+        assert not plan.safe                                     # every motion meets the predicted set
+        ts, pos = dense_centres(plan)
+        gaps.append(float(np.min(np.hypot(*(pos - track(ts)).T))))
+    likely, latest = gaps
+    assert likely >= 0.4 and likely > latest + 0.05
