@@ -5,6 +5,7 @@ pool)."""
 import importlib.util
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from safeplan.sweep import SWEEP_DIR, list_sweeps, load_sweep
@@ -154,3 +155,36 @@ def test_add_section_writes_the_band_rows_beside_the_page_rows(bench, tmp_path):
     again = (docs / "recorded_closed_loop.md").read_text()
     assert again.count(bench.SECTION_START.format("band")) == 1 and again.count("### Beside") == 1
     assert again.startswith(before) and again.endswith("## What is measured" + after)
+
+
+def test_in_view_time_counts_the_last_stretch_present_and_within_range(bench):
+    """A person walking at 1 m/s along y = 0 from x = 9 toward a robot standing at the origin (range 5 m): absent
+    until t = 1 s, present after; within the range from x = 5 (t = 4 s), so at t = 6 s in view for 2 s; a gap in
+    the track (absent at t = 6.5 s) starts the count again."""
+    import types
+
+    import _recorded_episodes as diag
+    t = np.arange(0.0, 8.01, 0.5)
+    active = t >= 1.0
+    positions = np.column_stack([9.0 - t, np.zeros_like(t)])
+    ep = types.SimpleNamespace(human_times=t, human_positions=positions[None], human_active=active[None],
+                               times=np.array([0.0, 8.0]), states=np.zeros((2, 4)),
+                               scenario=types.SimpleNamespace(run=types.SimpleNamespace(sensing_range=5.0)))
+    assert diag.in_view_for(ep, 0, 6.0) == pytest.approx(2.0)
+    assert diag.in_view_for(ep, 0, 3.0) == 0.0                        # present, but 6 m away
+    ep.human_active = (active & (t != 6.5))[None]
+    assert diag.in_view_for(ep, 0, 7.5) == pytest.approx(0.5)         # seen again from t = 7 s
+
+
+def test_targets_without_unseen_contacts_and_before_after_on_the_same_episodes(bench):
+    g = {"predictor": "cv", "calibration": "LOSO", "horizon": 1.6, "planner": "nlp", "episodes": 20,
+         "success": {"mean": 0.75}, "collision": {"mean": 0.2}, "collision_moving": {"mean": 0.1}}
+    table = bench.targets_table([g], {("cv", "LOSO", "1.6", "nlp"): 2})
+    row = table.splitlines()[-1]
+    # 4 collisions in 20 (20 %): missed; without the 2 with a person in view < 1 s: 2 in 20 (10 %), met
+    assert row.endswith("| **no** (10 %) | **no** (20 %) | yes (75 %) | yes (10 %) |")
+    was = dict(g, success={"mean": 0.5}, collision={"mean": 0.3}, collision_moving={"mean": 0.2})
+    lines = bench.before_after_table([g], [was]).splitlines()
+    assert lines[2] == "| cv | LOSO | 1.6 | nlp | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
+    assert lines[3] == "| **all** | | | | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
+    assert bench.before_after_table([g], [dict(was, planner="spline")]) == ""
