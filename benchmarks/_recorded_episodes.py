@@ -43,6 +43,17 @@ def _interp(times, positions, t) -> np.ndarray:
     return np.array([np.interp(t, times, positions[:, 0]), np.interp(t, times, positions[:, 1])])
 
 
+def goal_crowd(ep) -> float:
+    """The distance (m) from the goal to the nearest person present at the episode's last logged time (inf when
+    nobody is): a goal inside a group of people standing there cannot be reached without entering their sets."""
+    goal = np.asarray(ep.scenario.robot.goal, dtype=float)[:2]
+    ht = np.asarray(ep.human_times, dtype=float)
+    k = int(np.clip(np.searchsorted(ht, float(ep.times[-1])), 0, len(ht) - 1))
+    pos = np.asarray(ep.human_positions, dtype=float)[:, k]
+    here = np.asarray(ep.human_active, dtype=bool)[:, k] if ep.human_active is not None else np.ones(len(pos), bool)
+    return float(np.min(np.hypot(*(pos[here] - goal).T))) if here.any() else float("inf")
+
+
 def episode_diagnosis(path: Path) -> dict:
     """From one saved episode: counts of plan statuses over its replans, and for its first contact (if any) the
     person, time, plan status of the replan before, whether that person was predicted then, whether the robot
@@ -56,7 +67,7 @@ def episode_diagnosis(path: Path) -> dict:
     per = compute_metrics(ep)["per_human"]
     hits = [(v["first_collision_time"], name) for name, v in per.items() if v.get("first_collision_time") is not None]
     goal = np.asarray(ep.scenario.robot.goal, dtype=float)[:2]
-    out = {"statuses": statuses, "contact": None,
+    out = {"statuses": statuses, "contact": None, "goal_crowd": goal_crowd(ep),
            "goal_left": float(np.hypot(*(np.asarray(ep.states[-1][:2], dtype=float) - goal))),
            "mean_speed": float(np.mean(np.asarray(ep.states)[:, 3])) if np.asarray(ep.states).shape[1] > 3 else None}
     if hits:
@@ -100,7 +111,7 @@ def diagnosis(rows) -> dict:
         key = key_of(r)
         status_by.setdefault(key, Counter()).update(d["statuses"])
         left.setdefault(key, []).append((bool(r.get("success")), bool(r.get("collision")), d["goal_left"],
-                                         d["mean_speed"]))
+                                         d["mean_speed"], d["goal_crowd"]))
         if d["contact"] is not None:
             contacts.append((r, d["contact"]))
     kinds = sorted({k for c in status_by.values() for k in c}, key=lambda k: (k not in VERIFIED, k))
@@ -123,13 +134,15 @@ def diagnosis(rows) -> dict:
                       f"{'yes' if c['predicted'] else 'no'} | {yes_no(c['overlapped'])} | {yes_no(c['inside'])} | "
                       f"{c['in_view']:.1f} |")
     tlines = [("| predictor | calibration | horizon (s) | planner | timeouts | distance left to the goal (m) | "
-              "mean robot speed (m/s) |"), "|---|---|---|---|---|---|---|"]
+              "mean robot speed (m/s) | a person within 1 m of the goal at the end |"),
+              "|---|---|---|---|---|---|---|---|"]
     for key in sorted(left, key=order_key):
         t = [x for x in left[key] if not x[0] and not x[1]]
         if t:
             tlines.append("| " + " | ".join(key) + f" | {len(t)} | "
                           f"{_cell(mean_ci([x[2] for x in t], bounds=(0, np.inf)), 'goal_left')} | "
-                          f"{_cell(mean_ci([x[3] for x in t], bounds=(0, np.inf)), 'speed')} |")
+                          f"{_cell(mean_ci([x[3] for x in t], bounds=(0, np.inf)), 'speed')} | "
+                          f"{sum(x[4] < 1.0 for x in t)} of {len(t)} |")
     unseen = Counter(key_of(r) for r, c in contacts if c["in_view"] < UNSEEN)
     if not status_by:
         return {"statuses": "", "contacts": "", "timeouts": "", "why": "", "unseen": unseen}

@@ -295,8 +295,9 @@ def result_tables(rows, provenance: str, figure: Path | None, durations=(12.0,))
                     "lay inside that prediction (a miss of the prediction) or not, and how long the person had "
                     "been in view at the contact.\n\n" + found["contacts"]),
                    ("Episodes that ran out of time", "Neither the goal nor a contact within the episode: how far "
-                    "the robot still was from the goal at the end, and its mean speed over the episode (95 % t "
-                    "intervals).\n\n" + found["timeouts"])]
+                    "the robot still was from the goal at the end, its mean speed over the episode (95 % t "
+                    "intervals), and in how many of them a person stood within 1 m of the goal at the end (a "
+                    "goal among people who stand there).\n\n" + found["timeouts"])]
     kinds = {r["predictor"] for r in rows if r["calibration"] == "LOSO"}
     tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon 1.6 "
                    "--step 0.4` (alpha 0.05), one file per predictor and test scene (safeplan/sweeps/calibrations/, "
