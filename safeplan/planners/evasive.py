@@ -147,10 +147,22 @@ class EvasiveFallback:
         return first
 
     def likely_gaps(self, problem: Problem, times, positions) -> np.ndarray:
-        """The smallest distance (m) over the plan times (N+1,) s from each candidate's centre to the centroid of
-        any person's set at that time (`set_at`), where the person most likely is (C,); inf without people.
+        """The smallest distance over the plan times from each candidate's centre to the centroid of any
+        person's set at that time (`set_at`), where the person most likely is. Ranks candidates; proves nothing.
 
-        positions (C, N+1, 2): the candidates' centres at the plan times. Ranks candidates; proves nothing.
+        Parameters
+        ----------
+        problem : safeplan.plan.Problem
+            The query; its humans' occupancies give the sets.
+        times : array_like of float, shape (N+1,)
+            The plan times (s).
+        positions : numpy.ndarray of float, shape (C, N+1, 2)
+            The candidates' centres (m) at the plan times.
+
+        Returns
+        -------
+        numpy.ndarray of float, shape (C,)
+            The distances (m); inf without people.
         """
         times = np.asarray(times, dtype=float)
         gap = np.full(len(positions), np.inf)

@@ -33,6 +33,7 @@ from ..robot import DubinsCar, _positive_finite
 from .collision import CollisionModel
 from .evasive import EvasiveFallback
 from .geodesic import GoalGuide
+from .goal_disk import goal_gap, goal_waypoints
 from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
@@ -119,7 +120,7 @@ class SplinePlanner(Planner):
         sample's distance to the goal disk, zero from a candidate's first sample inside the disk on (what the
         candidate does after arriving does not matter), and candidates that drive through the goal disk without
         stopping at its centre are added (`goal_waypoints`): a spline ending at rest on the goal slows down over
-        its last metre and, replanned every half second, creeps toward the goal for seconds.
+        its last metre and, replanned every half second, creeps toward the goal for seconds (`goal_disk`).
 
     Raises
     ------
@@ -315,32 +316,12 @@ class SplinePlanner(Planner):
         return np.stack([x, y], axis=-1)
 
     def goal_waypoints(self, goal_local) -> np.ndarray:
-        """The candidates' waypoints (K, 3) at the goal, in the robot's frame (m, m, rad), from the goal's position
-        `goal_local` (2,) in that frame: the goal itself at 9 headings when it is within reach (v_max horizon,
-        farther than 5 cm); with a positive `goal_tolerance` also 0.5 m and 1 m beyond the goal along the line from
-        the robot, at the heading of the arc through them and 0.4 rad either side (splines that cross the goal
-        disk at speed). Empty (0, 3) when the goal is out of reach."""
-        gap = float(np.hypot(*goal_local))
-        if gap <= 0.05 or gap > self.robot.v_max * self.horizon:
-            return np.zeros((0, 3))
-        heads = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 9)
-        out = [np.column_stack([np.repeat(np.asarray(goal_local, float)[None], len(heads), axis=0), heads])]
-        if self.goal_tolerance > 0:
-            bearing = math.atan2(goal_local[1], goal_local[0])
-            for beyond in (0.5, 1.0):
-                p = np.asarray(goal_local, float) * (1.0 + beyond / gap)
-                out.append(np.array([[p[0], p[1], 2 * bearing + off] for off in (-0.4, 0.0, 0.4)]))
-        return np.vstack(out)
+        """`goal_disk.goal_waypoints` for this planner: reach v_max horizon, its goal_tolerance."""
+        return goal_waypoints(goal_local, self.robot.v_max * self.horizon, self.goal_tolerance)
 
     def goal_gap(self, goal_distance) -> np.ndarray:
-        """The goal costs' distances (C, N+1) m from the candidates' goal distances `goal_distance` (C, N+1) m at
-        the plan times: unchanged for goal_tolerance 0; otherwise the distance to the goal disk (goal distance
-        minus the tolerance, floored at 0) and zero from each candidate's first sample inside the disk on."""
-        if self.goal_tolerance <= 0:
-            return goal_distance
-        gap = np.maximum(np.asarray(goal_distance, dtype=float) - self.goal_tolerance, 0.0)
-        arrived = np.logical_or.accumulate(gap <= 0.0, axis=1)
-        return np.where(arrived, 0.0, gap)
+        """`goal_disk.goal_gap` with this planner's goal_tolerance."""
+        return goal_gap(goal_distance, self.goal_tolerance)
 
     # -- planning ----------------------------------------------------------------------------------------------
     def reset(self) -> None:
