@@ -25,7 +25,7 @@ was predicted then and the contact point was inside that prediction, and how lon
 
     safeplan sweep recorded_loop --out out/recorded-loop --workers 1 --save-episodes
     safeplan sweep recorded_loop_refs --out out/recorded-loop-refs --workers 1 --save-episodes
-    python benchmarks/recorded_closed_loop.py --sweep recorded_loop --from out/recorded-loop \
+    python benchmarks/recorded_closed_loop.py --sweep recorded_loop recorded_loop_refs --from out/recorded-loop \
         out/recorded-loop-refs --before out/recorded-loop-before --free-space --write-docs
 
 `--run DIR` runs (or resumes) the sweep into DIR first, with episodes saved. `--add-section NAME` writes the rows
@@ -337,7 +337,8 @@ def main(argv=None) -> int:
                      help="finished sweep folder(s) of the sweep (several: their rows are pooled)")
     src.add_argument("--run", help="run (or resume) the sweep into this folder, episodes saved, then tabulate")
     p.add_argument("--workers", type=int, default=1)
-    p.add_argument("--sweep", default=SWEEP, help=f"the sweep the folders ran (default {SWEEP})")
+    p.add_argument("--sweep", nargs="+", default=[SWEEP],
+                   help=f"the sweep(s) the folders ran, the first the main one (default {SWEEP})")
     p.add_argument("--before", nargs="+", default=(), metavar="DIR",
                    help="folder(s) of the same sweep run by the code before, for the comparison")
     p.add_argument("--before-label", default="the code before this page's changes (commit fb291ef)",
@@ -352,25 +353,30 @@ def main(argv=None) -> int:
     folders = [Path(d) for d in (args.source or [args.run])]
     from safeplan.sweep import find_sweep, load_sweep, run_sweep
     if args.run:
-        run_sweep(load_sweep(find_sweep(args.sweep)), folders[0], workers=args.workers, resume=True, save_episodes=True)
+        run_sweep(load_sweep(find_sweep(args.sweep[0])), folders[0], workers=args.workers, resume=True,
+                  save_episodes=True)
     rows = read_rows(folders)
     if not rows:
         print(f"{', '.join(map(str, folders))}: no results", file=sys.stderr)
         return 2
-    sweep = load_sweep(find_sweep(args.sweep))
-    sweep_ids = {e.episode_id for e in sweep.episodes}
+    sweeps = [load_sweep(find_sweep(name)) for name in args.sweep]
     have = {r["episode_id"] for r in rows}
-    provenance = (f"{len(have & sweep_ids)} of the {len(sweep_ids)} episodes of `safeplan sweep {args.sweep}`"
-                  + (f" (pooled from {len(folders)} sweep folders; the episode ids are the sweep's)"
+    parts, known = [], set()
+    for name, sweep in zip(args.sweep, sweeps):
+        ids = {e.episode_id for e in sweep.episodes}
+        known |= ids
+        parts.append(f"{len(have & ids)} of the {len(ids)} episodes of `safeplan sweep {name}`")
+    provenance = (", ".join(parts)
+                  + (f" (pooled from {len(folders)} sweep folders; the episode ids are the sweeps')"
                      if len(folders) > 1 else "")
-                  + (f"; {len(have - sweep_ids)} rows of other sweeps on the same windows" if have - sweep_ids else "")
+                  + (f"; {len(have - known)} rows of other sweeps" if have - known else "")
                   + ". ")
     figure = None
     if args.write_docs:
         figure = FIGURE if args.add_section is None else \
             Path(args.write_docs) / "figures" / f"{FIGURE.stem}_{args.add_section}.png"
-    durations = {float(e.job(sweep.scenarios)["data"]["run"]["duration"]) for e in sweep.episodes
-                 if e.episode_id in have}
+    durations = {float(e.job(sweep.scenarios)["data"]["run"]["duration"]) for sweep in sweeps
+                 for e in sweep.episodes if e.episode_id in have}
     tables = result_tables(rows, provenance, figure, durations or (12.0,))
     if args.add_section is not None:
         for title, text in tables:
@@ -399,7 +405,7 @@ def main(argv=None) -> int:
         tables.insert(len(tables) - 1, ("The time limit", "Every window's robot alone (its people removed), with "
                                         "both planners and the episodes' settings: a planner that needs most of "
                                         "the episode in free space could not pass with people in the way.\n\n"
-                                        + free_space_table(args.sweep, windows)))
+                                        + free_space_table(args.sweep[0], windows)))
     for title, text, *_ in tables:
         print(f"## {title}\n\n{text}\n")
     write_docs(args, "recorded_closed_loop", [(t, x, {}) for t, x in tables])
