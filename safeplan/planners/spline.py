@@ -33,6 +33,7 @@ from ..robot import DubinsCar, _positive_finite
 from .collision import CollisionModel
 from .evasive import EvasiveFallback
 from .geodesic import GoalGuide
+from .goal_disk import goal_gap, goal_waypoints
 from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
@@ -113,6 +114,13 @@ class SplinePlanner(Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
+    goal_tolerance : float, optional
+        Distance (m) from the goal within which the robot has arrived (the closed loop ends there; the scenario's
+        `robot.goal_tolerance`); default 0 (the goal point). With a positive tolerance the goal costs count a
+        sample's distance to the goal disk, zero from a candidate's first sample inside the disk on (what the
+        candidate does after arriving does not matter), and candidates that drive through the goal disk without
+        stopping at its centre are added (`goal_waypoints`): a spline ending at rest on the goal slows down over
+        its last metre and, replanned every half second, creeps toward the goal for seconds (`goal_disk`).
 
     Raises
     ------
@@ -130,8 +138,9 @@ class SplinePlanner(Planner):
                  buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
-                 turn_first: bool = True, evasive: bool = True):
+                 turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.goal_tolerance = _positive_finite("goal_tolerance", goal_tolerance, allow_zero=True)
         self.turn_first = bool(turn_first)
         for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
                             ("feasibility_samples", feasibility_samples), ("n_checked", n_checked)):
@@ -306,6 +315,14 @@ class SplinePlanner(Planner):
         y = ((a2 * p + b2) * p + c2) * p
         return np.stack([x, y], axis=-1)
 
+    def goal_waypoints(self, goal_local) -> np.ndarray:
+        """`goal_disk.goal_waypoints` for this planner: reach v_max horizon, its goal_tolerance."""
+        return goal_waypoints(goal_local, self.robot.v_max * self.horizon, self.goal_tolerance)
+
+    def goal_gap(self, goal_distance) -> np.ndarray:
+        """`goal_disk.goal_gap` with this planner's goal_tolerance."""
+        return goal_gap(goal_distance, self.goal_tolerance)
+
     # -- planning ----------------------------------------------------------------------------------------------
     def reset(self) -> None:
         """Forget the cached grids (the planner keeps no warm start)."""
@@ -347,12 +364,7 @@ class SplinePlanner(Planner):
         rel_goal = problem.goal - problem.state[:2]
         c, s = math.cos(th0), math.sin(th0)
         goal_local = np.array([c * rel_goal[0] + s * rel_goal[1], -s * rel_goal[0] + c * rel_goal[1]])
-        # the goal itself (at several headings) is a candidate when it is within reach
-        extra = np.zeros((0, 3))
-        if np.hypot(*goal_local) > 0.05 and np.hypot(*goal_local) <= self.robot.v_max * self.horizon:
-            heads = np.linspace(-0.75 * math.pi, 0.75 * math.pi, 9)
-            extra = np.column_stack([np.repeat(goal_local[None], len(heads), axis=0), heads])
-        waypoints = np.vstack([self.waypoints, extra])
+        waypoints = np.vstack([self.waypoints, self.goal_waypoints(goal_local)])
         coef, f = self.coefficients(waypoints, v0)
         # durations: the larger of the tabulated ones at the neighbouring start speeds, then verified at v0
         # (the goal candidates are computed directly)
@@ -378,7 +390,7 @@ class SplinePlanner(Planner):
         short_o = grids.obstacle_clearance - d_o
         free = np.all(short_h <= 0, axis=1) & np.all(short_o <= 0, axis=1)
         w = self.weights
-        goal_dist = ctx["goal_distance"](world)
+        goal_dist = self.goal_gap(ctx["goal_distance"](world))
         turn = np.abs(np.angle(np.exp(1j * waypoints[:, 2])))
         cost = (w["goal"] * goal_dist[:, -1] + w["progress"] * goal_dist[:, 1:].mean(axis=1)
                 + w["obstacle"] * np.sum(np.maximum(short_o + self.comfort, 0) ** 2, axis=1)
