@@ -59,7 +59,6 @@ from __future__ import annotations
 import math
 import time
 
-import casadi as ca
 import numpy as np
 
 from ..errors import PlannerError
@@ -69,6 +68,9 @@ from .bspline import ClampedCubic
 from .collision import CollisionModel
 from .evasive import EvasiveFallback
 from .geodesic import GoalGuide
+from .nlp_formulation import NLPStructure
+from .nlp_guess import InitialGuesses
+from .nlp_solver import ipopt_options, solvers_for, warm_options
 from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
@@ -82,116 +84,7 @@ def default_control_points(horizon: float) -> int:
     return round(float(horizon) / 0.3) + 3
 
 
-class _Layout:
-    """Named blocks of one flat MX parameter vector."""
-
-    def __init__(self):
-        self.sizes: dict[str, tuple] = {}
-        self.total = 0
-
-    def add(self, name: str, size: int):
-        self.sizes[name] = (self.total, size)
-        self.total += size
-
-    def split(self, sym):
-        return {k: sym[s:s + n] for k, (s, n) in self.sizes.items()}
-
-    def pack(self, values: dict) -> np.ndarray:
-        out = np.zeros(self.total)
-        for k, (s, n) in self.sizes.items():
-            out[s:s + n] = np.asarray(values[k], dtype=float).ravel(order="F")
-        return out
-
-
-def _cross(a, b):
-    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-
-
-def _dot(a, b):
-    return a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1]
-
-
-def _cubic_weights(f):
-    """Uniform cubic B-spline weights (4 rows) at fractional positions f in [0, 1) within a cell."""
-    return [(1 - f) ** 3 / 6, (3 * f ** 3 - 6 * f ** 2 + 4) / 6, (-3 * f ** 3 + 3 * f ** 2 + 3 * f + 1) / 6,
-            f ** 3 / 6]
-
-
-def _grid_cells(u, size: int):
-    """Node coordinates u (2, M) clamped to [1, size - 2) and their cells floor(u) (2, M)."""
-    u = ca.fmin(ca.fmax(u, 1.0), size - 2.0 - 1e-9)
-    return u, ca.floor(u)
-
-
-def _cubic_weight_derivatives(f):
-    """First and second derivatives (4 rows each) of `_cubic_weights` with respect to f."""
-    first = [-(1 - f) ** 2 / 2, (9 * f ** 2 - 12 * f) / 6, (-9 * f ** 2 + 6 * f + 3) / 6, f ** 2 / 2]
-    second = [1 - f, 3 * f - 2, 1 - 3 * f, f]
-    return first, second
-
-
-def _grid_spline(u_raw, size: int, patch):
-    """Tensor cubic B-spline at node coordinates u_raw (2, M) from each point's 4 x 4 coefficient patch (16, M).
-
-    Row a + 4 b of the patch holds coefficient (cell_x - 1 + a, cell_y - 1 + b); coefficient (i, j) is centred
-    at node (i, j), so the spline of grid samples reproduces linear functions exactly. Returns the value
-    (1, M), its gradient (2, M) and Hessian entries (xx, xy, yy) (3, M) with respect to u_raw, written out
-    by hand: CasADi's AD of this expression would be several times larger. Outside [1, size - 2] the point
-    is clamped onto the domain and the derivative across that side is zero.
-    """
-    lo, hi = 1.0, size - 2.0 - 1e-9
-    u = ca.fmin(ca.fmax(u_raw, lo), hi)
-    inside = (u_raw >= lo) * (u_raw <= hi)
-    cell = ca.floor(u)
-    f = u - cell
-    wx, wy = _cubic_weights(f[0, :]), _cubic_weights(f[1, :])
-    (dwx, ddwx), (dwy, ddwy) = _cubic_weight_derivatives(f[0, :]), _cubic_weight_derivatives(f[1, :])
-    col = [sum(wy[b] * patch[a + 4 * b, :] for b in range(4)) for a in range(4)]
-    col1 = [sum(dwy[b] * patch[a + 4 * b, :] for b in range(4)) for a in range(4)]
-    col2 = [sum(ddwy[b] * patch[a + 4 * b, :] for b in range(4)) for a in range(4)]
-    value = sum(wx[a] * col[a] for a in range(4))
-    gx = sum(dwx[a] * col[a] for a in range(4)) * inside[0, :]
-    gy = sum(wx[a] * col1[a] for a in range(4)) * inside[1, :]
-    hxx = sum(ddwx[a] * col[a] for a in range(4)) * inside[0, :]
-    hxy = sum(dwx[a] * col1[a] for a in range(4)) * inside[0, :] * inside[1, :]
-    hyy = sum(wx[a] * col2[a] for a in range(4)) * inside[1, :]
-    return value, ca.vertcat(gx, gy), ca.vertcat(hxx, hxy, hyy)
-
-
-def _patch_index(cell, size: int, offsets):
-    """Flat indices (16, M) of the 4 x 4 coefficient patches around cells (2, M) of column-major grids of
-    `size` x `size` coefficients, grid m starting at offsets[m]; row a + 4 b is coefficient
-    (cell_x - 1 + a, cell_y - 1 + b)."""
-    base = cell[0, :] - 1 + size * (cell[1, :] - 1) + ca.DM(np.asarray(offsets, dtype=float)).T
-    return ca.vertcat(*[base + a + size * b for b in range(4) for a in range(4)])
-
-
-class _BufferedSolver:
-    """An nlpsol called through `Function.buffer()`: inputs and outputs are numpy arrays shared with CasADi
-    (no conversion; converting the tens of thousands of grid values to a DM costs milliseconds per call)."""
-
-    def __init__(self, solver: ca.Function):
-        self.solver = solver
-        self.inputs = {n: np.zeros(solver.numel_in(i)) for i, n in enumerate(solver.name_in())}
-        self.outputs = {n: np.zeros(solver.numel_out(i)) for i, n in enumerate(solver.name_out())}
-        self._buffer, self._trigger = solver.buffer()
-        for i, n in enumerate(solver.name_in()):
-            self._buffer.set_arg(i, memoryview(self.inputs[n]))
-        for i, n in enumerate(solver.name_out()):
-            self._buffer.set_res(i, memoryview(self.outputs[n]))
-
-    def solve(self, **args) -> tuple[dict, dict]:
-        """Solve with the given inputs (missing multipliers are zero); returns copies of the outputs and the stats."""
-        for n, arr in self.inputs.items():
-            if n in args:
-                arr[:] = np.asarray(args[n], dtype=float).ravel()
-            elif n.startswith("lam"):
-                arr[:] = 0.0
-        self._trigger()
-        return {n: v.copy() for n, v in self.outputs.items()}, dict(self._buffer.stats())
-
-
-class NLPPlanner(Planner):
+class NLPPlanner(InitialGuesses, Planner):
     """Trajectory optimisation over a clamped cubic B-spline of (x, y), solved by IPOPT; see the module docstring.
 
     Call `plan` (the `Planner` interface). Each call sets parameters and an initial guess of an NLP built once
@@ -263,6 +156,14 @@ class NLPPlanner(Planner):
         The warm attempt keeps the warm barrier and multipliers only while the shifted previous plan misses the
         new sets' clearances by at most this much in total (m, summed over the samples; default 0.1, >= 0, inf:
         always); otherwise it starts from the same guess with the cold solver's settings.
+    reuse_solver : bool, optional
+        Share the built NLP and its IPOPT solvers with the other planners of equal settings in this process and
+        thread (`nlp_solver.solvers_for`; built once instead of once per planner); default True. Plans are the
+        same either way (a solve depends only on its inputs).
+    mumps_scaling : bool, optional
+        Let MUMPS scale the KKT matrix (IPOPT's `mumps_scaling` and `mumps_permuting_scaling` at their
+        defaults); default False (both 0): cheaper iterations on this small, well-scaled NLP. An
+        `ipopt_options` entry for either overrides it.
 
     Raises
     ------
@@ -282,7 +183,8 @@ class NLPPlanner(Planner):
                  w_stop: float = 2.0, penalty: float = 20.0, tol: float = 1e-3, warm_mu: float = 1e-5,
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
-                 goal_smoothing: float = 0.05, warm_slack: float = 0.1):
+                 goal_smoothing: float = 0.05, warm_slack: float = 0.1, reuse_solver: bool = True,
+                 mumps_scaling: bool = False):
         self._set_robot_and_horizon(robot, horizon, dt)
         self.turn_first = bool(turn_first)
         if n_control_points is None:
@@ -314,6 +216,8 @@ class NLPPlanner(Planner):
         self.goal_smoothing = _positive_finite("goal_smoothing", goal_smoothing)
         self.warm_slack = float(warm_slack) if math.isinf(float(warm_slack)) else _positive_finite(
             "warm_slack", warm_slack, allow_zero=True)
+        self.reuse_solver = bool(reuse_solver)
+        self.mumps_scaling = bool(mumps_scaling)
         self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
         self.tol = _positive_finite("tol", tol)
         self.warm_mu = _positive_finite("warm_mu", warm_mu)
@@ -339,152 +243,23 @@ class NLPPlanner(Planner):
 
     # -- the NLP, built once -------------------------------------------------------------------------------
     def _build(self):
-        """Build the NLP once: an SX core (cost, rows) fed by an MX gather of the distance-grid patches.
-
-        The grid coefficients (tens of thousands of numbers) are NLP parameters, but only the 16 coefficients
-        around each sample enter the SX core, so IPOPT's exact Hessian stays as cheap as without them.
-        """
-        n, N, G, Gs = self.n_control_points, self.n_steps, self.grid_size, self.obstacle_grid_size
-        r, w = self.robot, self.weights
-        lay = _Layout()
-        for name, size in (("x0", 2), ("p1", 2), ("hd", 2), ("goal", 2), ("stop", 1), ("margin_h", N),
-                           ("margin_o", 1), ("h_org", 2 * N), ("h_inv", N), ("o_org", 2), ("o_inv", 1)):
-            lay.add(name, size)
-        self._layout = lay
-        self._coef_sizes = (G * G * N, Gs * Gs)
-        n_free = 2 * (n - 2)
-        n_x = n_free + 2 * N
-
-        xs = ca.SX.sym("x", n_x)
-        ps = ca.SX.sym("p", lay.total)
-        par = lay.split(ps)
-        free = ca.reshape(xs[:n_free], n - 2, 2)
-        s_h = xs[n_free:n_free + N]
-        s_o = xs[n_free + N:]
-        pts = ca.vertcat(ca.reshape(par["x0"], 1, 2), ca.reshape(par["p1"], 1, 2), free)
-        pos = ca.sparsify(ca.DM(self._b0)) @ pts
-        vel = ca.sparsify(ca.DM(self._b1)) @ pts
-        acc = ca.sparsify(ca.DM(self._b2)) @ pts
-        qd = ca.sparsify(ca.DM(self._deriv)) @ pts
-        hd = ca.reshape(par["hd"], 1, 2)
-        sample_pos = pos[1:, :].T  # (2, N)
-        u_h = (sample_pos - ca.reshape(par["h_org"], 2, N)) * ca.repmat(ca.reshape(par["h_inv"], 1, N), 2, 1)
-        u_o = (sample_pos - ca.repmat(par["o_org"], 1, N)) * par["o_inv"]
-        # flat indices (into the whole parameter vector) of each sample's 4 x 4 coefficient patch, both grids
-        idx_h = _patch_index(_grid_cells(u_h, G)[1], G, lay.total + (G * G) * np.arange(N))
-        idx_o = _patch_index(_grid_cells(u_o, Gs)[1], Gs, np.full(N, lay.total + G * G * N))
-        patch_index = ca.Function("patch_index", [xs, ps], [ca.vertcat(ca.vec(idx_h), ca.vec(idx_o))])
-
-        patch_h = ca.SX.sym("patch_h", 16, N)
-        patch_o = ca.SX.sym("patch_o", 16, N)
-        d_h, grad_h, hess_h = _grid_spline(u_h, G, patch_h)
-        d_o, grad_o, hess_o = _grid_spline(u_o, Gs, patch_o)
-        d_h, d_o = d_h.T, d_o.T
-        # chain rule to positions (metres): u = (pos - origin) * inv
-        inv_h = ca.reshape(par["h_inv"], 1, N)
-        grad_h = grad_h * ca.repmat(inv_h, 2, 1)
-        hess_h = hess_h * ca.repmat(inv_h ** 2, 3, 1)
-        grad_o = grad_o * par["o_inv"]
-        hess_o = hess_o * par["o_inv"] ** 2
-        v2 = ca.sum2(vel ** 2)
-        tan_turn = math.tan(min(r.omega_max * self.dt, 1.4))
-        # both rows of a pair vanish with the speed (degenerate constraints: IPOPT's multipliers blow up when the
-        # robot waits); below a creep speed v_eps they are relaxed by omega v_eps^2 (tan v_eps^2), which the car
-        # can honour anyway: at zero speed it may turn on the spot
-        v_eps2 = self.creep_speed ** 2
-        prev_dir = ca.vertcat(hd, vel[1:N, :])
-        nxt = vel[1:, :]
-        rows = {
-            "speed": (ca.sum2(qd[1:, :] ** 2), -ca.inf, r.v_max ** 2),
-            "turn0": (_cross(hd, acc[0:1, :]), None, None),  # bounds +-omega_max v0 at solve time
-            "turn_pos": (r.omega_max * (v2[1:] + v_eps2) - _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
-            "turn_neg": (r.omega_max * (v2[1:] + v_eps2) + _cross(vel[1:, :], acc[1:, :]), 0, ca.inf),
-            "head_pos": (tan_turn * (_dot(prev_dir, nxt) + v_eps2) - _cross(prev_dir, nxt), 0, ca.inf),
-            "head_neg": (tan_turn * (_dot(prev_dir, nxt) + v_eps2) + _cross(prev_dir, nxt), 0, ca.inf),
-            "human": (d_h + s_h - par["margin_h"], 0, ca.inf),
-            "obstacle": (d_o + s_o - par["margin_o"], 0, ca.inf),
-        }
-        g_parts, lbg, ubg, self._rows = [], [], [], {}
-        start = 0
-        for name, (expr, lo, hi) in rows.items():
-            size = expr.shape[0]
-            self._rows[name] = slice(start, start + size)
-            start += size
-            g_parts.append(expr)
-            lbg.append(np.full(size, -np.inf if lo is None else float(lo)))
-            ubg.append(np.full(size, np.inf if hi is None else float(hi)))
-        self._lbg = np.concatenate(lbg)
-        self._ubg = np.concatenate(ubg)
-        goal = ca.repmat(ca.reshape(par["goal"], 1, 2), N, 1)
-        dist = ca.sqrt(ca.sum2((pos[1:, :] - goal) ** 2) + self.goal_smoothing ** 2)
-        cost = (w["progress"] * ca.sum1(dist) / N + w["terminal"] * dist[N - 1]
-                + w["accel"] * self.dt * ca.sum1(ca.sum2(acc ** 2))
-                + w["stop"] * par["stop"] * ca.sum2(vel[N, :] ** 2)
-                + w["penalty"] * (ca.sum1(s_h) + ca.sum1(s_o)))
-        g_all = ca.vertcat(*g_parts)
-        # Derivatives. The distance rows are written out by hand (value, gradient and Hessian of the grid
-        # spline, chained through the constant map from control points to sample positions); every other
-        # row and the cost are polynomial or cheap, and CasADi differentiates them symbolically in SX.
-        n_sdf = 2 * N
-        g_other = g_all[:-n_sdf]
-        lam_f = ca.SX.sym("lam_f")
-        lam_g = ca.SX.sym("lam_g", g_all.shape[0])
-        b0f = ca.sparsify(ca.DM(self._b0[1:, 2:]))  # sample positions 1..N from the free control points
-        eye, zero = ca.SX.eye(N), ca.SX(N, N)
-        jac_h = ca.horzcat(ca.diag(grad_h[0, :].T) @ b0f, ca.diag(grad_h[1, :].T) @ b0f, eye, zero)
-        jac_o = ca.horzcat(ca.diag(grad_o[0, :].T) @ b0f, ca.diag(grad_o[1, :].T) @ b0f, zero, eye)
-        jac = ca.vertcat(ca.jacobian(g_other, xs), jac_h, jac_o)
-        lam_h, lam_o = lam_g[-n_sdf:-N], lam_g[-N:]
-        weighted = [lam_h * hess_h[i, :].T + lam_o * hess_o[i, :].T for i in range(3)]
-        blocks = [b0f.T @ ca.diag(wgt) @ b0f for wgt in weighted]  # xx, xy, yy over the free points
-        n_p = n - 2
-        h_sdf = ca.blockcat([[blocks[0], blocks[1], ca.SX(n_p, 2 * N)],
-                             [blocks[1].T, blocks[2], ca.SX(n_p, 2 * N)],
-                             [ca.SX(2 * N, n_p), ca.SX(2 * N, n_p), ca.SX(2 * N, 2 * N)]])
-        hess = ca.triu(ca.hessian(lam_f * cost + ca.dot(lam_g[:-n_sdf], g_other), xs)[0]) + ca.triu(h_sdf)
-        core_in = [xs, ps, patch_h, patch_o]
-        core_fg = ca.Function("core_fg", core_in, [cost, g_all])
-        core_grad = ca.Function("core_grad", core_in, [cost, ca.gradient(cost, xs)])
-        core_jac = ca.Function("core_jac", core_in, [g_all, jac])
-        core_hess = ca.Function("core_hess", core_in + [lam_f, lam_g], [hess])
-
-        # one flat parameter vector [small parameters, human grids, obstacle grid]; the patches are gathered
-        # straight from it (no slicing of the large blocks, which would copy them at every evaluation)
-        x = ca.MX.sym("x", n_x)
-        p = ca.MX.sym("p", lay.total + G * G * N + Gs * Gs)
-        p_small = p[:lay.total]
-        mlam_f = ca.MX.sym("lam_f")
-        mlam_g = ca.MX.sym("lam_g", g_all.shape[0])
-        flat = p[patch_index(x, p_small)]  # one gather node; the indices are piecewise constant in x
-        patches = [ca.reshape(flat[:16 * N], 16, N), ca.reshape(flat[16 * N:], 16, N)]
-        f, g = core_fg(x, p_small, *patches)
-        f_, grad = core_grad(x, p_small, *patches)
-        g_, jac = core_jac(x, p_small, *patches)
-        hess_mx = core_hess(x, p_small, *patches, mlam_f, mlam_g)
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-                "ipopt.max_iter": self.max_iter, "ipopt.max_cpu_time": self.max_cpu_time,
-                "ipopt.tol": self.tol, "ipopt.acceptable_tol": 10 * self.tol, "ipopt.acceptable_iter": 3,
-                "error_on_fail": False,
-                "grad_f": ca.Function("grad_f", [x, p], [f_, grad], ["x", "p"], ["f", "grad_f_x"]),
-                "jac_g": ca.Function("jac_g", [x, p], [g_, jac], ["x", "p"], ["g", "jac_g_x"]),
-                "hess_lag": ca.Function("hess_lag", [x, p, mlam_f, mlam_g], [hess_mx],
-                                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
-        opts.update(self.ipopt_options)
-        problem = {"x": x, "p": p, "f": f, "g": g}
-        opts["calc_lam_p"] = False  # the sensitivity to the (large) parameter vector is never needed
-        self._solvers = {
-            "cold": _BufferedSolver(ca.nlpsol("safeplan_nlp_cold", "ipopt", problem, opts)),
-            # a warm start also restarts the barrier near the previous solution: small mu, primal and dual
-            # iterates kept close to where they are
-            "warm": _BufferedSolver(ca.nlpsol("safeplan_nlp_warm", "ipopt", problem, {
-                **opts, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": self.warm_mu,
-                "ipopt.warm_start_bound_push": 1e-6, "ipopt.warm_start_slack_bound_push": 1e-6,
-                "ipopt.warm_start_mult_bound_push": 1e-6, "ipopt.warm_start_bound_frac": 1e-6,
-                "ipopt.warm_start_slack_bound_frac": 1e-6, "ipopt.max_iter": self.warm_max_iter,
-                **self.warm_ipopt_options})),
-        }
-        self._n_x = n_x
-        self._n_free = n_free
+        """Build (or, with `reuse_solver`, fetch the shared) NLP and its cold and warm IPOPT solvers
+        (`nlp_formulation.formulate`, `nlp_solver.solvers_for`)."""
+        structure = NLPStructure(b0=self._b0, b1=self._b1, b2=self._b2, deriv=self._deriv, n_steps=self.n_steps,
+                                 dt=self.dt, grid_size=self.grid_size, obstacle_grid_size=self.obstacle_grid_size,
+                                 v_max=self.robot.v_max, omega_max=self.robot.omega_max,
+                                 creep_speed=self.creep_speed, goal_smoothing=self.goal_smoothing,
+                                 weights=tuple(sorted((k, float(v)) for k, v in self.weights.items())))
+        cold = ipopt_options(self.max_iter, self.max_cpu_time, self.tol, self.mumps_scaling, self.ipopt_options)
+        warm = warm_options(cold, self.warm_mu, self.warm_max_iter, self.warm_ipopt_options)
+        formulation, self._solvers = solvers_for(structure, cold, warm, shared=self.reuse_solver)
+        self._formulation = formulation
+        self._layout = formulation.layout
+        self._rows = formulation.rows
+        self._lbg, self._ubg = formulation.lbg, formulation.ubg
+        self._coef_sizes = formulation.coefficient_sizes
+        self._n_x = formulation.n_x
+        self._n_free = formulation.n_free
 
     # -- per call ------------------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -551,84 +326,6 @@ class NLPPlanner(Planner):
         predicted = self.basis.basis([shift]) @ self._warm["points"]
         return float(np.linalg.norm(predicted[0] - problem.state[:2])) < 0.5
 
-    def _guess_positions(self, problem: Problem, name: str, target, ctx) -> np.ndarray:
-        """Initial-guess sample positions (N+1, 2) for attempt `name`; never at zero speed."""
-        ts = self.sample_times
-        x0, th = problem.state[:2], problem.state[2]
-        v_min = 0.1 * self.robot.v_max
-        if name == "warm":
-            shift = problem.t0 - self._warm["t0"]
-            tau = ts + shift
-            inside = tau <= self.horizon
-            old = self._warm["points"]
-            pos = np.empty((len(ts), 2))
-            pos[inside] = self.basis.basis(tau[inside]) @ old
-            end = self.basis.basis([self.horizon]) @ old
-            end_v = self.basis.basis([self.horizon], 1) @ old
-            pos[~inside] = end + end_v * (tau[~inside] - self.horizon)[:, None]
-            pos += (x0 - pos[0])[None]  # re-anchor at the actual start
-            speed = np.linalg.norm(np.diff(pos, axis=0), axis=1) / self.dt
-            if speed.min() < v_min:
-                pos += v_min * ts[:, None] * np.array([math.cos(th), math.sin(th)])[None]
-            return pos
-        if name == "cold_slow":  # creep along the heading: the guess for waiting
-            return x0 + v_min * ts[:, None] * np.array([math.cos(th), math.sin(th)])[None]
-        return self._best_cold_guess(problem, target, ctx)
-
-    def _pursuit(self, x0, heading: float, via, target, speed: float) -> np.ndarray:
-        """Sample positions (N+1, 2) of the car driving at `speed` m/s toward `via` (until within 0.3 m), then toward
-        `target`, turning at most 0.8 omega_max: a Dubins-feasible curve, never at zero speed."""
-        v_min = 0.1 * self.robot.v_max
-        pos = np.empty((self.n_steps + 1, 2))
-        x, y = float(x0[0]), float(x0[1])
-        aim = via if via is not None else target
-        w_max = 0.8 * self.robot.omega_max
-        for k in range(self.n_steps + 1):
-            pos[k] = x, y
-            if via is not None and math.hypot(aim[0] - x, aim[1] - y) < 0.3:
-                aim = target
-            bearing = math.atan2(aim[1] - y, aim[0] - x)
-            turn = min(max(math.remainder(bearing - heading, 2 * math.pi) / self.dt, -w_max), w_max)
-            remaining = math.hypot(target[0] - x, target[1] - y)
-            v = max(v_min, min(speed, remaining / self.dt))
-            heading += turn * self.dt
-            x += v * self.dt * math.cos(heading)
-            y += v * self.dt * math.sin(heading)
-        return pos
-
-    def _best_cold_guess(self, problem: Problem, target, ctx) -> np.ndarray:
-        """The least-colliding of a few Dubins-feasible guesses: straight for the target, or around a via point
-        0.6 or 1.2 m to either side of the way there, at 0.8, 0.4 and 0.15 v_max; ties go to the one ending
-        nearest the target. Scored on the distance grids (cheap), so IPOPT starts outside the sets if it can."""
-        x0, th = problem.state[:2], problem.state[2]
-        to = np.asarray(target, dtype=float) - x0
-        dist = float(np.hypot(*to))
-        ahead = to / dist if dist > 1e-9 else np.array([math.cos(th), math.sin(th)])
-        side = np.array([-ahead[1], ahead[0]])
-        mid = x0 + ahead * min(dist, self.robot.v_max * self.horizon) / 2
-        vias = [None] + [mid + off * side for off in (-1.2, -0.6, 0.6, 1.2)]
-        guesses = [self._pursuit(x0, th, via, target, f * self.robot.v_max) for via in vias
-                   for f in (0.8, 0.4, 0.15)]
-        pos = np.stack(guesses)  # (G, N+1, 2)
-        short_h = np.maximum(ctx["margin_h"] - ctx["humans"].lookup(pos[:, 1:]), 0).sum(axis=1)
-        short_o = np.maximum(ctx["margin_o"] - ctx["obstacles"].lookup(pos[:, 1:].reshape(-1, 1, 2))[:, 0]
-                             .reshape(len(guesses), -1), 0).sum(axis=1)
-        end = np.hypot(*(pos[:, -1] - target).T)
-        best = int(np.lexsort((end, np.round(short_h + short_o, 3)))[0])
-        return guesses[best]
-
-    def _limit_speed(self, points: np.ndarray, cap: float) -> np.ndarray:
-        """Control points (n, 2) whose derivative control points are at most `cap` m/s (a guess repair: each
-        too-long control-polygon leg is shortened and every later point moved with it)."""
-        pts = points.copy()
-        scale = np.abs(self._deriv[np.arange(len(pts) - 1), np.arange(1, len(pts))])  # 3 / knot span per leg
-        for i in range(1, len(pts) - 1):
-            leg = pts[i + 1] - pts[i]
-            speed = scale[i] * float(np.hypot(*leg))
-            if speed > cap:
-                pts[i + 1:] += (leg * (cap / speed) - leg)[None]
-        return pts
-
     def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
         if name == "turn":
             return turn_then(self.robot, problem, times, ctx["target"], self.brake_decel,
@@ -679,27 +376,6 @@ class NLPPlanner(Planner):
         if slack.max(initial=0.0) > 1e-6:
             msg += f"; collision rows violated by up to {slack.max():.3f} m in the grid model"
         return Attempt(controls, iters, msg, diag)
-
-    def _shifted_duals(self, shift: float) -> tuple[np.ndarray, np.ndarray]:
-        """The previous multipliers moved `shift` seconds ahead: per-sample rows by whole samples (the tail
-        repeats the last sample), per-control-point rows by whole knot intervals."""
-        lam_g, lam_x = self._warm["lam_g"].copy(), self._warm["lam_x"].copy()
-        m = int(round(shift / self.dt))
-        knot = self.basis.knots[4] - self.basis.knots[3]
-        mc = int(round(shift / knot))
-
-        def shift_block(v, by):
-            if by <= 0 or len(v) == 0:
-                return v
-            by = min(by, len(v) - 1)
-            return np.concatenate([v[by:], np.repeat(v[-1:], by)])
-
-        for name, sl in self._rows.items():
-            lam_g[sl] = shift_block(lam_g[sl], mc if name == "speed" else (0 if name == "turn0" else m))
-        n_free, N = self._n_free, self.n_steps
-        lam_x[n_free:n_free + N] = shift_block(lam_x[n_free:n_free + N], m)
-        lam_x[n_free + N:] = shift_block(lam_x[n_free + N:], m)
-        return lam_g, lam_x
 
     def _accepted(self, problem: Problem, times, attempt: Attempt, plan) -> None:
         d = attempt.diagnostics
