@@ -25,12 +25,20 @@ all episodes, cpu_s_per_later_episode over all but each worker's first (which al
 its loads of Numba's cache and of the tables: what an episode costs in a long sweep). Target: at least 5x the
 episodes per minute with the cache.
 
+The NLP planner's settings (issue 11's cheaper replan): each cache setting runs with the planner of before
+(`planner_before`: `reuse_solver = false`, `lean_ipopt = false`, `compiled = false`, a fresh NLP per episode
+and IPOPT's and CasADi's defaults) and, with the cache on, also with the planner of after (`planner_after`:
+the built NLP shared by the episodes of a worker, MUMPS scaling off, and, unless `--no-compiled`, the core
+functions as compiled C, compiled before anything is timed). Issue 11's ratio is `speedup_vs_before` = the
+rate of (cache on, planner after) over the rate of (cache off, planner before) with the same workers.
+
     python benchmarks/bench_sweep.py [--seeds 3] [--duration 6] [--repeats 2] [--json]
     python benchmarks/bench_sweep.py --recorded [--scenes students001 crowds_zara02] [--windows 2] [--duration 12]
-                                     [--planner nlp] [--repeats 1] [--json] [--write-docs]
+                                     [--planner nlp] [--repeats 1] [--no-compiled] [--json] [--write-docs]
 """
 from __future__ import annotations
 
+import json
 import os
 import sys
 import tempfile
@@ -54,13 +62,22 @@ def bench_sweep(seeds: int, duration: float):
     }, source="bench_sweep", base=ROOT)
 
 
-def recorded_sweep(scenes, windows: int, duration: float, planner: str, cache: bool):
+#: The NLP planner's settings of before and after the cheaper replan (`[planner.nlp]` keys).
+PLANNER_BEFORE = {"reuse_solver": False, "lean_ipopt": False, "compiled": False}
+PLANNER_AFTER = {"reuse_solver": True, "lean_ipopt": True, "compiled": True}
+
+
+def recorded_sweep(scenes, windows: int, duration: float, planner: str, cache: bool, nlp_options: dict | None = None,
+                   label: str = ""):
     """The small recorded-benchmark sweep: `windows` windows of each scene, the BA-FRS (cache on or off), one
-    planner."""
+    planner (with the NLP planner, `nlp_options` as its `[planner.nlp]` keys)."""
     from safeplan.sweep import sweep_from_dict
+    settings = {"predictor.bafrs.cache": cache}
+    if planner == "nlp":
+        settings.update({f"planner.nlp.{k}": v for k, v in (nlp_options or {}).items()})
     return sweep_from_dict({
-        "name": f"bench-recorded-cache-{str(cache).lower()}",
-        "set": {"predictor.bafrs.cache": cache},
+        "name": f"bench-recorded-cache-{str(cache).lower()}{label}",
+        "set": settings,
         "recorded": [{"scenes": list(scenes), "windows": windows, "duration": duration,
                       "set": {"predictor.r0": 0.2, "run.duration": duration}}],
         "axes": {"predictor": ["bafrs"], "planner": [planner], "seeds": 1},
@@ -92,31 +109,55 @@ def recorded_main(args) -> int:
             for t in times:
                 table.build(list(t), processes=2)
         build_wall = time.perf_counter() - w0
-        sweeps = {cache: recorded_sweep(scenes, args.windows, args.duration, args.planner, cache)
-                  for cache in (True, False)}
-        configs = [(cache, workers) for cache in (True, False) for workers in (1, 2)]
+        after = dict(PLANNER_AFTER, compiled=not args.no_compiled)
+        if args.planner == "nlp" and after["compiled"]:
+            # compile the NLP's core functions into the cache before anything is timed (as the tables are)
+            from safeplan.factory import build_planner
+            w = window_scenarios(scenes=scenes[:1], windows=1, duration=args.duration)[0]
+            sc = scenario_from_dict({**w.data, "planner": {**w.data.get("planner", {}),
+                                                           "nlp": {**w.data.get("planner", {}).get("nlp", {}),
+                                                                   **after}}})
+            c0 = time.perf_counter()
+            status = build_planner(sc, "nlp").compiled_status
+            compile_wall = time.perf_counter() - c0
+            if not status.startswith(("compiled", "loaded")):
+                print(f"bench_sweep: {status}; the planner of after runs uncompiled", file=sys.stderr)
+        else:
+            status, compile_wall = "not asked", 0.0
+        variants = {"before": PLANNER_BEFORE, "after": after}
+        # (cache, planner settings): cache off with the planner of before (the old path), cache on with both
+        runs = [(False, "before"), (True, "before"), (True, "after")] if args.planner == "nlp" else [(False, "before"),
+                                                                                                    (True, "before")]
+        sweeps = {(cache, pv): recorded_sweep(scenes, args.windows, args.duration, args.planner, cache,
+                                              variants[pv], label=f"-planner-{pv}")
+                  for cache, pv in runs}
+        configs = [(cache, pv, workers) for cache, pv in runs for workers in (1, 2)]
         best: dict = {}
         for rep in range(args.repeats):             # interleaved, so a busy spell hits every configuration
-            for cache, workers in configs:
+            for cache, pv, workers in configs:
                 load = os.getloadavg()[0]
-                r = timed(sweeps[cache], tmp / f"{cache}-{workers}-{rep}", workers=workers)
+                r = timed(sweeps[(cache, pv)], tmp / f"{cache}-{pv}-{workers}-{rep}", workers=workers)
                 r["load_before"] = load
-                key = (cache, workers)
+                key = (cache, pv, workers)
                 if key not in best or r["episodes_per_min"] > best[key]["episodes_per_min"]:
                     best[key] = r
     rows = []
-    for cache, workers in configs:
-        r = best[(cache, workers)]
-        off = best[(False, workers)]
-        rows.append({"bafrs_cache": cache, "workers": workers, **r,
-                     "speedup_vs_cache_off": r["episodes_per_min"] / off["episodes_per_min"],
-                     "cpu_speedup_vs_cache_off": off["cpu_s_per_episode"] / r["cpu_s_per_episode"],
-                     "later_cpu_speedup_vs_cache_off": off["cpu_s_per_later_episode"] / r["cpu_s_per_later_episode"]})
-    emit(f"recorded-benchmark sweep throughput, BA-FRS cache on (after) vs off (before); best of {args.repeats} "
-         "interleaved runs", rows, args.json,
-         meta={"scenes": "+".join(scenes), "windows_per_scene": args.windows, "episodes": len(sweeps[True]),
+    for cache, pv, workers in configs:
+        r = best[(cache, pv, workers)]
+        off = best[(False, "before", workers)]
+        rows.append({"bafrs_cache": cache, "planner": pv if args.planner == "nlp" else args.planner,
+                     "workers": workers, **r,
+                     "speedup_vs_before": r["episodes_per_min"] / off["episodes_per_min"],
+                     "cpu_speedup_vs_before": off["cpu_s_per_episode"] / r["cpu_s_per_episode"],
+                     "later_cpu_speedup_vs_before": off["cpu_s_per_later_episode"] / r["cpu_s_per_later_episode"]})
+    first = next(iter(sweeps.values()))
+    emit(f"recorded-benchmark sweep throughput: before (BA-FRS cache off, planner before) vs the cache and the "
+         f"planner of after; best of {args.repeats} interleaved runs", rows, args.json,
+         meta={"scenes": "+".join(scenes), "windows_per_scene": args.windows, "episodes": len(first),
                "duration_s": args.duration, "predictor": "bafrs", "planner": args.planner, "cores": os.cpu_count(),
-               "tables": len(shared), "table_build_wall_s_2proc": round(build_wall, 1)})
+               "tables": len(shared), "table_build_wall_s_2proc": round(build_wall, 1),
+               "planner_before": json.dumps(PLANNER_BEFORE), "planner_after": json.dumps(after),
+               "nlp_compile_wall_s": round(compile_wall, 1), "nlp_compiled_status": status.split(" (")[0]})
     write_docs(args, "bench_sweep_recorded" + ("" if args.planner == "nlp" else f"_{args.planner}"))
     return 0
 
@@ -152,6 +193,8 @@ def main() -> int:
     p.add_argument("--scenes", nargs="+", default=["students001", "crowds_zara02"], help="--recorded: the scenes")
     p.add_argument("--windows", type=int, default=2, help="--recorded: windows per scene")
     p.add_argument("--planner", default="nlp", help="--recorded: the planner")
+    p.add_argument("--no-compiled", action="store_true",
+                   help="--recorded: the NLP planner of after without compiled core functions")
     p.set_defaults(repeats=None)                   # 2 for the default sweep, 1 with --recorded
     args = p.parse_args()
     if args.recorded:

@@ -160,10 +160,17 @@ class NLPPlanner(InitialGuesses, Planner):
         Share the built NLP and its IPOPT solvers with the other planners of equal settings in this process and
         thread (`nlp_solver.solvers_for`; built once instead of once per planner); default True. Plans are the
         same either way (a solve depends only on its inputs).
-    mumps_scaling : bool, optional
-        Let MUMPS scale the KKT matrix (IPOPT's `mumps_scaling` and `mumps_permuting_scaling` at their
-        defaults); default False (both 0): cheaper iterations on this small, well-scaled NLP. An
-        `ipopt_options` entry for either overrides it.
+    lean_ipopt : bool, optional
+        Default True: MUMPS does not scale the KKT matrix (IPOPT's `mumps_scaling` and
+        `mumps_permuting_scaling` 0: cheaper iterations on this small, well-scaled NLP) and CasADi does not build
+        the unused gradient of the Lagrangian (`nlp_solver.ipopt_options`); False: IPOPT's and CasADi's
+        defaults. An `ipopt_options` entry overrides either IPOPT setting.
+    compiled : bool, optional
+        Evaluate the NLP's core functions (cost, rows, Jacobian, Hessian) as C compiled with the system's C
+        compiler, cached on disk in `<cache>/nlp/` (`nlp_compiled`): the first planner of a structure on a
+        machine compiles it (tens of seconds), later ones load it; each IPOPT iteration is then about a
+        quarter cheaper. When compiling fails the SX functions are used and `compiled_status` says why; the
+        plans are the same either way. Default False.
 
     Raises
     ------
@@ -184,7 +191,7 @@ class NLPPlanner(InitialGuesses, Planner):
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
                  goal_smoothing: float = 0.05, warm_slack: float = 0.1, reuse_solver: bool = True,
-                 mumps_scaling: bool = False):
+                 lean_ipopt: bool = True, compiled: bool = False):
         self._set_robot_and_horizon(robot, horizon, dt)
         self.turn_first = bool(turn_first)
         if n_control_points is None:
@@ -217,7 +224,8 @@ class NLPPlanner(InitialGuesses, Planner):
         self.warm_slack = float(warm_slack) if math.isinf(float(warm_slack)) else _positive_finite(
             "warm_slack", warm_slack, allow_zero=True)
         self.reuse_solver = bool(reuse_solver)
-        self.mumps_scaling = bool(mumps_scaling)
+        self.lean_ipopt = bool(lean_ipopt)
+        self.compiled = bool(compiled)
         self.max_cpu_time = _positive_finite("max_cpu_time", max_cpu_time)
         self.tol = _positive_finite("tol", tol)
         self.warm_mu = _positive_finite("warm_mu", warm_mu)
@@ -250,10 +258,13 @@ class NLPPlanner(InitialGuesses, Planner):
                                  v_max=self.robot.v_max, omega_max=self.robot.omega_max,
                                  creep_speed=self.creep_speed, goal_smoothing=self.goal_smoothing,
                                  weights=tuple(sorted((k, float(v)) for k, v in self.weights.items())))
-        cold = ipopt_options(self.max_iter, self.max_cpu_time, self.tol, self.mumps_scaling, self.ipopt_options)
+        cold = ipopt_options(self.max_iter, self.max_cpu_time, self.tol, self.lean_ipopt, self.ipopt_options)
         warm = warm_options(cold, self.warm_mu, self.warm_max_iter, self.warm_ipopt_options)
-        formulation, self._solvers = solvers_for(structure, cold, warm, shared=self.reuse_solver)
+        formulation, self._solvers = solvers_for(structure, cold, warm, shared=self.reuse_solver,
+                                                 compiled=self.compiled)
         self._formulation = formulation
+        #: whether the NLP's core functions run as compiled C, and if not why (`nlp_compiled.compile_core`)
+        self.compiled_status = formulation.compiled_status
         self._layout = formulation.layout
         self._rows = formulation.rows
         self._lbg, self._ubg = formulation.lbg, formulation.ubg

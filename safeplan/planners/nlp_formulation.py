@@ -179,6 +179,8 @@ class Formulation:
         Number of control-point variables, 2 (n - 2).
     coefficient_sizes : tuple of int
         (G * G * N, Gs * Gs): the grid coefficients after the small parameters in p.
+    compiled_status : str
+        Whether the core functions are compiled C (`nlp_compiled.compile_core`'s report).
     """
 
     problem: dict
@@ -190,9 +192,10 @@ class Formulation:
     n_x: int
     n_free: int
     coefficient_sizes: tuple
+    compiled_status: str = "not compiled: not asked (compiled=False)"
 
 
-def formulate(s: NLPStructure, function_options: dict | None = None) -> Formulation:
+def formulate(s: NLPStructure, compiled: bool = False) -> Formulation:
     """Build the NLP for a structure: an SX core (cost, rows, derivatives) fed by an MX gather of the patches.
 
     The grid coefficients (tens of thousands of numbers) are parameters, but only the 16 coefficients around
@@ -202,15 +205,15 @@ def formulate(s: NLPStructure, function_options: dict | None = None) -> Formulat
     ----------
     s : NLPStructure
         The structure.
-    function_options : dict or None, optional
-        Options of the four SX core Functions (e.g. CasADi's jit options); None: CasADi's defaults.
+    compiled : bool, optional
+        Evaluate the four SX core functions as compiled C (`nlp_compiled.compile_core`; the SX functions when
+        that fails); default False.
 
     Returns
     -------
     Formulation
         The expressions, derivative Functions, row slices and bounds.
     """
-    fopts = dict(function_options or {})
     n, N, G, Gs = s.b0.shape[1], s.n_steps, s.grid_size, s.obstacle_grid_size
     w = dict(s.weights)
     lay = Layout()
@@ -306,10 +309,14 @@ def formulate(s: NLPStructure, function_options: dict | None = None) -> Formulat
                          [ca.SX(2 * N, n_p), ca.SX(2 * N, n_p), ca.SX(2 * N, 2 * N)]])
     hess = ca.triu(ca.hessian(lam_f * cost + ca.dot(lam_g[:-n_sdf], g_other), xs)[0]) + ca.triu(h_sdf)
     core_in = [xs, ps, patch_h, patch_o]
-    core_fg = ca.Function("core_fg", core_in, [cost, g_all], fopts)
-    core_grad = ca.Function("core_grad", core_in, [cost, ca.gradient(cost, xs)], fopts)
-    core_jac = ca.Function("core_jac", core_in, [g_all, jac], fopts)
-    core_hess = ca.Function("core_hess", core_in + [lam_f, lam_g], [hess], fopts)
+    core_fg = ca.Function("core_fg", core_in, [cost, g_all])
+    core_grad = ca.Function("core_grad", core_in, [cost, ca.gradient(cost, xs)])
+    core_jac = ca.Function("core_jac", core_in, [g_all, jac])
+    core_hess = ca.Function("core_hess", core_in + [lam_f, lam_g], [hess])
+    status = "not compiled: not asked (compiled=False)"
+    if compiled:
+        from .nlp_compiled import compile_core
+        (core_fg, core_grad, core_jac, core_hess), status = compile_core([core_fg, core_grad, core_jac, core_hess])
 
     # one flat parameter vector [small parameters, human grids, obstacle grid]; the patches are gathered
     # straight from it (no slicing of the large blocks, which would copy them at every evaluation)
@@ -331,4 +338,4 @@ def formulate(s: NLPStructure, function_options: dict | None = None) -> Formulat
                                 ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])}
     return Formulation(problem={"x": x, "p": p, "f": f, "g": g}, derivatives=derivatives, layout=lay,
                        rows=row_slices, lbg=np.concatenate(lbg), ubg=np.concatenate(ubg), n_x=n_x, n_free=n_free,
-                       coefficient_sizes=(G * G * N, Gs * Gs))
+                       coefficient_sizes=(G * G * N, Gs * Gs), compiled_status=status)

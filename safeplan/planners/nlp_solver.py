@@ -62,19 +62,21 @@ class BufferedSolver:
         return {n: v.copy() for n, v in self.outputs.items()}, dict(self._buffer.stats())
 
 
-def ipopt_options(max_iter: int, max_cpu_time: float, tol: float, mumps_scaling: bool, extra: dict) -> dict:
+def ipopt_options(max_iter: int, max_cpu_time: float, tol: float, lean: bool, extra: dict) -> dict:
     """nlpsol options of the cold solver: silent, the limits and tolerances, and `extra` ("ipopt."-prefixed).
 
-    With `mumps_scaling` False, MUMPS's own row/column scaling and permuting scaling of the KKT matrix are off
-    (`mumps_scaling = 0`, `mumps_permuting_scaling = 0`); on the planner's small, well-scaled KKT systems they
-    cost about a sixth of the time per iteration and do not change the iterates' course.
+    With `lean`: MUMPS's own row/column scaling and permuting scaling of the KKT matrix are off
+    (`mumps_scaling = 0`, `mumps_permuting_scaling = 0`; on the planner's small, well-scaled KKT systems they cost
+    about a sixth of the time per iteration, and the iterates' course stays the same to within a few iterations
+    in a thousand), and CasADi does not build the gradient of the Lagrangian (`no_nlp_grad`; it is never used:
+    the solution and multipliers are bit-identical without it).
     """
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
             "ipopt.max_iter": int(max_iter), "ipopt.max_cpu_time": float(max_cpu_time),
             "ipopt.tol": float(tol), "ipopt.acceptable_tol": 10 * float(tol), "ipopt.acceptable_iter": 3,
             "error_on_fail": False, "calc_lam_p": False}  # the sensitivity to the (large) parameters is never needed
-    if not mumps_scaling:
-        opts.update({"ipopt.mumps_scaling": 0, "ipopt.mumps_permuting_scaling": 0})
+    if lean:
+        opts.update({"ipopt.mumps_scaling": 0, "ipopt.mumps_permuting_scaling": 0, "no_nlp_grad": True})
     opts.update(extra)
     return opts
 
@@ -96,7 +98,8 @@ def build_solvers(formulation: Formulation, cold: dict, warm: dict) -> dict:
             "warm": BufferedSolver(ca.nlpsol("safeplan_nlp_warm", "ipopt", formulation.problem, {**opts, **warm}))}
 
 
-def solvers_for(structure: NLPStructure, cold: dict, warm: dict, shared: bool = True) -> tuple[Formulation, dict]:
+def solvers_for(structure: NLPStructure, cold: dict, warm: dict, shared: bool = True,
+                compiled: bool = False) -> tuple[Formulation, dict]:
     """The formulation and solver pair for a structure and option sets: built anew, or (`shared`) the pair this
     process and thread built before for equal arguments.
 
@@ -108,6 +111,8 @@ def solvers_for(structure: NLPStructure, cold: dict, warm: dict, shared: bool = 
         nlpsol options of the cold and warm solvers (`ipopt_options`, `warm_options`).
     shared : bool, optional
         Reuse a pair built before in this thread (default True).
+    compiled : bool, optional
+        Core functions as compiled C (`nlp_formulation.formulate`); default False.
 
     Returns
     -------
@@ -115,15 +120,16 @@ def solvers_for(structure: NLPStructure, cold: dict, warm: dict, shared: bool = 
         The formulation and {"cold": BufferedSolver, "warm": BufferedSolver}.
     """
     if not shared:
-        formulation = formulate(structure)
+        formulation = formulate(structure, compiled)
         return formulation, build_solvers(formulation, cold, warm)
-    key = (threading.get_ident(), structure.key(), repr(sorted(cold.items())), repr(sorted(warm.items())))
+    key = (threading.get_ident(), structure.key(), bool(compiled), repr(sorted(cold.items())),
+           repr(sorted(warm.items())))
     with _LOCK:
         hit = _SHARED.get(key)
         if hit is not None:
             _SHARED.move_to_end(key)
             return hit
-    formulation = formulate(structure)
+    formulation = formulate(structure, compiled)
     built = (formulation, build_solvers(formulation, cold, warm))
     with _LOCK:
         _SHARED[key] = built
