@@ -87,7 +87,7 @@ def compile_core(functions: list, folder: Path | None = None) -> tuple[list, str
         for f in functions:
             gen.add(f)
         code = gen.dump()
-    except Exception as exc:  # CasADi cannot generate code for these functions
+    except RuntimeError as exc:  # CasADi cannot generate code for these functions
         return functions, f"not compiled: code generation failed ({type(exc).__name__}: {exc})"
     digest = hashlib.sha256("\n".join([code, compiler, *FLAGS]).encode()).hexdigest()[:20]
     folder = Path(folder) if folder is not None else cache_folder()
@@ -102,7 +102,7 @@ def compile_core(functions: list, folder: Path | None = None) -> tuple[list, str
                 source.write_text(code)
                 built = Path(tmp) / library.name
                 run = subprocess.run([compiler, *FLAGS, str(source), "-o", str(built), "-lm"], capture_output=True,
-                                     text=True, timeout=COMPILE_TIMEOUT)
+                                     text=True, timeout=COMPILE_TIMEOUT, check=False)
                 if run.returncode != 0:
                     return functions, (f"not compiled: {compiler} failed (exit {run.returncode}): "
                                        f"{run.stderr.strip()[:300]}")
@@ -111,7 +111,7 @@ def compile_core(functions: list, folder: Path | None = None) -> tuple[list, str
             return functions, f"not compiled: {type(exc).__name__}: {exc}"
     try:
         compiled = [ca.external(f.name(), str(library)) for f in functions]
-    except Exception as exc:  # a library that does not load
+    except RuntimeError as exc:  # a library that does not load
         return functions, f"not compiled: {library} did not load ({type(exc).__name__}: {exc})"
     if not _agrees(compiled, functions):
         return functions, f"not compiled: {library} does not reproduce the SX functions"
