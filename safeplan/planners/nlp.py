@@ -53,6 +53,14 @@ then cold from a crawl along the heading; then the braking plan (`Planner.plan`)
 exactly the inputs a fresh planner would (the cached grids depend only on the query), and IPOPT is
 deterministic, so the warm receding horizon never fails where a cold solve succeeds. IPOPT prints nothing;
 solver exceptions become failed attempts.
+
+Cost per replan (`NLPPlanner` options; the plans are verified by the exact check whatever they are):
+`reuse_solver` shares the built NLP and solvers among the planners of equal settings in a process (a sweep
+builds a planner per episode), `lean_ipopt` turns off MUMPS's scaling of the small KKT systems and an unused
+CasADi function, `compiled` evaluates the core functions as C compiled once per machine (`nlp_compiled`).
+
+Modules: the NLP's expressions (`nlp_formulation`), the IPOPT solvers and their sharing (`nlp_solver`), the
+compiled core (`nlp_compiled`), the initial guesses and warm starts (`nlp_guess`), the attempts (this module).
 """
 from __future__ import annotations
 
