@@ -26,8 +26,7 @@ from _common import emit, parser
 
 def profile(scenarios, nlp_options: dict) -> tuple[list, dict]:
     """Run the scenarios with the NLP planner and `nlp_options`; (per-attempt rows, per-episode CPU split)."""
-    from safeplan.planners import nlp
-    from safeplan.planners import nlp_solver
+    from safeplan.planners import nlp, nlp_solver
     from safeplan.scenario import scenario_from_dict
     from safeplan.simulate import simulate
 
