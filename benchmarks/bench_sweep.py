@@ -46,7 +46,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import emit, parser, write_docs  # noqa: E402
+from _common import emit, parser, write_docs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -87,9 +87,9 @@ def recorded_sweep(scenes, windows: int, duration: float, planner: str, cache: b
 def recorded_main(args) -> int:
     """The `--recorded` benchmark: cache on vs off, 1 and 2 local workers, warm cache; one table."""
     from reach import cache as rcache
-    from safeplan.scenario import scenario_from_dict
     from safeplan.factory import build_predictor
     from safeplan.recorded import window_scenarios
+    from safeplan.scenario import scenario_from_dict
     scenes = args.scenes
     with tempfile.TemporaryDirectory(prefix="bench-sweep-recorded-") as tmp:
         tmp = Path(tmp)
@@ -207,7 +207,7 @@ def main() -> int:
     from dask.distributed import LocalCluster
 
     from safeplan.sweep import thread_env
-    configs = [("local pool, 1 worker", dict(workers=1)), ("local pool, 2 workers", dict(workers=2)),
+    configs = [("local pool, 1 worker", {"workers": 1}), ("local pool, 2 workers", {"workers": 2}),
                ("Dask LocalCluster, 2 workers", "dask")]
     best: dict = {}
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
@@ -233,8 +233,8 @@ def main() -> int:
     for r in rows:
         r["speedup"] = r["episodes_per_min"] / base
         r.setdefault("cluster_start_s", 0.0)
-    emit("sweep throughput (misspecified_goal, 3 predictors x 2 planners; best of %d interleaved runs)"
-         % args.repeats, rows, args.json,
+    emit(f"sweep throughput (misspecified_goal, 3 predictors x 2 planners; best of {args.repeats} interleaved runs)",
+         rows, args.json,
          meta={"episodes": len(sweep), "duration_s": args.duration, "cores": os.cpu_count(),
                "threads_per_episode": 1})
     write_docs(args, "bench_sweep")

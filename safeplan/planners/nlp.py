@@ -241,7 +241,8 @@ class NLPPlanner(InitialGuesses, Planner):
                               for k, v in dict(ipopt_options or {}).items()}
         self.warm_ipopt_options = {f"ipopt.{k}" if not k.startswith("ipopt.") else k: v
                                    for k, v in dict(warm_ipopt_options or {}).items()}
-        self.weights = dict(progress=w_progress, terminal=w_terminal, accel=w_accel, stop=w_stop, penalty=penalty)
+        self.weights = {"progress": w_progress, "terminal": w_terminal, "accel": w_accel, "stop": w_stop,
+                        "penalty": penalty}
         for k, v in self.weights.items():
             _positive_finite(f"w_{k}" if k != "penalty" else "penalty", v, allow_zero=True)
         self.basis = ClampedCubic(n_cp, self.horizon)
@@ -365,9 +366,9 @@ class NLPPlanner(InitialGuesses, Planner):
         # from far off, the warm start's tiny barrier parameter makes IPOPT creep
         warm = name == "warm" and float(slack0.sum()) <= self.warm_slack
         solver = self._solvers["warm" if warm else "cold"]
-        args = dict(x0=x_init, p=ctx["params"], lbg=ctx["lbg"], ubg=ctx["ubg"],
-                    lbx=np.concatenate([np.full(self._n_free, -np.inf), np.zeros(2 * self.n_steps)]),
-                    ubx=np.full(self._n_x, np.inf))
+        args = {"x0": x_init, "p": ctx["params"], "lbg": ctx["lbg"], "ubg": ctx["ubg"],
+                "lbx": np.concatenate([np.full(self._n_free, -np.inf), np.zeros(2 * self.n_steps)]),
+                "ubx": np.full(self._n_x, np.inf)}
         if warm:
             args["lam_g0"], args["lam_x0"] = self._shifted_duals(problem.t0 - self._warm["t0"])
         sol, stats = solver.solve(**args)
