@@ -176,8 +176,8 @@ class NLPPlanner(InitialGuesses, Planner):
     compiled : bool, optional
         Evaluate the NLP's core functions (cost, rows, Jacobian, Hessian) as C compiled with the system's C
         compiler, cached on disk in `<cache>/nlp/` (`nlp_compiled`): the first planner of a structure on a
-        machine compiles it (tens of seconds), later ones load it; each IPOPT iteration is then about a
-        quarter cheaper. When compiling fails the SX functions are used and `compiled_status` says why; the
+        machine compiles it (about a minute for the default horizon), later ones load it; the function
+        evaluations are then about 1.6 times as fast. When compiling fails the SX functions are used and `compiled_status` says why; the
         plans are the same either way. Default False.
 
     Raises

@@ -1,8 +1,8 @@
 """The NLP's SX core functions compiled to C, cached on disk: `NLPPlanner(compiled=True)`.
 
-CasADi evaluates an SX function in its virtual machine; the same function as compiled C is about twice as fast,
-and the planner's core functions (cost, rows, their Jacobian and Lagrangian Hessian) are a quarter to a third
-of an IPOPT solve. `compile_core` writes the four functions' C code (`casadi.CodeGenerator`), compiles it once
+CasADi evaluates an SX function in its virtual machine; the same function as compiled C is about 1.6 times as
+fast, and the planner's core functions (cost, rows, their Jacobian and Lagrangian Hessian) are a quarter to a
+third of an IPOPT solve. `compile_core` writes the four functions' C code (`casadi.CodeGenerator`), compiles it once
 with the system's C compiler into a shared library named by the SHA-256 of the code and the compiler command,
 in `<cache>/nlp/` (`<cache>` = `$SAFEPLAN_CACHE`, else `$XDG_CACHE_HOME/safeplan`, else `~/.cache/safeplan`),
 and loads it (`casadi.external`). Later planners (in any process) with the same structure load the library
