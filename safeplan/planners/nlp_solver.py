@@ -1,7 +1,7 @@
 """IPOPT solvers of `NLPPlanner`'s NLP: the cold and warm nlpsol pair, called through `Function.buffer()`, and the
 per-process store that lets planners of equal settings share one built pair.
 
-Building the pair (the symbolic NLP, its derivatives and two nlpsol instances) costs a few tenths of a second;
+Building the pair (the symbolic NLP, its derivatives and two nlpsol instances) costs about 0.1 s of CPU;
 a sweep makes a new planner for every episode. With `shared=True` (the default of `NLPPlanner(reuse_solver=...)`)
 the pair is built once per process and thread for each distinct structure and set of IPOPT settings, and kept
 (the most recent `SHARED_LIMIT` of them). Sharing is safe because a solve depends only on its inputs (the
