@@ -78,6 +78,7 @@ def profile(scenarios, nlp_options: dict) -> tuple[list, dict]:
                 stats.clear()
                 cpu.clear()
                 current.clear()
+                continue
             c = time.process_time()
             ep = simulate(sc, "bafrs", "nlp", keep_occupancies=False)
             cpu["episode"] += time.process_time() - c
@@ -85,7 +86,7 @@ def profile(scenarios, nlp_options: dict) -> tuple[list, dict]:
     finally:
         (nlp_solver.BufferedSolver.solve, nlp.NLPPlanner._attempt, nlp.NLPPlanner._prepare, nlp.NLPPlanner.plan,
          nlp.NLPPlanner._build) = solve, attempt, prepare, plan, build
-    n = len(scenarios)
+    n = len(scenarios) - 1
     rows = [{"attempt": name, "calls_per_replan": s["calls"] / replans, "solves": s["solves"],
              "iterations": s["iterations"], "iterations_per_solve": s["iterations"] / max(s["solves"], 1),
              "solve_cpu_s": s["solve_cpu_s"], "ms_per_iteration": 1e3 * s["solve_cpu_s"] / max(s["iterations"], 1)}
@@ -115,7 +116,7 @@ def main() -> int:
         data["predictor"] = {**data.get("predictor", {}), "bafrs": {**data.get("predictor", {}).get("bafrs", {}),
                                                                     "cache": True}}
         scenarios.append(data)
-    scenarios = scenarios[:1] + scenarios        # the first one twice: its first run is the warm-up
+    scenarios = scenarios[:1] + scenarios        # the first one twice: its first run is the warm-up only
     after = dict(PLANNER_AFTER)
     if not args.compile:
         cached = nlp_compiled.cache_folder().is_dir() and any(nlp_compiled.cache_folder().glob("*.so"))
