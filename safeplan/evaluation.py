@@ -9,7 +9,13 @@ inside the calibrated set, with its 95 % Wilson interval) and the mean area of t
 Samples of a track do not overlap in time (one every history + horizon seconds); the number of samples is capped
 (`max_samples`) to keep the grid predictors' cost in minutes.
 
-    safeplan calibrate --train biwi_hotel crowds_zara01 ... --predictor bafrs --alpha 0.05 --out cal.toml
+The margins are calibrated with coverage "every_group" by default (`reach.group_conformal`): the groups are the
+training scenes (`scene_group`: the test scenes' names, students001 and students003 together as "univ", and
+uni_examples and crowds_zara03 each their own), at most PER_GROUP[kind] samples of each, and the margin per
+look-ahead is the largest of the groups' own conformal quantiles, so that the coverage holds for a held-out scene
+like any one of the training scenes. `coverage="pooled"` gives the pooled quantile of PROTOCOL[kind] samples.
+
+    safeplan calibrate --train loso:biwi_eth --predictor bafrs:band --alpha 0.05 --out cal.toml
     safeplan evaluate-prediction --cal cal.toml --test biwi_eth
     python -m safeplan.evaluation [--predictors cv frs bayes bafrs] [--out docs/results/prediction.md]
 """
@@ -17,19 +23,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import sys
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
 
 import reach
 
-from .sweep.options import positive_float, positive_int
 from .errors import SafeplanError
+from .evaluation_report import plot_results, results_table, write_results_page
 from .recorded import SCENES, load_recording
+from .sweep.options import positive_float, positive_int
 
 #: test scene name -> its recording files
 TEST_SCENES = {"biwi_eth": ("biwi_eth",), "biwi_hotel": ("biwi_hotel",), "univ": ("students001", "students003"),
@@ -39,6 +44,10 @@ PREDICTOR_KINDS = ("cv", "frs", "bayes", "bafrs")
 #: calibration settings per predictor kind in the standard protocol: (max calibration samples, shrink)
 PROTOCOL = {"cv": (400, False), "frs": (400, True), "bayes": (300, False), "bafrs": (150, False),
             "bafrs:band": (150, False), "frs:band": (400, True)}
+#: calibration samples per training scene with coverage "every_group", per predictor kind (others: 40)
+PER_GROUP = {"cv": 200, "frs": 200, "bayes": 60, "bafrs": 40, "bafrs:band": 40, "frs:band": 200}
+#: the coverage of the protocol and of `safeplan calibrate` unless told otherwise
+DEFAULT_COVERAGE = "every_group"
 #: the predictor names of the command line beyond the kinds: a registered kind, or "kind:label" with options
 EXTRA_PREDICTORS = {"bafrs:tube": "the BA-FRS in tube mode (any speed up to the model's)",
                     "bafrs:band": "the BA-FRS whose speed band follows the observed speed",
@@ -63,6 +72,15 @@ def scene_files(test: str) -> tuple:
                           f"{', '.join(SCENES)})")
 
 
+def scene_group(recording: str) -> str:
+    """The calibration group of a recording: the test scene it belongs to (students001 and students003 are the
+    one test scene "univ": the same place and camera), else the recording itself."""
+    for test, files in TEST_SCENES.items():
+        if recording in files:
+            return test
+    return recording
+
+
 def training_files(test: str) -> tuple:
     """Every recording but the test scene's (leave one scene out)."""
     held = set(scene_files(test))
@@ -82,15 +100,55 @@ def scene_tracks(scenes, data: str | None = None) -> list:
 def calibrate_scenes(train, predictor: str = "bafrs", alpha: float = 0.05, *, horizon: float = 3.2,
                      step: float = 0.4, history: float = 3.2, max_samples: int | None = None,
                      shrink: bool | None = None, seed: int = 0, data: str | None = None,
-                     options: dict | None = None, progress: bool = False) -> reach.Calibration:
-    """`reach.calibrate` on the tracks of the recordings `train` (defaults of max_samples and shrink from
-    PROTOCOL for the kind)."""
+                     options: dict | None = None, progress: bool = False,
+                     coverage: str = DEFAULT_COVERAGE) -> reach.Calibration:
+    """`reach.calibrate` on the tracks of the recordings `train`.
+
+    Parameters
+    ----------
+    train : sequence of str
+        Recording names (`safeplan.recorded.SCENES`).
+    predictor : str, optional
+        The predictor kind (default "bafrs").
+    alpha : float, optional
+        Miscoverage (default 0.05).
+    horizon, step, history : float, optional
+        Seconds (defaults 3.2, 0.4, 3.2).
+    max_samples : int or None, optional
+        Calibration samples: of each training scene with "every_group" (default PER_GROUP[kind]), in all with
+        "pooled" (default PROTOCOL[kind]).
+    shrink : bool or None, optional
+        Signed scores (default PROTOCOL[kind]).
+    seed : int, optional
+        Seed of the split and the sample choice.
+    data : str or None, optional
+        Another directory of ETH/UCY recordings (default the shipped ones).
+    options : dict or None, optional
+        The predictor's options.
+    progress : bool, optional
+        Show progress bars.
+    coverage : {"every_group", "pooled"}, optional
+        "every_group" (default): margins that hold in every training scene (`scene_group` labels the tracks);
+        "pooled": the pooled conformal quantile.
+
+    Returns
+    -------
+    reach.Calibration
+        The calibration; its `data` names the recordings.
+    """
     default_n, default_shrink = PROTOCOL.get(predictor, (200, False))
-    tracks = scene_tracks(train, data)
+    if coverage == "every_group":
+        default_n = PER_GROUP.get(predictor, 40)
+    tracks, groups = [], []
+    for name in train:
+        got = scene_tracks([name], data)
+        tracks.extend(got)
+        groups.extend([scene_group(name)] * len(got))
     return reach.calibrate(tracks, predictor=predictor, alpha=alpha, horizon=horizon, step=step, history=history,
                            max_samples=default_n if max_samples is None else max_samples,
                            shrink=default_shrink if shrink is None else shrink, seed=seed,
-                           data="ETH/UCY " + " ".join(train), options=options, progress=progress)
+                           data="ETH/UCY " + " ".join(train), options=options, progress=progress,
+                           coverage=coverage, groups=groups if coverage == "every_group" else None)
 
 
 def evaluate_scene(cal: reach.Calibration, test: str, max_samples: int | None = 300, seed: int = 0,
@@ -114,12 +172,12 @@ def pool(evaluations) -> dict:
 def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=tuple(TEST_SCENES),
                         max_test: int | None = 300, max_calibration: dict | None = None, seed: int = 0,
                         data: str | None = None, options: dict | None = None, progress: bool = False,
-                        log=None) -> dict:
+                        log=None, coverage: str = DEFAULT_COVERAGE) -> dict:
     """The protocol for every predictor and test scene: {predictor: {"scenes": {test: evaluation}, "pooled":
     evaluation, "calibrations": {test: dict}, "cpu_seconds": {test: (calibrate, evaluate)}}}; `options`:
     {kind: predictor options}. A predictor name "kind:label" that is not a registered kind itself (as
     "bafrs:band" is) runs `kind` under that label (e.g. "bafrs:tube" with options {"bafrs:tube": {"mode": "tube"}},
-    "bafrs:band:scaled" the kind "bafrs:band")."""
+    "bafrs:band:scaled" the kind "bafrs:band"). `coverage` is that of `calibrate_scenes`."""
     out = {}
     for name in predictors:
         kind = name if name in reach.calibration.PREDICTORS else name.rsplit(":", 1)[0]
@@ -128,7 +186,7 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
             c0 = time.process_time()
             n_cal = (max_calibration or {}).get(name)
             cal = calibrate_scenes(training_files(test), kind, alpha, max_samples=n_cal, seed=seed, data=data,
-                                   options=(options or {}).get(name), progress=progress)
+                                   options=(options or {}).get(name), progress=progress, coverage=coverage)
             c1 = time.process_time()
             ev = evaluate_scene(cal, test, max_samples=max_test, seed=seed, data=data, progress=progress)
             c2 = time.process_time()
@@ -142,94 +200,6 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
         res["pooled"] = pool(res["scenes"].values())
         out[name] = res
     return out
-
-
-# -- reports ----------------------------------------------------------------------------------------------------
-
-def results_table(results: dict) -> str:
-    """Markdown tables: pooled coverage and mean area per look-ahead for every predictor, then the worst scene."""
-    kinds = list(results)
-    look = results[kinds[0]]["pooled"]["lookahead"][1:]
-    head = "| predictor | " + " | ".join(f"{t:.1f} s" for t in look) + " |"
-    sep = "|---|" + "---|" * len(look)
-    lines = ["Pooled coverage over the test scenes (95 % Wilson interval):", "", head, sep]
-    for k in kinds:
-        p = results[k]["pooled"]
-        lines.append(f"| {k} | " + " | ".join(f"{c:.3f} [{lo:.3f}, {hi:.3f}]" for c, lo, hi in
-                                               zip(p["coverage"][1:], p["wilson_lo"][1:], p["wilson_hi"][1:])) + " |")
-    lines += ["", "Lowest coverage of any single test scene:", "", head, sep]
-    for k in kinds:
-        sc = results[k]["scenes"]
-        worst = np.min([sc[s]["coverage"][1:] for s in sc], axis=0)
-        which = [min(sc, key=lambda s, j=j: sc[s]["coverage"][j + 1]) for j in range(len(look))]
-        lines.append(f"| {k} | " + " | ".join(f"{w:.3f} ({s})" for w, s in zip(worst, which)) + " |")
-    lines += ["", "Mean area of the calibrated sets (m²), pooled:", "", head, sep]
-    for k in kinds:
-        lines.append(f"| {k} | " + " | ".join(f"{a:.2f}" for a in results[k]["pooled"]["area_mean"][1:]) + " |")
-    lines += ["", "Fitted model and margins per test scene (speed m/s, sigma rad, P(rational), margin at the "
-              "last look-ahead m, calibration samples):", "", "| predictor | test scene | speed | sigma | "
-              "P(rational) | margin | n | CPU s (calibrate, evaluate) |", "|---|---|---|---|---|---|---|---|"]
-    for k in kinds:
-        for s, c in results[k]["calibrations"].items():
-            cpu = results[k]["cpu_seconds"][s]
-            lines.append(f"| {k} | {s} | {c['speed']:.2f} | {c['sigma']:.3f} | {c['prior'][0]:.3f} | "
-                         f"{c['margins'][-1]:.2f} | {c['n_calibration']} | {cpu[0]:.0f}, {cpu[1]:.0f} |")
-    return "\n".join(lines) + "\n"
-
-
-def plot_results(evaluations: dict, path, title: str = "") -> Path:
-    """Coverage (with Wilson intervals) and mean area against look-ahead, one line per entry of `evaluations`
-    ({label: evaluation}); written to `path` (PNG)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    for label, ev in evaluations.items():
-        t = np.asarray(ev["lookahead"][1:])
-        c = np.asarray(ev["coverage"][1:])
-        lo, hi = np.asarray(ev["wilson_lo"][1:]), np.asarray(ev["wilson_hi"][1:])
-        a1.errorbar(t, c, yerr=[np.maximum(c - lo, 0.0), np.maximum(hi - c, 0.0)], marker="o", capsize=3,
-                    label=label)
-        a2.plot(t, ev["area_mean"][1:], marker="o", label=label)
-    a1.set_xlabel("look-ahead (s)")
-    a1.set_ylabel("coverage")
-    a1.set_ylim(0.8, 1.005)
-    a1.axhline(0.95, color="k", lw=0.8, ls="--")
-    a2.set_xlabel("look-ahead (s)")
-    a2.set_ylabel("mean set area (m²)")
-    a2.set_yscale("log")
-    for a in (a1, a2):
-        a.grid(alpha=0.3)
-        a.legend()
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
-
-
-def _machine() -> str:
-    import os
-    return f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, {platform.system()}"
-
-
-def write_results_page(results: dict, path, command: str, figure: str | None = None) -> Path:
-    """The results page (Markdown): command, date, machine and the tables."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    lines = ["# Prediction on real people: leave one scene out (ETH/UCY)", "",
-             f"Command: `{command}`  ", f"Date: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}  ",
-             f"Machine: {_machine()}", "",
-             "Every predictor is calibrated with `reach.calibrate` (alpha = 0.05, history 3.2 s, look-aheads every "
-             "0.4 s to 3.2 s) on the recordings other than the test scene, and evaluated on the test scene. "
-             "See `docs/guide/real_people.md` for the protocol.", ""]
-    if figure:
-        lines += [f"![coverage and area against look-ahead]({figure})", ""]
-    lines.append(results_table(results))
-    path.write_text("\n".join(lines))
-    return path
 
 
 # -- command line -----------------------------------------------------------------------------------------------
@@ -260,7 +230,11 @@ def add_calibrate_parser(sub) -> None:
     p.add_argument("--history", type=positive_float, default=3.2,
                    help="observed history before each prediction, s (default 3.2)")
     p.add_argument("--max-samples", type=positive_int, default=None,
-                   help="calibration samples (default per predictor)")
+                   help="calibration samples: of each training scene with --coverage every_group, in all with "
+                        "pooled (default per predictor)")
+    p.add_argument("--coverage", choices=reach.group_conformal.COVERAGES, default=DEFAULT_COVERAGE,
+                   help="every_group (default): margins that hold in every training scene (for a held-out "
+                        "scene); pooled: the conformal quantile of all calibration samples")
     p.add_argument("--shrink", action="store_true", default=None, help="allow negative margins (signed scores)")
     p.add_argument("--seed", type=int, default=0, help="seed of the split of tracks (default 0)")
     p.add_argument("--out", required=True, help="the calibration file to write (.toml)")
@@ -309,11 +283,16 @@ def cmd_calibrate(args) -> int:
     t0 = time.process_time()
     cal = calibrate_scenes(_train_list(args.train), args.predictor, args.alpha, horizon=args.horizon,
                            step=args.step, history=args.history, max_samples=args.max_samples, shrink=args.shrink,
-                           seed=args.seed)
+                           seed=args.seed, coverage=args.coverage)
     cal.save(out, overwrite=True)
     print(f"{cal.predictor}: speed {cal.speed:.3f} m/s, sigma {cal.sigma:.3f} rad, P(rational) {cal.prior[0]:.3f}, "
           f"{cal.n_calibration} calibration samples ({time.process_time() - t0:.1f} CPU s)")
     print("margins (m): " + ", ".join(f"{t:.1f} s: {m:.3f}" for t, m in zip(cal.lookaheads, cal.margins)))
+    if cal.groups:
+        print(f"coverage every_group: the largest of the quantiles of {len(cal.groups)} groups")
+        for g, n, q in zip(cal.groups, cal.group_samples, cal.group_margins):
+            print(f"  {g:16s} {n:4d} samples: " + ", ".join(f"{m:.3f}" for m in q))
+        print("deciding group per look-ahead: " + ", ".join(cal.deciding_groups))
     if not cal.ok:
         print(f"warning: infinite margins: fewer than {reach.conformal.min_samples(cal.alpha)} calibration samples "
               f"for alpha = {cal.alpha}", file=sys.stderr)
@@ -352,7 +331,10 @@ def main(argv=None) -> int:
     p.add_argument("--tests", nargs="+", default=list(TEST_SCENES), choices=list(TEST_SCENES))
     p.add_argument("--alpha", type=float, default=0.05)
     p.add_argument("--max-test", type=int, default=300, help="test samples per scene")
-    p.add_argument("--max-calibration", type=int, default=None, help="calibration samples (default per predictor)")
+    p.add_argument("--max-calibration", type=int, default=None,
+                   help="calibration samples (of each training scene with every_group; default per predictor)")
+    p.add_argument("--coverage", choices=reach.group_conformal.COVERAGES, default=DEFAULT_COVERAGE,
+                   help="every_group (default): margins that hold in every training scene; pooled: one quantile")
     p.add_argument("--out", default=None, help="results page to write (e.g. docs/results/prediction.md)")
     p.add_argument("--json", default=None, help="also write every number as JSON to this file")
     p.add_argument("--from-json", default=None, help="rebuild the table and page from a --json file (no runs)")
@@ -365,7 +347,7 @@ def main(argv=None) -> int:
         res = json.loads(Path(args.from_json).read_text())
     else:
         res = leave_one_scene_out(args.predictors, args.alpha, tuple(args.tests), args.max_test, max_cal,
-                                  options=options, log=lambda s: print(s, flush=True))
+                                  options=options, log=lambda s: print(s, flush=True), coverage=args.coverage)
     print(results_table(res))
     command = args.command or ("python -m safeplan.evaluation " + " ".join(argv if argv is not None else sys.argv[1:]))
     if args.json:
