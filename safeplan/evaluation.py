@@ -202,6 +202,36 @@ def leave_one_scene_out(predictors=PREDICTOR_KINDS, alpha: float = 0.05, tests=t
     return out
 
 
+def merge_results(parts) -> dict:
+    """Results of several `leave_one_scene_out` runs as one: per predictor, the test scenes of every part (a
+    later part replaces a scene of an earlier one), the pooled numbers recomputed over them.
+
+    Parameters
+    ----------
+    parts : sequence of dict
+        Results as `leave_one_scene_out` returns them (or as read from their --json files).
+
+    Returns
+    -------
+    dict
+        {predictor: {"scenes", "calibrations", "cpu_seconds", "pooled"}}, predictors in order of appearance and
+        scenes in the order of TEST_SCENES.
+    """
+    out = {}
+    for part in parts:
+        for name, res in part.items():
+            m = out.setdefault(name, {"scenes": {}, "calibrations": {}, "cpu_seconds": {}})
+            for key in ("scenes", "calibrations", "cpu_seconds"):
+                m[key].update(res[key])
+    for m in out.values():
+        rank = {s: i for i, s in enumerate(TEST_SCENES)}
+        order = sorted(m["scenes"], key=lambda s: rank.get(s, len(rank)))
+        for key in ("scenes", "calibrations", "cpu_seconds"):
+            m[key] = {s: m[key][s] for s in order}
+        m["pooled"] = pool(m["scenes"].values())
+    return out
+
+
 # -- command line -----------------------------------------------------------------------------------------------
 
 def _alpha(text: str) -> float:
@@ -337,14 +367,16 @@ def main(argv=None) -> int:
                    help="every_group (default): margins that hold in every training scene; pooled: one quantile")
     p.add_argument("--out", default=None, help="results page to write (e.g. docs/results/prediction.md)")
     p.add_argument("--json", default=None, help="also write every number as JSON to this file")
-    p.add_argument("--from-json", default=None, help="rebuild the table and page from a --json file (no runs)")
+    p.add_argument("--from-json", nargs="+", default=None, metavar="FILE",
+                   help="rebuild the table and page from --json files (no runs); several files are merged "
+                        "(predictors and test scenes; pooled numbers recomputed)")
     p.add_argument("--command", default=None, help="with --from-json: the command(s) that produced the file")
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
     options = {"bafrs:tube": {"mode": "tube"}, "bafrs:band:scaled": {"speed_scaled": True},
                "frs:band:scaled": {"speed_scaled": True}, "bafrs:band:q10": {"band_quantiles": [0.1, 0.9]}}
     if args.from_json:
-        res = json.loads(Path(args.from_json).read_text())
+        res = merge_results([json.loads(Path(f).read_text()) for f in args.from_json])
     else:
         res = leave_one_scene_out(args.predictors, args.alpha, tuple(args.tests), args.max_test, max_cal,
                                   options=options, log=lambda s: print(s, flush=True), coverage=args.coverage)

@@ -6,7 +6,7 @@ NOTES_HEADING ("## Reading the numbers") in the page already there is kept at it
 from __future__ import annotations
 
 import platform
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +35,10 @@ def results_table(results: dict) -> str:
     lines += ["", "Mean area of the calibrated sets (m²), pooled:", "", head, sep]
     for k in kinds:
         lines.append(f"| {k} | " + " | ".join(f"{a:.2f}" for a in results[k]["pooled"]["area_mean"][1:]) + " |")
-    lines += ["", "Fitted model and margins per test scene (speed m/s, sigma rad, P(rational), margin at the "
-              "last look-ahead m, calibration samples):", "", "| predictor | test scene | speed | sigma | "
-              "P(rational) | margin | n | CPU s (calibrate, evaluate) |", "|---|---|---|---|---|---|---|---|"]
+    lines += ["", ("Fitted model and margins per test scene (speed m/s, sigma rad, P(rational), margin at the "
+                   "last look-ahead m, calibration samples):"), "",
+              ("| predictor | test scene | speed | sigma | P(rational) | margin | n | CPU s (calibrate, "
+               "evaluate) |"), "|---|---|---|---|---|---|---|---|"]
     for k in kinds:
         for s, c in results[k]["calibrations"].items():
             cpu = results[k]["cpu_seconds"][s]
@@ -60,8 +61,8 @@ def deciding_table(results: dict, look) -> list:
             rows.append(f"| {k} | {s} | {len(groups)}, {min(c['group_samples'])} | " + " | ".join(which) + " |")
     if not rows:
         return []
-    return ["", "Training scene whose own conformal quantile is the margin (coverage every_group: the margin is "
-            "the largest of the training scenes' quantiles; groups, samples of the smallest):", "",
+    return ["", ("Training scene whose own conformal quantile is the margin (coverage every_group: the margin is "
+                 "the largest of the training scenes' quantiles; groups, samples of the smallest):"), "",
             "| predictor | test scene | groups, n min | " + " | ".join(f"{t:.1f} s" for t in look) + " |",
             "|---|---|---|" + "---|" * len(look)] + rows
 
@@ -115,18 +116,18 @@ def write_results_page(results: dict, path, command: str, figure: str | None = N
             notes = old[old.index(NOTES_HEADING):]
     path.parent.mkdir(parents=True, exist_ok=True)
     lines = ["# Prediction on real people: leave one scene out (ETH/UCY)", "",
-             f"Command: `{command}`  ", f"Date: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}  ",
+             f"Command: `{command}`  ", f"Date: {datetime.now(UTC).strftime('%Y-%m-%d %H:%M UTC')}  ",
              f"Machine: {_machine()}", "",
-             "Every predictor is calibrated with `reach.calibrate` (alpha = 0.05, history 3.2 s, look-aheads every "
-             "0.4 s to 3.2 s) on the recordings other than the test scene, and evaluated on the test scene. "
-             "See `docs/guide/real_people.md` for the protocol.", ""]
+             ("Every predictor is calibrated with `reach.calibrate` (alpha = 0.05, history 3.2 s, look-aheads every "
+              "0.4 s to 3.2 s) on the recordings other than the test scene, and evaluated on the test scene. "
+              "See `docs/guide/real_people.md` for the protocol."), ""]
     if figure:
         lines += [f"![coverage and area against look-ahead]({figure})", ""]
     coverage = sorted({c.get("coverage", "pooled") for r in results.values() for c in r["calibrations"].values()})
     if coverage == ["every_group"]:
-        lines += ["The margins are calibrated with coverage `every_group` (the largest of the training scenes' own "
-                  "conformal quantiles per look-ahead; `docs/guide/real_people.md`, \"Calibrating for a new "
-                  "scene\").", ""]
+        lines += [("The margins are calibrated with coverage `every_group` (the largest of the training scenes' "
+                   "own conformal quantiles per look-ahead; `docs/guide/real_people.md`, \"Calibrating for a new "
+                   "scene\")."), ""]
     lines.append(results_table(results))
     if notes:
         lines += [notes.rstrip("\n"), ""]

@@ -213,3 +213,26 @@ def test_the_protocol_groups_are_the_training_scenes():
     assert cal.coverage == "every_group" and cal.groups == ("crowds_zara03", "uni_examples", "univ")
     assert cal.group_samples == (25, 25, 25) and cal.n_calibration == 75
     assert np.allclose(cal.margins, np.max(cal.group_margins, axis=0))
+
+
+def test_merged_runs_pool_their_scenes_and_the_page_keeps_its_notes(tmp_path):
+    from safeplan.evaluation import merge_results, write_results_page
+
+    def ev(covered, n):
+        return {"lookahead": [0.0, 0.4], "n": [n, n], "covered": [n, covered], "coverage": [1.0, covered / n],
+                "area_mean": [1.0, 2.0]}
+    cal = {"speed": 1.0, "sigma": 0.2, "prior": [0.9, 0.1], "margins": [0.0, 0.5], "n_calibration": 40,
+           "coverage": "every_group", "groups": ["a", "b"], "group_samples": [40, 30],
+           "group_margins": [[0.0, 0.2], [0.0, 0.5]]}
+    a = {"cv": {"scenes": {"univ": ev(90, 100)}, "calibrations": {"univ": cal}, "cpu_seconds": {"univ": [1, 1]}}}
+    b = {"cv": {"scenes": {"biwi_eth": ev(45, 50)}, "calibrations": {"biwi_eth": cal},
+                "cpu_seconds": {"biwi_eth": [1, 1]}}}
+    m = merge_results([a, b])
+    assert list(m["cv"]["scenes"]) == ["biwi_eth", "univ"]                  # the protocol's order
+    assert m["cv"]["pooled"]["covered"] == [150, 135] and m["cv"]["pooled"]["n"] == [150, 150]
+    page = tmp_path / "p.md"
+    page.write_text("# old\n\nold tables\n\n## Reading the numbers\n\nhand-written text\n")
+    write_results_page(m, page, "cmd")
+    text = page.read_text()
+    assert "old tables" not in text and text.endswith("## Reading the numbers\n\nhand-written text\n")
+    assert "| cv | biwi_eth | 2, 30 | b |" in text                              # the deciding training scene
