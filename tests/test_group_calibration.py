@@ -236,3 +236,18 @@ def test_merged_runs_pool_their_scenes_and_the_page_keeps_its_notes(tmp_path):
     text = page.read_text()
     assert "old tables" not in text and text.endswith("## Reading the numbers\n\nhand-written text\n")
     assert "| cv | biwi_eth | 2, 30 | b |" in text                              # the deciding training scene
+
+
+def test_cli_calibrate_every_group_by_default_and_pooled_on_request(tmp_path, capsys):
+    from safeplan.cli import main
+    out = tmp_path / "g.toml"
+    argv = ["calibrate", "--train", "crowds_zara03", "uni_examples", "--predictor", "cv", "--max-samples", "20",
+            "--out", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "deciding group per look-ahead" in text and "uni_examples" in text
+    cal = reach.Calibration.load(out)
+    assert cal.coverage == "every_group" and cal.group_samples == (20, 20)
+    assert main(argv[:-2] + ["--coverage", "pooled", "--out", str(tmp_path / "p.toml")]) == 0
+    pooled = reach.Calibration.load(tmp_path / "p.toml")
+    assert pooled.coverage == "pooled" and pooled.groups == () and pooled.n_calibration == 20
