@@ -20,8 +20,12 @@ PREDICTORS = {
                                           belief_cells=o["belief_cells"], settings=_bafrs_settings(o["mode"])),
               {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set"}),
     "frs": (lambda m, o: FullFRSPredictor(m.speed, r0=o["r0"], cell=o["cell"]), {"cell": 0.4}),
-    "bayes": (lambda m, o: BayesPredictor(m, mass=o["mass"], cell=o["cell"], initial_radius=o["r0"]),
-              {"mass": 0.9, "cell": 0.1}),
+    # window_pad: the automatic window's extra half-width (m) beyond the reach disk; the set is the same in any
+    # window that holds it, and with the predictor's own least pad (0.25 m) a 0.9 set of a recorded person
+    # came within two cells of the edge (TruncatedPredictionError) at the last look-ahead
+    "bayes": (lambda m, o: BayesPredictor(m, mass=o["mass"], cell=o["cell"], initial_radius=o["r0"],
+                                          margin=o.get("window_pad", 1.0)),
+              {"mass": 0.9, "cell": 0.1, "window_pad": 1.0}),
     "cv": (lambda m, o: ConstantVelocityPredictor(radius=o["r0"]), {}),
 }
 # the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
