@@ -370,6 +370,8 @@ def main(argv=None) -> int:
     p.add_argument("--from-json", nargs="+", default=None, metavar="FILE",
                    help="rebuild the table and page from --json files (no runs); several files are merged "
                         "(predictors and test scenes; pooled numbers recomputed)")
+    p.add_argument("--plot", nargs="+", default=None, metavar="PREDICTOR",
+                   help="the predictors drawn in the figure (default all)")
     p.add_argument("--command", default=None, help="with --from-json: the command(s) that produced the file")
     args = p.parse_args(argv)
     max_cal = {k: args.max_calibration for k in args.predictors} if args.max_calibration else None
@@ -387,7 +389,8 @@ def main(argv=None) -> int:
     if args.out:
         out = Path(args.out)
         fig = out.with_suffix(".png")
-        plot_results({k: r["pooled"] for k, r in res.items()}, fig, title="pooled over the test scenes")
+        plot_results({k: r["pooled"] for k, r in res.items() if args.plot is None or k in args.plot}, fig,
+                     title="pooled over the test scenes")
         write_results_page(res, out, command.strip(), figure=fig.name)
         print(f"wrote {out} and {fig}")
     return 0
