@@ -38,7 +38,7 @@ def walkers(n, speed, group, seed, turn=0.15, dt=0.4, duration=6.4):
     return out
 
 
-GROUPS = [("slow_a", 0.5, 120), ("slow_b", 0.7, 120), ("fast", 1.6, 100)]   # (group, speed m/s, tracks)
+GROUPS = [("slow_a", 0.5, 100), ("slow_b", 0.7, 100), ("fast", 1.6, 100)]   # (group, speed m/s, tracks)
 
 
 def training(seed=0):
@@ -50,12 +50,12 @@ def test_every_group_holds_on_a_held_out_fast_group_where_pooled_fails():
     pooled = reach.calibrate(tracks, "cv", coverage="pooled", max_samples=None)
     every = reach.calibrate(tracks, "cv", coverage="every_group", max_samples=None)
     assert every.coverage == "every_group" and every.groups == ("slow_a", "slow_b", "fast")
-    assert every.group_samples == (60, 60, 50) and every.deciding_groups[-1] == "fast"
+    assert every.group_samples == (50, 50, 50) and every.deciding_groups[-1] == "fast"
     assert np.allclose(every.margins, np.max(every.group_margins, axis=0))
-    ev_p = pooled.evaluate(walkers(200, 1.6, "new_fast", seed=999))
-    ev_e = every.evaluate(walkers(200, 1.6, "new_fast", seed=999))
+    ev_p = pooled.evaluate(walkers(160, 1.6, "new_fast", seed=999))
+    ev_e = every.evaluate(walkers(160, 1.6, "new_fast", seed=999))
     k_p, k_e, n = np.array(ev_p["covered"]), np.array(ev_e["covered"]), np.array(ev_e["n"])
-    # pooled: 7 of 10 calibration samples are slow; its quantile is too small for fast people from 1.6 s on
+    # pooled: 2 of 3 calibration samples are slow; its quantile is too small for fast people from 1.6 s on
     assert np.all(wilson_interval(k_p, n)[1][4:] < 0.95), k_p / n
     # every_group: the fast group's own quantile, rank 49 of its 50 samples. Given the calibration draw, the
     # coverage of new fast people is Beta(49, 2) distributed (mean 0.96, 1 % quantile 0.875): it must not be
