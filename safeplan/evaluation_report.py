@@ -50,14 +50,18 @@ def results_table(results: dict) -> str:
 
 def deciding_table(results: dict, look) -> list:
     """Markdown lines: for calibrations with coverage "every_group", the training scene whose own conformal
-    quantile is the margin at each look-ahead (with the number of groups and the samples of the smallest)."""
+    quantile is the margin at each look-ahead ("k tied" when k scenes share it; with the number of groups and
+    the samples of the smallest)."""
     rows = []
     for k, res in results.items():
         for s, c in res["calibrations"].items():
             groups, q = c.get("groups", []), c.get("group_margins", [])
             if not groups:
                 continue
-            which = [groups[int(j)] for j in np.argmax(np.asarray(q, dtype=float), axis=0)][1:]
+            q = np.asarray(q, dtype=float)
+            top = q >= q.max(axis=0) - 1e-12
+            which = [groups[int(np.argmax(col))] if col.sum() == 1 else f"{int(col.sum())} tied"
+                     for col in top.T][1:]
             rows.append(f"| {k} | {s} | {len(groups)}, {min(c['group_samples'])} | " + " | ".join(which) + " |")
     if not rows:
         return []
