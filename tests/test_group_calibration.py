@@ -15,7 +15,12 @@ from hypothesis import strategies as st
 
 import reach
 from reach.conformal import CalibrationError, min_samples, wilson_interval
-from reach.group_conformal import coverage_guarantee, group_labels, group_margins, stratified_split
+from reach.group_conformal import (
+    coverage_guarantee,
+    group_labels,
+    group_margins,
+    stratified_split,
+)
 
 
 @dataclass
@@ -28,7 +33,7 @@ class Walker:
 def walkers(n, speed, group, seed, turn=0.15, dt=0.4, duration=6.4):
     """n tracks of people at `speed` m/s whose heading changes by N(0, turn^2) rad every dt s."""
     rng = np.random.default_rng(seed)
-    t = np.arange(int(round(duration / dt)) + 1) * dt
+    t = np.arange(round(duration / dt) + 1) * dt
     out = []
     for _ in range(n):
         h = rng.uniform(-math.pi, math.pi) + np.cumsum(rng.normal(0.0, turn, len(t) - 1))
