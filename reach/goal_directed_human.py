@@ -8,7 +8,7 @@ import numpy as np
 from .angles import UNIFORM_DENSITY, wrap_angle
 from .errors import ModelError
 from .human_model import AT_GOAL_TOLERANCE, HumanModel
-from .model_inputs import as_headings, as_positions, check_positive
+from .model_inputs import as_headings, as_paired, as_positions, check_positive
 from .wrapped_normal import (
     wrapped_normal_curvature_bound,
     wrapped_normal_pairs,
@@ -98,10 +98,7 @@ class GoalDirectedHuman(HumanModel):
 
         Parameters, units and shapes as in `HumanModel.likelihood_at`.
         """
-        h = as_headings(headings)
-        pos = as_positions(positions)
-        if len(pos) != len(h):
-            raise ModelError(f"likelihood_at needs as many positions as headings, got {len(pos)} and {len(h)}")
+        h, pos = as_paired(headings, positions)
         mu, at_goal = self._means(pos)
         dens = np.empty((len(h), self.n_lambda))
         wrapped_normal_pairs(h, mu, self.sigma, self._n_wraps, dens)

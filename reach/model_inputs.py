@@ -41,3 +41,13 @@ def as_headings(headings, name: str = "headings") -> np.ndarray:
     if not np.all(np.isfinite(h)):
         raise ModelError(f"{name} must be finite, got {headings!r}")
     return h
+
+
+def as_paired(headings, positions) -> tuple:
+    """Headings (N,) rad and positions (N, 2) m as `as_headings` and `as_positions` make them, paired one to one
+    (`HumanModel.likelihood_at`); ModelError when their counts differ."""
+    h = as_headings(headings)
+    pos = as_positions(positions)
+    if len(pos) != len(h):
+        raise ModelError(f"likelihood_at needs as many positions as headings, got {len(pos)} and {len(h)}")
+    return h, pos

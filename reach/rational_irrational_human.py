@@ -9,7 +9,7 @@ import numpy as np
 from .angles import UNIFORM_DENSITY, wrap_angle
 from .errors import ModelError
 from .human_model import AT_GOAL_TOLERANCE, HumanModel
-from .model_inputs import as_headings, as_positions, check_positive
+from .model_inputs import as_headings, as_paired, as_positions, check_positive
 from .wrapped_normal import (
     wrapped_normal_curvature_bound,
     wrapped_normal_pairs,
@@ -126,10 +126,7 @@ class RationalIrrationalHuman(HumanModel):
 
         Parameters, units and shapes as in `HumanModel.likelihood_at`.
         """
-        h = as_headings(headings)
-        pos = as_positions(positions)
-        if len(pos) != len(h):
-            raise ModelError(f"likelihood_at needs as many positions as headings, got {len(pos)} and {len(h)}")
+        h, pos = as_paired(headings, positions)
         mu, undefined = self._nominal(pos)
         out = np.empty((len(h), 2))
         rational = np.empty((len(h), 1))

@@ -166,3 +166,14 @@ def test_bad_inputs_raise():
         PAPER.likelihood_at([0.0, 1.0], [(0, 0)] * 3)
     with pytest.raises(reach.ReachError):  # a ModelError is a ReachError and a ValueError
         GoalDirectedHuman([(0, 0)], 0.6, 0.5)
+
+
+@pytest.mark.parametrize("model", [GoalDirectedHuman(goals=[(2.0, 0.0), (0.0, 2.0)], speed=1.0, sigma=0.5),
+                                   RationalIrrationalHuman(sigma=0.3, speed=1.0, nominal_heading=0.0)])
+def test_likelihood_at_refuses_unpaired_headings_and_positions(model):
+    """likelihood_at pairs heading n with position n: three headings with two positions is a ModelError naming
+    both counts, and paired inputs give one row per pair, each a density (>= 0) per hypothesis."""
+    with pytest.raises(ModelError, match="got 2 and 3"):
+        model.likelihood_at([0.0, 0.5, 1.0], [(0.0, 0.0), (1.0, 0.0)])
+    out = model.likelihood_at([0.0, 0.5], [(0.0, 0.0), (1.0, 0.0)])
+    assert out.shape == (2, model.n_lambda) and np.all(out >= 0.0)
