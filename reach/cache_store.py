@@ -24,7 +24,8 @@ FORMAT_VERSION = 1
 # serves a stale table
 SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py", "beliefs.py", "grid.py",
            "models.py", "angles.py", "wrapped_normal.py", "model_inputs.py", "human_model.py",
-           "rational_irrational_human.py", "occupancy.py", "polygonal.py", "contours.py", "circumscribed.py",
+           "rational_irrational_human.py", "occupancy.py", "occupancy_from_grid.py",
+           "occupancy_serialisation.py", "polygonal.py", "contours.py", "circumscribed.py",
            "grid_edges.py", "schemes.py", "solver.py", "systems.py", "cache.py", "cache_store.py")
 
 

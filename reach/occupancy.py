@@ -4,6 +4,10 @@ An `Occupancy` holds increasing times (seconds, world clock) and one shapely geo
 (Polygon or MultiPolygon, holes allowed, possibly empty), in metres in the world frame, and `truncated_from`:
 None, or the first time (s) from which its sets were cut by the edge of the grid they were computed on (they
 may then be smaller than where the person can be, so they are not safe to plan against from that time on).
+
+The constructors from a value function on a grid (`Occupancy.from_values`, `Occupancy.first_edge_time`) live in
+`reach.occupancy_from_grid`, the exact dict form (`to_dict`, `from_dict`) in `reach.occupancy_serialisation`;
+`Occupancy` inherits both.
 """
 from __future__ import annotations
 
@@ -14,21 +18,22 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from .circumscribed import circumscribed_disk, grown, grown_simplified
-from .contours import contour_set
+from .circumscribed import circumscribed_disk, grown
 from .errors import OccupancyError
-from .grid_edges import EDGE_CELLS, edge_contact
+from .occupancy_from_grid import OccupancyFromGrid
+from .occupancy_serialisation import OccupancySerialisation
 from .polygonal import as_polygonal
 
 _TIME_TOL = 1e-9
 
 
-class Occupancy:
+class Occupancy(OccupancyFromGrid, OccupancySerialisation):
     """Sets occupied at given times: `times` (T,) increasing seconds, `sets` a list of T shapely geometries.
 
     `at(t)` returns the set at an output time, and between two output times the union of the two
     neighbouring sets (conservative for sets that move or grow continuously between them).
     `truncated_from` (s, or None): the sets from that time on were cut by a grid edge (see `is_truncated_by`).
+    Built from a value function with `from_values`; stored exactly with `to_dict` / `from_dict`.
 
     Parameters
     ----------
@@ -84,100 +89,7 @@ class Occupancy:
         self.sets = [as_polygonal(shapely.make_valid(g)) if not g.is_valid else as_polygonal(g) for g in sets]
         self._between = lru_cache(maxsize=256)(self._union_pair)
 
-    # -- construction -------------------------------------------------------------------------
-    @classmethod
-    def from_values(cls, grid, times, values, dims=(0, 1), level: float = 0.0, margin: float = 0.0,
-                    simplify: float = 0.0) -> Occupancy:
-        """Sets {z : V(t, z) <= level} projected onto grid axes `dims` (a minimum over the others).
-
-        `simplify` simplifies the polygons with that tolerance *after* buffering by it, so the result
-        still contains the unsimplified set.
-
-        Parameters
-        ----------
-        grid : reach.Grid
-            The grid `values` lives on.
-        times : array_like of float, shape (T,)
-            Strictly increasing times (s) of the T value functions.
-        values : array_like of float, shape (T, *grid.shape)
-            The value function V at each time; the set is where V <= `level`.
-        dims : tuple of int, optional
-            The two grid axes to project onto (default (0, 1), position x and y); V is minimised over the
-            other axes. (1, 0) swaps the roles of x and y.
-        level : float, optional
-            The level defining the set (default 0).
-        margin : float, optional
-            Distance (m) every set is buffered outward (default 0).
-        simplify : float, optional
-            Simplification tolerance (m), applied after an extra buffer of the same size (default 0: none).
-
-        Returns
-        -------
-        Occupancy
-            One set per time (m), not truncated.
-
-        Raises
-        ------
-        OccupancyError
-            When `values` does not have shape (T, *grid.shape) or `dims` are not two distinct axes of the grid.
-        """
-        values = np.asarray(values)
-        times = np.asarray(times, dtype=float).reshape(-1)
-        if values.shape != (len(times),) + tuple(grid.shape):
-            raise OccupancyError(f"values of shape {values.shape} do not match {len(times)} times on a grid "
-                                 f"of shape {grid.shape}")
-        dims = tuple(int(d) for d in dims)
-        if len(dims) != 2 or len(set(dims)) != 2 or any(d < 0 or d >= grid.ndim for d in dims):
-            raise OccupancyError(f"dims must name two distinct axes of a {grid.ndim}-D grid, got {dims}")
-        others = tuple(d + 1 for d in range(grid.ndim) if d not in dims)
-        proj = values.min(axis=others) if others else values
-        if dims[0] > dims[1]:
-            proj = np.swapaxes(proj, 1, 2)
-        x, y = grid.axes[min(dims)], grid.axes[max(dims)]
-        if dims[0] > dims[1]:
-            x, y = y, x
-        sets = [contour_set(x, y, proj[k], level=level) for k in range(len(times))]
-        if margin > 0 or simplify > 0:
-            sets = [grown_simplified(g, margin + simplify, simplify) for g in sets]
-        return cls(times, sets)
-
-    @classmethod
-    def first_edge_time(cls, grid, times, values, dims=(0, 1), level: float = 0.0,
-                        cells: int = EDGE_CELLS) -> float | None:
-        """The first of `times` (s) at which {z : V(t, z) <= level}, projected onto axes `dims`, reaches the edge
-        of the grid (a node within `cells` cells of a non-periodic end of a `dims` axis lies in it), or None.
-
-        The other axes (beliefs) are minimised over and are no edge.
-
-        Parameters
-        ----------
-        grid : reach.Grid
-            The grid `values` lives on.
-        times : array_like of float, shape (T,)
-            The times (s) of the T value functions.
-        values : array_like of float, shape (T, *grid.shape)
-            The value function V at each time.
-        dims : tuple of int, optional
-            The grid axes whose ends are edges (default (0, 1), position x and y).
-        level : float, optional
-            The level defining the set (default 0).
-        cells : int, optional
-            How many cells from a non-periodic end count as the edge (default `EDGE_CELLS` = 2).
-
-        Returns
-        -------
-        float or None
-            The first such time (s), or None when the set never reaches the edge.
-
-        Raises
-        ------
-        OccupancyError
-            When `values` does not match the grid's shape.
-        """
-        hit = edge_contact(grid, values, dims, level, cells)
-        k = np.flatnonzero(hit)
-        return float(np.asarray(times, dtype=float).reshape(-1)[k[0]]) if len(k) else None
-
+    # -- construction (from grid values: `OccupancyFromGrid`) -------------------------------------
     def replace_sets(self, sets) -> Occupancy:
         """A new occupancy on the same times with other `sets` (one per time), keeping `truncated_from`.
 
@@ -277,10 +189,12 @@ class Occupancy:
     # -- queries ------------------------------------------------------------------------------
     @property
     def t_start(self) -> float:
+        """The first output time (s)."""
         return float(self.times[0])
 
     @property
     def t_end(self) -> float:
+        """The last output time (s)."""
         return float(self.times[-1])
 
     def covers(self, t: float) -> bool:
@@ -470,58 +384,3 @@ class Occupancy:
     def __repr__(self):
         cut = "" if self.truncated_from is None else f", truncated from {self.truncated_from:g} s"
         return f"Occupancy({len(self.times)} times in [{self.t_start:g}, {self.t_end:g}] s{cut})"
-
-    # -- serialisation (no pickle) --------------------------------------------------------------
-    def to_dict(self) -> dict:
-        """A JSON-ready dict, exact.
-
-        WKB stores every coordinate as a binary double, so `from_dict(to_dict())` gives back the same
-        geometries bit for bit (WKT text would round them).
-
-        Returns
-        -------
-        dict
-            {"times": [...] (s), "wkb": [hex WKB string of each set], "truncated_from": s or None}.
-        """
-        return {"times": self.times.tolist(), "wkb": [shapely.to_wkb(g, hex=True) for g in self.sets],
-                "truncated_from": self.truncated_from}
-
-    @classmethod
-    def from_dict(cls, d: dict) -> Occupancy:
-        """The inverse of `to_dict`.
-
-        Also reads the older layout with WKT strings under "wkt" (coordinates as rounded when it was written);
-        a dict without "truncated_from" is not truncated.
-
-        Parameters
-        ----------
-        d : dict
-            {"times": [...] (s), "wkb": [hex WKB strings]} or {"times": ..., "wkt": [WKT strings]}, optionally
-            with "truncated_from" (s or None).
-
-        Returns
-        -------
-        Occupancy
-            The occupancy the dict describes.
-
-        Raises
-        ------
-        OccupancyError
-            Naming the problem, for a dict that is neither layout or holds a set that cannot be parsed (and for
-            times or sets the `Occupancy` constructor rejects).
-        """
-        if not isinstance(d, dict) or "times" not in d or not ("wkb" in d or "wkt" in d):
-            keys = sorted(d) if isinstance(d, dict) else type(d).__name__
-            raise OccupancyError(f"an occupancy dict needs 'times' and 'wkb' (or the older 'wkt'), got {keys}")
-        kind, parse = ("wkb", shapely.from_wkb) if "wkb" in d else ("wkt", shapely.from_wkt)
-        texts = d[kind]
-        if not isinstance(texts, (list, tuple)):
-            raise OccupancyError(f"occupancy '{kind}' must be a list of strings, got {type(texts).__name__}")
-        sets = []
-        for i, text in enumerate(texts):
-            try:
-                sets.append(parse(text))
-            except (shapely.errors.ShapelyError, TypeError, ValueError) as exc:
-                raise OccupancyError(f"occupancy '{kind}'[{i}] is not a valid {kind.upper()} geometry "
-                                     f"({str(text)[:40]!r}: {exc})") from None
-        return cls(d["times"], sets, d.get("truncated_from"))

@@ -1,0 +1,116 @@
+"""Occupancies from value functions on a grid: the sets {z : V(t, z) <= level} projected onto two grid axes
+(`Occupancy.from_values`), and the first time such a set reaches the grid's edge (`Occupancy.first_edge_time`).
+
+`OccupancyFromGrid` holds these two constructors; `reach.Occupancy` inherits them, so they are called as
+`Occupancy.from_values(...)` and `Occupancy.first_edge_time(...)`.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .circumscribed import grown_simplified
+from .contours import contour_set
+from .errors import OccupancyError
+from .grid_edges import EDGE_CELLS, edge_contact
+
+if TYPE_CHECKING:
+    from .occupancy import Occupancy
+
+
+class OccupancyFromGrid:
+    """The constructors of `reach.Occupancy` that read a value function on a grid (a base class of it)."""
+
+    @classmethod
+    def from_values(cls, grid, times, values, dims=(0, 1), level: float = 0.0, margin: float = 0.0,
+                    simplify: float = 0.0) -> Occupancy:
+        """Sets {z : V(t, z) <= level} projected onto grid axes `dims` (a minimum over the others).
+
+        `simplify` simplifies the polygons with that tolerance *after* buffering by it, so the result
+        still contains the unsimplified set.
+
+        Parameters
+        ----------
+        grid : reach.Grid
+            The grid `values` lives on.
+        times : array_like of float, shape (T,)
+            Strictly increasing times (s) of the T value functions.
+        values : array_like of float, shape (T, *grid.shape)
+            The value function V at each time; the set is where V <= `level`.
+        dims : tuple of int, optional
+            The two grid axes to project onto (default (0, 1), position x and y); V is minimised over the
+            other axes. (1, 0) swaps the roles of x and y.
+        level : float, optional
+            The level defining the set (default 0).
+        margin : float, optional
+            Distance (m) every set is buffered outward (default 0).
+        simplify : float, optional
+            Simplification tolerance (m), applied after an extra buffer of the same size (default 0: none).
+
+        Returns
+        -------
+        Occupancy
+            One set per time (m), not truncated.
+
+        Raises
+        ------
+        OccupancyError
+            When `values` does not have shape (T, *grid.shape) or `dims` are not two distinct axes of the grid.
+        """
+        values = np.asarray(values)
+        times = np.asarray(times, dtype=float).reshape(-1)
+        if values.shape != (len(times),) + tuple(grid.shape):
+            raise OccupancyError(f"values of shape {values.shape} do not match {len(times)} times on a grid "
+                                 f"of shape {grid.shape}")
+        dims = tuple(int(d) for d in dims)
+        if len(dims) != 2 or len(set(dims)) != 2 or any(d < 0 or d >= grid.ndim for d in dims):
+            raise OccupancyError(f"dims must name two distinct axes of a {grid.ndim}-D grid, got {dims}")
+        others = tuple(d + 1 for d in range(grid.ndim) if d not in dims)
+        proj = values.min(axis=others) if others else values
+        if dims[0] > dims[1]:
+            proj = np.swapaxes(proj, 1, 2)
+        x, y = grid.axes[min(dims)], grid.axes[max(dims)]
+        if dims[0] > dims[1]:
+            x, y = y, x
+        sets = [contour_set(x, y, proj[k], level=level) for k in range(len(times))]
+        if margin > 0 or simplify > 0:
+            sets = [grown_simplified(g, margin + simplify, simplify) for g in sets]
+        return cls(times, sets)
+
+    @classmethod
+    def first_edge_time(cls, grid, times, values, dims=(0, 1), level: float = 0.0,
+                        cells: int = EDGE_CELLS) -> float | None:
+        """The first of `times` (s) at which {z : V(t, z) <= level}, projected onto axes `dims`, reaches the edge
+        of the grid (a node within `cells` cells of a non-periodic end of a `dims` axis lies in it), or None.
+
+        The other axes (beliefs) are minimised over and are no edge.
+
+        Parameters
+        ----------
+        grid : reach.Grid
+            The grid `values` lives on.
+        times : array_like of float, shape (T,)
+            The times (s) of the T value functions.
+        values : array_like of float, shape (T, *grid.shape)
+            The value function V at each time.
+        dims : tuple of int, optional
+            The grid axes whose ends are edges (default (0, 1), position x and y).
+        level : float, optional
+            The level defining the set (default 0).
+        cells : int, optional
+            How many cells from a non-periodic end count as the edge (default `EDGE_CELLS` = 2).
+
+        Returns
+        -------
+        float or None
+            The first such time (s), or None when the set never reaches the edge.
+
+        Raises
+        ------
+        OccupancyError
+            When `values` does not match the grid's shape.
+        """
+        hit = edge_contact(grid, values, dims, level, cells)
+        k = np.flatnonzero(hit)
+        return float(np.asarray(times, dtype=float).reshape(-1)[k[0]]) if len(k) else None
