@@ -26,6 +26,7 @@ class SafetyReport:
 
     @property
     def collision_free(self) -> bool:
+        """Whether the clearance is at least 0 m (the robot disk never overlaps a set at its time)."""
         return self.clearance >= 0.0
 
 
