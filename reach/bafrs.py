@@ -89,12 +89,14 @@ def default_band_settings(n_belief_axes: int) -> dict:
     Returns
     -------
     dict
-        `band` and `band_edges` (one entry per axis: x, y, then the belief axes) and `band_rebuild` ("front").
+        `band` and `band_edges` (one entry per axis: x, y, then the belief axes), `band_rebuild` ("front") and
+        `step_rate` ("band": the step and the front's speeds from the band's cells, the active box looked at only
+        at rebuilds).
     """
     n = int(n_belief_axes)
     return {"band": (DEFAULT_BAND_XY,) * 2 + (DEFAULT_BAND_BELIEF,) * n,
             "band_edges": (DEFAULT_BAND_XY_EDGES,) * 2 + (DEFAULT_BAND_BELIEF_EDGES,) * n,
-            "band_rebuild": "front"}
+            "band_rebuild": "front", "step_rate": "band"}
 
 
 def _non_negative(name: str, value, unit: str) -> float:

@@ -30,6 +30,7 @@ from .schemes import GHOST, lf_row, rk_row
 
 _SERIAL = {"cache": True, "error_model": "numpy"}
 _PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
+_CHUNK_SEGMENTS = 64  # segments per parallel task of `band_lf_terms` (one scratch array each)
 
 
 @njit(**_SERIAL)
@@ -247,9 +248,16 @@ def extrapolate_band_edges(V, end, inner, step, count):
 @njit(cache=True, inline="always", error_model="numpy")
 def _band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
                    alpha_f, p, diss):
-    for s in prange(seg_base.shape[0]):
-        lf_row(V, strides, seg_base[s], seg_off[s], seg_len[s], inv_dx, scheme, sign, active, alpha_c, alpha_row,
-               alpha_f, p, diss)
+    ns = seg_base.shape[0]
+    for ch in prange((ns + _CHUNK_SEGMENTS - 1) // _CHUNK_SEGMENTS):
+        top = min(ns, (ch + 1) * _CHUNK_SEGMENTS)
+        longest = 0
+        for s in range(ch * _CHUNK_SEGMENTS, top):
+            longest = max(longest, seg_len[s])
+        work = np.empty((2, longest + 1))
+        for s in range(ch * _CHUNK_SEGMENTS, top):
+            lf_row(V, strides, seg_base[s], seg_off[s], seg_len[s], inv_dx, scheme, sign, active, alpha_c,
+                   alpha_row, alpha_f, p, diss, work)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -300,6 +308,28 @@ def band_gather(V, seg_base, seg_len, seg_off, out):
 @njit(**_PARALLEL)
 def band_gather_parallel(V, seg_base, seg_len, seg_off, out):
     _band_gather(V, seg_base, seg_len, seg_off, out)
+
+
+@njit(**_SERIAL)
+def band_max(F, seg_base, seg_len):
+    """Max of a field F (flat, padded layout) over the band's cells (-inf for an empty band)."""
+    m = -np.inf
+    for s in range(seg_base.shape[0]):
+        b = seg_base[s]
+        for j in range(seg_len[s]):
+            m = max(m, F[b + j])
+    return m
+
+
+@njit(**_SERIAL)
+def band_min(F, seg_base, seg_len):
+    """Min of a field F (flat, padded layout) over the band's cells (inf for an empty band)."""
+    m = np.inf
+    for s in range(seg_base.shape[0]):
+        b = seg_base[s]
+        for j in range(seg_len[s]):
+            m = min(m, F[b + j])
+    return m
 
 
 class Band:

@@ -1,7 +1,7 @@
 """Upwind one-sided derivatives (first order, ENO2, WENO5) and the fused Numba kernels of the solver.
 
-Each scheme is written once, for one axis, as a function of the seven values around a cell
-(`_first`, `_eno2`, `_weno5`: D- and D+ from v[-3..3]). The kernels below apply it along every
+Each scheme is written once, for one axis, in `reach.stencils` (`lf_row` applies them to one run of cells;
+the names are importable from here too). The kernels below apply it along every
 axis of a padded value array of any dimension: the array is handled as a flat vector with one
 stride per axis, and the cells of the active box are visited row by row (a row runs along the last,
 contiguous axis). So one compiled kernel serves 2-, 3- and 4-D grids, every axis and every box, and
@@ -19,86 +19,14 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
 import math
 
 import numpy as np
-from llvmlite import ir as llvm_ir
-from numba import njit, prange, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit, prange
 
-GHOST = 3  # ghost cells per side (the WENO5 stencil)
+from .stencils import GHOST, ORDER, SCHEMES, WENO5_PER_CELL, lf_row, maxnum32
 
-SCHEMES = {"first": 0, "eno2": 1, "weno5": 2}
-ORDER = {"first": 1, "eno2": 2, "weno5": 5}
+__all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_max", "fill_ghosts_axis",
+           "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
 
-
-# -- the one-axis stencils --------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
-def _first(m2, m1, c, p1, p2, inv):
-    """First-order one-sided differences D- = (v_i - v_{i-1}) / dx and D+ = (v_{i+1} - v_i) / dx."""
-    return (c - m1) * inv, (p1 - c) * inv
-
-
-@njit(cache=True, inline="always")
-def _eno2(m2, m1, c, p1, p2, inv):
-    """Second-order ENO one-sided derivatives (the smaller second difference chooses the stencil)."""
-    d2m = m2 - 2.0 * m1 + c  # second differences (times dx^2) centred at i-1, i, i+1
-    d20 = m1 - 2.0 * c + p1
-    d2p = c - 2.0 * p1 + p2
-    cl = d2m if abs(d2m) < abs(d20) else d20
-    cr = d20 if abs(d20) < abs(d2p) else d2p
-    return (c - m1 + 0.5 * cl) * inv, (p1 - c - 0.5 * cr) * inv
-
-
-@njit(cache=True, inline="always")
-def _weno5_combine(v1, v2, v3, v4, v5):
-    """Jiang-Peng WENO5 combination of five consecutive first differences (Osher-Fedkiw epsilon).
-
-    The smoothness indicators are scaled by 1 / max(v^2) (the weights do not change: epsilon scales with the
-    same factor), so that the weights a_k = c_k / (s_k + eps)^2 can be normalised with one division
-    (multiplied through by the product of the three denominators) without overflow for any magnitude.
-    """
-    s1 = (13.0 / 12.0) * (v1 - 2.0 * v2 + v3) * (v1 - 2.0 * v2 + v3) \
-        + 0.25 * (v1 - 4.0 * v2 + 3.0 * v3) * (v1 - 4.0 * v2 + 3.0 * v3)
-    s2 = (13.0 / 12.0) * (v2 - 2.0 * v3 + v4) * (v2 - 2.0 * v3 + v4) + 0.25 * (v2 - v4) * (v2 - v4)
-    s3 = (13.0 / 12.0) * (v3 - 2.0 * v4 + v5) * (v3 - 2.0 * v4 + v5) \
-        + 0.25 * (3.0 * v3 - 4.0 * v4 + v5) * (3.0 * v3 - 4.0 * v4 + v5)
-    m = max(v1 * v1, v2 * v2, v3 * v3, v4 * v4, v5 * v5)
-    sc = 1.0 / (m + 1e-300)  # s_k * sc <= 30
-    q1 = (s1 * sc + 1e-6) * (s1 * sc + 1e-6)
-    q2 = (s2 * sc + 1e-6) * (s2 * sc + 1e-6)
-    q3 = (s3 * sc + 1e-6) * (s3 * sc + 1e-6)
-    a1 = 0.1 * q2 * q3  # = 0.1 / q1 times q1 q2 q3
-    a2 = 0.6 * q1 * q3
-    a3 = 0.3 * q1 * q2
-    p1 = (1.0 / 3.0) * v1 - (7.0 / 6.0) * v2 + (11.0 / 6.0) * v3
-    p2 = (-1.0 / 6.0) * v2 + (5.0 / 6.0) * v3 + (1.0 / 3.0) * v4
-    p3 = (1.0 / 3.0) * v3 + (5.0 / 6.0) * v4 - (1.0 / 6.0) * v5
-    return (a1 * p1 + a2 * p2 + a3 * p3) / (a1 + a2 + a3)
-
-
-@njit(cache=True, inline="always")
-def _weno5(m3, m2, m1, c, p1, p2, p3, inv):
-    """Fifth-order WENO one-sided derivatives (Jiang and Peng 2000) from v[-3..3]."""
-    d0 = (m2 - m3) * inv
-    d1 = (m1 - m2) * inv
-    d2 = (c - m1) * inv
-    d3 = (p1 - c) * inv
-    d4 = (p2 - p1) * inv
-    d5 = (p3 - p2) * inv
-    return _weno5_combine(d0, d1, d2, d3, d4), _weno5_combine(d5, d4, d3, d2, d1)
-
-
-@intrinsic
-def maxnum32(typingctx, a, b):
-    """max(a, b) of two float32 as LLVM's `llvm.maxnum.f32`, exact: unlike the builtin `max` (a compare and
-    a select), a loop reducing with it is vectorised (8 or 16 headings per instruction)."""
-    sig = types.float32(types.float32, types.float32)
-
-    def codegen(context, builder, signature, args):
-        f32 = llvm_ir.FloatType()
-        fn = cgutils.get_or_insert_function(builder.module, llvm_ir.FunctionType(f32, [f32, f32]), "llvm.maxnum.f32")
-        return builder.call(fn, args)
-
-    return sig, codegen
+_CHUNK_ROWS = 16  # rows per parallel task of the box kernels (one scratch array each)
 
 
 # -- box addressing ---------------------------------------------------------------------------------------
@@ -124,50 +52,6 @@ def _n_rows(bshape):
 
 
 # -- the kernels --------------------------------------------------------------------------------------
-@njit(cache=True, inline="always", error_model="numpy")
-def lf_row(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
-    """`_lf_terms` for one run of `nin` cells along the last axis: padded flat index `base`, output offset `o`.
-
-    Shared by the box kernels (one run per row of the box) and the narrow-band kernels (`reach.narrowband`,
-    one run per segment of the band).
-    """
-    nd = strides.shape[0]
-    ds = diss[o:o + nin]
-    for j in range(nin):
-        ds[j] = 0.0
-    for d in range(nd):
-        pd = p[d, o:o + nin]
-        if not active[d]:
-            for j in range(nin):
-                pd[j] = 0.0
-            continue
-        s = strides[d]
-        inv = inv_dx[d]
-        ar = alpha_row[d]
-        al = alpha_c[d, 0:nin] if ar < 0 else alpha_f[ar, base:base + nin]
-        b = base - 3 * s
-        vm3 = V[b:b + nin]
-        vm2 = V[b + s:b + s + nin]
-        vm1 = V[b + 2 * s:b + 2 * s + nin]
-        v0 = V[base:base + nin]
-        vp1 = V[base + s:base + s + nin]
-        vp2 = V[base + 2 * s:base + 2 * s + nin]
-        vp3 = V[base + 3 * s:base + 3 * s + nin]
-        if scheme == 2:
-            for j in range(nin):
-                dl, dr = _weno5(vm3[j], vm2[j], vm1[j], v0[j], vp1[j], vp2[j], vp3[j], inv)
-                pd[j] = sign * 0.5 * (dl + dr)
-                ds[j] += 0.5 * al[j] * (dr - dl)
-        elif scheme == 1:
-            for j in range(nin):
-                dl, dr = _eno2(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
-                pd[j] = sign * 0.5 * (dl + dr)
-                ds[j] += 0.5 * al[j] * (dr - dl)
-        else:
-            for j in range(nin):
-                dl, dr = _first(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
-                pd[j] = sign * 0.5 * (dl + dr)
-                ds[j] += 0.5 * al[j] * (dr - dl)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -184,9 +68,13 @@ def _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alp
     """
     nd = bshape.shape[0]
     nin = bshape[nd - 1]
-    for r in prange(_n_rows(bshape)):
-        base = _row_base(r, strides, lo, bshape)
-        lf_row(V, strides, base, r * nin, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss)
+    nr = _n_rows(bshape)
+    for ch in prange((nr + _CHUNK_ROWS - 1) // _CHUNK_ROWS):
+        work = np.empty((2, nin + 1))
+        for r in range(ch * _CHUNK_ROWS, min(nr, (ch + 1) * _CHUNK_ROWS)):
+            base = _row_base(r, strides, lo, bshape)
+            lf_row(V, strides, base, r * nin, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p,
+                   diss, work)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

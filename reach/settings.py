@@ -64,6 +64,13 @@ class Settings:
         sign-preserving linear extrapolation (`reach.narrowband.extrapolate_band_edges`, suited to values that
         grow like a distance away from the front); "freeze" leaves their last values. Neither changes a sign
         outside the band.
+    step_rate : {"box", "band"}
+        Where the CFL step's largest rate max sum_i alpha_i / dx_i (1/s) is taken: over the active box at
+        every step ("box"), or over the cells the band updates, at each rebuild of the band ("band"; without
+        a band, the box). The cells outside the band are not updated, so they do not limit the step; with
+        ``band_rebuild="front"`` the front's speed along each axis is then also the largest over the band's
+        cells, and between rebuilds the active box is not recomputed (only whether the band still holds a
+        cell with V <= 0).
 
     Raises
     ------
@@ -82,6 +89,7 @@ class Settings:
     band: int | tuple | None = None
     band_rebuild: int | str | None = None
     band_edges: str | tuple = "extrapolate"
+    step_rate: str = "box"
 
     def __post_init__(self):
         if self.scheme not in SCHEMES:
@@ -116,6 +124,8 @@ class Settings:
         if len(edges) == 0 or any(e not in ("extrapolate", "freeze") for e in edges):
             raise SettingsError(f"unknown band_edges {self.band_edges!r}; choose 'extrapolate' or 'freeze' (or a "
                                 f"tuple of them, one per axis)")
+        if self.step_rate not in ("box", "band"):
+            raise SettingsError(f"unknown step_rate {self.step_rate!r}; choose 'box' or 'band'")
         if self.band is not None and not self.active_box:
             raise SettingsError("band needs active_box=True (the band is searched inside the active box)")
 

@@ -17,8 +17,8 @@ import numpy as np
 
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
-from .narrowband import Band
-from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_box
+from .narrowband import Band, band_max, band_min
+from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, WENO5_PER_CELL, fill_ghosts_box
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
 
@@ -87,6 +87,10 @@ class _Stepper:
     system's Hamiltonian once per Runge-Kutta stage and does the bookkeeping.
     """
 
+    #: WENO5 along the contiguous axis per cell interface (`reach.stencils._weno5_pair`); False: per cell, as
+    #: before (the same numbers to rounding, slower; for the benchmark's before/after)
+    weno_pairs = True
+
     def __init__(self, system, grid, settings, l0):
         self.system, self.grid, self.s = system, grid, settings
         self.nd = nd = grid.ndim
@@ -95,6 +99,8 @@ class _Stepper:
         self.inv_dx = 1.0 / np.asarray(self.dx, dtype=float)
         self.sign = 1.0 if settings.direction == "forward" else -1.0
         self.scheme = SCHEMES[settings.scheme]
+        if self.scheme == SCHEMES["weno5"] and not self.weno_pairs:
+            self.scheme = WENO5_PER_CELL
         self.pshape = tuple(n + 2 * GHOST for n in self.shape)
         self.pshape_arr = np.array(self.pshape, dtype=np.int64)
         self.V = np.zeros(self.pshape)
@@ -128,6 +134,9 @@ class _Stepper:
             self.stats.update(band_rebuilds=0, t_band=0.0, cpu_band=0.0)
             self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
             self.extrapolate_axes = settings.band_extrapolated_axes(nd)
+            # Settings(step_rate="band"): the step's rate and the front's speeds over the band's cells, per rebuild
+            self.band_rate = None
+            self.front_speed = self.axis_speed
 
     def _setup_alpha(self, alpha, use_global):
         """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
@@ -178,6 +187,26 @@ class _Stepper:
         self.box = tuple(slice(0, n) if self.grid.periodic[d] else
                          slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
                          for d, n in enumerate(self.shape))
+
+    def band_rates(self):
+        """(max over the band's cells of sum_i alpha_i / dx_i (1/s), the largest alpha_i / dx_i over them per axis
+        i (cells per s)): the step's rate and the front's speeds with ``Settings(step_rate="band")``."""
+        b = self.band
+        speed = self.axis_speed.copy()
+        if b.n_cells == 0:
+            return 0.0, speed * 0.0
+        for d in range(self.nd):
+            if self.alpha_row[d] >= 0:
+                speed[d] = band_max(self.alpha_f[self.alpha_row[d]], b.seg_base, b.seg_len) * self.inv_dx[d]
+        rate = self.rate_c if self.rate_c is not None else float(band_max(self.rate_f, b.seg_base, b.seg_len))
+        return rate, speed
+
+    def step_length(self, rate, t, t_stop):
+        """The step from t for a rate (1/s): cfl / rate, landing exactly on t_stop."""
+        dt = t_stop - t if rate <= 0 else min(self.s.cfl / rate, t_stop - t)
+        if t + dt > t_stop - 1e-12 * max(1.0, abs(t_stop)):
+            dt = t_stop - t
+        return dt
 
     def max_rate(self):
         """max over the box of sum_i alpha_i / dx_i (1/s): the CFL step is cfl / this."""
@@ -252,7 +281,7 @@ class _Stepper:
         """Whether the band must be rebuilt before a step of dt seconds (`Settings.band_rebuild`)."""
         if self.s.band_rebuild != "front":
             return self.steps_since_rebuild % self.rebuild_every == 0
-        travel = dt * self.axis_speed  # cells along each axis, at most, in this step
+        travel = dt * self.front_speed  # cells along each axis, at most, in this step
         if self.front_moved is None or np.any(self.front_moved + travel > self.front_slack):
             self.front_moved = travel
             return True
@@ -262,7 +291,19 @@ class _Stepper:
     def step(self, t, t_stop):
         """One TVD Runge-Kutta step from t, no further than t_stop; returns the new time."""
         had_set = self.box is not None
-        self.update_box()
+        on_band = self.band is not None and self.s.step_rate == "band"
+        due = None
+        if on_band and self.band_rate is not None and had_set:
+            # the step from the band's rate; the box only matters at a rebuild (the front stays inside the band
+            # until then): between rebuilds only whether the band still holds a cell with V <= 0
+            dt = self.step_length(self.band_rate, t, t_stop)
+            due = self.rebuild_due(dt)
+            if due:
+                self.update_box()
+            elif band_min(self.Vf, self.band.seg_base, self.band.seg_len) > 0.0:
+                self.box = None
+        else:
+            self.update_box()
         if self.box is None:  # the set is empty: nothing can be reached
             if had_set:
                 if not np.isfinite(self.V[self.inner]).all():
@@ -275,18 +316,22 @@ class _Stepper:
                         f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
                         f"initial set", ReachWarning, stacklevel=3)
             return t_stop
-        rate = self.max_rate()
-        dt = t_stop - t if rate <= 0 else min(self.s.cfl / rate, t_stop - t)
-        if t + dt > t_stop - 1e-12 * max(1.0, abs(t_stop)):
-            dt = t_stop - t
+        if due is None:
+            dt = self.step_length(self.max_rate(), t, t_stop)
         lo, bshape = self._box_arrays()
         n = int(np.prod(bshape))
         self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
         if self.band is not None:
             tb = _clock()
-            if self.rebuild_due(dt):
+            if due is None:
+                due = self.rebuild_due(dt)
+            if due:
                 self.band.rebuild(self.Vf, self.strides, lo, bshape)
                 self.stats["band_rebuilds"] += 1
+                if on_band:  # the new band's cells set the step and the front's speeds until the next rebuild
+                    self.band_rate, self.front_speed = self.band_rates()
+                    dt = self.step_length(self.band_rate, t, t_stop)
+                    self.front_moved = dt * self.front_speed
             self.steps_since_rebuild += 1
             n = self.band.n_cells
             self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
