@@ -15,12 +15,18 @@ that follows the person. In the same run, on one Numba thread:
 - `default-tables-before`: the predictor's default settings with the heading tables as they were before
   (`MixtureTables.fused = False`, `MixtureTables.incremental = False`: separate loops over the headings, every
   row recomputed at a rebuild);
+- `default-step-before`: the predictor's default settings with the time stepping and the WENO5 kernel of before
+  (`step_rate="box"`: the CFL rate over the active box and the box recomputed at every step;
+  `reach.solver._Stepper.weno_pairs = False`: WENO5 evaluated per cell along every axis);
 - `default`: the predictor's default settings: a band of 7 cells along x and y with extrapolated edges and of
-  10 cells along the belief axis with frozen edges, rebuilt when the front may have moved.
+  10 cells along the belief axis with frozen edges, rebuilt when the front may have moved, the CFL rate and the
+  front's speeds taken over the band's cells (`step_rate="band"`), WENO5 per cell interface along the contiguous
+  (belief) axis.
 
 The timed runs go round the cases (one run of each case in turn, `--repeats` rounds). Reports the median
 wall and CPU time per prediction, the median CPU time split per phase (derivatives and
-band-edge ghost cells, Hamiltonian, band rebuilds, other solver work, contouring), the solver's step count and
+band-edge ghost cells, Hamiltonian, band rebuilds, other solver work, contouring, and the rest: set-up, the
+active box, the step's rate, output copies), the solver's step count and
 cell updates, the final area, the largest distance of the raw zero level sets to the full grid's (in cells;
 one full-grid solve per grid) and the peak memory of a fresh process.
 
@@ -51,9 +57,11 @@ PHASES = ("cpu_derivatives", "cpu_hamiltonian", "cpu_band", "cpu_other", "cpu_co
 PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 41)}
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
-         "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before", "bafrs-paper-grid-default",
-         "bafrs-paper-grid-uniform10", "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before",
+         "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before",
+         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
+         "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before", "bafrs-window-default-step-before",
          "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
+
 
 def settings_for(case: str):
     """The solver settings of a BA-FRS case (None: the predictor's default)."""
@@ -66,6 +74,8 @@ def settings_for(case: str):
         base = make(case.replace("-uniform10", "-default")).settings
         return dataclasses.replace(base, band=reach.bafrs.UNIFORM_BAND, band_edges=reach.bafrs.UNIFORM_BAND_EDGES,
                                    band_rebuild=None)
+    if case.endswith("-step-before"):
+        return dataclasses.replace(make(case.replace("-step-before", "")).settings, step_rate="box")
     return None
 
 
@@ -96,8 +106,25 @@ def make_for_timing(case: str):
     return pred
 
 
+@contextlib.contextmanager
+def weno_per_cell():
+    """WENO5 evaluated per cell along every axis (the solver's kernel before the per-interface evaluation)."""
+    old = reach.solver._Stepper.weno_pairs
+    reach.solver._Stepper.weno_pairs = False
+    try:
+        yield
+    finally:
+        reach.solver._Stepper.weno_pairs = old
+
+
 def kernel_context(case: str):
-    return use_kernel_before() if case.endswith("-kernel-before") else contextlib.nullcontext()
+    """The kernels a case runs with: the Hamiltonian of before issue 11 for `-kernel-before`, WENO5 per cell for
+    `-step-before`, the current ones otherwise."""
+    if case.endswith("-kernel-before"):
+        return use_kernel_before()
+    if case.endswith("-step-before"):
+        return weno_per_cell()
+    return contextlib.nullcontext()
 
 
 def full_grid_values(case: str) -> np.ndarray:
@@ -174,6 +201,7 @@ def main(argv=None):
             "cpu_median_s": float(np.median(cpus)),
             **{k + "_s": float(np.median([t.get(k, 0.0 if k == "cpu_band" else float("nan")) for t in timings]))
                for k in PHASES},
+            "cpu_rest_s": float(np.median([c - sum(t.get(k, 0.0) for k in PHASES) for c, t in zip(cpus, timings)])),
             "steps": tm.get("steps", 0),
             "cells_updated_M": tm.get("cells_updated", 0) / 1e6,
             "ns_per_cell_update": 1e9 * float(np.median(cpus)) / max(tm.get("cells_updated", 0), 1),
