@@ -23,7 +23,8 @@ from numba import njit, prange
 
 from .stencils import GHOST, ORDER, SCHEMES, WENO5_PER_CELL, lf_row, maxnum32
 
-__all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_max", "fill_ghosts_axis",
+__all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max",
+           "fill_ghosts_axis",
            "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
 
 _CHUNK_ROWS = 16  # rows per parallel task of the box kernels (one scratch array each)
@@ -112,6 +113,25 @@ def _box_gather(V, strides, lo, bshape, out):
         base = _row_base(r, strides, lo, bshape)
         o = r * nin
         out[o:o + nin] = V[base:base + nin]
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+def box_copy_finite(V, strides, lo, bshape, out):
+    """out (nbox,) <- the box of the padded values V (C order); returns whether every copied value is finite.
+
+    One pass: v * 0 is 0 for a finite v and NaN otherwise, so the sum of them is NaN exactly when some value is
+    NaN or infinite (only reassociation is allowed, which keeps that)."""
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    bad = 0.0
+    for r in range(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        o = r * nin
+        for j in range(nin):
+            v = V[base + j]
+            out[o + j] = v
+            bad += v * 0.0
+    return bad == 0.0
 
 
 @njit(cache=True, error_model="numpy")

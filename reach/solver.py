@@ -15,10 +15,19 @@ import warnings
 import numba
 import numpy as np
 
+from .cell_hamiltonian import hamiltonian_on_cells
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .narrowband import Band, band_max, band_min
-from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, WENO5_PER_CELL, fill_ghosts_box
+from .schemes import (
+    GHOST,
+    PARALLEL,
+    SCHEMES,
+    SERIAL,
+    WENO5_PER_CELL,
+    box_copy_finite,
+    fill_ghosts_box,
+)
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
 
@@ -30,24 +39,6 @@ __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hami
 # machine, 2 threads made a 201^2 solve 10-15x slower when the other core was busy, and gained at most 25 % on the
 # 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
 PARALLEL_MIN_CELLS = 1_000_000
-
-
-def hamiltonian_on_cells(system, grid: Grid, cells: np.ndarray, t: float, p: np.ndarray) -> np.ndarray:
-    """H at scattered cells for a system that only has `hamiltonian(grid, box, t, p)`.
-
-    cells (n,) flat C-order grid indices, p (ndim, n). The costates are scattered into their bounding box
-    (zeros elsewhere; H is evaluated pointwise), H is evaluated there and gathered back: (n,).
-    """
-    if len(cells) == 0:
-        return np.zeros(0)
-    idx = np.unravel_index(cells, grid.shape)
-    box = tuple(slice(int(i.min()), int(i.max()) + 1) for i in idx)
-    bshape = tuple(b.stop - b.start for b in box)
-    local = np.ravel_multi_index(tuple(i - b.start for i, b in zip(idx, box)), bshape)
-    pb = np.zeros((grid.ndim, int(np.prod(bshape))))
-    pb[:, local] = p
-    h = np.asarray(system.hamiltonian(grid, box, t, pb.reshape((grid.ndim,) + bshape)), dtype=float)
-    return np.broadcast_to(h, bshape).reshape(-1)[local]
 
 
 def _clock():
@@ -131,6 +122,7 @@ class _Stepper:
             # "front": cells the front may have moved along each axis since the last rebuild, and the slack
             self.front_moved = None
             self.front_slack = self.band.widths - (GHOST + 1)
+            self.front_slack_list = [float(w) for w in self.front_slack]
             self.stats.update(band_rebuilds=0, t_band=0.0, cpu_band=0.0)
             self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
             self.extrapolate_axes = settings.band_extrapolated_axes(nd)
@@ -281,11 +273,12 @@ class _Stepper:
         """Whether the band must be rebuilt before a step of dt seconds (`Settings.band_rebuild`)."""
         if self.s.band_rebuild != "front":
             return self.steps_since_rebuild % self.rebuild_every == 0
-        travel = dt * self.front_speed  # cells along each axis, at most, in this step
-        if self.front_moved is None or np.any(self.front_moved + travel > self.front_slack):
+        travel = [dt * float(v) for v in self.front_speed]  # cells along each axis, at most, in this step
+        moved = self.front_moved
+        if moved is None or any(m + v > w for m, v, w in zip(moved, travel, self.front_slack_list)):
             self.front_moved = travel
             return True
-        self.front_moved = self.front_moved + travel
+        self.front_moved = [m + v for m, v in zip(moved, travel)]
         return False
 
     def step(self, t, t_stop):
@@ -331,7 +324,7 @@ class _Stepper:
                 if on_band:  # the new band's cells set the step and the front's speeds until the next rebuild
                     self.band_rate, self.front_speed = self.band_rates()
                     dt = self.step_length(self.band_rate, t, t_stop)
-                    self.front_moved = dt * self.front_speed
+                    self.front_moved = [dt * float(v) for v in self.front_speed]
             self.steps_since_rebuild += 1
             n = self.band.n_cells
             self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
@@ -397,12 +390,13 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     out = np.empty((len(times),) + grid.shape)
     out[0] = l0
     t = times[0]
+    zero = np.zeros(grid.ndim, dtype=np.int64)
+    gshape = np.array(grid.shape, dtype=np.int64)
     for k in range(1, len(times)):
         while t < times[k]:
             t = st.step(t, times[k])
         t = times[k]
-        out[k] = st.V[st.inner]
-        if not np.isfinite(out[k]).all():
+        if not box_copy_finite(st.Vf, st.strides, zero, gshape, out[k].reshape(-1)):  # out[k] <- V, checked
             raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
                              f"{type(system).__name__}.hamiltonian and .dissipation")
     st.stats["wall"] = _time.perf_counter() - wall
