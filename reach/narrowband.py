@@ -30,7 +30,6 @@ from .schemes import GHOST, lf_row, rk_row
 
 _SERIAL = {"cache": True, "error_model": "numpy"}
 _PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
-_CHUNK_SEGMENTS = 64  # segments per parallel task of `band_lf_terms` (one scratch array each)
 
 
 @njit(**_SERIAL)
@@ -248,16 +247,9 @@ def extrapolate_band_edges(V, end, inner, step, count):
 @njit(cache=True, inline="always", error_model="numpy")
 def _band_lf_terms(V, strides, seg_base, seg_len, seg_off, inv_dx, scheme, sign, active, alpha_c, alpha_row,
                    alpha_f, p, diss):
-    ns = seg_base.shape[0]
-    for ch in prange((ns + _CHUNK_SEGMENTS - 1) // _CHUNK_SEGMENTS):
-        top = min(ns, (ch + 1) * _CHUNK_SEGMENTS)
-        longest = 0
-        for s in range(ch * _CHUNK_SEGMENTS, top):
-            longest = max(longest, seg_len[s])
-        work = np.empty((2, longest + 1))
-        for s in range(ch * _CHUNK_SEGMENTS, top):
-            lf_row(V, strides, seg_base[s], seg_off[s], seg_len[s], inv_dx, scheme, sign, active, alpha_c,
-                   alpha_row, alpha_f, p, diss, work)
+    for s in prange(seg_base.shape[0]):
+        lf_row(V, strides, seg_base[s], seg_off[s], seg_len[s], inv_dx, scheme, sign, active, alpha_c, alpha_row,
+               alpha_f, p, diss)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -24,11 +24,7 @@ from numba import njit, prange
 from .stencils import GHOST, ORDER, SCHEMES, WENO5_PER_CELL, lf_row, maxnum32
 
 __all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max",
-           "fill_ghosts_axis",
-           "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
-
-_CHUNK_ROWS = 16  # rows per parallel task of the box kernels (one scratch array each)
-
+           "fill_ghosts_axis", "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
 
 # -- box addressing ---------------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
@@ -69,13 +65,9 @@ def _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alp
     """
     nd = bshape.shape[0]
     nin = bshape[nd - 1]
-    nr = _n_rows(bshape)
-    for ch in prange((nr + _CHUNK_ROWS - 1) // _CHUNK_ROWS):
-        work = np.empty((2, nin + 1))
-        for r in range(ch * _CHUNK_ROWS, min(nr, (ch + 1) * _CHUNK_ROWS)):
-            base = _row_base(r, strides, lo, bshape)
-            lf_row(V, strides, base, r * nin, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p,
-                   diss, work)
+    for r in prange(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        lf_row(V, strides, base, r * nin, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -140,50 +140,62 @@ def maxnum32(typingctx, a, b):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def lf_row(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss, work):
+def lf_row(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
     """Costates and Lax-Friedrichs dissipation for one run of `nin` cells along the last axis.
 
     V: padded values, flat; base: padded flat index of the run's first cell; o: its offset in the outputs
-    p (ndim, n) = sign (D- + D+) / 2 per axis and diss (n,) = 1/2 sum_i alpha_i (D+_i - D-_i); work (2, >= nin
-    + 1) float64 scratch. Scheme 0/1/2 (first, ENO2, WENO5; WENO5 per interface along the last axis, see
+    p (ndim, n) = sign (D- + D+) / 2 per axis and diss (n,) = 1/2 sum_i alpha_i (D+_i - D-_i). Scheme 0/1/2 (first, ENO2, WENO5; WENO5 per interface along the last axis, see
     `_weno5_pair`) or `WENO5_PER_CELL`. Shared by the box kernels (one run per row of the box) and the
     narrow-band kernels (`reach.narrowband`, one run per segment of the band).
     """
     nd = strides.shape[0]
+    ds = diss[o:o + nin]
     for j in range(nin):
-        diss[o + j] = 0.0
+        ds[j] = 0.0
     for d in range(nd):
+        pd = p[d, o:o + nin]
         if not active[d]:
             for j in range(nin):
-                p[d, o + j] = 0.0
+                pd[j] = 0.0
             continue
         s = strides[d]
         inv = inv_dx[d]
         ar = alpha_row[d]
-        cst = ar < 0
-        if scheme == 2 and d == nd - 1:  # along the run: D- of cell k and D+ of cell k - 1 at interface k
-            w0 = base - 3
-            for k in range(nin + 1):
-                i = w0 + k
-                a, c = _weno5_pair((V[i + 1] - V[i]) * inv, (V[i + 2] - V[i + 1]) * inv, (V[i + 3] - V[i + 2]) * inv,
-                                   (V[i + 4] - V[i + 3]) * inv, (V[i + 5] - V[i + 4]) * inv)
-                work[0, k] = a
-                work[1, k] = c
-            for j in range(nin):
-                dl = work[0, j]
-                dr = work[1, j + 1]
-                al = alpha_c[d, j] if cst else alpha_f[ar, base + j]
-                p[d, o + j] = sign * 0.5 * (dl + dr)
-                diss[o + j] += 0.5 * al * (dr - dl)
+        al = alpha_c[d, 0:nin] if ar < 0 else alpha_f[ar, base:base + nin]
+        if scheme == 2 and d == nd - 1:
+            # along the run: interface k + 1 (between cells k and k + 1) gives D+ of cell k and D- of cell k + 1,
+            # which cell k + 1 takes from this iteration (a first-order recurrence, which LLVM vectorises)
+            w = V[base - 3:base + nin + 3]
+            dl, _ = _weno5_pair((w[1] - w[0]) * inv, (w[2] - w[1]) * inv, (w[3] - w[2]) * inv, (w[4] - w[3]) * inv,
+                                (w[5] - w[4]) * inv)
+            for k in range(nin):
+                dnext, dr = _weno5_pair((w[k + 2] - w[k + 1]) * inv, (w[k + 3] - w[k + 2]) * inv,
+                                        (w[k + 4] - w[k + 3]) * inv, (w[k + 5] - w[k + 4]) * inv,
+                                        (w[k + 6] - w[k + 5]) * inv)
+                pd[k] = sign * 0.5 * (dl + dr)
+                ds[k] += 0.5 * al[k] * (dr - dl)
+                dl = dnext
             continue
-        for j in range(nin):
-            i = base + j
-            if scheme == 2 or scheme == WENO5_PER_CELL:
-                dl, dr = _weno5(V[i - 3 * s], V[i - 2 * s], V[i - s], V[i], V[i + s], V[i + 2 * s], V[i + 3 * s], inv)
-            elif scheme == 1:
-                dl, dr = _eno2(V[i - 2 * s], V[i - s], V[i], V[i + s], V[i + 2 * s], inv)
-            else:
-                dl, dr = _first(V[i - 2 * s], V[i - s], V[i], V[i + s], V[i + 2 * s], inv)
-            al = alpha_c[d, j] if cst else alpha_f[ar, base + j]
-            p[d, o + j] = sign * 0.5 * (dl + dr)
-            diss[o + j] += 0.5 * al * (dr - dl)
+        b = base - 3 * s
+        vm3 = V[b:b + nin]
+        vm2 = V[b + s:b + s + nin]
+        vm1 = V[b + 2 * s:b + 2 * s + nin]
+        v0 = V[base:base + nin]
+        vp1 = V[base + s:base + s + nin]
+        vp2 = V[base + 2 * s:base + 2 * s + nin]
+        vp3 = V[base + 3 * s:base + 3 * s + nin]
+        if scheme == 2 or scheme == WENO5_PER_CELL:
+            for j in range(nin):
+                dl, dr = _weno5(vm3[j], vm2[j], vm1[j], v0[j], vp1[j], vp2[j], vp3[j], inv)
+                pd[j] = sign * 0.5 * (dl + dr)
+                ds[j] += 0.5 * al[j] * (dr - dl)
+        elif scheme == 1:
+            for j in range(nin):
+                dl, dr = _eno2(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
+                pd[j] = sign * 0.5 * (dl + dr)
+                ds[j] += 0.5 * al[j] * (dr - dl)
+        else:
+            for j in range(nin):
+                dl, dr = _first(vm2[j], vm1[j], v0[j], vp1[j], vp2[j], inv)
+                pd[j] = sign * 0.5 * (dl + dr)
+                ds[j] += 0.5 * al[j] * (dr - dl)
