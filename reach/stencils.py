@@ -5,10 +5,11 @@ Each scheme is written once, for one axis, as a function of the values around a 
 padded value array seen as a flat vector with one stride per axis; the box kernels of `reach.schemes` and the
 narrow-band kernels of `reach.narrowband` call it once per run.
 
-WENO5 is evaluated per cell interface (`_weno5_pair`): D+ at cell i and D- at cell i + 1 are WENO5 combinations
-of the same five first differences in opposite orders, so they share their smoothness indicators and weights;
-computing both at once does that work once per interface instead of twice per cell. The per-cell form
-(`WENO5_PER_CELL`, the scheme code of before) gives the same numbers to rounding.
+Along the run's own (last, contiguous) axis WENO5 is evaluated per cell interface (`_weno5_pair`): D+ at cell i
+and D- at cell i + 1 are WENO5 combinations of the same five first differences in opposite orders, so they share
+their smoothness indicators and weights; computing both at once does that work once per interface instead of
+twice per cell. Along the other axes a cell's neighbours lie in other runs, and each cell is evaluated on its own.
+The per-cell form on every axis (`WENO5_PER_CELL`, the scheme code of before) gives the same numbers to rounding.
 """
 from llvmlite import ir as llvm_ir
 from numba import njit, types
