@@ -302,6 +302,28 @@ def band_gather_parallel(V, seg_base, seg_len, seg_off, out):
     _band_gather(V, seg_base, seg_len, seg_off, out)
 
 
+@njit(**_SERIAL)
+def band_max(F, seg_base, seg_len):
+    """Max of a field F (flat, padded layout) over the band's cells (-inf for an empty band)."""
+    m = -np.inf
+    for s in range(seg_base.shape[0]):
+        b = seg_base[s]
+        for j in range(seg_len[s]):
+            m = max(m, F[b + j])
+    return m
+
+
+@njit(**_SERIAL)
+def band_min(F, seg_base, seg_len):
+    """Min of a field F (flat, padded layout) over the band's cells (inf for an empty band)."""
+    m = np.inf
+    for s in range(seg_base.shape[0]):
+        b = seg_base[s]
+        for j in range(seg_len[s]):
+            m = min(m, F[b + j])
+    return m
+
+
 class Band:
     """The current narrow band of one solve: its segments, its cells' grid indices and its work arrays."""
 

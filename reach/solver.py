@@ -15,10 +15,19 @@ import warnings
 import numba
 import numpy as np
 
+from .cell_hamiltonian import hamiltonian_on_cells
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
-from .narrowband import Band
-from .schemes import GHOST, PARALLEL, SCHEMES, SERIAL, fill_ghosts_box
+from .narrowband import Band, band_max, band_min
+from .schemes import (
+    GHOST,
+    PARALLEL,
+    SCHEMES,
+    SERIAL,
+    WENO5_PER_CELL,
+    box_copy_finite,
+    fill_ghosts_box,
+)
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
 
@@ -30,24 +39,6 @@ __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hami
 # machine, 2 threads made a 201^2 solve 10-15x slower when the other core was busy, and gained at most 25 % on the
 # 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
 PARALLEL_MIN_CELLS = 1_000_000
-
-
-def hamiltonian_on_cells(system, grid: Grid, cells: np.ndarray, t: float, p: np.ndarray) -> np.ndarray:
-    """H at scattered cells for a system that only has `hamiltonian(grid, box, t, p)`.
-
-    cells (n,) flat C-order grid indices, p (ndim, n). The costates are scattered into their bounding box
-    (zeros elsewhere; H is evaluated pointwise), H is evaluated there and gathered back: (n,).
-    """
-    if len(cells) == 0:
-        return np.zeros(0)
-    idx = np.unravel_index(cells, grid.shape)
-    box = tuple(slice(int(i.min()), int(i.max()) + 1) for i in idx)
-    bshape = tuple(b.stop - b.start for b in box)
-    local = np.ravel_multi_index(tuple(i - b.start for i, b in zip(idx, box)), bshape)
-    pb = np.zeros((grid.ndim, int(np.prod(bshape))))
-    pb[:, local] = p
-    h = np.asarray(system.hamiltonian(grid, box, t, pb.reshape((grid.ndim,) + bshape)), dtype=float)
-    return np.broadcast_to(h, bshape).reshape(-1)[local]
 
 
 def _clock():
@@ -87,6 +78,10 @@ class _Stepper:
     system's Hamiltonian once per Runge-Kutta stage and does the bookkeeping.
     """
 
+    #: WENO5 along the contiguous axis per cell interface (`reach.stencils._weno5_pair`); False: per cell, as
+    #: before (the same numbers to rounding, slower; for the benchmark's before/after)
+    weno_pairs = True
+
     def __init__(self, system, grid, settings, l0):
         self.system, self.grid, self.s = system, grid, settings
         self.nd = nd = grid.ndim
@@ -95,6 +90,8 @@ class _Stepper:
         self.inv_dx = 1.0 / np.asarray(self.dx, dtype=float)
         self.sign = 1.0 if settings.direction == "forward" else -1.0
         self.scheme = SCHEMES[settings.scheme]
+        if self.scheme == SCHEMES["weno5"] and not self.weno_pairs:
+            self.scheme = WENO5_PER_CELL
         self.pshape = tuple(n + 2 * GHOST for n in self.shape)
         self.pshape_arr = np.array(self.pshape, dtype=np.int64)
         self.V = np.zeros(self.pshape)
@@ -125,9 +122,13 @@ class _Stepper:
             # "front": cells the front may have moved along each axis since the last rebuild, and the slack
             self.front_moved = None
             self.front_slack = self.band.widths - (GHOST + 1)
+            self.front_slack_list = [float(w) for w in self.front_slack]
             self.stats.update(band_rebuilds=0, t_band=0.0, cpu_band=0.0)
             self.hamiltonian_cells = getattr(system, "hamiltonian_cells", None)
             self.extrapolate_axes = settings.band_extrapolated_axes(nd)
+            # Settings(step_rate="band"): the step's rate and the front's speeds over the band's cells, per rebuild
+            self.band_rate = None
+            self.front_speed = self.axis_speed
 
     def _setup_alpha(self, alpha, use_global):
         """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
@@ -178,6 +179,26 @@ class _Stepper:
         self.box = tuple(slice(0, n) if self.grid.periodic[d] else
                          slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
                          for d, n in enumerate(self.shape))
+
+    def band_rates(self):
+        """(max over the band's cells of sum_i alpha_i / dx_i (1/s), the largest alpha_i / dx_i over them per axis
+        i (cells per s)): the step's rate and the front's speeds with ``Settings(step_rate="band")``."""
+        b = self.band
+        speed = self.axis_speed.copy()
+        if b.n_cells == 0:
+            return 0.0, speed * 0.0
+        for d in range(self.nd):
+            if self.alpha_row[d] >= 0:
+                speed[d] = band_max(self.alpha_f[self.alpha_row[d]], b.seg_base, b.seg_len) * self.inv_dx[d]
+        rate = self.rate_c if self.rate_c is not None else float(band_max(self.rate_f, b.seg_base, b.seg_len))
+        return rate, speed
+
+    def step_length(self, rate, t, t_stop):
+        """The step from t for a rate (1/s): cfl / rate, landing exactly on t_stop."""
+        dt = t_stop - t if rate <= 0 else min(self.s.cfl / rate, t_stop - t)
+        if t + dt > t_stop - 1e-12 * max(1.0, abs(t_stop)):
+            dt = t_stop - t
+        return dt
 
     def max_rate(self):
         """max over the box of sum_i alpha_i / dx_i (1/s): the CFL step is cfl / this."""
@@ -252,17 +273,30 @@ class _Stepper:
         """Whether the band must be rebuilt before a step of dt seconds (`Settings.band_rebuild`)."""
         if self.s.band_rebuild != "front":
             return self.steps_since_rebuild % self.rebuild_every == 0
-        travel = dt * self.axis_speed  # cells along each axis, at most, in this step
-        if self.front_moved is None or np.any(self.front_moved + travel > self.front_slack):
+        travel = [dt * float(v) for v in self.front_speed]  # cells along each axis, at most, in this step
+        moved = self.front_moved
+        if moved is None or any(m + v > w for m, v, w in zip(moved, travel, self.front_slack_list)):
             self.front_moved = travel
             return True
-        self.front_moved = self.front_moved + travel
+        self.front_moved = [m + v for m, v in zip(moved, travel)]
         return False
 
     def step(self, t, t_stop):
         """One TVD Runge-Kutta step from t, no further than t_stop; returns the new time."""
         had_set = self.box is not None
-        self.update_box()
+        on_band = self.band is not None and self.s.step_rate == "band"
+        due = None
+        if on_band and self.band_rate is not None and had_set:
+            # the step from the band's rate; the box only matters at a rebuild (the front stays inside the band
+            # until then): between rebuilds only whether the band still holds a cell with V <= 0
+            dt = self.step_length(self.band_rate, t, t_stop)
+            due = self.rebuild_due(dt)
+            if due:
+                self.update_box()
+            elif band_min(self.Vf, self.band.seg_base, self.band.seg_len) > 0.0:
+                self.box = None
+        else:
+            self.update_box()
         if self.box is None:  # the set is empty: nothing can be reached
             if had_set:
                 if not np.isfinite(self.V[self.inner]).all():
@@ -275,18 +309,22 @@ class _Stepper:
                         f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
                         f"initial set", ReachWarning, stacklevel=3)
             return t_stop
-        rate = self.max_rate()
-        dt = t_stop - t if rate <= 0 else min(self.s.cfl / rate, t_stop - t)
-        if t + dt > t_stop - 1e-12 * max(1.0, abs(t_stop)):
-            dt = t_stop - t
+        if due is None:
+            dt = self.step_length(self.max_rate(), t, t_stop)
         lo, bshape = self._box_arrays()
         n = int(np.prod(bshape))
         self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
         if self.band is not None:
             tb = _clock()
-            if self.rebuild_due(dt):
+            if due is None:
+                due = self.rebuild_due(dt)
+            if due:
                 self.band.rebuild(self.Vf, self.strides, lo, bshape)
                 self.stats["band_rebuilds"] += 1
+                if on_band:  # the new band's cells set the step and the front's speeds until the next rebuild
+                    self.band_rate, self.front_speed = self.band_rates()
+                    dt = self.step_length(self.band_rate, t, t_stop)
+                    self.front_moved = [dt * float(v) for v in self.front_speed]
             self.steps_since_rebuild += 1
             n = self.band.n_cells
             self.kernels = PARALLEL if n >= PARALLEL_MIN_CELLS and numba.get_num_threads() > 1 else SERIAL
@@ -352,12 +390,13 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     out = np.empty((len(times),) + grid.shape)
     out[0] = l0
     t = times[0]
+    zero = np.zeros(grid.ndim, dtype=np.int64)
+    gshape = np.array(grid.shape, dtype=np.int64)
     for k in range(1, len(times)):
         while t < times[k]:
             t = st.step(t, times[k])
         t = times[k]
-        out[k] = st.V[st.inner]
-        if not np.isfinite(out[k]).all():
+        if not box_copy_finite(st.Vf, st.strides, zero, gshape, out[k].reshape(-1)):  # out[k] <- V, checked
             raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
                              f"{type(system).__name__}.hamiltonian and .dissipation")
     st.stats["wall"] = _time.perf_counter() - wall
