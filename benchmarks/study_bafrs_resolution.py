@@ -40,6 +40,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _common import emit, parser, write_docs
 
 import reach
+from reach.belief_resolution import HALVED_SAFETY
 
 TIMES = np.linspace(0.0, 1.5, 16)
 
@@ -58,12 +59,12 @@ def tightness_human():
 
 
 def tightness_case(cell, belief_cells, halfwidth, band=8, clip=True, margin=None, pad=0.3, band_edges="extrapolate",
-                   band_rebuild=None):
+                   band_rebuild=None, **kw):
     """The tightness case's (occupancy, raw set at T, CPU seconds) for one configuration (`band`: one half-width
-    in cells or one per axis)."""
+    in cells or one per axis; `kw`: further predictor options)."""
     widest = max(band) if isinstance(band, tuple) else band
     pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, cell=cell, belief_cells=belief_cells,
-                                belief_halfwidth=halfwidth, pad=pad, clip=clip, margin=margin,
+                                belief_halfwidth=halfwidth, pad=pad, clip=clip, margin=margin, **kw,
                                 settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=max(8, widest + 2),
                                                         band=band, band_edges=band_edges, band_rebuild=band_rebuild))
     c0 = time.process_time()
@@ -80,7 +81,7 @@ def tightness(args):
     rows = []
     prev = None
     for cell, nb, hw in refs:
-        _, raw, cpu = tightness_case(cell, nb, hw, band=10)
+        _, raw, cpu = tightness_case(cell, nb, hw, band=10, belief_margin=0.0)
         rows.append({"config": f"reference cell {cell} belief {nb} +-{hw}", "raw_area_T_m2": float(raw.area),
                      "occupancy_area_T_m2": float("nan"),
                      "sym_diff_to_previous_m2": float(raw.symmetric_difference(prev).area) if prev else float("nan"),
@@ -89,19 +90,26 @@ def tightness(args):
         print(rows[-1], file=sys.stderr, flush=True)
     ref_area = float(prev.area)
     default = reach.bafrs.default_band_settings(1)
-    configs = [("former default (box, no clip)", {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "clip": False, "band": None}),
-               ("former default (band 6, clipped)", {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "band": 6}),
-               (f"default (band {default['band']}, clipped)",
-                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
-               ("interval +-0.1", dict(cell=0.1, belief_cells=41, halfwidth=0.1, **default)),
-               ("cell 0.05", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default))]
+    xy = {"belief_margin": 0.0}    # the xy margin alone
+    configs = [("former default (box, no clip), xy margin alone",
+                {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "clip": False, "band": None, **xy}),
+               ("former default (band 6, clipped), xy margin alone",
+                {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "band": 6, **xy}),
+               (f"band {default['band']}, clipped, xy margin alone",
+                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, **xy)),
+               ("interval +-0.1, xy margin alone", dict(cell=0.1, belief_cells=41, halfwidth=0.1, **default, **xy)),
+               ("cell 0.05, xy margin alone", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, **xy)),
+               ("former default: bound belief allowance",
+                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, belief_estimate="bound")),
+               ("default: halved belief allowance", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default))]
     for name, kw in configs:
         band = kw.pop("band")
         edges = kw.pop("band_edges", "extrapolate")
         rebuild = kw.pop("band_rebuild", None)
+        extra = {k: kw[k] for k in ("belief_margin", "belief_estimate") if k in kw}
         if band is None:
             pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, belief_cells=kw["belief_cells"],
-                                        belief_halfwidth=kw["halfwidth"], cell=kw["cell"], clip=kw["clip"],
+                                        belief_halfwidth=kw["halfwidth"], cell=kw["cell"], clip=kw["clip"], **extra,
                                         settings=reach.Settings(scheme="weno5", integrator="rk2", box_margin=8))
             c0 = time.process_time()
             occ = pred.predict((0.0, 0.0), (0.7, 0.3), TIGHT_TIMES)
@@ -110,7 +118,8 @@ def tightness(args):
             raw = reach.Occupancy.from_values(sol.grid, TIGHT_TIMES, sol.values, margin=0.0).sets[-1]
         else:
             occ, raw, cpu = tightness_case(kw["cell"], kw["belief_cells"], kw["halfwidth"], band=band, pad=0.5,
-                                           clip=kw.get("clip", True), band_edges=edges, band_rebuild=rebuild)
+                                           clip=kw.get("clip", True), band_edges=edges, band_rebuild=rebuild,
+                                           **extra)
         rows.append({"config": name, "raw_area_T_m2": float(raw.area), "occupancy_area_T_m2": float(occ.sets[-1].area),
                      "sym_diff_to_previous_m2": float("nan"), "cpu_s": cpu,
                      "ratio_to_reference": float(occ.sets[-1].area) / ref_area})
@@ -172,6 +181,20 @@ def lag_rate(ref_sets, check_sets, raw, times, speed, spacing) -> float:
                for r, c, s, t in zip(ref_sets[1:], check_sets[1:], raw[1:], times[1:]) if not r.is_empty)
 
 
+def needed_safety(ref_sets, check_sets, raw, estimate) -> float:
+    """The smallest factor on the halved estimate that covers the lag: the largest over the times of (lag behind
+    the reference + the reference's own last refinement step) / (the halved allowance / HALVED_SAFETY); 0 when
+    there is no lag, inf when there is a lag and no estimate."""
+    out = 0.0
+    for r, c, s, e in zip(ref_sets[1:], check_sets[1:], raw[1:], estimate[1:]):
+        if r.is_empty:
+            continue
+        need = sticks_out(r, s) + sticks_out(r, c)
+        if need > 0:
+            out = max(out, need / e if e > 0 else float("inf"))
+    return out
+
+
 def users(args):
     """The belief-resolution table over the configurations users get (see the module docstring)."""
     models = args.models.split(",")
@@ -203,6 +226,10 @@ def users(args):
                     ref_sets, ref_cpu = refs[REF_BELIEF_CELLS]
                     ref_conv = worst_sticks_out(ref_sets, refs[REF_CHECK_CELLS][0])
                     for nb in nbs:
+                        bound = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode, belief_estimate="bound")
+                        c0 = time.process_time()
+                        bound_occ = bound.predict(position, belief, times)
+                        bound_cpu = time.process_time() - c0
                         pred = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode)
                         c0 = time.process_time()
                         occ = pred.predict(position, belief, times)
@@ -220,18 +247,24 @@ def users(args):
                             "lag_rate": lag_rate(ref_sets, refs[REF_CHECK_CELLS][0], raw, times, float(human.speed),
                                                  spacing),
                             "out_xy_margin_m": worst_sticks_out(ref_sets, xy_only.sets),
+                            "out_bound_m": worst_sticks_out(ref_sets, bound_occ.sets),
                             "out_default_m": worst_sticks_out(ref_sets, occ.sets),
-                            "belief_margin_T_m": float(pred.belief_margins(pred.last_solution.grid, times)[-1]),
+                            "bound_margin_T_m": float(bound.last_belief_margins[-1]),
+                            "belief_margin_T_m": float(pred.last_belief_margins[-1]),
+                            "safety_needed": needed_safety(ref_sets, refs[REF_CHECK_CELLS][0], raw,
+                                                           pred.last_belief_margins / HALVED_SAFETY),
                             "mc_inside": float(inside),
-                            "area_T_m2": float(occ.sets[-1].area), "xy_margin_area_T_m2": float(xy_only.sets[-1].area),
+                            "bound_area_T_m2": float(bound_occ.sets[-1].area), "area_T_m2": float(occ.sets[-1].area),
+                            "xy_margin_area_T_m2": float(xy_only.sets[-1].area),
                             "ref_area_T_m2": float(ref_sets[-1].area), "ref_conv_m": ref_conv,
-                            "cpu_s": cpu, "ref_cpu_s": ref_cpu})
+                            "bound_cpu_s": bound_cpu, "cpu_s": cpu, "ref_cpu_s": ref_cpu})
                         print(rows[-1], file=sys.stderr, flush=True)
     emit("BA-FRS belief resolution of the shipped configurations vs converged references", rows, args.json,
          meta={"interval": 0.2, "reference": f"{REF_BELIEF_CELLS} belief cells +-{REF_HALFWIDTH}, same xy cell",
                "reference_check": f"{REF_CHECK_CELLS} belief cells",
                "belief_lag_rate": reach.belief_resolution.BELIEF_LAG_RATE,
-               "belief_safety": reach.belief_resolution.BELIEF_SAFETY, "mc_paths": args.paths})
+               "belief_safety": reach.belief_resolution.BELIEF_SAFETY, "halved_safety": HALVED_SAFETY,
+               "mc_paths": args.paths})
     return rows
 
 

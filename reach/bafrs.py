@@ -13,11 +13,12 @@ import warnings
 import numpy as np
 
 from .bafrs_system import BAFRSSystem
-from .belief_resolution import BELIEF_LAG_RATE, belief_allowance
+from .belief_resolution import (BELIEF_ESTIMATES, BELIEF_LAG_RATE, belief_allowance, halved_allowance,
+                                halved_belief_grid)
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .circumscribed import circumscribed_disk, grown
+from .circumscribed import circumscribed_disk, grown, grown_simplified
 from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
@@ -151,12 +152,16 @@ class BAFRSPredictor(Predictor):
         Outward buffer of every set for the (x, y) resolution, m; default `reach.default_margin` (one xy cell).
     belief_margin : float, optional
         Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
-        the default `margin`, `belief_allowance` (growing with the time since the measurement and the belief
-        spacing: a coarse belief grid's set falls short of the converged one); with a `margin` given, none (the
-        given margin is the whole buffer, so ``margin=0`` gives the raw zero level sets). A number gives that
-        buffer at every time after the measurement (0: none).
+        the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the
+        converged one); with a `margin` given, none (the given margin is the whole buffer, so ``margin=0`` gives
+        the raw zero level sets). A number gives that buffer at every time after the measurement (0: none).
+    belief_estimate : {"halved", "bound"}
+        The default belief allowance: "halved" (default) estimates the lag from a second solve at half the
+        belief resolution (`reach.belief_resolution.halved_allowance`; on a grid whose halved belief axes would
+        have fewer than 5 points, the bound); "bound" is the worst-model bound `belief_allowance`, growing with
+        the time since the measurement and the belief spacing whatever the case's lag.
     belief_lag_rate : float
-        The convergence rate of the default `belief_margin` (see `belief_allowance`), >= 0; default
+        The convergence rate of the bound (see `belief_allowance`), >= 0; default
         `reach.belief_resolution.BELIEF_LAG_RATE`, which bounds the rates measured over the shipped configurations.
     on_edge : {"raise", "mark"}
         When the (x, y) projection reaches the edge of the grid (within `reach.grid_edges.EDGE_CELLS` cells):
@@ -192,7 +197,7 @@ class BAFRSPredictor(Predictor):
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
                  clip: bool = True, belief_margin: float | None = None,
-                 belief_lag_rate: float = BELIEF_LAG_RATE):
+                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "halved"):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
@@ -207,6 +212,8 @@ class BAFRSPredictor(Predictor):
             raise ModelError(f"belief_cells must be at least 5, got {belief_cells}")
         belief_margin = None if belief_margin is None else _non_negative("belief_margin", belief_margin, "m")
         belief_lag_rate = _non_negative("belief_lag_rate", belief_lag_rate, "dimensionless")
+        if not isinstance(belief_estimate, str) or belief_estimate not in BELIEF_ESTIMATES:
+            raise ModelError(f"belief_estimate must be one of {', '.join(BELIEF_ESTIMATES)}, got {belief_estimate!r}")
         check_initial_radius(r0, cell if grid is None else max(grid.spacing[:2]))
         self.human, self.delta, self.gamma = human, float(delta), float(gamma)
         self.K = int(human.n_lambda)
@@ -220,6 +227,9 @@ class BAFRSPredictor(Predictor):
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.belief_margin, self.belief_lag_rate = belief_margin, belief_lag_rate
+        self.belief_estimate = belief_estimate
+        #: the belief allowance (m) of each set of the last prediction, shape (T,)
+        self.last_belief_margins = None
         self.last_solution = None
         self.last_timing = {}
         self._system_cache = {}
@@ -278,7 +288,7 @@ class BAFRSPredictor(Predictor):
             self._system_cache[key] = sys_
         return sys_
 
-    def initial_values(self, grid: Grid, position, belief) -> np.ndarray:
+    def initial_values(self, grid: Grid, position, belief, box_spacing: float | None = None) -> np.ndarray:
         """The initial values of a prediction: negative inside the initial set.
 
         Parameters
@@ -289,6 +299,9 @@ class BAFRSPredictor(Predictor):
             Measured position, m.
         belief : numpy.ndarray, shape (K,)
             Current belief over the hypotheses.
+        box_spacing : float, optional
+            The belief spacing by which the belief box is grown (default: the grid's); the halved solve of the
+            belief estimate starts from the box of the prediction's grid.
 
         Returns
         -------
@@ -307,14 +320,14 @@ class BAFRSPredictor(Predictor):
         # axis end, or w a multiple of the spacing) leaves a set of zero thickness along the belief axis that the
         # dissipation erodes: with belief (0, 1) and 5 or 11 belief cells the set grew at 0.9 of the person's speed.
         # A larger initial set only adds reachable states (monotonicity), so the set stays an over-approximation.
-        sp = grid.spacing[2]
+        sp = grid.spacing[2] if box_spacing is None else float(box_spacing)
         lo = np.clip(belief[:-1] - self.belief_halfwidth, 0.0, 1.0) - 0.5 * sp
         hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0) + 0.5 * sp
         hi = np.maximum(hi, lo + 2.0 * sp)
         box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
         return np.maximum(disk, box)
 
-    def belief_margins(self, grid: Grid, times) -> np.ndarray:
+    def belief_margins(self, grid: Grid, times, raw_sets=None, position=None, belief=None) -> np.ndarray:
         """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.
 
         Parameters
@@ -323,23 +336,48 @@ class BAFRSPredictor(Predictor):
             The prediction's grid (its belief spacing is used).
         times : array_like, shape (T,)
             Absolute prediction times, s; times[0] is the time of the measurement.
+        raw_sets : sequence of shapely geometries, optional
+            The prediction's raw (margin 0) (x, y) sets, m, clipped to the exact reach disk, length T. The
+            halved estimate needs them, with `position` and `belief`, and solves again at half the belief
+            resolution.
+        position : array_like, shape (2,), optional
+            Measured position, m (halved estimate).
+        belief : numpy.ndarray, shape (K,), optional
+            Current belief (halved estimate).
 
         Returns
         -------
         numpy.ndarray, shape (T,)
-            Zero at times[0]; then `belief_margin` when it was given, else zero when `margin` was given, else
-            `belief_allowance` (zero for K = 1).
+            Zero at times[0]; then `belief_margin` when it was given, else zero when `margin` was given or the
+            belief does not move (γ and the intrinsic rate 0), else the allowance of `belief_estimate` (zero
+            for K = 1).
+
+        Raises
+        ------
+        ModelError
+            When the halved estimate is asked for without `raw_sets`, `position` and `belief`.
         """
         t = np.asarray(times, dtype=float)
         if self.K == 1:
             return np.zeros(len(t))
         if self.belief_margin is not None:
             return np.where(t > t[0], self.belief_margin, 0.0)
-        if self.margin is not None:
-            return np.zeros(len(t))
         moving = self.gamma + (0.0 if self.intrinsic is None else float(self.intrinsic.mixing_rate))
-        return belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), moving,
-                                self.belief_lag_rate)
+        if self.margin is not None or moving <= 0:
+            return np.zeros(len(t))
+        bound = belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), moving,
+                                 self.belief_lag_rate)
+        halved = halved_belief_grid(grid) if self.belief_estimate == "halved" else None
+        if halved is None:
+            return bound
+        if raw_sets is None or position is None or belief is None:
+            raise ModelError("the halved belief estimate needs the prediction's raw sets, position and belief")
+        coarse_grid, ratio = halved
+        start = self.initial_values(coarse_grid, position, belief, box_spacing=grid.spacing[2])
+        sol = solve(self.system_for(coarse_grid), coarse_grid, start, t - t[0], self.settings)
+        coarse = clip_to_reach(Occupancy.from_values(coarse_grid, t, sol.values, dims=(0, 1)), position, self.r0,
+                               float(self.human.speed))
+        return halved_allowance(raw_sets, coarse.sets, ratio, bound)
 
     def solve(self, position, belief, times):
         """The joint-space solution over (x, y, P_1..P_{K-1}).
@@ -423,8 +461,14 @@ class BAFRSPredictor(Predictor):
         t = _check_times(times)
         t2, c2 = _time.perf_counter(), _time.process_time()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
-        occ = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1), margin=margin)
-        extra = self.belief_margins(sol.grid, t)
+        x, b = _check_position(position), validate_belief_vector(belief, self.K)
+        raw = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1))
+        occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
+        c3 = _time.process_time()
+        extra = self.belief_margins(sol.grid, t, clip_to_reach(raw, x, self.r0, float(self.human.speed)).sets,
+                                    x, b)
+        self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
+        self.last_belief_margins = extra
         if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
             occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)

@@ -1,29 +1,43 @@
-"""The belief-resolution allowance of the BA-FRS: `belief_allowance`.
+"""The belief-resolution allowance of the BA-FRS: the halved-resolution estimate and the worst-model bound.
 
-On a belief grid of spacing db the BA-FRS's (x, y) projection converges from below, at first order: the thin,
-contracting slab of beliefs is eroded by the scheme, and the set falls short of the converged one by up to about
-rate * v * (t - t0) * db * (the belief's rate of change). `BELIEF_LAG_RATE` bounds the rate of that lag measured
-by benchmarks/study_bafrs_resolution.py over the shipped configurations (γ = 1 / s; at most 3.3 at the last
-time); with the reference's own last refinement step added the largest is 5.6, which `BELIEF_SAFETY` covers
-(4.5 x 1.5 = 6.75). By default
-`reach.BAFRSPredictor` grows every set by the allowance on top of its xy margin (docs/guide/bafrs_numerics.md,
-"The belief resolution").
+On a belief grid of spacing db the BA-FRS's (x, y) projection converges from below, at about first order: the
+thin, contracting slab of beliefs is eroded by the scheme, and the set falls short of the converged one. Two
+allowances cover that shortfall (docs/guide/bafrs_numerics.md, "The belief resolution"):
+
+- ``"halved"`` (the default of `reach.BAFRSPredictor`): a second solve at half the belief resolution. With a
+  first-order lag L(db) = C db, the finer set sticks out of the coarser one by D = L(r db) - L(db) = (r - 1) L(db)
+  (r: the ratio of the spacings, 2), so D / (r - 1) estimates the finer set's own lag; `halved_allowance` grows the
+  set by `HALVED_SAFETY` times it (the running maximum over the times so far). The factor covers the measured
+  ratios of the lag behind a 161-cell reference (plus that reference's own last refinement step) to the estimate
+  over the refinement study of benchmarks/study_bafrs_resolution.py.
+- ``"bound"``: `belief_allowance`, a worst-model bound 1.5 x 4.5 x v (t - t0) x db x (belief rate) from the
+  largest rate the same study measured, whatever the case's actual lag.
 """
 from __future__ import annotations
 
 import numpy as np
+import shapely
+
+from .grid import Grid
 
 #: The lag of the set per (m/s of top speed x s since the measurement x belief spacing x 1/s of belief rate).
 BELIEF_LAG_RATE = 4.5
-#: The factor by which the allowance exceeds the measured lag.
+#: The factor by which the bound exceeds the measured lag.
 BELIEF_SAFETY = 1.5
+#: The factor by which the halved-resolution allowance exceeds its first-order estimate of the lag.
+HALVED_SAFETY = 2.0
+#: The fewest points per belief axis of the halved solve: a grid of fewer than 2 * 11 - 1 = 21 points uses the bound.
+HALVED_MIN_CELLS = 11
+#: The belief-resolution allowances of `reach.BAFRSPredictor(belief_estimate=...)`.
+BELIEF_ESTIMATES = ("halved", "bound")
 
-__all__ = ["BELIEF_LAG_RATE", "BELIEF_SAFETY", "belief_allowance"]
+__all__ = ["BELIEF_ESTIMATES", "BELIEF_LAG_RATE", "BELIEF_SAFETY", "HALVED_MIN_CELLS", "HALVED_SAFETY",
+           "belief_allowance", "halved_allowance", "halved_belief_grid", "sticks_out"]
 
 
 def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float = 1.0,
                      rate: float = BELIEF_LAG_RATE) -> np.ndarray:
-    """The outward allowance (m) for the belief resolution of a BA-FRS at the given times since the measurement.
+    """The worst-model outward allowance (m) for the belief resolution of a BA-FRS at the given times.
 
     Parameters
     ----------
@@ -48,3 +62,80 @@ def belief_allowance(speed: float, elapsed, belief_spacing: float, gamma: float 
     """
     el = np.maximum(np.asarray(elapsed, dtype=float), 0.0)
     return BELIEF_SAFETY * float(rate) * float(speed) * el * float(belief_spacing) * max(float(gamma), 0.0)
+
+
+def halved_belief_grid(grid: Grid):
+    """The grid of the halved-resolution solve: the same (x, y) axes, every belief axis with half the points.
+
+    Parameters
+    ----------
+    grid : Grid
+        A BA-FRS grid (x, y, P_1..P_{K-1}), K >= 2.
+
+    Returns
+    -------
+    (Grid, float) or None
+        The grid whose belief axes have (n - 1) // 2 + 1 points (n: the points of the axis), and the smallest
+        ratio of its belief spacing to the given grid's (2 for an odd n); None when an axis would have fewer than
+        `HALVED_MIN_CELLS` points.
+    """
+    coarse = tuple(int(n - 1) // 2 + 1 for n in grid.shape[2:])
+    if not coarse or min(coarse) < HALVED_MIN_CELLS:
+        return None
+    ratio = min((n - 1) / (c - 1) for n, c in zip(grid.shape[2:], coarse))
+    return Grid(grid.lo, grid.hi, tuple(grid.shape[:2]) + coarse, grid.periodic), float(ratio)
+
+
+def sticks_out(geom, other) -> float:
+    """How far (m) the boundary of `geom` reaches outside `other`: the largest distance of its vertices to it.
+
+    Parameters
+    ----------
+    geom, other : shapely.geometry.base.BaseGeometry
+        Polygonal sets (m).
+
+    Returns
+    -------
+    float
+        0 when every vertex of `geom` is in `other` (or `geom` is empty); inf when `other` is empty and `geom`
+        is not.
+    """
+    if geom.is_empty:
+        return 0.0
+    if other.is_empty:
+        return float("inf")
+    geoms = getattr(geom, "geoms", [geom])
+    pts = np.vstack([np.asarray(g.exterior.coords) for g in geoms])
+    return float(shapely.distance(other, shapely.points(pts)).max())
+
+
+def halved_allowance(fine_sets, coarse_sets, spacing_ratio: float, fallback, safety: float = HALVED_SAFETY):
+    """The outward allowance (m) for the belief resolution from a solve at half the belief resolution.
+
+    At each time, D = how far the finer raw set sticks out of the coarser one (`sticks_out`); the allowance is
+    `safety` * D / (spacing_ratio - 1) (the first-order Richardson estimate of the finer set's lag), as a running
+    maximum over the times so far. Where the coarser set is empty and the finer one is not, `fallback` is used.
+
+    Parameters
+    ----------
+    fine_sets, coarse_sets : sequence of shapely geometries, length T
+        The raw (margin 0) (x, y) sets of the prediction and of the halved solve at the same times, m (best both
+        clipped to the exact reach disk: only reachable positions count).
+    spacing_ratio : float
+        The coarser belief spacing over the finer one, > 1 (2 for `halved_belief_grid` with an odd count).
+    fallback : array_like, shape (T,)
+        The allowance (m) to use at a time where the estimate is undefined (e.g. `belief_allowance`).
+    safety : float
+        The factor on the estimate, default `HALVED_SAFETY`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (T,)
+        The allowance at each time, m: zero at the first time (the measurement), non-decreasing.
+    """
+    fallback = np.broadcast_to(np.asarray(fallback, dtype=float), (len(fine_sets),))
+    gap = np.array([sticks_out(f, c) for f, c in zip(fine_sets, coarse_sets)], dtype=float)
+    est = float(safety) * gap / (float(spacing_ratio) - 1.0)
+    est = np.where(np.isfinite(est), est, fallback)
+    est[0] = 0.0
+    return np.maximum.accumulate(est)

@@ -110,7 +110,9 @@ class CachedBAFRSPredictor(Predictor):
     belief_margin : float, optional
         Outward buffer for the belief resolution, m, as for `reach.BAFRSPredictor` (default: its allowance).
     belief_lag_rate : float, optional
-        The convergence rate of the default belief allowance, as for `reach.BAFRSPredictor`.
+        The convergence rate of the bound, as for `reach.BAFRSPredictor`.
+    belief_estimate : {"halved", "bound"}
+        The default belief allowance, as for `reach.BAFRSPredictor` (default "halved").
     belief_intervals : int, optional
         The number of equal intervals of P(rational) in [0, 1] in the table, >= 1; default belief_cells - 1,
         one per belief cell.
@@ -146,7 +148,8 @@ class CachedBAFRSPredictor(Predictor):
                  intrinsic=None, settings=None, belief_scale: float | None = None, margin: float | None = None,
                  belief_intervals: int | None = None, containment_margin: float | None = None,
                  clip_to_reach: bool = False, cache_dir=None, persist: bool = True,
-                 belief_margin: float | None = None, belief_lag_rate: float = BELIEF_LAG_RATE):
+                 belief_margin: float | None = None, belief_lag_rate: float = BELIEF_LAG_RATE,
+                 belief_estimate: str = "halved"):
         if not is_symmetric(human):
             raise ModelError(f"CachedBAFRSPredictor needs a RationalIrrationalHuman with a fixed nominal heading "
                              f"(its sets are then rigid motions of one set), got {human!r}; use "
@@ -161,7 +164,8 @@ class CachedBAFRSPredictor(Predictor):
                                             min_speed=band)
         common = dict(delta=delta, gamma=gamma, cell=cell, pad=pad, belief_cells=belief_cells, r0=r0,
                       n_headings=n_headings, intrinsic=intrinsic, settings=settings, belief_scale=belief_scale,
-                      margin=margin, belief_margin=belief_margin, belief_lag_rate=belief_lag_rate)
+                      margin=margin, belief_margin=belief_margin, belief_lag_rate=belief_lag_rate,
+                      belief_estimate=belief_estimate)
         #: the direct predictor of the canonical problem (origin, heading 0) with these settings
         self.direct = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth, **common)
         n = _check_table_size(int(belief_cells) - 1 if belief_intervals is None else belief_intervals)
@@ -195,7 +199,8 @@ class CachedBAFRSPredictor(Predictor):
                 "belief_cells": d.belief_cells, "r0": d.r0, "belief_halfwidth": d.belief_halfwidth,
                 "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
                 "belief_scale": d.belief_scale, "margin": d.margin, "belief_margin": d.belief_margin,
-                "belief_lag_rate": d.belief_lag_rate, "belief_intervals": self.belief_intervals,
+                "belief_lag_rate": d.belief_lag_rate, "belief_estimate": d.belief_estimate,
+                "belief_intervals": self.belief_intervals,
                 "containment_margin": self.containment_margin, "clip_to_reach": self.clip_to_reach,
                 "library": library_version(), "source": source_digest()}
 
