@@ -12,8 +12,14 @@ import pytest
 import shapely
 
 import reach
-from reach.belief_resolution import (HALVED_MIN_CELLS, HALVED_SAFETY, belief_allowance, halved_allowance,
-                                     halved_belief_grid, sticks_out)
+from reach.belief_resolution import (
+    HALVED_MIN_CELLS,
+    HALVED_SAFETY,
+    belief_allowance,
+    halved_allowance,
+    halved_belief_grid,
+    sticks_out,
+)
 
 ORIGIN = np.zeros(2)
 TIMES = np.linspace(0.0, 1.5, 7)
