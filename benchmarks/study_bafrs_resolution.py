@@ -5,19 +5,23 @@ margins: the one-cell xy margin and the belief-resolution allowance of reach.bel
 0.2 and 0.25 m, priors 0.5 / 0.9 / 0.98, set and tube modes, for the scenarios' two-goal model (goals (2, +-2),
 sigma pi/4, 0.6 m/s, δ 0.2, r0 0.15 m, 3 s) and the recorded windows' observed-heading model (rational /
 irrational, sigma 0.3, heading 0, 1 m/s, δ 0.1, r0 0.2 m, 1.5 s), each at γ = 1 / s: how far a reference sticks
-out of the configuration's raw set (`raw_lag_m`), of its set with the xy margin alone (`out_xy_margin_m`) and of
-the set with the library's default margins (`out_default_m`, 0 = contained), worst over the output times (every
-0.25 s). The reference is the raw set (margin 0, clipped to the exact reach disk) on the same xy cell with 161
-belief cells and the thinner interval +-0.1; `ref_conv_m` is how far it sticks out of the same on 81 cells (its
-own last refinement step). `lag_rate`: the largest over the times of (lag + the reference's step) / (v (t - t0)
-db), the rate the allowance must cover. `mc_inside`: the share of valid Monte-Carlo δ-likely path points
-(reach.sample_delta_likely_paths) inside the default occupancy. Areas at the last time; CPU seconds per
-prediction.
+out of the configuration's raw set (`raw_lag_m`), of its set with the xy margin alone (`out_xy_margin_m`), with
+the worst-model bound (`out_bound_m`, `belief_estimate="bound"`), with the halved-resolution estimate alone
+(`out_halved_m`) and with the default, the smaller of the two (`out_default_m`; 0 = contained), worst over the
+output times (every 0.25 s). The reference is the raw set (margin 0, clipped to the exact reach disk) on the same
+xy cell with 161 belief cells and the thinner interval +-0.1; `ref_conv_m` is how far it sticks out of the same on
+81 cells (its own last refinement step). `lag_rate`: the largest over the times of (lag + the reference's step) /
+(v (t - t0) db), the rate the bound must cover. `safety_needed`: the largest over the times of (lag + the
+reference's step) / (the halved allowance / HALVED_SAFETY), the factor the halved estimate must have (from 21
+belief cells; below, every estimate is the bound). Allowances (`*_margin_T_m`) and areas at the last time;
+`mc_inside`: the share of valid Monte-Carlo δ-likely path points (reach.sample_delta_likely_paths) inside the
+default occupancy. CPU seconds per prediction (the bound and the default).
 
     python benchmarks/study_bafrs_resolution.py [--json] [--quick] [--write-docs]
         [--models two_goal,observed] [--cells 0.1,0.2,0.25] [--priors 0.5,0.9,0.98] [--modes set,tube]
         [--belief-cells 11,15,21,31,41] [--gamma 1.0] [--paths 200] [--intervals]
     python benchmarks/study_bafrs_resolution.py --tightness [--json] [--quick]
+    python benchmarks/study_bafrs_resolution.py --cost [--json] [--repeats 5]
 
 With --intervals: also the belief-interval study on the paper grid (two goals, xy cell 0.1 m, 1.5 s, the xy
 margin alone) against a 161-cell reference with the interval +-0.1, behind the +-0.2 default.
@@ -26,6 +30,11 @@ With --tightness: the occupancy area of the predictor's configurations on the ti
 (2.5, -2), sigma pi/5, speed 0.6 m/s, δ 0.15, prior (0.7, 0.3), 1.2 s) against converged raw references (margin
 0, finest xy cell and belief resolution with the thinnest belief interval), with the references' own
 convergence (area and symmetric difference to the next coarser one).
+
+With --cost: the CPU seconds per prediction (median of --repeats runs after one untimed run, in one process) of
+the default halved belief allowance and of the former bound, on the tightness case (the default grid), the
+scenarios' configuration (two-goal model, 0.2 m, 31 belief cells, 3 s) and the recorded windows' (observed-heading
+model, 0.25 m, 41 belief cells, 1.5 s); run it with NUMBA_NUM_THREADS=1 for one core.
 """
 from __future__ import annotations
 
@@ -40,7 +49,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _common import emit, parser, write_docs
 
 import reach
-from reach.belief_resolution import HALVED_SAFETY
+from reach.belief_resolution import HALVED_MIN_CELLS, HALVED_SAFETY
 
 TIMES = np.linspace(0.0, 1.5, 16)
 
@@ -129,6 +138,40 @@ def tightness(args):
     emit("BA-FRS tightness: occupancy area at T = 1.2 s vs converged raw references", rows, args.json,
          meta={"goals": "(2.5, 1), (2.5, -2)", "sigma": "pi/5", "delta": 0.15, "prior": 0.7, "horizon_s": 1.2,
                "reference_raw_area_m2": ref_area})
+
+
+def cost(args):
+    """CPU seconds per prediction of the halved allowance against the bound, in the same run (see above)."""
+    cases = [("tightness case, default grid (0.1 m, 41 belief cells, 1.2 s)",
+              lambda **kw: reach.BAFRSPredictor(tightness_human(), delta=0.15, **kw), (0.7, 0.3), TIGHT_TIMES)]
+    for name, cell, nb, label in (("two_goal", 0.2, 31, "scenarios, two-goal (0.2 m, 31 belief cells, 3 s)"),
+                                  ("observed", 0.25, 41, "recorded windows, observed heading (0.25 m, 41 cells, 1.5 s)")):
+        human, delta, gamma, r0, horizon = user_model(name)
+        cases.append((label, lambda human=human, delta=delta, gamma=gamma, r0=r0, cell=cell, nb=nb, **kw:
+                      user_predictor(human, delta, gamma, r0, cell, nb, 0.2, "set", **kw), (0.5, 0.5),
+                      np.linspace(0.0, horizon, round(horizon / 0.25) + 1)))
+    rows = []
+    for label, make, belief, times in cases:
+        row = {"configuration": label}
+        for estimate in ("bound", "halved"):
+            pred = make(belief_estimate=estimate)
+            pred.predict((0.0, 0.0), belief, times)          # compiles, untimed
+            cpus, estimate_cpus = [], []
+            for _ in range(args.repeats):
+                c0 = time.process_time()
+                occ = pred.predict((0.0, 0.0), belief, times)
+                cpus.append(time.process_time() - c0)
+                estimate_cpus.append(pred.last_timing["cpu_belief_estimate"])
+            row[f"{estimate}_cpu_s"] = float(np.median(cpus))
+            row[f"{estimate}_allowance_T_m"] = float(pred.last_belief_margins[-1])
+            row[f"{estimate}_area_T_m2"] = float(occ.sets[-1].area)
+            if estimate == "halved":
+                row["halved_solve_cpu_s"] = float(np.median(estimate_cpus))
+        row["cpu_ratio"] = row["halved_cpu_s"] / row["bound_cpu_s"]
+        rows.append(row)
+        print(row, file=sys.stderr, flush=True)
+    emit("BA-FRS belief allowance: CPU seconds per prediction, halved estimate vs bound", rows, args.json,
+         meta={"repeats": args.repeats, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "all")})
 
 
 # --- the configurations users get: belief cells x xy cell x prior x mode x model, against converged references ---
@@ -230,6 +273,8 @@ def users(args):
                         c0 = time.process_time()
                         bound_occ = bound.predict(position, belief, times)
                         bound_cpu = time.process_time() - c0
+                        halved = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode, belief_estimate="halved")
+                        halved_occ = halved.predict(position, belief, times)
                         pred = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode)
                         c0 = time.process_time()
                         occ = pred.predict(position, belief, times)
@@ -248,13 +293,17 @@ def users(args):
                                                  spacing),
                             "out_xy_margin_m": worst_sticks_out(ref_sets, xy_only.sets),
                             "out_bound_m": worst_sticks_out(ref_sets, bound_occ.sets),
+                            "out_halved_m": worst_sticks_out(ref_sets, halved_occ.sets),
                             "out_default_m": worst_sticks_out(ref_sets, occ.sets),
                             "bound_margin_T_m": float(bound.last_belief_margins[-1]),
+                            "halved_margin_T_m": float(halved.last_belief_margins[-1]),
                             "belief_margin_T_m": float(pred.last_belief_margins[-1]),
                             "safety_needed": needed_safety(ref_sets, refs[REF_CHECK_CELLS][0], raw,
-                                                           pred.last_belief_margins / HALVED_SAFETY),
+                                                           halved.last_belief_margins / HALVED_SAFETY)
+                            if nb >= 2 * HALVED_MIN_CELLS - 1 else float("nan"),
                             "mc_inside": float(inside),
-                            "bound_area_T_m2": float(bound_occ.sets[-1].area), "area_T_m2": float(occ.sets[-1].area),
+                            "bound_area_T_m2": float(bound_occ.sets[-1].area),
+                            "halved_area_T_m2": float(halved_occ.sets[-1].area), "area_T_m2": float(occ.sets[-1].area),
                             "xy_margin_area_T_m2": float(xy_only.sets[-1].area),
                             "ref_area_T_m2": float(ref_sets[-1].area), "ref_conv_m": ref_conv,
                             "bound_cpu_s": bound_cpu, "cpu_s": cpu, "ref_cpu_s": ref_cpu})
@@ -305,6 +354,7 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true",
                     help="a small run: the two-goal model, prior 0.5, set mode, xy cell 0.25 m, 11 and 21 belief cells")
     ap.add_argument("--tightness", action="store_true", help="the tightness study instead (see above)")
+    ap.add_argument("--cost", action="store_true", help="the CPU cost of the belief allowances instead (see above)")
     ap.add_argument("--intervals", action="store_true",
                     help="also the belief-interval study on the paper grid (the table behind the ±0.2 default)")
     ap.add_argument("--models", default="two_goal,observed", help="comma-separated: two_goal, observed")
@@ -317,6 +367,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.tightness:
         return tightness(args)
+    if args.cost:
+        return cost(args)
     if args.quick:
         args.models, args.cells, args.priors, args.modes, args.belief_cells, args.paths = \
             "two_goal", "0.25", "0.5", "set", "11,21", 100

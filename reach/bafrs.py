@@ -155,11 +155,13 @@ class BAFRSPredictor(Predictor):
         the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the
         converged one); with a `margin` given, none (the given margin is the whole buffer, so ``margin=0`` gives
         the raw zero level sets). A number gives that buffer at every time after the measurement (0: none).
-    belief_estimate : {"halved", "bound"}
-        The default belief allowance: "halved" (default) estimates the lag from a second solve at half the
-        belief resolution (`reach.belief_resolution.halved_allowance`; on a grid whose halved belief axes would
-        have fewer than 5 points, the bound); "bound" is the worst-model bound `belief_allowance`, growing with
-        the time since the measurement and the belief spacing whatever the case's lag.
+    belief_estimate : {"least", "halved", "bound"}
+        The default belief allowance. "halved" estimates the lag from a second solve at half the belief
+        resolution (`reach.belief_resolution.halved_allowance`, about a quarter of the CPU time of the
+        prediction's own solve); "bound" is the worst-model bound `belief_allowance`, growing with the time since
+        the measurement and the belief spacing whatever the case's lag; "least" (default) the smaller of the two
+        at each time. On a grid whose halved belief axes would have fewer than
+        `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief cells) all three are the bound.
     belief_lag_rate : float
         The convergence rate of the bound (see `belief_allowance`), >= 0; default
         `reach.belief_resolution.BELIEF_LAG_RATE`, which bounds the rates measured over the shipped configurations.
@@ -197,7 +199,7 @@ class BAFRSPredictor(Predictor):
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
                  clip: bool = True, belief_margin: float | None = None,
-                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "halved"):
+                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "least"):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
@@ -367,7 +369,7 @@ class BAFRSPredictor(Predictor):
             return np.zeros(len(t))
         bound = belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), moving,
                                  self.belief_lag_rate)
-        halved = halved_belief_grid(grid) if self.belief_estimate == "halved" else None
+        halved = halved_belief_grid(grid) if self.belief_estimate != "bound" else None
         if halved is None:
             return bound
         if raw_sets is None or position is None or belief is None:
@@ -377,7 +379,8 @@ class BAFRSPredictor(Predictor):
         sol = solve(self.system_for(coarse_grid), coarse_grid, start, t - t[0], self.settings)
         coarse = clip_to_reach(Occupancy.from_values(coarse_grid, t, sol.values, dims=(0, 1)), position, self.r0,
                                float(self.human.speed))
-        return halved_allowance(raw_sets, coarse.sets, ratio, bound)
+        estimate = halved_allowance(raw_sets, coarse.sets, ratio, bound)
+        return np.minimum(estimate, bound) if self.belief_estimate == "least" else estimate
 
     def solve(self, position, belief, times):
         """The joint-space solution over (x, y, P_1..P_{K-1}).

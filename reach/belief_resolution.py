@@ -2,9 +2,10 @@
 
 On a belief grid of spacing db the BA-FRS's (x, y) projection converges from below, at about first order: the
 thin, contracting slab of beliefs is eroded by the scheme, and the set falls short of the converged one. Two
-allowances cover that shortfall (docs/guide/bafrs_numerics.md, "The belief resolution"):
+allowances cover that shortfall (docs/guide/bafrs_numerics.md, "The belief resolution"); the default of
+`reach.BAFRSPredictor` (``belief_estimate="least"``) is the smaller of the two at each time:
 
-- ``"halved"`` (the default of `reach.BAFRSPredictor`): a second solve at half the belief resolution. With a
+- ``"halved"``: a second solve at half the belief resolution. With a
   first-order lag L(db) = C db, the finer set sticks out of the coarser one by D = L(r db) - L(db) = (r - 1) L(db)
   (r: the ratio of the spacings, 2), so D / (r - 1) estimates the finer set's own lag; `halved_allowance` grows the
   set by `HALVED_SAFETY` times it (the running maximum over the times so far). The factor covers the measured
@@ -29,7 +30,7 @@ HALVED_SAFETY = 2.0
 #: The fewest points per belief axis of the halved solve: a grid of fewer than 2 * 11 - 1 = 21 points uses the bound.
 HALVED_MIN_CELLS = 11
 #: The belief-resolution allowances of `reach.BAFRSPredictor(belief_estimate=...)`.
-BELIEF_ESTIMATES = ("halved", "bound")
+BELIEF_ESTIMATES = ("least", "halved", "bound")
 
 __all__ = ["BELIEF_ESTIMATES", "BELIEF_LAG_RATE", "BELIEF_SAFETY", "HALVED_MIN_CELLS", "HALVED_SAFETY",
            "belief_allowance", "halved_allowance", "halved_belief_grid", "sticks_out"]
