@@ -32,7 +32,8 @@ With --tightness: the occupancy area of the predictor's configurations on the ti
 convergence (area and symmetric difference to the next coarser one).
 
 With --cost: the CPU seconds per prediction (median of --repeats runs after one untimed run, in one process) of
-the default halved belief allowance and of the former bound, on the tightness case (the default grid), the
+the default belief allowance ("least": the halved estimate's solve at half the belief resolution, and the smaller
+of it and the bound) and of the former bound, with the halved estimate's own allowance, on the tightness case (the default grid), the
 scenarios' configuration (two-goal model, 0.2 m, 31 belief cells, 3 s) and the recorded windows' (observed-heading
 model, 0.25 m, 41 belief cells, 1.5 s); run it with NUMBA_NUM_THREADS=1 for one core.
 """
@@ -141,36 +142,42 @@ def tightness(args):
 
 
 def cost(args):
-    """CPU seconds per prediction of the halved allowance against the bound, in the same run (see above)."""
+    """CPU seconds per prediction of the default allowance against the bound, in the same run (see above)."""
     cases = [("tightness case, default grid (0.1 m, 41 belief cells, 1.2 s)",
               lambda **kw: reach.BAFRSPredictor(tightness_human(), delta=0.15, **kw), (0.7, 0.3), TIGHT_TIMES)]
-    for name, cell, nb, label in (("two_goal", 0.2, 31, "scenarios, two-goal (0.2 m, 31 belief cells, 3 s)"),
-                                  ("observed", 0.25, 41, "recorded windows, observed heading (0.25 m, 41 cells, 1.5 s)")):
+    for name, cell, nb, prior, label in (
+            ("two_goal", 0.2, 31, 0.5, "scenarios, two-goal (0.2 m, 31 belief cells, 3 s), prior 0.5"),
+            ("two_goal", 0.2, 31, 0.9, "scenarios, two-goal, prior 0.9"),
+            ("observed", 0.25, 41, 0.5, "recorded windows, observed heading (0.25 m, 41 cells, 1.5 s), prior 0.5"),
+            ("observed", 0.25, 41, 0.9, "recorded windows, observed heading, prior 0.9")):
         human, delta, gamma, r0, horizon = user_model(name)
         cases.append((label, lambda human=human, delta=delta, gamma=gamma, r0=r0, cell=cell, nb=nb, **kw:
-                      user_predictor(human, delta, gamma, r0, cell, nb, 0.2, "set", **kw), (0.5, 0.5),
+                      user_predictor(human, delta, gamma, r0, cell, nb, 0.2, "set", **kw), (prior, 1.0 - prior),
                       np.linspace(0.0, horizon, round(horizon / 0.25) + 1)))
     rows = []
     for label, make, belief, times in cases:
         row = {"configuration": label}
-        for estimate in ("bound", "halved"):
+        for estimate in ("bound", "least", "halved"):
             pred = make(belief_estimate=estimate)
             pred.predict((0.0, 0.0), belief, times)          # compiles, untimed
             cpus, estimate_cpus = [], []
-            for _ in range(args.repeats):
+            for _ in range(args.repeats if estimate != "halved" else 0):
                 c0 = time.process_time()
                 occ = pred.predict((0.0, 0.0), belief, times)
                 cpus.append(time.process_time() - c0)
                 estimate_cpus.append(pred.last_timing["cpu_belief_estimate"])
+            if estimate == "halved":   # the estimate alone: its allowance (the same solves as "least")
+                row["halved_allowance_T_m"] = float(pred.last_belief_margins[-1])
+                continue
             row[f"{estimate}_cpu_s"] = float(np.median(cpus))
             row[f"{estimate}_allowance_T_m"] = float(pred.last_belief_margins[-1])
             row[f"{estimate}_area_T_m2"] = float(occ.sets[-1].area)
-            if estimate == "halved":
+            if estimate == "least":
                 row["halved_solve_cpu_s"] = float(np.median(estimate_cpus))
-        row["cpu_ratio"] = row["halved_cpu_s"] / row["bound_cpu_s"]
+        row["cpu_ratio"] = row["least_cpu_s"] / row["bound_cpu_s"]
         rows.append(row)
         print(row, file=sys.stderr, flush=True)
-    emit("BA-FRS belief allowance: CPU seconds per prediction, halved estimate vs bound", rows, args.json,
+    emit("BA-FRS belief allowance: CPU seconds per prediction, the default (least) vs the bound", rows, args.json,
          meta={"repeats": args.repeats, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "all")})
 
 

@@ -5,6 +5,9 @@ Offline (benchmarks/study_bafrs_resolution.py --tightness) the raw set at T (no 
 0.976 m^2 (xy cell 0.025 m, 161 belief cells, interval +-0.05; 0.986 m^2 with 81 cells and +-0.1, 0.957 and
 0.967 m^2 at 0.05 m). The reference here is the 0.05 m / 81-cell / +-0.1 one, 1 % below the converged area, so
 the ratio tested is slightly stricter than the converged one.
+
+The default belief allowance is the smaller of the halved-resolution estimate and the worst-model bound
+(`belief_estimate="least"`): 0.077 m at T here, against the bound's 0.12 m.
 """
 import numpy as np
 import pytest
@@ -36,11 +39,17 @@ def reference(human):
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
 
 
-def test_occupancy_is_at_most_two_fifths_larger_than_the_converged_raw_set(default_occupancy, reference):
+def test_occupancy_is_at_most_three_tenths_larger_than_the_converged_raw_set(default_occupancy, reference):
     occ, ref = default_occupancy.sets[-1], reference.sets[-1]
     assert 0.93 < ref.area < 1.0  # the offline convergence (0.957-0.986 m^2 over four refinements)
-    # 1.14 with the xy margin alone; the belief-resolution allowance (0.12 m at T on 41 belief cells) adds the rest
-    assert occ.area <= 1.4 * ref.area, (occ.area, ref.area)
+    # 1.14 with the xy margin alone; the belief allowance (the halved estimate, 0.077 m at T) adds the rest
+    assert occ.area <= 1.3 * ref.area, (occ.area, ref.area)
+
+
+def test_the_bound_stays_selectable_and_is_larger(human, default_occupancy, reference):
+    bound = reach.BAFRSPredictor(human, delta=0.15, belief_estimate="bound").predict((0.0, 0.0), BELIEF, TIMES)
+    assert default_occupancy.sets[-1].area < 0.97 * bound.sets[-1].area
+    assert bound.sets[-1].area <= 1.4 * reference.sets[-1].area
 
 
 def test_occupancy_holds_the_finer_reference(default_occupancy, reference):
