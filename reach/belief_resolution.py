@@ -26,7 +26,7 @@ BELIEF_LAG_RATE = 4.5
 #: The factor by which the bound exceeds the measured lag.
 BELIEF_SAFETY = 1.5
 #: The factor by which the halved-resolution allowance exceeds its first-order estimate of the lag.
-HALVED_SAFETY = 2.0
+HALVED_SAFETY = 2.5
 #: The fewest points per belief axis of the halved solve: a grid of fewer than 2 * 11 - 1 = 21 points uses the bound.
 HALVED_MIN_CELLS = 11
 #: The belief-resolution allowances of `reach.BAFRSPredictor(belief_estimate=...)`.

@@ -7,7 +7,7 @@ Offline (benchmarks/study_bafrs_resolution.py --tightness) the raw set at T (no 
 the ratio tested is slightly stricter than the converged one.
 
 The default belief allowance is the smaller of the halved-resolution estimate and the worst-model bound
-(`belief_estimate="least"`): 0.077 m at T here, against the bound's 0.12 m.
+(`belief_estimate="least"`): 0.097 m at T here, against the bound's 0.12 m.
 """
 import numpy as np
 import pytest
@@ -39,16 +39,16 @@ def reference(human):
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
 
 
-def test_occupancy_is_at_most_three_tenths_larger_than_the_converged_raw_set(default_occupancy, reference):
+def test_occupancy_is_at_most_a_third_larger_than_the_converged_raw_set(default_occupancy, reference):
     occ, ref = default_occupancy.sets[-1], reference.sets[-1]
     assert 0.93 < ref.area < 1.0  # the offline convergence (0.957-0.986 m^2 over four refinements)
-    # 1.14 with the xy margin alone; the belief allowance (the halved estimate, 0.077 m at T) adds the rest
-    assert occ.area <= 1.3 * ref.area, (occ.area, ref.area)
+    # 1.15 with the xy margin alone; the belief allowance (the halved estimate, 0.097 m at T) adds the rest
+    assert occ.area <= 1.33 * ref.area, (occ.area, ref.area)
 
 
 def test_the_bound_stays_selectable_and_is_larger(human, default_occupancy, reference):
     bound = reach.BAFRSPredictor(human, delta=0.15, belief_estimate="bound").predict((0.0, 0.0), BELIEF, TIMES)
-    assert default_occupancy.sets[-1].area < 0.97 * bound.sets[-1].area
+    assert default_occupancy.sets[-1].area < 0.985 * bound.sets[-1].area
     assert bound.sets[-1].area <= 1.4 * reference.sets[-1].area
 
 
