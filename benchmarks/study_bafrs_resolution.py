@@ -111,7 +111,9 @@ def tightness(args):
                ("cell 0.05, xy margin alone", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, **xy)),
                ("former default: bound belief allowance",
                 dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, belief_estimate="bound")),
-               ("default: halved belief allowance", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default))]
+               ("default: the smaller of the halved estimate and the bound",
+                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
+               ("cell 0.05, the default allowance", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default))]
     for name, kw in configs:
         band = kw.pop("band")
         edges = kw.pop("band_edges", "extrapolate")

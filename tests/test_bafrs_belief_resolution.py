@@ -1,8 +1,8 @@
 """The BA-FRS on the coarse belief grids the library ships contains the converged set.
 
 On a coarse belief grid the BA-FRS's (x, y) projection converges from below (the belief slab is eroded), so every
-set is grown by the belief-resolution allowance of `reach.belief_resolution.belief_allowance` on top of the xy
-margin. These tests check, on small cases, that the shipped configurations (the scenarios' and the recorded
+set is grown by a belief-resolution allowance on top of the xy margin: by default the smaller of the estimate from a
+solve at half the belief resolution (from 21 belief cells) and the bound `reach.belief_resolution.belief_allowance`. These tests check, on small cases, that the shipped configurations (the scenarios' and the recorded
 windows' cell, belief cells, r0 and δ) with the library's margins contain a reference on a fine belief grid, that
 without the allowance they do not (so the allowance is needed and the test can fail), and that Monte-Carlo δ-likely
 paths of the observed-heading model stay inside at 15 belief cells.
