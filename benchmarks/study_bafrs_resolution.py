@@ -6,16 +6,16 @@ margins: the one-cell xy margin and the belief-resolution allowance of reach.bel
 sigma pi/4, 0.6 m/s, δ 0.2, r0 0.15 m, 3 s) and the recorded windows' observed-heading model (rational /
 irrational, sigma 0.3, heading 0, 1 m/s, δ 0.1, r0 0.2 m, 1.5 s), each at γ = 1 / s: how far a reference sticks
 out of the configuration's raw set (`raw_lag_m`), of its set with the xy margin alone (`out_xy_margin_m`), with
-the worst-model bound (`out_bound_m`, `belief_estimate="bound"`), with the halved-resolution estimate alone
-(`out_halved_m`) and with the default, the smaller of the two (`out_default_m`; 0 = contained), worst over the
-output times (every 0.25 s). The reference is the raw set (margin 0, clipped to the exact reach disk) on the same
-xy cell with 161 belief cells and the thinner interval +-0.1; `ref_conv_m` is how far it sticks out of the same on
-81 cells (its own last refinement step). `lag_rate`: the largest over the times of (lag + the reference's step) /
-(v (t - t0) db), the rate the bound must cover. `safety_needed`: the largest over the times of (lag + the
-reference's step) / (the halved allowance / HALVED_SAFETY), the factor the halved estimate must have (from 21
-belief cells; below, every estimate is the bound). Allowances (`*_margin_T_m`) and areas at the last time;
-`mc_inside`: the share of valid Monte-Carlo δ-likely path points (reach.sample_delta_likely_paths) inside the
-default occupancy. CPU seconds per prediction (the bound and the default).
+the default, the worst-model bound (`out_bound_m`, `belief_estimate="bound"`), with the halved-resolution estimate
+alone (`out_halved_m`) and with the smaller of the two (`out_least_m`, `belief_estimate="least"`; 0 = contained),
+worst over the output times (every 0.25 s). The reference is the raw set (margin 0, clipped to the exact reach
+disk) on the same xy cell with 161 belief cells and the thinner interval +-0.1; `ref_conv_m` is how far it sticks
+out of the same on 81 cells (its own last refinement step). `lag_rate`: the largest over the times of (lag + the
+reference's step) / (v (t - t0) db), the rate the bound must cover. `safety_needed`: the largest over the times
+of (lag + the reference's step) / (the halved allowance / HALVED_SAFETY), the factor the halved estimate must
+have (from 21 belief cells; below, every estimate is the bound). Allowances (`*_margin_T_m`) and areas at the
+last time; `mc_inside` and `least_mc_inside`: the share of valid Monte-Carlo δ-likely path points
+(reach.sample_delta_likely_paths) inside the default and the "least" occupancy. CPU seconds per prediction.
 
     python benchmarks/study_bafrs_resolution.py [--json] [--quick] [--write-docs]
         [--models two_goal,observed] [--cells 0.1,0.2,0.25] [--priors 0.5,0.9,0.98] [--modes set,tube]
@@ -32,8 +32,8 @@ With --tightness: the occupancy area of the predictor's configurations on the ti
 convergence (area and symmetric difference to the next coarser one).
 
 With --cost: the CPU seconds per prediction (median of --repeats runs after one untimed run, in one process) of
-the default belief allowance ("least": the halved estimate's solve at half the belief resolution, and the smaller
-of it and the bound) and of the former bound, with the halved estimate's own allowance, on the tightness case (the default grid), the
+the default belief allowance (the bound) and of "least" (a solve at half the belief resolution, and the smaller of
+the halved estimate and the bound), with the halved estimate's own allowance, on the tightness case (the default grid), the
 scenarios' configuration (two-goal model, 0.2 m, 31 belief cells, 3 s) and the recorded windows' (observed-heading
 model, 0.25 m, 41 belief cells, 1.5 s); run it with NUMBA_NUM_THREADS=1 for one core.
 """
@@ -109,11 +109,10 @@ def tightness(args):
                 dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, **xy)),
                ("interval +-0.1, xy margin alone", dict(cell=0.1, belief_cells=41, halfwidth=0.1, **default, **xy)),
                ("cell 0.05, xy margin alone", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, **xy)),
-               ("former default: bound belief allowance",
-                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, belief_estimate="bound")),
-               ("default: the smaller of the halved estimate and the bound",
-                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
-               ("cell 0.05, the default allowance", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default))]
+               ("default: the bound", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
+               ("least: the smaller of the halved estimate and the bound",
+                dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least")),
+               ("cell 0.05, least", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least"))]
     for name, kw in configs:
         band = kw.pop("band")
         edges = kw.pop("band_edges", "extrapolate")
@@ -144,7 +143,7 @@ def tightness(args):
 
 
 def cost(args):
-    """CPU seconds per prediction of the default allowance against the bound, in the same run (see above)."""
+    """CPU seconds per prediction of the "least" allowance against the bound, in the same run (see above)."""
     cases = [("tightness case, default grid (0.1 m, 41 belief cells, 1.2 s)",
               lambda **kw: reach.BAFRSPredictor(tightness_human(), delta=0.15, **kw), (0.7, 0.3), TIGHT_TIMES)]
     for name, cell, nb, prior, label in (
@@ -179,7 +178,7 @@ def cost(args):
         row["cpu_ratio"] = row["least_cpu_s"] / row["bound_cpu_s"]
         rows.append(row)
         print(row, file=sys.stderr, flush=True)
-    emit("BA-FRS belief allowance: CPU seconds per prediction, the default (least) vs the bound", rows, args.json,
+    emit("BA-FRS belief allowance: CPU seconds per prediction, least vs the bound (the default)", rows, args.json,
          meta={"repeats": args.repeats, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "all")})
 
 
@@ -207,6 +206,10 @@ def user_model(name):
 
 
 def user_predictor(human, delta, gamma, r0, cell, belief_cells, halfwidth, mode, **kw):
+    """A predictor of the study; a set reaching the window's edge is marked, not refused (the window's edge lies
+    beyond the exact reach disk, and every set compared is clipped to that disk): the column `edge_marked` counts
+    the predictions of a row so marked."""
+    kw.setdefault("on_edge", "mark")
     settings = reach.Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8,
                               **reach.bafrs.default_band_settings(1))
     return reach.BAFRSPredictor(human, delta=delta, gamma=gamma, cell=cell, belief_cells=belief_cells,
@@ -273,9 +276,10 @@ def users(args):
                         ref = user_predictor(human, delta, gamma, r0, cell, nb, REF_HALFWIDTH, mode, margin=0.0,
                                              belief_margin=0.0)
                         c0 = time.process_time()
-                        ref.predict(position, belief, times)
-                        refs[nb] = (raw_sets(ref, position, times), time.process_time() - c0)
-                    ref_sets, ref_cpu = refs[REF_BELIEF_CELLS]
+                        marked = ref.predict(position, belief, times).truncated_from is not None
+                        refs[nb] = (raw_sets(ref, position, times), time.process_time() - c0, marked)
+                    ref_sets, ref_cpu, _ = refs[REF_BELIEF_CELLS]
+                    refs_marked = sum(r[2] for r in refs.values())
                     ref_conv = worst_sticks_out(ref_sets, refs[REF_CHECK_CELLS][0])
                     for nb in nbs:
                         bound = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode, belief_estimate="bound")
@@ -284,7 +288,7 @@ def users(args):
                         bound_cpu = time.process_time() - c0
                         halved = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode, belief_estimate="halved")
                         halved_occ = halved.predict(position, belief, times)
-                        pred = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode)
+                        pred = user_predictor(human, delta, gamma, r0, cell, nb, 0.2, mode, belief_estimate="least")
                         c0 = time.process_time()
                         occ = pred.predict(position, belief, times)
                         cpu = time.process_time() - c0
@@ -294,7 +298,8 @@ def users(args):
                             reach.Occupancy.from_values(pred.last_solution.grid, times, pred.last_solution.values,
                                                         margin=xy_margin), position, pred.r0, float(human.speed))
                         spacing = 1.0 / (nb - 1)
-                        inside = np.mean([occ.contains(pos[valid, k], t) for k, t in enumerate(times)])
+                        inside = np.mean([bound_occ.contains(pos[valid, k], t) for k, t in enumerate(times)])
+                        least_inside = np.mean([occ.contains(pos[valid, k], t) for k, t in enumerate(times)])
                         rows.append({
                             "model": name, "prior": prior, "mode": mode, "cell_m": cell, "belief_cells": nb,
                             "raw_lag_m": worst_sticks_out(ref_sets, raw),
@@ -303,19 +308,22 @@ def users(args):
                             "out_xy_margin_m": worst_sticks_out(ref_sets, xy_only.sets),
                             "out_bound_m": worst_sticks_out(ref_sets, bound_occ.sets),
                             "out_halved_m": worst_sticks_out(ref_sets, halved_occ.sets),
-                            "out_default_m": worst_sticks_out(ref_sets, occ.sets),
+                            "out_least_m": worst_sticks_out(ref_sets, occ.sets),
                             "bound_margin_T_m": float(bound.last_belief_margins[-1]),
                             "halved_margin_T_m": float(halved.last_belief_margins[-1]),
-                            "belief_margin_T_m": float(pred.last_belief_margins[-1]),
+                            "least_margin_T_m": float(pred.last_belief_margins[-1]),
                             "safety_needed": needed_safety(ref_sets, refs[REF_CHECK_CELLS][0], raw,
                                                            halved.last_belief_margins / HALVED_SAFETY)
                             if nb >= 2 * HALVED_MIN_CELLS - 1 else float("nan"),
-                            "mc_inside": float(inside),
+                            "mc_inside": float(inside), "least_mc_inside": float(least_inside),
                             "bound_area_T_m2": float(bound_occ.sets[-1].area),
-                            "halved_area_T_m2": float(halved_occ.sets[-1].area), "area_T_m2": float(occ.sets[-1].area),
+                            "halved_area_T_m2": float(halved_occ.sets[-1].area),
+                            "least_area_T_m2": float(occ.sets[-1].area),
                             "xy_margin_area_T_m2": float(xy_only.sets[-1].area),
                             "ref_area_T_m2": float(ref_sets[-1].area), "ref_conv_m": ref_conv,
-                            "bound_cpu_s": bound_cpu, "cpu_s": cpu, "ref_cpu_s": ref_cpu})
+                            "bound_cpu_s": bound_cpu, "least_cpu_s": cpu, "ref_cpu_s": ref_cpu,
+                            "edge_marked": refs_marked + sum(o.truncated_from is not None
+                                                             for o in (bound_occ, halved_occ, occ))})
                         print(rows[-1], file=sys.stderr, flush=True)
     emit("BA-FRS belief resolution of the shipped configurations vs converged references", rows, args.json,
          meta={"interval": 0.2, "reference": f"{REF_BELIEF_CELLS} belief cells +-{REF_HALFWIDTH}, same xy cell",

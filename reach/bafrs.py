@@ -159,8 +159,8 @@ class BAFRSPredictor(Predictor):
         The default belief allowance. "halved" estimates the lag from a second solve at half the belief
         resolution (`reach.belief_resolution.halved_allowance`, about a quarter of the CPU time of the
         prediction's own solve); "bound" is the worst-model bound `belief_allowance`, growing with the time since
-        the measurement and the belief spacing whatever the case's lag; "least" (default) the smaller of the two
-        at each time. On a grid whose halved belief axes would have fewer than
+        the measurement and the belief spacing whatever the case's lag (default); "least" the smaller of the two
+        at each time (never larger than the bound, for 1.2-1.6 times the CPU time). On a grid whose halved belief axes would have fewer than
         `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief cells) all three are the bound.
     belief_lag_rate : float
         The convergence rate of the bound (see `belief_allowance`), >= 0; default
@@ -199,7 +199,7 @@ class BAFRSPredictor(Predictor):
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
                  clip: bool = True, belief_margin: float | None = None,
-                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "least"):
+                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "bound"):
         self.on_edge = check_on_edge(on_edge)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")

@@ -112,7 +112,7 @@ class CachedBAFRSPredictor(Predictor):
     belief_lag_rate : float, optional
         The convergence rate of the bound, as for `reach.BAFRSPredictor`.
     belief_estimate : {"least", "halved", "bound"}
-        The default belief allowance, as for `reach.BAFRSPredictor` (default "least").
+        The default belief allowance, as for `reach.BAFRSPredictor` (default "bound").
     belief_intervals : int, optional
         The number of equal intervals of P(rational) in [0, 1] in the table, >= 1; default belief_cells - 1,
         one per belief cell.
@@ -149,7 +149,7 @@ class CachedBAFRSPredictor(Predictor):
                  belief_intervals: int | None = None, containment_margin: float | None = None,
                  clip_to_reach: bool = False, cache_dir=None, persist: bool = True,
                  belief_margin: float | None = None, belief_lag_rate: float = BELIEF_LAG_RATE,
-                 belief_estimate: str = "least"):
+                 belief_estimate: str = "bound"):
         if not is_symmetric(human):
             raise ModelError(f"CachedBAFRSPredictor needs a RationalIrrationalHuman with a fixed nominal heading "
                              f"(its sets are then rigid motions of one set), got {human!r}; use "

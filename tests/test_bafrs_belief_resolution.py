@@ -1,8 +1,9 @@
 """The BA-FRS on the coarse belief grids the library ships contains the converged set.
 
 On a coarse belief grid the BA-FRS's (x, y) projection converges from below (the belief slab is eroded), so every
-set is grown by a belief-resolution allowance on top of the xy margin: by default the smaller of the estimate from a
-solve at half the belief resolution (from 21 belief cells) and the bound `reach.belief_resolution.belief_allowance`. These tests check, on small cases, that the shipped configurations (the scenarios' and the recorded
+set is grown by a belief-resolution allowance on top of the xy margin: by default the bound
+`reach.belief_resolution.belief_allowance`; `belief_estimate="least"` takes the smaller of it and the estimate from a
+solve at half the belief resolution (from 21 belief cells). These tests check, on small cases, that the shipped configurations (the scenarios' and the recorded
 windows' cell, belief cells, r0 and δ) with the library's margins contain a reference on a fine belief grid, that
 without the allowance they do not (so the allowance is needed and the test can fail), and that Monte-Carlo δ-likely
 paths of the observed-heading model stay inside at 15 belief cells.
@@ -162,6 +163,13 @@ def test_the_reference_converges_from_below(long_reference):
 def test_coarse_belief_grids_contain_the_reference(long_reference, belief_cells):
     ref, _ = long_reference
     _, occ = long_case(belief_cells)
+    assert worst(ref, occ.sets) <= 1e-6
+
+
+@pytest.mark.parametrize("belief_cells", [21, 31])
+def test_the_least_allowance_contains_the_reference(long_reference, belief_cells):
+    ref, _ = long_reference
+    _, occ = long_case(belief_cells, belief_estimate="least")
     assert worst(ref, occ.sets) <= 1e-6
 
 

@@ -1,4 +1,4 @@
-"""The halved-resolution belief allowance (`reach.belief_resolution.halved_allowance`, the BA-FRS default).
+"""The halved-resolution belief allowance (`reach.belief_resolution.halved_allowance`, `belief_estimate="least"`).
 
 The allowance is a first-order Richardson estimate from a second solve at half the belief resolution. Checked here:
 its closed form on disks whose gap is known, the halved grid, that it contains a finer reference (grid refinement,
@@ -81,9 +81,10 @@ def two_goal(belief_cells=41, **kw):
 
 @pytest.fixture(scope="module")
 def two_goal_case():
-    """The default, the bound and the raw sets on 161 belief cells with the interval +-0.1 (the reference)."""
+    """"least", the bound (the default) and the raw sets on 161 belief cells with the interval +-0.1 (the
+    reference)."""
     belief = (0.7, 0.3)
-    default, bound = two_goal(), two_goal(belief_estimate="bound")
+    default, bound = two_goal(belief_estimate="least"), two_goal()
     occ, bound_occ = default.predict(ORIGIN, belief, TIGHT_TIMES), bound.predict(ORIGIN, belief, TIGHT_TIMES)
     ref = two_goal(161, belief_halfwidth=0.1, margin=0.0)
     ref.predict(ORIGIN, belief, TIGHT_TIMES)
@@ -110,20 +111,20 @@ def test_the_halved_allowance_shrinks_with_the_lag(two_goal_case):
 
 
 def test_a_coarse_belief_grid_uses_the_bound():
-    pred = observed(2 * HALVED_MIN_CELLS - 3)
+    pred = observed(2 * HALVED_MIN_CELLS - 3, belief_estimate="halved")
     pred.predict(ORIGIN, (0.5, 0.5), TIMES)
     np.testing.assert_allclose(pred.last_belief_margins,
                                belief_allowance(1.0, TIMES, 1 / (2 * HALVED_MIN_CELLS - 4)))
 
 
 def test_a_belief_that_does_not_move_needs_no_allowance():
-    pred = observed(gamma=0.0)
+    pred = observed(gamma=0.0, belief_estimate="least")
     pred.predict(ORIGIN, (0.5, 0.5), TIMES)
     assert np.all(pred.last_belief_margins == 0.0)
 
 
 def test_the_halved_estimate_needs_the_raw_sets():
-    pred = observed()
+    pred = observed(belief_estimate="halved")
     with pytest.raises(reach.ModelError, match="raw sets"):
         pred.belief_margins(pred.grid_for(ORIGIN, 1.5), TIMES)
 

@@ -6,8 +6,8 @@ Offline (benchmarks/study_bafrs_resolution.py --tightness) the raw set at T (no 
 0.967 m^2 at 0.05 m). The reference here is the 0.05 m / 81-cell / +-0.1 one, 1 % below the converged area, so
 the ratio tested is slightly stricter than the converged one.
 
-The default belief allowance is the smaller of the halved-resolution estimate and the worst-model bound
-(`belief_estimate="least"`): 0.097 m at T here, against the bound's 0.12 m.
+The default belief allowance is the worst-model bound (0.12 m at T here); `belief_estimate="least"`, the smaller of
+it and the estimate from a solve at half the belief resolution, is 0.097 m. Both are checked for containment.
 """
 import numpy as np
 import pytest
@@ -27,8 +27,14 @@ def human():
 
 
 @pytest.fixture(scope="module")
-def default_occupancy(human):
-    return reach.BAFRSPredictor(human, delta=0.15).predict((0.0, 0.0), BELIEF, TIMES)
+def occupancies(human):
+    return {est: reach.BAFRSPredictor(human, delta=0.15, belief_estimate=est).predict((0.0, 0.0), BELIEF, TIMES)
+            for est in ("bound", "least")}
+
+
+@pytest.fixture(scope="module")
+def default_occupancy(occupancies):
+    return occupancies["bound"]
 
 
 @pytest.fixture(scope="module")
@@ -39,29 +45,31 @@ def reference(human):
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
 
 
-def test_occupancy_is_at_most_a_third_larger_than_the_converged_raw_set(default_occupancy, reference):
+def test_occupancy_is_at_most_two_fifths_larger_than_the_converged_raw_set(default_occupancy, reference):
     occ, ref = default_occupancy.sets[-1], reference.sets[-1]
     assert 0.93 < ref.area < 1.0  # the offline convergence (0.957-0.986 m^2 over four refinements)
-    # 1.15 with the xy margin alone; the belief allowance (the halved estimate, 0.097 m at T) adds the rest
-    assert occ.area <= 1.33 * ref.area, (occ.area, ref.area)
+    # 1.15 with the xy margin alone; the belief-resolution bound (0.12 m at T on 41 belief cells) adds the rest
+    assert occ.area <= 1.4 * ref.area, (occ.area, ref.area)
 
 
-def test_the_bound_stays_selectable_and_is_larger(human, default_occupancy, reference):
-    bound = reach.BAFRSPredictor(human, delta=0.15, belief_estimate="bound").predict((0.0, 0.0), BELIEF, TIMES)
-    assert default_occupancy.sets[-1].area < 0.985 * bound.sets[-1].area
-    assert bound.sets[-1].area <= 1.4 * reference.sets[-1].area
+def test_the_least_allowance_is_at_most_a_third_larger_and_below_the_bound(occupancies, reference):
+    least, bound = occupancies["least"].sets[-1], occupancies["bound"].sets[-1]
+    assert least.area <= 1.33 * reference.sets[-1].area, (least.area, reference.sets[-1].area)
+    assert least.area < 0.985 * bound.area
 
 
-def test_occupancy_holds_the_finer_reference(default_occupancy, reference):
+@pytest.mark.parametrize("estimate", ["bound", "least"])
+def test_occupancy_holds_the_finer_reference(occupancies, reference, estimate):
     """Nothing of the finer solve's raw sets is left out (safety against grid refinement)."""
     for k in range(1, len(TIMES)):
         ref = reference.sets[k]
-        assert ref.difference(default_occupancy.sets[k]).area <= 1e-3 * ref.area, f"t = {TIMES[k]}"
+        assert ref.difference(occupancies[estimate].sets[k]).area <= 1e-3 * ref.area, f"t = {TIMES[k]}"
 
 
-def test_occupancy_holds_the_delta_likely_paths(human, default_occupancy):
+@pytest.mark.parametrize("estimate", ["bound", "least"])
+def test_occupancy_holds_the_delta_likely_paths(human, occupancies, estimate):
     paths = delta_likely_paths(human, (0.0, 0.0), BELIEF, TIMES, 0.15, n=400, seed=3)
-    all_times, final = share_inside(default_occupancy, paths, TIMES)
+    all_times, final = share_inside(occupancies[estimate], paths, TIMES)
     assert all_times >= 0.99 and final >= 0.99, (all_times, final)
 
 
