@@ -8,9 +8,11 @@ allowances cover that shortfall (docs/guide/bafrs_numerics.md, "The belief resol
 - ``"halved"``: a second solve at half the belief resolution. With a
   first-order lag L(db) = C db, the finer set sticks out of the coarser one by D = L(r db) - L(db) = (r - 1) L(db)
   (r: the ratio of the spacings, 2), so D / (r - 1) estimates the finer set's own lag; `halved_allowance` grows the
-  set by `HALVED_SAFETY` times it (the running maximum over the times so far). The factor covers the measured
-  ratios of the lag behind a 161-cell reference (plus that reference's own last refinement step) to the estimate
-  over the refinement study of benchmarks/study_bafrs_resolution.py.
+  set by `HALVED_SAFETY` times it (the running maximum over the times so far). The factor covers the ratios of the
+  lag behind a 161-cell reference (plus that reference's own last refinement step) to the estimate measured by
+  benchmarks/study_bafrs_resolution.py where the lag dominates (the two-goal model at priors 0.5-0.9: at most 2.3);
+  where the reference's own step dominates (up to 8.7 on the observed-heading model) the one-cell xy margin covers
+  the rest: no configuration of the study misses the reference.
 - ``"bound"``: `belief_allowance`, a worst-model bound 1.5 x 4.5 x v (t - t0) x db x (belief rate) from the
   largest rate the same study measured, whatever the case's actual lag.
 """
