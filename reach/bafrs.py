@@ -157,11 +157,12 @@ class BAFRSPredictor(Predictor):
         the raw zero level sets). A number gives that buffer at every time after the measurement (0: none).
     belief_estimate : {"least", "halved", "bound"}
         The default belief allowance. "halved" estimates the lag from a second solve at half the belief
-        resolution (`reach.belief_resolution.halved_allowance`, about a quarter of the CPU time of the
-        prediction's own solve); "bound" is the worst-model bound `belief_allowance`, growing with the time since
+        resolution (`reach.belief_resolution.halved_allowance`; the second solve costs a third to a half of the
+        prediction's own); "bound" is the worst-model bound `belief_allowance`, growing with the time since
         the measurement and the belief spacing whatever the case's lag (default); "least" the smaller of the two
-        at each time (never larger than the bound, for 1.2-1.6 times the CPU time). On a grid whose halved belief axes would have fewer than
-        `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief cells) all three are the bound.
+        at each time (never larger than the bound, for 1.2-1.6 times the CPU time). On a grid whose halved belief
+        axes would have fewer than `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief cells)
+        all three are the bound.
     belief_lag_rate : float
         The convergence rate of the bound (see `belief_allowance`), >= 0; default
         `reach.belief_resolution.BELIEF_LAG_RATE`, which bounds the rates measured over the shipped configurations.
