@@ -27,29 +27,27 @@ import hashlib
 import json
 import math
 import time as _time
-import warnings
 from pathlib import Path
 
 import numpy as np
-import shapely
 
 from .bafrs import BELIEF_LAG_RATE, BAFRSPredictor, _check_position, _check_times
 from .beliefs import MixingToward, validate_belief
-from .cache_store import (FORMAT_VERSION, atomic_write, default_cache_dir, library_version, read_entry,
-                          source_digest, write_entry)
-from .errors import ModelError, ReachWarning
-from .rational_irrational_human import RationalIrrationalHuman
-from .circumscribed import grown
+from . import cache_entries as _entries
+from .cache_entries import CacheTableEntries
+from .cache_store import FORMAT_VERSION, default_cache_dir, library_version, source_digest
+from .errors import ModelError
+from .heading_view import HeadingView
 from .occupancy import Occupancy
-from .polygonal import as_polygonal as _as_polygonal
 from .predictor import Predictor
-from .reach_disk import reach_disk
+from .rational_irrational_human import RationalIrrationalHuman
+from .rigid_motion import rigid_motion
 
+#: The in-memory tables of this process (`reach.cache_entries`), cleared by tests and benchmarks as
+#: `reach.cache._MEMORY.clear()`.
+_MEMORY = _entries._MEMORY
 #: Relative prediction times are rounded to this many decimals (seconds) in the key (1e-9 s).
 TIME_DECIMALS = 9
-# in-memory tables shared by every predictor of a process: key -> {entry index: list of canonical geometries}
-_MEMORY: dict = {}
-_MEMORY_MAX = 64
 
 
 def is_symmetric(human) -> bool:
@@ -75,7 +73,7 @@ def _check_table_size(belief_intervals) -> int:
     return int(belief_intervals)
 
 
-class CachedBAFRSPredictor(Predictor):
+class CachedBAFRSPredictor(CacheTableEntries, Predictor):
     """BA-FRS predictions of a rational / irrational person by table lookup and rigid motion:
     `predict(position, belief, times, heading=None) -> Occupancy`.
 
@@ -275,118 +273,6 @@ class CachedBAFRSPredictor(Predictor):
         """
         return int(min(max(int(math.floor(float(p_rational) * self.belief_intervals)), 0), self.belief_intervals - 1))
 
-    # -- entries ---------------------------------------------------------------------------------------------
-    def _solve_entry(self, rel: np.ndarray, i: int) -> list:
-        """The canonical sets (origin, heading 0) of entry i at relative times rel: T shapely geometries."""
-        mid = 0.5 * (self.edges[i] + self.edges[i + 1])
-        occ = self._entry_solver.predict((0.0, 0.0), (mid, 1.0 - mid), rel)
-        sets = grow(occ.sets, self.containment_margin)
-        if self.clip_to_reach:
-            radii = self.direct.r0 + self.direct.human.speed * rel
-            sets = [g if g.is_empty else _as_polygonal(g.intersection(reach_disk((0.0, 0.0), r)))
-                    for g, r in zip(sets, radii)]
-        return sets
-
-    def _entry_path(self, key: str, i: int) -> Path:
-        return self.cache_dir / "bafrs" / key / f"entry{i:04d}.npz"
-
-    def _table(self, key: str) -> dict:
-        table = _MEMORY.get(key)
-        if table is None:
-            if len(_MEMORY) >= _MEMORY_MAX:
-                _MEMORY.pop(next(iter(_MEMORY)))
-            table = _MEMORY[key] = {}
-        return table
-
-    def _entry(self, rel: np.ndarray, key: str, i: int) -> tuple[list, str]:
-        """Entry i's canonical geometries and where they came from ("memory", "disk" or "built")."""
-        table = self._table(key)
-        geoms = table.get(i)
-        if geoms is not None:
-            return geoms, "memory"
-        path = self._entry_path(key, i)
-        if self.persist and path.exists():
-            geoms = self._read(path, key, i, rel)
-            if geoms is not None:
-                table[i] = geoms
-                return geoms, "disk"
-        geoms = self._solve_entry(rel, i)
-        table[i] = geoms
-        if self.persist:
-            self._write(path, key, i, rel, geoms)
-        return geoms, "built"
-
-    def _read(self, path: Path, key: str, i: int, rel: np.ndarray):
-        """The geometries of an entry file, or None (with a warning) when it is unreadable or not this entry's."""
-        try:
-            return read_entry(path, key, i, rel)
-        except Exception as exc:  # noqa: BLE001 - any damage means: rebuild, never trust
-            warnings.warn(f"prediction cache entry {path} is unreadable or stale ({exc}); it is rebuilt",
-                          ReachWarning, stacklevel=4)
-            return None
-
-    def _write(self, path: Path, key: str, i: int, rel: np.ndarray, geoms: list) -> None:
-        """Write an entry (and the table's params.json) atomically; warn once and go on when it cannot be."""
-        try:
-            write_entry(path, key, i, float(self.edges[i]), float(self.edges[i + 1]), rel, geoms)
-            meta = path.parent / "params.json"
-            if not meta.exists():
-                text = json.dumps({**self._params, "times": rel.tolist()}, indent=1, sort_keys=True)
-                atomic_write(meta, lambda fh: fh.write(text.encode()))
-        except OSError as exc:
-            if not self._warned_io:
-                warnings.warn(f"prediction cache folder {self.cache_dir} is not writable ({exc}); tables are kept "
-                              f"in memory only", ReachWarning, stacklevel=4)
-                self._warned_io = True
-
-    def build(self, times, processes: int = 1) -> dict:
-        """Compute (or load) every entry of the table for these prediction times.
-
-        Parameters
-        ----------
-        times : array_like, shape (T,)
-            Prediction times, s (only times - times[0] matters).
-        processes : int
-            Worker processes for the missing entries (> 1 solves them in parallel).
-
-        Returns
-        -------
-        dict
-            Entry counts "memory", "disk" and "built" (where each entry came from) and "seconds" (wall time, s).
-        """
-        rel = self.relative_times(times)
-        key = self.cache_key(times)
-        t0 = _time.perf_counter()
-        counts = {"memory": 0, "disk": 0, "built": 0}
-        missing = []
-        table = self._table(key)
-        for i in range(self.belief_intervals):
-            if i in table:
-                counts["memory"] += 1
-            elif self.persist and self._entry_path(key, i).exists() and \
-                    (g := self._read(self._entry_path(key, i), key, i, rel)) is not None:
-                table[i] = g
-                counts["disk"] += 1
-            else:
-                missing.append(i)
-        if missing and int(processes) > 1:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-            with ProcessPoolExecutor(max_workers=int(processes),
-                                     mp_context=multiprocessing.get_context("spawn")) as pool:
-                results = pool.map(_solve_entry_wkb, [(self, rel, i) for i in missing])
-                for i, wkbs in zip(missing, results):
-                    geoms = list(shapely.from_wkb(wkbs))
-                    table[i] = geoms
-                    if self.persist:
-                        self._write(self._entry_path(key, i), key, i, rel, geoms)
-        else:
-            for i in missing:
-                self._entry(rel, key, i)
-        counts["built"] = len(missing)
-        counts["seconds"] = _time.perf_counter() - t0
-        return counts
-
     # -- prediction ------------------------------------------------------------------------------------------
     def predict(self, position, belief, times, heading: float | None = None) -> Occupancy:
         """Where the person can be at each time, from the table.
@@ -476,28 +362,6 @@ class CachedBAFRSPredictor(Predictor):
                 f"belief_intervals={self.belief_intervals})")
 
 
-def _solve_entry_wkb(args) -> list:
-    """Worker of `CachedBAFRSPredictor.build`: one entry's canonical sets as WKB bytes."""
-    predictor, rel, i = args
-    return [shapely.to_wkb(g) for g in predictor._solve_entry(rel, i)]
-
-
-def grow(geoms, distance: float) -> list:
-    """Each geometry grown outward by `distance` (m; none when 0), as a polygon containing the exact grown set
-    (`reach.circumscribed.grown`); empty ones stay empty."""
-    if distance <= 0:
-        return list(geoms)
-    return [g if g.is_empty else grown(g, distance, quad_segs=8) for g in geoms]
-
-
-def rigid_motion(geoms, theta: float, offset) -> list:
-    """Geometries rotated by theta (rad, counter-clockwise) about the origin, then translated by offset (m)."""
-    c, s = math.cos(theta), math.sin(theta)
-    m = np.array([[c, s], [-s, c]])  # row vectors: [x, y] @ m = [c x - s y, s x + c y]
-    off = np.asarray(offset, dtype=float).reshape(1, 2)
-    return list(shapely.transform(np.asarray(geoms, dtype=object), lambda xy: xy @ m + off))
-
-
 def bafrs_predictor(human, delta: float, cache: bool = True, **kwargs):
     """The BA-FRS predictor for a person model.
 
@@ -526,34 +390,3 @@ def bafrs_predictor(human, delta: float, cache: bool = True, **kwargs):
     for k in ("belief_intervals", "cache_dir", "persist"):
         kwargs.pop(k, None)
     return BAFRSPredictor(human, delta, **kwargs)
-
-
-class HeadingView(Predictor):
-    """A `CachedBAFRSPredictor` at a fixed nominal heading (rad): `predict(position, belief, times)`.
-
-    What `reach.OnlinePredictor` rebuilds for every newly observed heading of an observed-heading model; it
-    costs nothing, since the sets come from the shared table.
-    """
-
-    kind = "bafrs"
-
-    def __init__(self, cached: CachedBAFRSPredictor, heading: float):
-        heading = float(heading)
-        if not math.isfinite(heading):
-            raise ModelError(f"heading must be a finite angle (rad), got {heading!r}")
-        self.cached, self.heading = cached, heading
-        h = cached.human
-        self.human = RationalIrrationalHuman(sigma=h.sigma, speed=h.speed, nominal_heading=heading,
-                                             min_speed=h.min_speed if h.min_speed < h.speed else None)
-
-    @property
-    def last_timing(self) -> dict:
-        """The shared predictor's timings of its last prediction (s)."""
-        return self.cached.last_timing
-
-    def predict(self, position, belief, times) -> Occupancy:
-        """`CachedBAFRSPredictor.predict` at this view's heading (same parameters, units and guarantee)."""
-        return self.cached.predict(position, belief, times, heading=self.heading)
-
-    def __repr__(self):
-        return f"{self.cached!r}.with_heading({self.heading:.4g})"

@@ -22,11 +22,13 @@ from shapely.geometry import MultiPolygon, Polygon
 FORMAT_VERSION = 1
 # modules whose source determines the sets: their bytes are part of every key, so a changed solver never
 # serves a stale table
-SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py", "beliefs.py", "grid.py",
-           "models.py", "angles.py", "wrapped_normal.py", "model_inputs.py", "human_model.py",
-           "rational_irrational_human.py", "occupancy.py", "occupancy_from_grid.py",
-           "occupancy_serialisation.py", "polygonal.py", "contours.py", "circumscribed.py",
-           "grid_edges.py", "schemes.py", "solver.py", "systems.py", "cache.py", "cache_store.py")
+SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py", "belief_checks.py",
+           "belief_resolution.py", "beliefs.py", "grid.py", "models.py", "angles.py", "wrapped_normal.py",
+           "model_inputs.py", "human_model.py", "intrinsic.py", "rational_irrational_human.py", "occupancy.py",
+           "occupancy_from_grid.py", "occupancy_serialisation.py", "polygonal.py", "contours.py", "circumscribed.py",
+           "grid_edges.py", "reach_disk.py", "schemes.py", "stencils.py", "cell_hamiltonian.py", "narrowband.py",
+           "settings.py", "solution.py", "solver.py", "systems.py", "predictor.py", "cache.py", "cache_entries.py",
+           "rigid_motion.py", "heading_view.py", "cache_store.py")
 
 
 def default_cache_dir() -> Path:

@@ -98,9 +98,11 @@ def _reach_imports(path: Path) -> set:
     return names
 
 
-def test_cache_keys_hash_every_module_of_the_occupancy_code():
+def test_cache_keys_hash_every_module_of_the_occupancy_and_cache_code():
+    """Every reach module that the cached predictor or the occupancy code runs (imports at any depth) is hashed
+    into the cache key, so an edit to any of them rebuilds the tables."""
     reach_dir = ROOT / "reach"
-    todo, seen = ["occupancy.py"], set()
+    todo, seen = ["occupancy.py", "cache.py"], set()
     while todo:
         name = todo.pop()
         if name in seen or not (reach_dir / name).is_file():
@@ -109,7 +111,7 @@ def test_cache_keys_hash_every_module_of_the_occupancy_code():
         todo.extend(_reach_imports(reach_dir / name))
     # errors.py holds only exception types: it cannot change a set
     missing = sorted(seen - set(cache_store.SOURCES) - {"errors.py"})
-    assert not missing, f"modules the occupancy code runs but the cache key does not hash: {missing}"
+    assert not missing, f"modules the occupancy or cache code runs but the cache key does not hash: {missing}"
 
 
 def test_reach_never_imports_safeplan():
