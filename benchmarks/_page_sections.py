@@ -49,7 +49,8 @@ def page_table(page: str, title: str) -> list:
 
 def beside_page_rows(page: str, title: str, table: str, mark: str = ", this section") -> str:
     """The rows of `table` (Markdown, header + rule + rows) merged into the page's table under `## title` with the
-    same header, each row in `order_key` order of its first four cells (predictor, calibration, horizon, planner),
+    same header, each row in `order_key` order of its first four cells (predictor, calibration, horizon, planner;
+    and the lead-in when the fifth column is 'lead-in (s)'),
     the calibration cell of each added row followed by `mark` (a configuration both in the page and in `table`
     keeps both rows, the page's first); '' when the page has no table with that header."""
     old, new = page_table(page, title), table.splitlines()
@@ -59,8 +60,10 @@ def beside_page_rows(page: str, title: str, table: str, mark: str = ", this sect
     if cells[:4] != ["predictor", "calibration", "horizon", "planner"]:
         return ""
 
+    width = 5 if cells[4:5] == ["lead-in (s)"] else 4
+
     def key(line):
-        return order_key(tuple(c.strip() for c in line.strip("|").split("|")[:4]))
+        return order_key(tuple(c.strip() for c in line.strip("|").split("|")[:width]))
 
     def marked(line):
         cells = line.split("|")

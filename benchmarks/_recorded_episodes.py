@@ -99,7 +99,8 @@ def episode_diagnosis(path: Path) -> dict:
 def diagnosis(rows) -> dict:
     """From each row's saved episode (FOLDER/episodes/<id>.npz): the Markdown tables "statuses" (plan statuses),
     "contacts" (every first contact), "timeouts" and the text "why" (empty strings without saved episodes), and
-    "unseen": {group key: collisions with a person in view for less than UNSEEN s}."""
+    "unseen": {group key: collisions with a person in view for less than UNSEEN s}, "unseen_ids": the episode ids
+    of those collisions."""
     status_by: dict = {}
     left: dict = {}
     contacts = []
@@ -115,27 +116,27 @@ def diagnosis(rows) -> dict:
         if d["contact"] is not None:
             contacts.append((r, d["contact"]))
     kinds = sorted({k for c in status_by.values() for k in c}, key=lambda k: (k not in VERIFIED, k))
-    lines = ["| predictor | calibration | horizon (s) | planner | replans | verified plan | " + " | ".join(kinds)
-             + " |", "|---|---|---|---|---|---|" + "---|" * len(kinds)]
+    lines = ["| predictor | calibration | horizon (s) | planner | lead-in (s) | replans | verified plan | "
+             + " | ".join(kinds) + " |", "|---|---|---|---|---|---|---|" + "---|" * len(kinds)]
     for key in sorted(status_by, key=order_key):
         c = status_by[key]
         n = sum(c.values())
         ver = wilson_ci(sum(c[k] for k in VERIFIED), n)
         lines.append("| " + " | ".join(key) + f" | {n} | {_cell(ver, 'success', ci=False)} | "
                      + " | ".join(f"{100 * c.get(k, 0) / n:.0f} %" for k in kinds) + " |")
-    clines = [("| window | predictor | calibration | horizon (s) | planner | t (s) | robot speed (m/s) | plan before "
+    clines = [("| window | predictor | calibration | horizon (s) | planner | lead-in (s) | t (s) | robot speed (m/s) | plan before "
               "(replan at, s) | robot speed at the replan (m/s) | person predicted | robot inside its set at the "
               "replan | contact point inside the prediction | in view before (s) |"),
-              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r, c in sorted(contacts, key=lambda rc: order(rc[0]) + (rc[0]["scenario"],)):
         clines.append(f"| {r['scenario']} | " + " | ".join(key_of(r)) + f" | {c['t']:.1f} | "
                       f"{(r.get('contact_speed') or 0.0):.2f} | {c['status']} ({c['replan_t']:.1f}) | "
                       f"{c['replan_speed']:.2f} | "
                       f"{'yes' if c['predicted'] else 'no'} | {yes_no(c['overlapped'])} | {yes_no(c['inside'])} | "
                       f"{c['in_view']:.1f} |")
-    tlines = [("| predictor | calibration | horizon (s) | planner | timeouts | distance left to the goal (m) | "
+    tlines = [("| predictor | calibration | horizon (s) | planner | lead-in (s) | timeouts | distance left to the goal (m) | "
               "mean robot speed (m/s) | a person within 1 m of the goal at the end |"),
-              "|---|---|---|---|---|---|---|---|"]
+              "|---|---|---|---|---|---|---|---|---|"]
     for key in sorted(left, key=order_key):
         t = [x for x in left[key] if not x[0] and not x[1]]
         if t:
@@ -144,10 +145,11 @@ def diagnosis(rows) -> dict:
                           f"{_cell(mean_ci([x[3] for x in t], bounds=(0, np.inf)), 'speed')} | "
                           f"{sum(x[4] < 1.0 for x in t)} of {len(t)} |")
     unseen = Counter(key_of(r) for r, c in contacts if c["in_view"] < UNSEEN)
+    unseen_ids = {r["episode_id"] for r, c in contacts if c["in_view"] < UNSEEN}
     if not status_by:
-        return {"statuses": "", "contacts": "", "timeouts": "", "why": "", "unseen": unseen}
+        return {"statuses": "", "contacts": "", "timeouts": "", "why": "", "unseen": unseen, "unseen_ids": unseen_ids}
     return {"statuses": "\n".join(lines), "contacts": "\n".join(clines), "timeouts": "\n".join(tlines),
-            "why": why_text(contacts, left), "unseen": unseen}
+            "why": why_text(contacts, left), "unseen": unseen, "unseen_ids": unseen_ids}
 
 
 def yes_no(value) -> str:

@@ -56,10 +56,12 @@ from _page_sections import (
 from _recorded_episodes import UNSEEN, diagnosis
 from _recorded_rows import (
     calibration_kind,
+    calibration_label,
     key_of,
     order,
     order_key,
     read_rows,
+    window_base,
     with_method,
 )
 
@@ -95,14 +97,14 @@ def targets_table(groups, unseen=None) -> str:
     with `unseen` ({group key: collisions with a person in view for less than UNSEEN s}) also the collision
     target without those contacts."""
     extra = unseen is not None
-    lines = ["| predictor | calibration | horizon (s) | planner | n | no collision while moving | "
+    lines = ["| predictor | calibration | horizon (s) | planner | lead-in (s) | n | no collision while moving | "
              "collisions <= 10 % | success >= 70 % |"
              + (f" collisions <= 10 %, people in view >= {UNSEEN:g} s |" if extra else ""),
-             "|---|---|---|---|---|---|---|---|" + ("---|" if extra else "")]
+             "|---|---|---|---|---|---|---|---|---|" + ("---|" if extra else "")]
     for g in groups:
         def mark(ok, stat):
             return ("yes" if ok else "**no**") + f" ({_cell(stat, 'success', ci=False)})"
-        line = (f"| {g['predictor']} | {g['calibration']} | {g['horizon']:g} | {g['planner']} | {g['episodes']} | "
+        line = ("| " + " | ".join(key_of(g)) + f" | {g['episodes']} | "
                 f"{mark(g['collision_moving']['mean'] == 0, g['collision_moving'])} | "
                 f"{mark(g['collision']['mean'] <= 0.10, g['collision'])} | "
                 f"{mark(g['success']['mean'] >= 0.70, g['success'])} |")
@@ -123,8 +125,8 @@ def before_after_table(groups, before_groups) -> str:
     """Per group run both ways: episodes, successes, collisions and collisions while moving as *before / now*,
     and a line summing them; '' when no group of `groups` is in `before_groups`."""
     before = {key_of(dict(g, horizon=float(g["horizon"]))): _counts(g) for g in before_groups}
-    lines = [("| predictor | calibration | horizon (s) | planner | n | success (before / now) | collisions | "
-             "collisions while moving |"), "|---|---|---|---|---|---|---|---|"]
+    lines = [("| predictor | calibration | horizon (s) | planner | lead-in (s) | n | success (before / now) | "
+              "collisions | collisions while moving |"), "|---|---|---|---|---|---|---|---|---|"]
     both = []
     for g in groups:
         key = key_of(g)
@@ -137,7 +139,7 @@ def before_after_table(groups, before_groups) -> str:
     if not both:
         return ""
     tot = [sum(p[s][j] for p in both) for s in (0, 1) for j in range(4)]
-    lines.append(f"| **all** | | | | {tot[4]} | " + " | ".join(f"{tot[j]} / {tot[4 + j]}" for j in (1, 2, 3)) + " |")
+    lines.append(f"| **all** | | | | | {tot[4]} | " + " | ".join(f"{tot[j]} / {tot[4 + j]}" for j in (1, 2, 3)) + " |")
     return "\n".join(lines)
 
 
@@ -160,8 +162,8 @@ def end_reasons_table(rows) -> str:
         groups.setdefault(key, Counter())[reason] += 1
     kinds = ["goal", "collision, moving", "collision, stopped", "timeout"]
     kinds += sorted({k for c in groups.values() for k in c} - set(kinds))
-    lines = ["| predictor | calibration | horizon (s) | planner | " + " | ".join(kinds) + " |",
-             "|---|---|---|---|" + "---|" * len(kinds)]
+    lines = ["| predictor | calibration | horizon (s) | planner | lead-in (s) | " + " | ".join(kinds) + " |",
+             "|---|---|---|---|---|" + "---|" * len(kinds)]
     for key in sorted(groups, key=order_key):
         lines.append("| " + " | ".join(key) + " | " + " | ".join(str(groups[key].get(k, 0)) for k in kinds) + " |")
     return "\n".join(lines)
@@ -203,27 +205,67 @@ def free_space_table(sweep_name: str, windows) -> str:
     return "\n".join(lines)
 
 
-def calibration_table(kinds=None) -> str:
-    """The calibration files of the sweep (those of the predictor kinds `kinds`, default all): fitted speed, sigma,
-    P(rational), margins at 0.8 s, 1.6 s and the last look-ahead, number of calibration samples."""
+def calibration_table(used=None) -> str:
+    """The shipped calibration files 1.6 s ahead (those of the (predictor kind, calibration label) pairs `used`,
+    default all; the label as `calibration_label` gives it): fitted speed, sigma, P(rational), margins at 0.8 s
+    and 1.6 s, number of calibration samples."""
     import reach
     folder = REPO / "safeplan" / "sweeps" / "calibrations"
     cals = []
     for f in folder.rglob("*.toml"):
         kind, scene = calibration_kind(f), f.stem.rsplit("-", 1)[1]
-        if kinds is not None and kind not in kinds:
+        label = calibration_label(str(f))
+        if used is not None and (kind, label) not in used:
             continue
         cal = reach.Calibration.load(f)
         if f"{cal.horizon:g}" != "1.6":
             continue
-        cals.append((order({"predictor": kind, "calibration": "LOSO", "horizon": cal.horizon, "planner": ""})
-                     + (scene,), kind, scene, cal))
-    lines = [("| predictor | horizon (s) | test scene | speed (m/s) | sigma (rad) | P(rational) | margin at 0.8 s (m) | "
-             "margin at 1.6 s (m) | samples |"), "|---|---|---|---|---|---|---|---|---|"]
-    for _, kind, scene, cal in sorted(cals, key=lambda c: c[0]):
+        cals.append((order({"predictor": kind, "calibration": label, "horizon": cal.horizon, "planner": ""})
+                     + (scene,), kind, label, scene, cal))
+    lines = [("| predictor | calibration | horizon (s) | test scene | speed (m/s) | sigma (rad) | P(rational) | "
+              "margin at 0.8 s (m) | margin at 1.6 s (m) | samples |"), "|---|---|---|---|---|---|---|---|---|---|"]
+    for _, kind, label, scene, cal in sorted(cals, key=lambda c: c[0]):
         m = dict(zip([round(float(t), 2) for t in cal.lookaheads], cal.margins))
-        lines.append(f"| {kind} | {cal.horizon:g} | {scene} | {cal.speed:.2f} | {cal.sigma:.3f} | {cal.prior[0]:.3f} | "
-                     f"{m.get(0.8, float('nan')):.2f} | {m.get(1.6, float('nan')):.2f} | {cal.n_calibration} |")
+        lines.append(f"| {kind} | {label} | {cal.horizon:g} | {scene} | {cal.speed:.2f} | {cal.sigma:.3f} | "
+                     f"{cal.prior[0]:.3f} | {m.get(0.8, float('nan')):.2f} | {m.get(1.6, float('nan')):.2f} | "
+                     f"{cal.n_calibration} |")
+    return "\n".join(lines)
+
+
+def lead_in_table(rows, unseen_ids) -> str:
+    """Per configuration run on the same windows with and without a lead-in: episodes, successes, collisions,
+    collisions with a person in view for less than UNSEEN s (`unseen_ids`: their episode ids) and collisions
+    while moving, as *without / with*; '' when no configuration ran both ways."""
+    def config(r):
+        return key_of(r)[:4]
+    runs: dict = {}
+    for r in rows:
+        if r.get("status") == "ok":
+            runs.setdefault((config(r), window_base(str(r["scenario"]))), {})[float(r["lead_in"])] = r
+    pairs: dict = {}
+    for (cfg, _), by_lead in runs.items():
+        if 0.0 in by_lead:
+            for lead, r in by_lead.items():
+                if lead > 0:
+                    pairs.setdefault(cfg + (f"{lead:g}",), []).append((by_lead[0.0], r))
+    if not pairs:
+        return ""
+
+    def counts(rs):
+        return (sum(bool(r.get("success")) for r in rs), sum(bool(r.get("collision")) for r in rs),
+                sum(r["episode_id"] in unseen_ids for r in rs),
+                sum(bool(r.get("collision")) and (r.get("contact_speed") or 0.0) > MOVING for r in rs))
+    lines = [("| predictor | calibration | horizon (s) | planner | lead-in (s) | windows | success (without / with) | "
+              f"collisions | collisions, person in view < {UNSEEN:g} s | collisions while moving |"),
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    total = np.zeros(9, dtype=int)
+    for key in sorted(pairs, key=order_key):
+        was, now = counts([a for a, _ in pairs[key]]), counts([b for _, b in pairs[key]])
+        total += np.array((len(pairs[key]),) + was + now)
+        lines.append("| " + " | ".join(key) + f" | {len(pairs[key])} | "
+                     + " | ".join(f"{a} / {b}" for a, b in zip(was, now)) + " |")
+    lines.append(f"| **all** | | | | | {total[0]} | " + " | ".join(f"{total[1 + j]} / {total[5 + j]}"
+                                                                    for j in range(4)) + " |")
     return "\n".join(lines)
 
 
@@ -235,15 +277,20 @@ def plot(groups, path: Path) -> Path | None:
         import matplotlib.pyplot as plt
     except ImportError:
         return None
-    labels = [f"{g['predictor']} {'cal' if g['calibration'] == 'LOSO' else 'uncal'} {g['horizon']:g}s\n{g['planner']}"
-              for g in groups]
+    def short(g):
+        cal = {"LOSO pooled": "pooled", "LOSO every_group": "every_group", "none": "uncal"}.get(g["calibration"],
+                                                                                              g["calibration"])
+        lead = f" lead {g['lead_in']:g}s" if g.get("lead_in") else ""
+        return f"{g['predictor']} {cal} {g['horizon']:g}s{lead}\n{g['planner']}"
+    labels = [short(g) for g in groups]
     x = np.arange(len(groups))
     fig, axes = plt.subplots(1, 3, figsize=(15, 4), sharey=True)
     for ax, metric, target in zip(axes, ("success", "collision", "collision_moving"), (0.7, 0.1, 0.0)):
         m = np.array([g[metric]["mean"] for g in groups])
         lo = np.array([g[metric]["lo"] for g in groups])
         hi = np.array([g[metric]["hi"] for g in groups])
-        colors = ["tab:blue" if g["calibration"] == "LOSO" else "tab:gray" for g in groups]
+        colors = [{"LOSO pooled": "tab:blue", "LOSO every_group": "tab:green"}.get(g["calibration"], "tab:gray")
+                  for g in groups]
         ax.bar(x, m, yerr=[m - lo, hi - m], color=colors, capsize=3)
         ax.axhline(target, color="tab:red", ls="--", lw=1, label=f"target {target:g}")
         ax.set_xticks(x, labels, rotation=90, fontsize=7)
@@ -261,21 +308,27 @@ def result_tables(rows, provenance: str, figure: Path | None, durations=(12.0,))
     """The page's (title, Markdown) tables from the rows: overall (with the figure, if given), targets, how the
     episodes ended, per scene, and from saved episodes why targets are missed, plan statuses, every collision and
     the timeouts; then the calibration files of the rows' calibrated kinds. durations: the episodes' lengths (s)."""
-    by = ["predictor", "calibration", "horizon", "planner"]
+    by = ["predictor", "calibration", "horizon", "planner", "lead_in"]
     overall = sorted(summarize(rows, by, METRICS), key=order)
     per_scene = sorted(summarize(rows, ["scene"] + by, ("success", "collision", "collision_moving")),
                        key=lambda g: (g["scene"],) + order(g))
-    windows = sorted({r["scenario"] for r in rows})
+    windows = sorted({window_base(str(r["scenario"])) for r in rows})
+    leads = sorted({float(r["lead_in"]) for r in rows} - {0.0})
     found = diagnosis(rows)
     figure = plot(overall, figure) if figure is not None else None
     uncalibrated = any(r["calibration"] == "none" for r in rows)
+    coverages = sorted({r["calibration"][len("LOSO "):] for r in rows if r["calibration"].startswith("LOSO ")})
     durations = sorted({f"{float(d):g}" for d in durations})
     tables = [("Closed loop on the recorded test-scene windows",
                provenance + f"{len(windows)} windows ({', '.join(windows)}), {' / '.join(durations)} s each; "
-               "predictors calibrated leaving the window's scene out (LOSO)"
-               + (" or uncalibrated (none: the windows' own settings)" if uncalibrated else "") + ". Rates with "
-               "95 % Wilson intervals, means with 95 % Student t intervals; time to goal over the successful "
-               "episodes.\n\n" + markdown_table(overall, by, METRICS)
+               "predictors calibrated leaving the window's scene out (LOSO"
+               + (": " + " or ".join(f"`{c}`" for c in coverages) + " margins, the calibration file's `coverage`"
+                  if coverages else "") + ")"
+               + (" or uncalibrated (none: the windows' own settings)" if uncalibrated else "") + ". "
+               + ("The lead-in column: people who appear in the recording after t0 - 1 s walk into view for that "
+                  "many seconds first, at their first velocity (0: as recorded). " if leads else "")
+               + "Rates with 95 % Wilson intervals, means with 95 % Student t intervals; time to goal over the "
+               "successful episodes.\n\n" + markdown_table(overall, by, METRICS, headers={"lead_in": "lead-in (s)"})
                + (f"\n\n![success and collision rates](figures/{figure.name})" if figure else "")),
               ("Targets (issue 12)", "The last column counts a collision only when the colliding person had been in "
                f"view (present and within the sensing range) for at least {UNSEEN:g} s: people who appear next to "
@@ -283,7 +336,13 @@ def result_tables(rows, provenance: str, figure: Path | None, durations=(12.0,))
                "\n\n" + targets_table(overall, found["unseen"] if found["statuses"] else None)),
               ("How the episodes ended", end_reasons_table(rows)),
               ("Per test scene", markdown_table(per_scene, ["scene"] + by, ("success", "collision",
-                                                                            "collision_moving"), ci=False))]
+                                                                            "collision_moving"), ci=False,
+                                                headers={"lead_in": "lead-in (s)"}))]
+    lead = lead_in_table(rows, found["unseen_ids"]) if found["statuses"] else ""
+    if lead:
+        tables.insert(2, ("With and without the lead-in", "The same windows and configurations run as recorded "
+                          "and with a lead-in, as *without / with*: the collisions with a person in view for less "
+                          f"than {UNSEEN:g} s are those with people who appeared next to the robot.\n\n" + lead))
     if found["statuses"]:
         tables += [("Why the targets are missed", found["why"]),
                    ("Plan statuses over all replans", "A verified plan is `ok` or `fallback`; `evasive`, "
@@ -298,10 +357,11 @@ def result_tables(rows, provenance: str, figure: Path | None, durations=(12.0,))
                     "the robot still was from the goal at the end, its mean speed over the episode (95 % t "
                     "intervals), and in how many of them a person stood within 1 m of the goal at the end (a "
                     "goal among people who stand there).\n\n" + found["timeouts"])]
-    kinds = {r["predictor"] for r in rows if r["calibration"] == "LOSO"}
+    used = {(r["predictor"], r["calibration"]) for r in rows if r["calibration"].startswith("LOSO")}
     tables.append(("The calibrations", "`safeplan calibrate --train loso:SCENE --predictor KIND --horizon 1.6 "
                    "--step 0.4` (alpha 0.05), one file per predictor and test scene (safeplan/sweeps/calibrations/, "
-                   "`<kind>-<scene>.toml`, a kind's ':' written '-').\n\n" + calibration_table(kinds)))
+                   "`<kind>-<scene>.toml`, a kind's ':' written '-'; `--coverage pooled` files there, the default "
+                   "`every_group` ones in calibrations/every_group/).\n\n" + calibration_table(used)))
     return tables
 
 
@@ -384,7 +444,7 @@ def main(argv=None) -> int:
         code = _write_section(args, tables) if args.write_docs else 0
         json.dump({"windows": sorted({r["scenario"] for r in rows}), "episodes": len(rows)}, sys.stderr)
         return code
-    by = ["predictor", "calibration", "horizon", "planner"]
+    by = ["predictor", "calibration", "horizon", "planner", "lead_in"]
     before_rows = read_rows(args.before) if args.before else []
     if before_rows:
         common = {r["episode_id"] for r in before_rows} & have

@@ -35,13 +35,42 @@ def test_with_method_names_kind_horizon_and_test_scene(bench):
     rows = bench.with_method([
         {"scenario": "students003#0", "predictor": "bafrs", "predictor.calibration": "calibrations/bafrs-band-univ.toml"},
         {"scenario": "biwi_eth#0", "predictor": "cv", "predictor.calibration": "calibrations/h3.2/cv-biwi_eth.toml"},
-        {"scenario": "crowds_zara02#0", "predictor": "bafrs", "predictor.calibration": "", "predictor.horizon": 3.0}])
-    assert [(r["predictor"], r["calibration"], r["horizon"], r["scene"]) for r in rows] == [
-        ("bafrs:band", "LOSO", 1.6, "univ"), ("cv", "LOSO", 3.2, "biwi_eth"), ("bafrs", "none", 3.0, "crowds_zara02")]
-    # the band rows sort right after the single-speed BA-FRS, before the uncalibrated ones
-    keys = [("bafrs:band", "LOSO", "1.6", "nlp"), ("bafrs", "none", "1.5", "nlp"), ("bafrs", "LOSO", "1.6", "nlp"),
-            ("cv", "LOSO", "1.6", "nlp")]
-    assert sorted(keys, key=bench.order_key) == [keys[3], keys[2], keys[0], keys[1]]
+        {"scenario": "crowds_zara02#0", "predictor": "bafrs", "predictor.calibration": "", "predictor.horizon": 3.0},
+        {"scenario": "biwi_hotel#1+lead1.5s", "predictor": "bafrs",
+         "predictor.calibration": "calibrations/every_group/bayes-biwi_hotel.toml"},
+        {"scenario": "biwi_hotel#1", "predictor": "bafrs", "predictor.calibration": "calibrations/nowhere-univ.toml"}])
+    assert [(r["predictor"], r["calibration"], r["horizon"], r["scene"], r["lead_in"]) for r in rows] == [
+        ("bafrs:band", "LOSO pooled", 1.6, "univ", 0.0), ("cv", "LOSO pooled", 3.2, "biwi_eth", 0.0),
+        ("bafrs", "none", 3.0, "crowds_zara02", 0.0), ("bayes", "LOSO every_group", 1.6, "biwi_hotel", 1.5),
+        ("nowhere", "LOSO, calibration file not found", 1.6, "biwi_hotel", 0.0)]
+    # the band rows sort right after the single-speed BA-FRS, before the uncalibrated ones; pooled before
+    # every_group, as recorded before a lead-in
+    keys = [("bafrs:band", "LOSO pooled", "1.6", "nlp"), ("bafrs", "none", "1.5", "nlp"),
+            ("bafrs", "LOSO pooled", "1.6", "nlp"), ("cv", "LOSO pooled", "1.6", "nlp"),
+            ("cv", "LOSO every_group", "1.6", "nlp", "1.5"), ("cv", "LOSO every_group", "1.6", "nlp", "0")]
+    assert sorted(keys, key=bench.order_key) == [keys[3], keys[5], keys[4], keys[2], keys[0], keys[1]]
+
+
+def test_the_calibration_label_is_the_file_coverage_next_to_the_sweep_that_ran(bench, tmp_path):
+    """A sweep folder's rows name calibration files relative to the sweep file its manifest names."""
+    import json
+
+    import _recorded_rows as rows_mod
+    (tmp_path / "cal").mkdir()
+    (tmp_path / "cal" / "cv-univ.toml").write_text('predictor = "cv"\ncoverage = "every_group"\n')
+    (tmp_path / "cal" / "frs-univ.toml").write_text('predictor = "frs"\n')          # older files: pooled
+    (tmp_path / "s.toml").write_text('name = "s"\n')
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "sweep-manifest.json").write_text(json.dumps({"source": str(tmp_path / "s.toml")}))
+    assert rows_mod.calibration_label("cal/cv-univ.toml", str(run)) == "LOSO every_group"
+    assert rows_mod.calibration_label("cal/frs-univ.toml", str(run)) == "LOSO pooled"
+    assert rows_mod.calibration_label("cal/cv-univ.toml") == "LOSO, calibration file not found"
+    assert rows_mod.calibration_label(str(tmp_path / "cal" / "cv-univ.toml")) == "LOSO every_group"
+    # the shipped files say what they are
+    for f in (REPO / "safeplan" / "sweeps" / "calibrations").rglob("*.toml"):
+        want = "LOSO every_group" if "every_group" in f.parts else "LOSO pooled"
+        assert rows_mod.calibration_label(str(f)) == want, f
 
 
 PAGE = ("# recorded_closed_loop\n\n| | |\n|---|---|\n| command | `python x` |\n\n## Closed loop\n\n| a |\n|---|\n"
@@ -127,11 +156,11 @@ def test_add_section_writes_the_band_rows_beside_the_page_rows(bench, tmp_path):
     (folder / "results.csv").write_text("\n".join([HEADER] + rows) + "\n")
     docs = tmp_path / "docs"
     docs.mkdir()
-    head = ("| predictor | calibration | horizon | planner | n | success | collision | collision (robot moving) | "
-            "min_distance (m) | time_to_goal (s) | path_length (m) | coverage |")
+    head = ("| predictor | calibration | horizon | planner | lead-in (s) | n | success | collision | "
+            "collision (robot moving) | min_distance (m) | time_to_goal (s) | path_length (m) | coverage |")
     page = ("# recorded_closed_loop\n\n## Closed loop on the recorded test-scene windows\n\nText.\n\n" + head + "\n"
-            + "|---" * 12 + "|\n| bafrs | LOSO | 1.6 | nlp | 6 | 17 % | 50 % | 17 % | 0.961 | 10.9 | 4.98 | 92 % |\n"
-            "| bafrs | none | 1.5 | nlp | 6 | 83 % | 0 % | 0 % | 1.08 | 10.8 | 9.79 | 86 % |\n\n"
+            + "|---" * 13 + "|\n| bafrs | LOSO pooled | 1.6 | nlp | 0 | 6 | 17 % | 50 % | 17 % | 0.961 | 10.9 | 4.98 | "
+            "92 % |\n| bafrs | none | 1.5 | nlp | 0 | 6 | 83 % | 0 % | 0 % | 1.08 | 10.8 | 9.79 | 86 % |\n\n"
             "## What is measured\n\nThe docstring.\n")
     (docs / "recorded_closed_loop.md").write_text(page)
     argv = ["--sweep", "recorded_exit", "--from", str(folder), "--add-section", "band", "--write-docs", str(docs)]
@@ -142,14 +171,15 @@ def test_add_section_writes_the_band_rows_beside_the_page_rows(bench, tmp_path):
     section = text[len(before):-len("## What is measured" + after)]
     assert "2 of the 60 episodes of `safeplan sweep recorded_exit`" in section
     targets = section[section.index("### Targets"):section.index("### How the episodes ended")]
-    assert "| bafrs:band | LOSO | 1.6 | nlp | 1 | yes (0 %) | yes (0 %) | yes (100 %) |" in targets
-    assert "| bafrs:band | LOSO | 1.6 | spline | 1 | yes (0 %) | **no** (100 %) | **no** (0 %) |" in targets
+    assert "| bafrs:band | LOSO pooled | 1.6 | nlp | 0 | 1 | yes (0 %) | yes (0 %) | yes (100 %) |" in targets
+    assert "| bafrs:band | LOSO pooled | 1.6 | spline | 0 | 1 | yes (0 %) | **no** (100 %) | **no** (0 %) |" in targets
     ended = section[section.index("### How the episodes ended"):section.index("### Per test scene")]
-    assert "| bafrs:band | LOSO | 1.6 | spline | 0 | 0 | 1 | 0 |" in ended       # a stopped robot's contact
+    assert "| bafrs:band | LOSO pooled | 1.6 | spline | 0 | 0 | 0 | 1 | 0 |" in ended       # a stopped robot's contact
     beside = section[section.index("### Beside"):section.index("### Targets")].splitlines()
     order = [line.split("|")[1].strip() + " " + line.split("|")[2].strip() for line in beside
              if line.startswith("| bafrs")]
-    assert order == ["bafrs LOSO", "bafrs:band LOSO, this section", "bafrs:band LOSO, this section", "bafrs none"]
+    assert order == ["bafrs LOSO pooled", "bafrs:band LOSO pooled, this section", "bafrs:band LOSO pooled, this section",
+                     "bafrs none"]
     assert (docs / "figures" / "recorded_closed_loop_band.png").is_file()
     assert bench.main(argv) == 0                                       # again: replaced, not added twice
     again = (docs / "recorded_closed_loop.md").read_text()
@@ -179,12 +209,12 @@ def test_in_view_time_counts_the_last_stretch_present_and_within_range(bench):
 def test_targets_without_unseen_contacts_and_before_after_on_the_same_episodes(bench):
     g = {"predictor": "cv", "calibration": "LOSO", "horizon": 1.6, "planner": "nlp", "episodes": 20,
          "success": {"mean": 0.75}, "collision": {"mean": 0.2}, "collision_moving": {"mean": 0.1}}
-    table = bench.targets_table([g], {("cv", "LOSO", "1.6", "nlp"): 2})
+    table = bench.targets_table([g], {("cv", "LOSO", "1.6", "nlp", "0"): 2})
     row = table.splitlines()[-1]
     # 4 collisions in 20 (20 %): missed; without the 2 with a person in view < 1 s: 2 in 20 (10 %), met
     assert row.endswith("| **no** (10 %) | **no** (20 %) | yes (75 %) | yes (10 %) |")
     was = dict(g, success={"mean": 0.5}, collision={"mean": 0.3}, collision_moving={"mean": 0.2})
     lines = bench.before_after_table([g], [was]).splitlines()
-    assert lines[2] == "| cv | LOSO | 1.6 | nlp | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
-    assert lines[3] == "| **all** | | | | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
+    assert lines[2] == "| cv | LOSO | 1.6 | nlp | 0 | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
+    assert lines[3] == "| **all** | | | | | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
     assert bench.before_after_table([g], [dict(was, planner="spline")]) == ""

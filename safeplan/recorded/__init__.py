@@ -27,7 +27,11 @@ Choosing a window (`find_windows`), per scene, deterministic (no randomness):
 4. the best-scoring windows that do not overlap in time are taken, up to `windows` per scene.
 
 The people in a window's scenario are those present during [t0 - 1 s, t0 + duration + 2 s] who come within
-`include_distance` of the path; times are relative to t0 (a person can be present before it).
+`include_distance` of the path; times are relative to t0 (a person can be present before it). With
+`lead_in` > 0 (s), every included track whose first annotated sample falls after t0 - 1 s is extended backward
+by `lead_in` seconds at its first observed velocity (`extend_backward`, module `safeplan.recorded.lead_in`), so
+that the person walks into view instead of appearing next to the robot; the recorded samples are kept as they
+are, and the window's key and label carry the lead-in.
 
 `window_scenarios(**params)` is what a sweep file's `[[recorded]]` table calls. The tables of the benchmark (per
 scene and overall: success, collisions, minimum distance, time to goal, coverage of the true future positions
@@ -39,10 +43,25 @@ named by the environment variable SAFEPLAN_ETHUCY.
 Credit: ETH (biwi_*) Pellegrini et al., ICCV 2009; UCY (crowds_*, students*, uni_examples) Lerner et al.,
 Computer Graphics Forum 2007 (as distributed with Trajectron++).
 """
-from .ethucy import (MAX_GAP_STEPS, MAX_SPEED, SCENES, STEP, STEP_BIWI_ETH, EthucyRows, Recording,
-                     RecordingError, Track, default_step, ethucy_dir, load_recording, read_ethucy, scene_step)
+from .ethucy import (
+                     MAX_GAP_STEPS,
+                     MAX_SPEED,
+                     SCENES,
+                     STEP,
+                     STEP_BIWI_ETH,
+                     EthucyRows,
+                     Recording,
+                     RecordingError,
+                     Track,
+                     default_step,
+                     ethucy_dir,
+                     load_recording,
+                     read_ethucy,
+                     scene_step,
+)
+from .lead_in import FIRST_VELOCITY_SAMPLES, extend_backward, first_velocity
 from .windows import Window, find_windows, window_scenarios
 
-__all__ = ["MAX_GAP_STEPS", "MAX_SPEED", "SCENES", "STEP", "STEP_BIWI_ETH", "EthucyRows", "Recording",
-           "RecordingError", "Track", "Window", "default_step", "ethucy_dir", "find_windows", "load_recording",
-           "read_ethucy", "scene_step", "window_scenarios"]
+__all__ = ["FIRST_VELOCITY_SAMPLES", "MAX_GAP_STEPS", "MAX_SPEED", "SCENES", "STEP", "STEP_BIWI_ETH", "EthucyRows",
+           "Recording", "RecordingError", "Track", "Window", "default_step", "ethucy_dir", "extend_backward",
+           "find_windows", "first_velocity", "load_recording", "read_ethucy", "scene_step", "window_scenarios"]

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .ethucy import SCENES, Recording, RecordingError, load_recording
+from .lead_in import extend_backward
 
 #: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 41 belief cells cut the
 #: belief-resolution allowance of `reach.belief_resolution.belief_allowance` to 0.25 m per m/s of walking speed at
@@ -158,9 +159,10 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
             people = [pid for _, pid in people[:max_humans]]
             score = (met - thinned, met, -len(people))
             if best is None or score > best[0]:
-                best = (score, dict(t0=float(t0), start=(float(s[0]), float(s[1]), th if th <= math.pi else th - 2
-                                                         * math.pi), goal=(float(g[0]), float(g[1])), met=met,
-                                    people=tuple(people), thinned=thinned))
+                heading = th if th <= math.pi else th - 2 * math.pi
+                best = (score, {"t0": float(t0), "start": (float(s[0]), float(s[1]), heading),
+                                "goal": (float(g[0]), float(g[1])), "met": met, "people": tuple(people),
+                                "thinned": thinned})
         if best is not None:
             candidates.append(best)
     candidates.sort(key=lambda c: (c[0], -c[1]["t0"]), reverse=True)
@@ -178,7 +180,7 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
                      sigma: float = 0.3, prior=(0.9, 0.1), model_speed: float | str = "p90",
                      sensing_range: float = 5.0, max_humans: int = 6, include_distance: float = 4.0,
                      meet_distance: float = 1.0, stride: float = 4.0, n_angles: int = 6, delta: float = 0.1,
-                     r0: float = 0.2) -> list:
+                     r0: float = 0.2, lead_in: float = 0.0) -> list:
     """The scenarios of the benchmark: up to `windows` windows per scene.
 
     Every setting not listed here is in the scenario dict and can be changed with a sweep's `set`.
@@ -224,6 +226,13 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
     r0 : float
         The initial disk of every predictor, m, at least cell / sqrt(2) so that it holds a grid node (reach's
         sets vanish otherwise).
+    lead_in : float
+        Seconds, 0 (the default: every track exactly as recorded) up to `duration`. When positive, every
+        replayed track whose first annotated sample falls after t0 - 1 s is extended backward by `lead_in`
+        seconds in a straight line at its first observed velocity (`extend_backward`), so that the person walks
+        into view instead of appearing where the recording starts to annotate them; the recorded samples are
+        kept as they are, the behaviour's `source` says that the track was extended, and the window's key and
+        label carry the lead-in (episode ids of lead-in runs never equal those without).
 
     Returns
     -------
@@ -248,6 +257,10 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
                     ("delta", delta), ("r0", r0)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
             raise RecordingError(f"{name}: must be a positive number, got {v!r}")
+    if isinstance(lead_in, bool) or not isinstance(lead_in, (int, float)) or not math.isfinite(lead_in) \
+            or not 0 <= lead_in <= duration:
+        raise RecordingError(f"lead_in: must be a number of seconds from 0 to the duration ({duration:g} s), "
+                             f"got {lead_in!r}")
     prior = [float(p) for p in prior]
     if len(prior) != 2 or min(prior) < 0 or abs(sum(prior) - 1) > 1e-9:
         raise RecordingError(f"prior: must be (P(rational), P(irrational)) summing to one, got {prior!r}")
@@ -260,12 +273,12 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
                              meet_distance=meet_distance, include_distance=include_distance, max_humans=max_humans)
         for k, w in enumerate(found):
             data_ = _scenario_dict(rec, w, duration, robot_speed, omega_max, sigma, prior, v_model, sensing_range,
-                                   delta, r0)
-            label = f"{scene}#{k}"
+                                   delta, r0, float(lead_in))
+            label = f"{scene}#{k}" + (f"+lead{lead_in:g}s" if lead_in > 0 else "")
             key = (f"ethucy/{scene}.txt@t0={w['t0']:.2f},start={_fmt(w['start'])},goal={_fmt(w['goal'])},"
                    f"people={'+'.join(w['people'])},model=ri(sigma={sigma:g},prior={prior[0]:g},v={v_model:.3f}),"
                    f"v_max={robot_speed:g},omega_max={omega_max:g},duration={duration:g},"
-                   f"range={sensing_range:g},delta={delta:g},r0={r0:g}")
+                   f"range={sensing_range:g},delta={delta:g},r0={r0:g}" + (f",lead_in={lead_in:g}" if lead_in > 0 else ""))
             out.append(Window(scene, w["t0"], w["start"], w["goal"], w["met"], w["people"], w["thinned"], data_,
                               label, key))
     return out
@@ -287,8 +300,10 @@ def _model_speed(rec: Recording, model_speed) -> float:
 
 
 def _scenario_dict(rec: Recording, w: dict, duration: float, robot_speed: float, omega_max: float, sigma: float,
-                   prior, v_model: float, sensing_range: float, delta: float, r0: float) -> dict:
-    """The scenario (file layout) of one window: replayed people with inline tracks, times relative to t0."""
+                   prior, v_model: float, sensing_range: float, delta: float, r0: float,
+                   lead_in: float = 0.0) -> dict:
+    """The scenario (file layout) of one window: replayed people with inline tracks, times relative to t0; with
+    `lead_in` > 0 the tracks that start after t0 - 1 s extended backward (`extend_backward`)."""
     t0 = w["t0"]
     by_id = {tr.pid: tr for tr in rec.tracks}
     humans = []
@@ -299,11 +314,17 @@ def _scenario_dict(rec: Recording, w: dict, duration: float, robot_speed: float,
         t, p = tr.times[keep] - t0, tr.positions[keep]
         if len(t) < 2:
             continue
+        source = f"{Path(rec.path).name} pedestrian {pid}"
+        if lead_in > 0 and tr.times[0] > t0 - 1.0 + 1e-9:
+            first = float(t[0])
+            t, p, v0 = extend_backward(t, p, lead_in, rec.step)
+            source += (f", extended backward {lead_in:g} s from its first sample (t = {first:.2f} s) at its first "
+                       f"velocity ({v0[0]:.3f}, {v0[1]:.3f}) m/s")
         v = float(np.max(np.hypot(*np.diff(p, axis=0).T) / np.diff(t)))
         humans.append({"name": f"ped{pid}", "speed": round(max(v, 0.1), 3), "radius": 0.2,
                        "behaviour": {"kind": "replay", "times": [round(float(x), 4) for x in t],
                                      "positions": [[round(float(a), 4), round(float(b), 4)] for a, b in p],
-                                     "source": f"{Path(rec.path).name} pedestrian {pid}"},
+                                     "source": source},
                        "model": {"kind": "rational_irrational", "sigma": float(sigma), "nominal": "observed",
                                  "speed": round(v_model, 3), "prior": list(prior)}})
         pts.append(p)
