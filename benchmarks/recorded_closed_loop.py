@@ -458,8 +458,9 @@ def main(argv=None) -> int:
     tables.insert(3 if before_rows else 2, (
         "The 6 windows of the earlier page", "The first table of this page as written on 2026-12-15 03:29 UTC "
         "(`safeplan sweep recorded_exit` and `recorded_exit_band`: the #0 window of each recording, the first of "
-        "the windows above), by the code of then (commit fb291ef): the uncalibrated BA-FRS there is the reference "
-        "the calibrated predictors are compared with.\n\n" + TODAY.rstrip("\n")))
+        "the windows above), by the code of then (commit fb291ef; its LOSO rows are the pooled calibrations, the "
+        "only ones then): the uncalibrated BA-FRS there is the reference the calibrated predictors are compared "
+        "with.\n\n" + TODAY.rstrip("\n")))
     if args.free_space:
         windows = sorted({r["scenario"] for r in rows})
         tables.insert(len(tables) - 1, ("The time limit", "Every window's robot alone (its people removed), with "

@@ -218,3 +218,23 @@ def test_targets_without_unseen_contacts_and_before_after_on_the_same_episodes(b
     assert lines[2] == "| cv | LOSO | 1.6 | nlp | 0 | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
     assert lines[3] == "| **all** | | | | | 20 | 10 / 15 | 6 / 4 | 4 / 2 |"
     assert bench.before_after_table([g], [dict(was, planner="spline")]) == ""
+
+
+def test_the_lead_in_table_pairs_the_same_window_and_configuration(bench):
+    """Rows of two windows run with and without a lead-in (and one window only without): the table counts the
+    pairs alone, and the collisions with people in view < 1 s from the ids given."""
+    def row(eid, window, lead, success=False, collision=False, speed=0.0, planner="nlp"):
+        label = window + (f"+lead{lead:g}s" if lead else "")
+        return {"episode_id": eid, "scenario": label, "predictor": "cv", "calibration": "LOSO every_group",
+                "horizon": 1.6, "planner": planner, "lead_in": lead, "status": "ok", "success": success,
+                "collision": collision, "contact_speed": speed}
+    rows = [row("a0", "biwi_eth#1", 0.0, collision=True, speed=0.8), row("a1", "biwi_eth#1", 1.5, success=True),
+            row("b0", "biwi_hotel#2", 0.0, collision=True, speed=0.0), row("b1", "biwi_hotel#2", 1.5, collision=True,
+                                                                           speed=0.5),
+            row("c0", "crowds_zara01#0", 0.0, success=True),                # no lead-in run: not paired
+            row("d1", "biwi_eth#1", 1.5, planner="spline")]                   # no plain run: not paired
+    lines = bench.lead_in_table(rows, {"a0", "b1"}).splitlines()
+    assert lines[2] == "| cv | LOSO every_group | 1.6 | nlp | 1.5 | 2 | 0 / 1 | 2 / 1 | 1 / 1 | 1 / 1 |"
+    assert lines[3] == "| **all** | | | | | 2 | 0 / 1 | 2 / 1 | 1 / 1 | 1 / 1 |"
+    assert len(lines) == 4
+    assert bench.lead_in_table([r for r in rows if r["lead_in"] == 0], set()) == ""
