@@ -12,7 +12,15 @@ and the uncalibrated BA-FRS of the windows' own settings (model around the last 
 5.7 m from the start to the goal disk at the robot's 1 m/s (`--free-space` measures each planner's time without
 people on every window).
 
-The tables: per predictor x calibration x planner, success (goal reached without contact), collisions of any kind
+`recorded_loop_every_group` and `recorded_loop_every_group_refs` run the same windows with the every_group
+calibrations (safeplan/sweeps/calibrations/every_group/: cv and bafrs:band; frs and bayes), and their `_lead_in`
+variants with a 1.5 s lead-in (people who appear in the recording after t0 - 1 s walk into view at their first
+velocity first; `safeplan.recorded.window_scenarios(lead_in=...)`). A row's calibration is "LOSO pooled" or
+"LOSO every_group" (the `coverage` of its calibration file) or "none", and its lead-in a column of its own, so
+folders of all these sweeps pool into one page without mixing them; configurations run on the same windows with
+and without the lead-in get a table side by side.
+
+The tables: per predictor x calibration x horizon x planner x lead-in, success (goal reached without contact), collisions of any kind
 and with the robot moving (> 0.05 m/s at the first contact), minimum distance, time to goal (successful episodes)
 and coverage of the true positions, with 95 % Wilson intervals for rates and Student t intervals for means
 (`safeplan.summary`); the issue-12 targets (no collision while moving, collisions in at most 10 % of windows,
@@ -53,6 +61,7 @@ from _page_sections import (
     insert_section,
     section_text,
 )
+from _recorded_compare import before_after_table, lead_in_table
 from _recorded_episodes import UNSEEN, diagnosis
 from _recorded_rows import (
     calibration_kind,
@@ -70,8 +79,8 @@ from safeplan.summary.tables import _cell, markdown_table
 
 SWEEP = "recorded_loop"
 #: what the tests read from here (the names of _page_sections and _recorded_rows as they were)
-__all__ = ["SECTIONS", "SECTION_END", "SECTION_START", "beside_page_rows", "calibration_kind", "insert_section",
-           "main", "order_key", "section_text", "with_method"]
+__all__ = ["SECTIONS", "SECTION_END", "SECTION_START", "before_after_table", "beside_page_rows", "calibration_kind",
+           "insert_section", "lead_in_table", "main", "order_key", "section_text", "with_method"]
 METRICS = ("success", "collision", "collision_moving", "min_distance", "time_to_goal", "path_length", "coverage")
 FIGURE = REPO / "docs" / "results" / "figures" / "recorded_closed_loop.png"
 #: The first table of this page as written on 2026-12-15 03:29 UTC: the 6 windows of `recorded_exit` (one per
@@ -113,33 +122,6 @@ def targets_table(groups, unseen=None) -> str:
             seen = round(g["collision"]["mean"] * n) - unseen.get(key_of(g), 0)
             line += f" {mark(seen <= 0.10 * n, wilson_ci(seen, n))} |"
         lines.append(line)
-    return "\n".join(lines)
-
-
-def _counts(g) -> tuple:
-    n = g["episodes"]
-    return (n,) + tuple(round(g[m]["mean"] * n) for m in ("success", "collision", "collision_moving"))
-
-
-def before_after_table(groups, before_groups) -> str:
-    """Per group run both ways: episodes, successes, collisions and collisions while moving as *before / now*,
-    and a line summing them; '' when no group of `groups` is in `before_groups`."""
-    before = {key_of(dict(g, horizon=float(g["horizon"]))): _counts(g) for g in before_groups}
-    lines = [("| predictor | calibration | horizon (s) | planner | lead-in (s) | n | success (before / now) | "
-              "collisions | collisions while moving |"), "|---|---|---|---|---|---|---|---|---|"]
-    both = []
-    for g in groups:
-        key = key_of(g)
-        if key not in before:
-            continue
-        was, now = before[key], _counts(g)
-        both.append((was, now))
-        lines.append("| " + " | ".join(key) + f" | {now[0]} | " + " | ".join(f"{was[j]} / {now[j]}"
-                                                                                for j in (1, 2, 3)) + " |")
-    if not both:
-        return ""
-    tot = [sum(p[s][j] for p in both) for s in (0, 1) for j in range(4)]
-    lines.append(f"| **all** | | | | | {tot[4]} | " + " | ".join(f"{tot[j]} / {tot[4 + j]}" for j in (1, 2, 3)) + " |")
     return "\n".join(lines)
 
 
@@ -229,43 +211,6 @@ def calibration_table(used=None) -> str:
         lines.append(f"| {kind} | {label} | {cal.horizon:g} | {scene} | {cal.speed:.2f} | {cal.sigma:.3f} | "
                      f"{cal.prior[0]:.3f} | {m.get(0.8, float('nan')):.2f} | {m.get(1.6, float('nan')):.2f} | "
                      f"{cal.n_calibration} |")
-    return "\n".join(lines)
-
-
-def lead_in_table(rows, unseen_ids) -> str:
-    """Per configuration run on the same windows with and without a lead-in: episodes, successes, collisions,
-    collisions with a person in view for less than UNSEEN s (`unseen_ids`: their episode ids) and collisions
-    while moving, as *without / with*; '' when no configuration ran both ways."""
-    def config(r):
-        return key_of(r)[:4]
-    runs: dict = {}
-    for r in rows:
-        if r.get("status") == "ok":
-            runs.setdefault((config(r), window_base(str(r["scenario"]))), {})[float(r["lead_in"])] = r
-    pairs: dict = {}
-    for (cfg, _), by_lead in runs.items():
-        if 0.0 in by_lead:
-            for lead, r in by_lead.items():
-                if lead > 0:
-                    pairs.setdefault(cfg + (f"{lead:g}",), []).append((by_lead[0.0], r))
-    if not pairs:
-        return ""
-
-    def counts(rs):
-        return (sum(bool(r.get("success")) for r in rs), sum(bool(r.get("collision")) for r in rs),
-                sum(r["episode_id"] in unseen_ids for r in rs),
-                sum(bool(r.get("collision")) and (r.get("contact_speed") or 0.0) > MOVING for r in rs))
-    lines = [("| predictor | calibration | horizon (s) | planner | lead-in (s) | windows | success (without / with) | "
-              f"collisions | collisions, person in view < {UNSEEN:g} s | collisions while moving |"),
-             "|---|---|---|---|---|---|---|---|---|---|"]
-    total = np.zeros(9, dtype=int)
-    for key in sorted(pairs, key=order_key):
-        was, now = counts([a for a, _ in pairs[key]]), counts([b for _, b in pairs[key]])
-        total += np.array((len(pairs[key]),) + was + now)
-        lines.append("| " + " | ".join(key) + f" | {len(pairs[key])} | "
-                     + " | ".join(f"{a} / {b}" for a, b in zip(was, now)) + " |")
-    lines.append(f"| **all** | | | | | {total[0]} | " + " | ".join(f"{total[1 + j]} / {total[5 + j]}"
-                                                                    for j in range(4)) + " |")
     return "\n".join(lines)
 
 
