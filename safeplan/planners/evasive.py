@@ -7,7 +7,10 @@ Candidates (piecewise-constant Dubins controls over the plan times, `EvasiveFall
   (straight ahead and arcs to either side, at several speeds);
 - turn then drive: turn by each of `turn_angles` (left and right) and by the angle that points directly away
   from each of the nearest people's sets now, braking while turning and then on the spot
-  (`turning.turn_controls`; a car with v >= 0 cannot reverse), then drive straight at `speeds` x v_max.
+  (`turning.turn_controls`; a car with v >= 0 cannot reverse), then drive straight at `speeds` x v_max;
+- swerve (`swerve`, default on): the same turns taken while driving at `speeds` x v_max (an arc at up to
+  omega_max, `swerve_controls`), then straight on: a sideways step out of a walker's lane that starts at once,
+  where turning on the spot first leaves the robot standing in the lane for up to 2.9 s (pi at 1.1 rad/s).
 
 Hard rejection: a candidate whose disk ever overlaps a static obstacle, or a set that holds at the start (each
 person's set at t0, taken as standing for the whole horizon), is dropped. The test is the exact check
@@ -59,6 +62,20 @@ from ..robot import DubinsCar, _positive_finite, rollout_unchecked, states_along
 from .turning import turn_controls
 
 
+def swerve_controls(robot: DubinsCar, speed: float, turn: float, dt: float, n: int) -> np.ndarray:
+    """Controls (n, 2) that turn by `turn` rad while driving at `speed` m/s, then drive straight on.
+
+    The turn takes k = ceil(|turn| / (omega_max dt)) whole steps of dt seconds at the constant rate
+    turn / (k dt) (an arc of radius speed k dt / |turn|), the rest of the n steps hold (speed, 0): the robot
+    steps aside at once instead of stopping to turn on the spot (`turning.turn_controls`).
+    """
+    k = min(n, math.ceil(abs(turn) / (robot.omega_max * dt) - 1e-9))
+    u = np.tile([float(speed), 0.0], (n, 1))
+    if k > 0:
+        u[:k, 1] = turn / (k * dt)
+    return u
+
+
 class EvasiveFallback:
     """The evasive plan of the module docstring, for `robot` (a DubinsCar) braking at `brake_decel` m/s^2.
 
@@ -69,15 +86,18 @@ class EvasiveFallback:
     many of the best screened candidates get the final check; imminent (s), at_rest (m/s): a contact sooner
     than `imminent` with the robot faster than `at_rest` is ranked last among unsafe candidates (passive safety,
     module docstring); likely_enough (m): the distance from the people's likely positions (their sets' centroids)
-    beyond which unsafe candidates are not told apart by it (module docstring).
+    beyond which unsafe candidates are not told apart by it (module docstring); swerve: add the candidates that
+    turn while driving (module docstring).
     """
 
     def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
                  turn_rates=(-1.0, -0.5, 0.0, 0.5, 1.0), turn_angles=(0.25 * math.pi, 0.5 * math.pi,
                                                                       0.75 * math.pi, math.pi),
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
-                 n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0):
+                 n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0,
+                 swerve: bool = True):
         self.robot = robot
+        self.swerve = bool(swerve)
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
         self.turn_rates = tuple(float(np.clip(w, -1.0, 1.0)) for w in turn_rates)
@@ -121,12 +141,18 @@ class EvasiveFallback:
                 out.append((f"arc v={f * r.v_max:.2f} omega={w * r.omega_max:+.2f}",
                             np.tile([f * r.v_max, w * r.omega_max], (n, 1))))
         turns = [s * a for a in self.turn_angles for s in (1.0, -1.0) if not (s < 0 and abs(a - math.pi) < 1e-9)]
-        for turn, label in [(t, f"turn {math.degrees(t):+.0f} deg") for t in turns] + \
-                           [(t, f"turn away {math.degrees(t):+.0f} deg") for t in self._away_turns(problem)]:
+        labelled = [(t, f"turn {math.degrees(t):+.0f} deg") for t in turns] + \
+                   [(t, f"turn away {math.degrees(t):+.0f} deg") for t in self._away_turns(problem)]
+        for turn, label in labelled:
             prefix = turn_controls(r, v0, turn, dt, self.brake_decel)[:n]
             for f in self.speeds:
                 drive = np.tile([f * r.v_max, 0.0], (n - len(prefix), 1))
                 out.append((f"{label}, then v={f * r.v_max:.2f}", np.vstack([prefix, drive])))
+        if self.swerve:
+            for turn, label in labelled:
+                for f in self.speeds:
+                    out.append((f"swerve: {label} at v={f * r.v_max:.2f}, then straight",
+                                swerve_controls(r, f * r.v_max, turn, dt, n)))
         return out
 
     def contact_times(self, problem: Problem, times, positions) -> np.ndarray:

@@ -75,6 +75,7 @@ from ..robot import DubinsCar, _positive_finite
 from .bspline import ClampedCubic
 from .collision import CollisionModel
 from .evasive import EvasiveFallback
+from .extension import ExtendsPredictions, check_beyond_prediction
 from .geodesic import GoalGuide
 from .nlp_formulation import NLPStructure
 from .nlp_guess import InitialGuesses
@@ -92,7 +93,7 @@ def default_control_points(horizon: float) -> int:
     return round(float(horizon) / 0.3) + 3
 
 
-class NLPPlanner(InitialGuesses, Planner):
+class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
     """Trajectory optimisation over a clamped cubic B-spline of (x, y), solved by IPOPT; see the module docstring.
 
     Call `plan` (the `Planner` interface). Each call sets parameters and an initial guess of an NLP built once
@@ -155,6 +156,10 @@ class NLPPlanner(InitialGuesses, Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
+    beyond_prediction : str, optional
+        What the plan is checked against after a prediction ends, when it ends before the horizon: "extend"
+        (default) carries the last sets' motion and growth on to the plan's end (`extension.extend_occupancy`,
+        never smaller than holding); "hold" holds the last set.
     creep_speed : float or None, optional
         v_eps (m/s), the speed below which the turn-rate and heading rows are relaxed (module docstring),
         positive; None (default) uses 0.05 v_max.
@@ -199,8 +204,9 @@ class NLPPlanner(InitialGuesses, Planner):
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
                  goal_smoothing: float = 0.05, warm_slack: float = 0.1, reuse_solver: bool = True,
-                 lean_ipopt: bool = True, compiled: bool = False):
+                 lean_ipopt: bool = True, compiled: bool = False, beyond_prediction: str = "extend"):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.beyond_prediction = check_beyond_prediction(beyond_prediction)
         self.turn_first = bool(turn_first)
         if n_control_points is None:
             n_cp = default_control_points(self.horizon)

@@ -32,6 +32,7 @@ from ..plan import Attempt, Planner, Problem
 from ..robot import DubinsCar, _positive_finite
 from .collision import CollisionModel
 from .evasive import EvasiveFallback
+from .extension import ExtendsPredictions, check_beyond_prediction
 from .geodesic import GoalGuide
 from .goal_disk import goal_gap, goal_waypoints
 from .tracking import controls_through
@@ -57,7 +58,7 @@ def waypoint_grid(reach: float, n_distance: int, n_bearing: int, n_heading: int,
 _DURATION_TABLES: dict = {}  # shared by planners with the same robot, horizon and grid
 
 
-class SplinePlanner(Planner):
+class SplinePlanner(ExtendsPredictions, Planner):
     """Sampling planner over third-order splines (Bansal et al. 2019); see the module docstring.
 
     Call `plan` (the `Planner` interface). The candidates join the current state to the waypoints of
@@ -114,6 +115,10 @@ class SplinePlanner(Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
+    beyond_prediction : str, optional
+        What the plan is checked against after a prediction ends, when it ends before the horizon: "extend"
+        (default) carries the last sets' motion and growth on to the plan's end (`extension.extend_occupancy`,
+        never smaller than holding); "hold" holds the last set.
     goal_tolerance : float, optional
         Distance (m) from the goal within which the robot has arrived (the closed loop ends there; the scenario's
         `robot.goal_tolerance`); default 0 (the goal point). With a positive tolerance the goal costs count a
@@ -138,8 +143,10 @@ class SplinePlanner(Planner):
                  buffer: float = 0.02, brake_decel: float = 1.0, comfort: float = 0.3,
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
-                 turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0):
+                 turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0,
+                 beyond_prediction: str = "extend"):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.beyond_prediction = check_beyond_prediction(beyond_prediction)
         self.goal_tolerance = _positive_finite("goal_tolerance", goal_tolerance, allow_zero=True)
         self.turn_first = bool(turn_first)
         for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
