@@ -95,10 +95,9 @@ class EvasiveFallback:
                                                                       0.75 * math.pi, math.pi),
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
                  n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0,
-                 swerve: bool = True, stop_after_replan: bool = True):
+                 swerve: bool = True):
         self.robot = robot
         self.swerve = bool(swerve)
-        self.stop_after_replan = bool(stop_after_replan)
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
         self.turn_rates = tuple(float(np.clip(w, -1.0, 1.0)) for w in turn_rates)
@@ -155,18 +154,6 @@ class EvasiveFallback:
                     out.append((f"swerve: {label} at v={f * r.v_max:.2f}, then straight",
                                 swerve_controls(r, f * r.v_max, turn, dt, n)))
         return out
-
-    def ram_horizon(self, cands, dt: float) -> np.ndarray:
-        """Seconds after t0 within which a contact made while moving cannot be undone (C,): `imminent` (the
-        replan period: the candidate is followed until then), plus, with `stop_after_replan`, the time the robot
-        needs to brake to rest at `brake_decel` from the candidate's speed at `imminent` (the most the next replan
-        can do). cands: [(name, controls (N, 2))] over plan steps of dt seconds."""
-        if not self.stop_after_replan:
-            return np.full(len(cands), self.imminent)
-        k = int(np.clip(round(self.imminent / dt), 1, len(cands[0][1]))) - 1
-        v = np.array([float(u[k, 0]) for _, u in cands])
-        stop = np.zeros_like(v) if math.isinf(self.brake_decel) else v / self.brake_decel
-        return self.imminent + stop
 
     def contact_times(self, problem: Problem, times, positions) -> np.ndarray:
         """Seconds after t0 at which each candidate's disk first meets a predicted set (C,), inf if never.
@@ -295,7 +282,7 @@ class EvasiveFallback:
         k_hit = np.clip(np.round(np.where(np.isfinite(contact), contact, 0.0) / dt).astype(int), 0, len(times) - 1)
         speed_at = np.array([float(u[k - 1, 0]) if k > 0 else float(problem.state[3])
                              for (_, u), k in zip(cands, k_hit)])
-        rams = np.isfinite(contact) & (contact <= self.ram_horizon(cands, dt) + 1e-9) & (speed_at > self.at_rest)
+        rams = np.isfinite(contact) & (contact <= self.imminent + 1e-9) & (speed_at > self.at_rest)
         likely = np.round(np.minimum(self.likely_gaps(problem, times, poses), self.likely_enough), 2)
 
         def rank_key(i, clearance):
