@@ -366,8 +366,10 @@ def test_ok_plans_are_collision_free_by_an_independent_check(planner):
         assert min_gap_to_disk([(ts, pos)], center, 0.3 - 1e-3) >= -1e-9, trial
 
 
-def test_a_prediction_shorter_than_the_horizon_holds_its_last_set(planner):
-    """The prediction ends at t = 1 s with a set right on the robot's path at 1.2 m: it is held afterwards."""
+def test_a_prediction_shorter_than_the_horizon_holds_its_last_set(planner, monkeypatch):
+    """With beyond_prediction "hold", the prediction ending at t = 1 s with a set right on the robot's path at
+    1.2 m is held afterwards. (Extended, this set jumps 6 m toward the robot per second and covers its start.)"""
+    monkeypatch.setattr(planner, "beyond_prediction", "hold")
     occ = Occupancy([0.0, 1.0], [Point(5, 5).buffer(0.2), box(1.0, -1.5, 1.4, 1.5)])
     plan = planner.plan([0, 0, 0, 0.6], (3, 0), humans=[occ])
     ts, pos = executed(plan, plan.times[-1])
