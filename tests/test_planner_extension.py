@@ -201,3 +201,27 @@ def test_head_on_walker_the_planners_avoid_the_true_walker():
     for cls in (SplinePlanner, NLPPlanner):
         plan = cls(ROBOT).plan([0.0, 0.0, 0.0, 0.0], [6.0, 0.0], humans=[occ])
         assert true_gap(plan, HEAD_START, HEAD_VEL) > 0.0, (cls.__name__, plan.status, plan.message)
+
+
+@pytest.mark.parametrize("x0, y0, grow, heading", [(-0.6, 1.5, 0.6, math.pi), (-0.5, 2.0, 0.7, 2.6)])
+def test_swerving_keeps_farther_from_a_walker_crossing_toward_the_robot(x0, y0, grow, heading):
+    """A person walks at 1.3 m/s along x = x0 toward the robot's side (the lane situations of
+    tests/test_evasive.py), predicted by a disk around the true position growing 0.4 + grow t m, so every motion
+    meets the set. With the swerve candidates the evasive plan's centre stays at least 0.05 m farther from the
+    true person (every 10 ms against the analytic track) than with the turn-on-the-spot ones alone, and more
+    than the two radii (0.4 m) away."""
+    robot = DubinsCar(v_max=1.0)
+    times = np.arange(31) * 0.1
+
+    def track(t):
+        return np.column_stack([np.full_like(t, x0), y0 - 1.3 * t])
+    occ = Occupancy.from_disks(times, track(times), 0.4 + grow * times)
+    problem = make_problem(robot, [0, 0, heading, 0.5], (-4, 0), humans=[occ])
+    gaps = {}
+    for swerve in (False, True):
+        plan = EvasiveFallback(robot, swerve=swerve).plan(problem, times, "test", 0.0)
+        assert not plan.safe
+        ts = np.unique(np.concatenate([np.arange(0, 3, 0.01), plan.times]))
+        pos = np.array([plan.state_at(t)[:2] for t in ts])
+        gaps[swerve] = float(np.min(np.hypot(*(pos - track(ts)).T)))
+    assert gaps[True] >= 0.4 and gaps[True] > gaps[False] + 0.05
