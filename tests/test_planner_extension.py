@@ -104,7 +104,7 @@ def test_extension_keeps_truncation_and_passes_other_objects_on():
        t_final=st.floats(0.5, 4.0))
 def test_extension_is_never_smaller_than_holding(pts, shift, grow, t_final):
     """For any polygon moving by `shift` and growing by `grow` per step, every extended set contains the last
-    set and the exact sweep end (the last set translated by j shift): never smaller than holding."""
+    set (never smaller than holding) and the last set moved on by j steps and grown by j steps' growth."""
     base = MultiPoint(pts).convex_hull.buffer(0.05)
     sets = [shapely.affinity.translate(base.buffer(grow * k), *(np.asarray(shift) * k)) for k in range(3)]
     occ = Occupancy([0.0, 0.5, 1.0], sets)
@@ -114,7 +114,10 @@ def test_extension_is_never_smaller_than_holding(pts, shift, grow, t_final):
     d, g, _ = last_motion(occ)
     for j, e in enumerate(ext.sets[3:], start=1):
         assert e.buffer(1e-7).contains(sets[-1])
-        assert e.buffer(1e-7).contains(shapely.affinity.translate(sets[-1], *(j * d)))
+        moved = shapely.affinity.translate(sets[-1], *(j * d))
+        assert e.buffer(1e-7).contains(moved)
+        # and grown by j g (0.97: the polygons' chords lie within 2 % of the radius inside the true offset)
+        assert e.buffer(1e-7).contains(moved.buffer(0.97 * j * g))
 
 
 def test_swept_contains_every_intermediate_copy():
