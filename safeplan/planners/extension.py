@@ -94,8 +94,8 @@ def extend_occupancy(occ: Occupancy, t_final: float, spacing: float = SWEEP_SPAC
     -------
     reach.Occupancy
         `occ` itself when it reaches t_final already (or cannot be extended: one set, an empty last set);
-        otherwise its times and sets followed by t_end + j dt, j = 1..ceil((t_final - t_end) / dt), with the
-        sets E_j, and the same `truncated_from`.
+        otherwise its times and sets followed by t_end + j dt, j = 1..ceil((t_final - t_end) / dt), the last
+        one at t_final (j fractional there), with the sets E_j, and the same `truncated_from`.
     """
     if occ.t_end >= t_final - 1e-9:
         return occ
@@ -103,47 +103,59 @@ def extend_occupancy(occ: Occupancy, t_final: float, spacing: float = SWEEP_SPAC
     if motion is None:
         return occ
     d, g, dt = motion
-    m = math.ceil((t_final - occ.t_end) / dt - 1e-9)
+    span = (t_final - occ.t_end) / dt            # output steps to add, the last one possibly partial
+    m = math.ceil(span - 1e-9)
+    steps = np.minimum(np.arange(1, m + 1, dtype=float), span)
     last = occ.sets[-1]
-    extra = [swept(last, j * d, j * g, spacing) for j in range(1, m + 1)]
-    times = np.concatenate([occ.times, occ.t_end + dt * np.arange(1, m + 1)])
+    extra = [swept(last, j * d, j * g, spacing) for j in steps]
+    times = np.concatenate([occ.times, occ.t_end + dt * steps])
     return Occupancy(times, list(occ.sets) + extra, occ.truncated_from)
 
 
-def extend_all(humans, t_final: float):
-    """Each `reach.Occupancy` in `humans` (a sequence, or a single one) extended to `t_final` (s); anything
-    else is passed on unchanged (the planner's validation names it)."""
+def extend_all(humans, t_final: float, extend_by: float = math.inf):
+    """Each `reach.Occupancy` in `humans` (a sequence, or a single one) extended to min(`t_final`, its end +
+    `extend_by`) (s); anything else is passed on unchanged (the planner's validation names it)."""
     if isinstance(humans, Occupancy):
         humans = [humans]
-    return [extend_occupancy(h, t_final) if isinstance(h, Occupancy) else h for h in humans]
+    return [extend_occupancy(h, min(t_final, h.t_end + extend_by)) if isinstance(h, Occupancy) else h
+            for h in humans]
 
 
 class ExtendsPredictions:
     """Mixin for a `safeplan.plan.Planner`: when `self.beyond_prediction` is "extend", `plan` extends every
-    occupancy that ends before the plan's end (`extend_occupancy`) before planning; "hold" holds the last set.
+    occupancy that ends before the plan's end (`extend_occupancy`) by up to `self.extend_by` seconds before
+    planning (and holds the last extended set after that); "hold" holds the last set.
     """
 
     beyond_prediction: str = "extend"
+    extend_by: float = math.inf
 
     def plan(self, state, goal, obstacles=(), humans=(), t0: float = 0.0):
-        """`safeplan.plan.Planner.plan`, with the occupancies extended to t0 + horizon when `beyond_prediction`
-        is "extend" (the module docstring). Parameters, returns and errors as there."""
+        """`safeplan.plan.Planner.plan`, with the occupancies extended toward t0 + horizon when
+        `beyond_prediction` is "extend" (the module docstring). Parameters, returns and errors as there."""
         if self.beyond_prediction == "extend":
             try:
                 t_final = float(t0) + self.horizon
             except (TypeError, ValueError):
                 t_final = None          # the planner's validation names the bad t0
             if t_final is not None and math.isfinite(t_final):
-                humans = extend_all(humans, t_final)
+                humans = extend_all(humans, t_final, self.extend_by)
         return super().plan(state, goal, obstacles, humans, t0)
 
 
 BEYOND_PREDICTION = ("extend", "hold")
 
 
-def check_beyond_prediction(value) -> str:
-    """`value` if it is one of `BEYOND_PREDICTION`, else a PlannerError naming it."""
+def check_beyond_prediction(value, extend_by) -> tuple[str, float]:
+    """(value, extend_by) checked: `value` one of `BEYOND_PREDICTION`, `extend_by` a positive number of
+    seconds (inf allowed); else a PlannerError naming the value."""
     from ..errors import PlannerError
     if value not in BEYOND_PREDICTION:
         raise PlannerError(f"beyond_prediction must be one of {', '.join(BEYOND_PREDICTION)}, got {value!r}")
-    return value
+    try:
+        by = float(extend_by)
+    except (TypeError, ValueError):
+        raise PlannerError(f"extend_by must be a number of seconds, got {extend_by!r}") from None
+    if not by > 0:      # also refuses nan
+        raise PlannerError(f"extend_by must be positive (s; inf: to the plan's end), got {extend_by!r}")
+    return value, by

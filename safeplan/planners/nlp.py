@@ -158,8 +158,12 @@ class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
         `evasive`) instead of braking; default True.
     beyond_prediction : str, optional
         What the plan is checked against after a prediction ends, when it ends before the horizon: "extend"
-        (default) carries the last sets' motion and growth on to the plan's end (`extension.extend_occupancy`,
-        never smaller than holding); "hold" holds the last set.
+        (default) carries the last sets' motion and growth on for `extend_by` seconds
+        (`extension.extend_occupancy`, never smaller than holding) and holds the last extended set; "hold" holds
+        the prediction's last set.
+    extend_by : float, optional
+        How far (s) "extend" carries a prediction on, positive; default 0.5, the closed loop's replan period
+        (the part of the plan the next replan's prediction covers); inf: to the plan's end.
     creep_speed : float or None, optional
         v_eps (m/s), the speed below which the turn-rate and heading rows are relaxed (module docstring),
         positive; None (default) uses 0.05 v_max.
@@ -204,9 +208,10 @@ class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
                  ipopt_options: dict | None = None, warm_ipopt_options: dict | None = None,
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
                  goal_smoothing: float = 0.05, warm_slack: float = 0.1, reuse_solver: bool = True,
-                 lean_ipopt: bool = True, compiled: bool = False, beyond_prediction: str = "extend"):
+                 lean_ipopt: bool = True, compiled: bool = False, beyond_prediction: str = "extend",
+                 extend_by: float = 0.5):
         self._set_robot_and_horizon(robot, horizon, dt)
-        self.beyond_prediction = check_beyond_prediction(beyond_prediction)
+        self.beyond_prediction, self.extend_by = check_beyond_prediction(beyond_prediction, extend_by)
         self.turn_first = bool(turn_first)
         if n_control_points is None:
             n_cp = default_control_points(self.horizon)

@@ -117,8 +117,12 @@ class SplinePlanner(ExtendsPredictions, Planner):
         `evasive`) instead of braking; default True.
     beyond_prediction : str, optional
         What the plan is checked against after a prediction ends, when it ends before the horizon: "extend"
-        (default) carries the last sets' motion and growth on to the plan's end (`extension.extend_occupancy`,
-        never smaller than holding); "hold" holds the last set.
+        (default) carries the last sets' motion and growth on for `extend_by` seconds
+        (`extension.extend_occupancy`, never smaller than holding) and holds the last extended set; "hold" holds
+        the prediction's last set.
+    extend_by : float, optional
+        How far (s) "extend" carries a prediction on, positive; default 0.5, the closed loop's replan period
+        (the part of the plan the next replan's prediction covers); inf: to the plan's end.
     goal_tolerance : float, optional
         Distance (m) from the goal within which the robot has arrived (the closed loop ends there; the scenario's
         `robot.goal_tolerance`); default 0 (the goal point). With a positive tolerance the goal costs count a
@@ -144,9 +148,10 @@ class SplinePlanner(ExtendsPredictions, Planner):
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
                  turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0,
-                 beyond_prediction: str = "extend"):
+                 beyond_prediction: str = "extend",
+                 extend_by: float = 0.5):
         self._set_robot_and_horizon(robot, horizon, dt)
-        self.beyond_prediction = check_beyond_prediction(beyond_prediction)
+        self.beyond_prediction, self.extend_by = check_beyond_prediction(beyond_prediction, extend_by)
         self.goal_tolerance = _positive_finite("goal_tolerance", goal_tolerance, allow_zero=True)
         self.turn_first = bool(turn_first)
         for name, value in (("n_distance", n_distance), ("n_bearing", n_bearing), ("n_heading", n_heading),
