@@ -55,8 +55,7 @@ def test_extension_contains_the_analytic_continuation_of_moving_growing_disks():
     start, vel = (1.0, 2.0), (1.2, -0.5)
     occ = prediction(start, vel, r0=0.3, rate=0.2)
     ext = extend_occupancy(occ, 3.0)
-    assert ext.t_end >= 3.0 and np.allclose(ext.times[:5], occ.times)
-    assert np.allclose(np.diff(ext.times), 0.4)
+    assert np.allclose(ext.times, [0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.4, 2.8, 3.0])   # ends at 3 s exactly
     for t, g in zip(ext.times[5:], ext.sets[5:]):
         c = walker(start, vel, t)[0]
         truth = shapely.Point(c).buffer(0.3 + 0.2 * t + WALKER_RADIUS - 1e-3, quad_segs=64)
@@ -109,10 +108,11 @@ def test_extension_is_never_smaller_than_holding(pts, shift, grow, t_final):
     sets = [shapely.affinity.translate(base.buffer(grow * k), *(np.asarray(shift) * k)) for k in range(3)]
     occ = Occupancy([0.0, 0.5, 1.0], sets)
     ext = extend_occupancy(occ, t_final)
-    assert ext.t_end >= t_final - 1e-9
+    assert abs(ext.t_end - max(t_final, 1.0)) < 1e-9
     assert np.all(np.diff(ext.times) > 0)
-    d, g, _ = last_motion(occ)
-    for j, e in enumerate(ext.sets[3:], start=1):
+    d, g, dt = last_motion(occ)
+    for t, e in zip(ext.times[3:], ext.sets[3:]):
+        j = (t - 1.0) / dt                      # output steps after the end (the last one may be partial)
         assert e.buffer(1e-7).contains(sets[-1])
         moved = shapely.affinity.translate(sets[-1], *(j * d))
         assert e.buffer(1e-7).contains(moved)
@@ -127,11 +127,27 @@ def test_swept_contains_every_intermediate_copy():
         assert s.buffer(1e-9).contains(shapely.affinity.translate(sq, 1.0 * f, 0.3 * f))
 
 
-def test_beyond_prediction_is_checked():
+def test_beyond_prediction_and_extend_by_are_checked():
     with pytest.raises(PlannerError, match="beyond_prediction"):
         SplinePlanner(ROBOT, beyond_prediction="grow")
     with pytest.raises(PlannerError, match="beyond_prediction"):
         NLPPlanner(ROBOT, beyond_prediction=None)
+    for bad in (0.0, -1.0, math.nan, "soon"):
+        with pytest.raises(PlannerError, match="extend_by"):
+            SplinePlanner(ROBOT, extend_by=bad)
+
+
+def test_extend_by_stops_the_extension_and_ends_on_time():
+    """extend_by = 0.5 s on a 1.6 s prediction with 0.4 s steps: sets at 2.0 s (one whole step) and 2.1 s (a
+    quarter step further: moved and grown by 1.25 steps), then the planner holds the 2.1 s set."""
+    start, vel = (1.0, 2.0), (1.2, -0.5)
+    occ = prediction(start, vel, r0=0.3, rate=0.2)
+    ext = extend_all([occ], 3.0, 0.5)[0]
+    assert np.allclose(ext.times, [0, 0.4, 0.8, 1.2, 1.6, 2.0, 2.1])
+    c = walker(start, vel, 2.1)[0]
+    assert ext.sets[-1].contains(shapely.Point(c).buffer(0.3 + 0.2 * 2.1 + WALKER_RADIUS - 1e-3, quad_segs=64))
+    assert not ext.sets[-1].buffer(-0.06).contains(shapely.Point(walker(start, vel, 2.2)[0]).buffer(
+        0.3 + 0.2 * 2.2 + WALKER_RADIUS))          # not carried on further than asked
 
 
 # -- a crossing walker beyond the prediction's end -----------------------------------------------------------
@@ -146,14 +162,14 @@ CROSS_STATE, CROSS_GOAL = np.array([0.0, 0.0, 0.0, 1.0]), np.array([8.0, 0.0])
 @pytest.mark.parametrize("kind, start", [("spline", (1.9, -3.9)), ("nlp", (3.0, -4.4))])
 def test_a_held_prediction_lets_the_plan_drive_into_the_walkers_3s_position(kind, start):
     """Holding the 1.6 s set, the verified plan meets the true walker before its end; extending the
-    prediction, the plan is verified against the extended sets and keeps clear of the true walker over the
-    whole horizon."""
+    prediction to the plan's end (extend_by = inf), the plan is verified against the extended sets and keeps
+    clear of the true walker over the whole horizon."""
     cls = SplinePlanner if kind == "spline" else NLPPlanner
     occ = prediction(start, CROSS_VEL)
     held = cls(ROBOT, beyond_prediction="hold").plan(CROSS_STATE, CROSS_GOAL, humans=[occ])
     assert held.ok
     assert true_gap(held, start, CROSS_VEL) < 0.0        # the plan runs into the walker after 1.6 s
-    extended = cls(ROBOT).plan(CROSS_STATE, CROSS_GOAL, humans=[occ])
+    extended = cls(ROBOT, extend_by=math.inf).plan(CROSS_STATE, CROSS_GOAL, humans=[occ])
     assert extended.collision_free        # verified against the extended sets (a planner or evasive plan)
     assert true_gap(extended, start, CROSS_VEL) > 0.0
 
