@@ -8,19 +8,24 @@ tail of the horizon against a set smaller than where the person can be then: a w
 next replan, whose prediction reaches 0.5 s further, finds no plan left (no contingency).
 
 `extend_occupancy` adds output times after the occupancy's end, one output step apart (the step of its last
-two sets, dt), up to the plan's end. With S1, S2 its last two sets, d the displacement of their centroids
+two sets, dt; the last one partial), up to a given time. With S1, S2 its last two sets, d the displacement of their centroids
 and g the Hausdorff distance between S1 translated by d and S2 (so S2 lies inside S1 + d grown by g: how far
 the set's boundary moved beyond the translation over one step), the set j steps after the end is
 
     E_j = (union over s in [0, j] of (S2 + s d)) grown by j g,
 
-the last set swept along the motion it had and grown at the rate it grew (the sweep is the union of copies at
-most `sweep_spacing` metres apart, grown by half that spacing more, which contains the exact sweep). Every
+the last set swept along the motion it had and grown at the rate it grew (j fractional for a partial step;
+the sweep is the union of copies at most `SWEEP_SPACING` metres apart, grown by half that spacing more, which
+contains the exact sweep). Every
 E_j contains S2 (s = 0), so the extended occupancy is never smaller than holding the last set: the
 extension can only make a plan more careful, never admit a plan the held set rejects. It is an
 extrapolation, not a guarantee (the person may turn); the predictor's own sets are used as they are up to
 its end. An occupancy with one set, an empty last set, or one that already reaches the plan's end is
 returned unchanged; `truncated_from` is kept.
+
+The planners (`ExtendsPredictions`, `beyond_prediction="extend"`) extend each occupancy by `extend_by`
+seconds past its end (0.5 s by default: the closed loop's replan period, the stretch the next replan's
+prediction covers; inf: to the plan's end) and hold the last extended set after that.
 """
 from __future__ import annotations
 
