@@ -160,7 +160,18 @@ def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, fus
             out[c] = drift + best
 
 
+def _same_cells(a, b):
+    """Whether the int64 arrays a and b (n,) hold the same indices (np.array_equal without its temporaries)."""
+    if a.shape[0] != b.shape[0]:
+        return False
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return False
+    return True
+
+
 _OPTIONS = {"cache": True, "fastmath": True, "error_model": "numpy"}
+same_cells = njit(cache=True)(_same_cells)
 mixture_tables = njit(parallel=False, **_OPTIONS)(_mixture_tables)
 mixture_tables_parallel = njit(parallel=True, **_OPTIONS)(_mixture_tables)
 tabulated_hamiltonian = njit(parallel=False, **_OPTIONS)(_tabulated_hamiltonian)
@@ -206,7 +217,7 @@ class MixtureTables:
         rows of the cells that were already there are copied, the others computed."""
         s = self.system
         n = len(cells)
-        if self.cells is None or len(self.cells) != n or not np.array_equal(self.cells, cells):
+        if self.cells is None or not same_cells(self.cells, cells):
             nh, K = s.ev.shape[1], s.K
             match = self._match(cells)
             R = np.empty((n, max(K - 1, 1), nh), dtype=np.float32)

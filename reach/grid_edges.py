@@ -60,9 +60,10 @@ def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDG
         if grid.periodic[d]:
             continue
         n = grid.shape[d]
-        band = np.r_[0:min(cells + 1, n), max(n - cells - 1, 0):n]
-        sub = np.take(values, band, axis=d + 1)
-        hit |= (sub <= level).reshape(values.shape[0], -1).any(axis=1)
+        # the two end slabs as views (no copy of the values); the same nodes as before when they overlap
+        for part in (slice(0, min(cells + 1, n)), slice(max(n - cells - 1, 0), n)):
+            sub = values[(slice(None),) * (d + 1) + (part,)]
+            hit |= (sub <= level).reshape(values.shape[0], -1).any(axis=1)
     return hit
 
 

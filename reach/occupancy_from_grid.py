@@ -9,6 +9,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
 from .circumscribed import grown_simplified
 from .contours import contour_set
@@ -17,6 +18,48 @@ from .grid_edges import EDGE_CELLS, edge_contact
 
 if TYPE_CHECKING:
     from .occupancy import Occupancy
+
+
+@njit(cache=True)
+def _row_min(rows, out):
+    """out[i] = min over j of rows[i, j] for a float64 (n, m) array, NaN when the row holds a NaN (as numpy's
+    `min`); m >= 1."""
+    for i in range(rows.shape[0]):
+        m = rows[i, 0]
+        for j in range(1, rows.shape[1]):
+            v = rows[i, j]
+            if v < m or v != v:
+                m = v
+        out[i] = m
+
+
+def min_over_axes(values: np.ndarray, axes: tuple) -> np.ndarray:
+    """`values.min(axis=axes)`, the same numbers; one pass in Numba when `axes` are the trailing axes of a C-ordered
+    float64 array (the belief axes of a BA-FRS solution, several times faster than numpy's reduction over a short
+    contiguous axis).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The array to minimise.
+    axes : tuple of int
+        The axes to minimise over.
+
+    Returns
+    -------
+    numpy.ndarray
+        The minimum, of the shape of `values` without `axes`.
+    """
+    nd = values.ndim
+    k = len(axes)
+    trailing = k > 0 and tuple(sorted(axes)) == tuple(range(nd - k, nd))
+    if not trailing or values.dtype != np.float64 or not values.flags.c_contiguous or values.size == 0:
+        return values.min(axis=axes)
+    lead = values.shape[:nd - k]
+    rows = values.reshape(int(np.prod(lead, dtype=np.int64)), -1)
+    out = np.empty(rows.shape[0])
+    _row_min(rows, out)
+    return out.reshape(lead)
 
 
 class OccupancyFromGrid:
@@ -67,7 +110,7 @@ class OccupancyFromGrid:
         if len(dims) != 2 or len(set(dims)) != 2 or any(d < 0 or d >= grid.ndim for d in dims):
             raise OccupancyError(f"dims must name two distinct axes of a {grid.ndim}-D grid, got {dims}")
         others = tuple(d + 1 for d in range(grid.ndim) if d not in dims)
-        proj = values.min(axis=others) if others else values
+        proj = min_over_axes(values, others) if others else values
         if dims[0] > dims[1]:
             proj = np.swapaxes(proj, 1, 2)
         x, y = grid.axes[min(dims)], grid.axes[max(dims)]
