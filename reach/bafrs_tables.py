@@ -170,8 +170,35 @@ def _same_cells(a, b):
     return True
 
 
+def _match_sorted(old, cells, match):
+    """match[c] <- the position of cells[c] in old, or -1, for strictly increasing int64 arrays old and cells
+    (a merge: one pass over both); returns how many were found."""
+    i = 0
+    found = 0
+    for c in range(cells.shape[0]):
+        g = cells[c]
+        while i < old.shape[0] and old[i] < g:
+            i += 1
+        if i < old.shape[0] and old[i] == g:
+            match[c] = i
+            found += 1
+        else:
+            match[c] = -1
+    return found
+
+
+def _increasing(a):
+    """Whether the int64 array a is strictly increasing."""
+    for i in range(1, a.shape[0]):
+        if a[i] <= a[i - 1]:
+            return False
+    return True
+
+
 _OPTIONS = {"cache": True, "fastmath": True, "error_model": "numpy"}
 same_cells = njit(cache=True)(_same_cells)
+match_sorted = njit(cache=True)(_match_sorted)
+increasing = njit(cache=True)(_increasing)
 mixture_tables = njit(parallel=False, **_OPTIONS)(_mixture_tables)
 mixture_tables_parallel = njit(parallel=True, **_OPTIONS)(_mixture_tables)
 tabulated_hamiltonian = njit(parallel=False, **_OPTIONS)(_tabulated_hamiltonian)
@@ -203,6 +230,10 @@ class MixtureTables:
         #: one pass over the headings per cell with one belief axis (False: the separate loops of the general case)
         self.fused = True
         self.copied = 0
+        #: match sorted cell lists by a merge (False: NumPy's searchsorted, as before; the same rows)
+        self.merge = True
+        self._spare = [None, None]  # the two buffer sets of `_buffers`
+        self._side = 0
 
     @staticmethod
     def fits(system, n_cells: int) -> bool:
@@ -220,9 +251,7 @@ class MixtureTables:
         if self.cells is None or not same_cells(self.cells, cells):
             nh, K = s.ev.shape[1], s.K
             match = self._match(cells)
-            R = np.empty((n, max(K - 1, 1), nh), dtype=np.float32)
-            OK = np.empty((n, nh), dtype=np.uint8)
-            PB = np.empty((n, K))
+            R, OK, PB = self._buffers(n, max(K - 1, 1), nh, K)
             old = (self.R, self.OK, self.PB) if self.cells is not None else (R[:0], OK[:0], PB[:0])
             build = mixture_tables_parallel if parallel else mixture_tables
             build(cells, match, s.shape_arr, s.baxes, s.Lc32, s.Lm32, s.delta, *old, R, OK, PB)
@@ -234,13 +263,31 @@ class MixtureTables:
         kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, self.fused, out)
         return out
 
+    def _buffers(self, n, kr, nh, K):
+        """Tables (R (n, kr, nh) float32, OK (n, nh) uint8, PB (n, K)) for n cells: views of the one of two kept
+        buffer sets that does not hold the current tables (with `incremental`; grown by half when too small), so
+        a rebuild writes into memory already mapped instead of fresh arrays; new arrays without `incremental`."""
+        if not self.incremental:
+            return (np.empty((n, kr, nh), dtype=np.float32), np.empty((n, nh), dtype=np.uint8), np.empty((n, K)))
+        self._side = 1 - self._side
+        buf = self._spare[self._side]
+        if buf is None or buf[0].shape[0] < n or buf[0].shape[1:] != (kr, nh) or buf[2].shape[1] != K:
+            m = max(n + n // 2, 64)
+            buf = (np.empty((m, kr, nh), dtype=np.float32), np.empty((m, nh), dtype=np.uint8), np.empty((m, K)))
+            self._spare[self._side] = buf
+        return buf[0][:n], buf[1][:n], buf[2][:n]
+
     def _match(self, cells) -> np.ndarray:
         """For each of `cells`, its row in the current tables, or -1 (every row -1 without `incremental`)."""
-        match = np.full(len(cells), -1, dtype=np.int64)
         old = self.cells
         if not self.incremental or old is None or len(old) == 0 or len(cells) == 0:
             self.copied = 0
+            return np.full(len(cells), -1, dtype=np.int64)
+        if self.merge and increasing(old) and increasing(cells):  # the band's cells: a merge of two sorted lists
+            match = np.empty(len(cells), dtype=np.int64)
+            self.copied = int(match_sorted(old, cells, match))
             return match
+        match = np.full(len(cells), -1, dtype=np.int64)
         sorter = None if np.all(old[1:] > old[:-1]) else np.argsort(old, kind="stable")
         pos = np.minimum(np.searchsorted(old, cells, sorter=sorter), len(old) - 1)
         if sorter is not None:

@@ -19,6 +19,7 @@ from .cell_hamiltonian import hamiltonian_on_cells
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .narrowband import Band, band_max, band_min
+from .padded_dissipation import padded_dissipation
 from .schemes import (
     GHOST,
     PARALLEL,
@@ -81,6 +82,9 @@ class _Stepper:
     #: WENO5 along the contiguous axis per cell interface (`reach.stencils._weno5_pair`); False: per cell, as
     #: before (the same numbers to rounding, slower; for the benchmark's before/after)
     weno_pairs = True
+    #: the dissipation bounds checked, and written into the padded layout, in two Numba passes
+    #: (`reach.padded_dissipation`); False: the NumPy expressions of before (the same numbers)
+    fused_setup = True
 
     def __init__(self, system, grid, settings, l0):
         self.system, self.grid, self.s = system, grid, settings
@@ -107,9 +111,15 @@ class _Stepper:
         except ValueError:
             raise ReachError(f"{type(system).__name__}.dissipation gave shape {alpha.shape}, which does not "
                              f"broadcast to {(nd,) + self.shape}") from None
-        if not np.all(np.isfinite(alpha)) or np.any(alpha < 0):
+        setup = padded_dissipation(alpha, self.pshape, self.strides, self.inv_dx, settings.dissipation == "global",
+                                   self.fused_setup)
+        if setup is None:
             raise ReachError(f"{type(system).__name__}.dissipation gave negative or non-finite bounds")
-        self._setup_alpha(alpha, settings.dissipation == "global")
+        amax, self.alpha_row, self.alpha_f, self.rate_f, self.rate_c = setup
+        self.axis_speed = amax * self.inv_dx  # the largest front speed along each axis, cells per s
+        self.alpha_c = np.repeat(amax[:, None], self.shape[-1], axis=1)  # one row per axis (see lf_terms)
+        # an axis whose bound is zero everywhere is one the Hamiltonian does not depend on: skip its derivatives
+        self.active = amax > 0
         self.box = tuple(slice(0, n) for n in self.shape)
         self.kernels = SERIAL
         self.stats = {"steps": 0, "stages": 0, "cells_updated": 0, "t_derivatives": 0.0, "t_hamiltonian": 0.0,
@@ -129,33 +139,6 @@ class _Stepper:
             # Settings(step_rate="band"): the step's rate and the front's speeds over the band's cells, per rebuild
             self.band_rate = None
             self.front_speed = self.axis_speed
-
-    def _setup_alpha(self, alpha, use_global):
-        """Constant per-axis bounds where they are, per-cell ones (padded layout) elsewhere, and the rate field."""
-        nd = self.nd
-        amax = alpha.reshape(nd, -1).max(axis=1)
-        self.axis_speed = amax * self.inv_dx  # the largest front speed along each axis, cells per s
-        self.alpha_c = np.repeat(amax[:, None], self.shape[-1], axis=1)  # one row per axis (see lf_terms)
-        self.alpha_row = np.full(nd, -1, dtype=np.int64)
-        # an axis whose bound is zero everywhere is one the Hamiltonian does not depend on: skip its derivatives
-        self.active = amax > 0
-        full = [] if use_global else [d for d in range(nd) if amax[d] > 0
-                                      and not np.all(alpha[d] == alpha[d].flat[0])]
-        if full:
-            self.alpha_f = np.zeros((len(full),) + self.pshape)
-            for r, d in enumerate(full):
-                self.alpha_f[(r,) + self.inner] = alpha[d]
-                self.alpha_row[d] = r
-            self.alpha_f = self.alpha_f.reshape(len(full), -1)
-            rate = np.zeros(self.pshape)
-            for d in range(nd):
-                rate[self.inner] += alpha[d] * self.inv_dx[d]
-            self.rate_f = rate.reshape(-1)
-            self.rate_c = None
-        else:
-            self.alpha_f = np.zeros((1, 1))
-            self.rate_f = None
-            self.rate_c = float(np.sum(amax * self.inv_dx))
 
     def _box_arrays(self):
         lo = np.array([b.start for b in self.box], dtype=np.int64)
