@@ -18,6 +18,10 @@ that follows the person. In the same run, on one Numba thread:
 - `default-step-before`: the predictor's default settings with the time stepping and the WENO5 kernel of before
   (`step_rate="box"`: the CFL rate over the active box and the box recomputed at every step;
   `reach.solver._Stepper.weno_pairs = False`: WENO5 evaluated per cell along every axis);
+- `default-setup-before`: the predictor's default settings with the set-up and read-out of before: the
+  dissipation bounds checked and padded by NumPy (`reach.solver._Stepper.fused_setup = False`), the heading
+  tables' kept rows found by searchsorted into fresh arrays at every rebuild (`MixtureTables.merge = False`,
+  `MixtureTables.reuse_buffers = False`) and the occupancy's minimum over the belief axis by NumPy;
 - `default`: the predictor's default settings: a band of 7 cells along x and y with extrapolated edges and of
   10 cells along the belief axis with frozen edges, rebuilt when the front may have moved, the CFL rate and the
   front's speeds taken over the band's cells (`step_rate="band"`), WENO5 per cell interface along the contiguous
@@ -49,6 +53,8 @@ from _bafrs_kernel_before import use_kernel_before
 from _common import emit, parser, write_docs
 
 import reach
+import reach.occupancy_from_grid
+import reach.solver
 from reach.goal_directed_human import GoalDirectedHuman
 
 TIMES = np.linspace(0.0, 1.5, 16)
@@ -58,7 +64,7 @@ PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
          "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before",
-         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
+         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-setup-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
          "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before", "bafrs-window-default-step-before",
          "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
 
@@ -103,6 +109,8 @@ def make_for_timing(case: str):
         system.tabulate = False
     if case.endswith("-tables-before"):
         system._tables.fused = system._tables.incremental = False
+    if case.endswith("-setup-before"):
+        system._tables.merge = system._tables.reuse_buffers = False
     return pred
 
 
@@ -117,13 +125,29 @@ def weno_per_cell():
         reach.solver._Stepper.weno_pairs = old
 
 
+@contextlib.contextmanager
+def setup_before():
+    """The solver's dissipation set-up by NumPy and the occupancy's minimum over the belief axis by NumPy (the
+    code before the two Numba passes of `reach.padded_dissipation` and `min_over_axes`)."""
+    ofg = reach.occupancy_from_grid
+    old = reach.solver._Stepper.fused_setup, ofg.min_over_axes
+    reach.solver._Stepper.fused_setup = False
+    ofg.min_over_axes = lambda values, axes: values.min(axis=axes)
+    try:
+        yield
+    finally:
+        reach.solver._Stepper.fused_setup, ofg.min_over_axes = old
+
+
 def kernel_context(case: str):
     """The kernels a case runs with: the Hamiltonian of before issue 11 for `-kernel-before`, WENO5 per cell for
-    `-step-before`, the current ones otherwise."""
+    `-step-before`, the NumPy set-up and read-out for `-setup-before`, the current ones otherwise."""
     if case.endswith("-kernel-before"):
         return use_kernel_before()
     if case.endswith("-step-before"):
         return weno_per_cell()
+    if case.endswith("-setup-before"):
+        return setup_before()
     return contextlib.nullcontext()
 
 

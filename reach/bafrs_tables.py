@@ -213,7 +213,10 @@ class MixtureTables:
     (`incremental`; `copied` counts the rows copied at the last rebuild). With one belief axis the Hamiltonian
     takes one pass over the headings per cell (`fused`). Both are on by default and change only the time taken:
     switched off, every row is recomputed at a rebuild and the maximum takes the separate loops of the general
-    case (the same numbers up to float32 rounding).
+    case (the same numbers up to float32 rounding). The rows kept are found by a merge of the two sorted cell
+    lists (`merge`; NumPy's searchsorted otherwise, or for unsorted cells), and a rebuild writes into the one of
+    two kept buffer sets that does not hold the current tables (`reuse_buffers`; each up to 1.5 times the
+    largest band, so up to three times the memory of one set of tables is kept between solves).
 
     Parameters
     ----------
@@ -232,6 +235,8 @@ class MixtureTables:
         self.copied = 0
         #: match sorted cell lists by a merge (False: NumPy's searchsorted, as before; the same rows)
         self.merge = True
+        #: write rebuilt tables into two kept buffer sets in turn (False: fresh arrays at every rebuild, as before)
+        self.reuse_buffers = True
         self._spare = [None, None]  # the two buffer sets of `_buffers`
         self._side = 0
 
@@ -266,8 +271,9 @@ class MixtureTables:
     def _buffers(self, n, kr, nh, K):
         """Tables (R (n, kr, nh) float32, OK (n, nh) uint8, PB (n, K)) for n cells: views of the one of two kept
         buffer sets that does not hold the current tables (with `incremental`; grown by half when too small), so
-        a rebuild writes into memory already mapped instead of fresh arrays; new arrays without `incremental`."""
-        if not self.incremental:
+        a rebuild writes into memory already mapped instead of fresh arrays; new arrays without `incremental` or
+        `reuse_buffers`."""
+        if not (self.incremental and self.reuse_buffers):
             return (np.empty((n, kr, nh), dtype=np.float32), np.empty((n, nh), dtype=np.uint8), np.empty((n, K)))
         self._side = 1 - self._side
         buf = self._spare[self._side]
