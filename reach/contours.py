@@ -3,11 +3,38 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
-from contourpy import FillType, contour_generator
+from contourpy import (
+    FillType,
+    LineType,
+    SerialContourGenerator,
+    ZInterp,
+    contour_generator,
+)
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from .polygonal import as_polygonal
+
+#: build contourpy's serial generator directly for finite fields (False: through `contourpy.contour_generator`,
+#: which also masks invalid values; the same contours)
+DIRECT_GENERATOR = True
+
+
+def _filled(x, y, zt, lower: float, upper: float):
+    """contourpy's filled contours (OuterOffset) of zt[y, x] between `lower` and `upper`: (points, offsets).
+
+    For a finite zt the serial generator is made directly with the arguments `contour_generator` gives it (no
+    mask, no chunks), without the masked-array pass over zt that `contour_generator` makes to find invalid
+    values; otherwise through `contour_generator`."""
+    ny, nx = zt.shape
+    if DIRECT_GENERATOR and ny >= 2 and nx >= 2 and len(x) == nx and len(y) == ny and np.isfinite(zt).all():
+        xx, yy = np.meshgrid(x, y)
+        gen = SerialContourGenerator(xx, yy, zt, None, corner_mask=True, line_type=LineType.Separate,
+                                     fill_type=FillType.OuterOffset, quad_as_tri=False, z_interp=ZInterp.Linear,
+                                     x_chunk_size=0, y_chunk_size=0)
+    else:
+        gen = contour_generator(x, y, zt, fill_type=FillType.OuterOffset, name="serial")
+    return gen.filled(lower, upper)
 
 
 def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
@@ -38,9 +65,7 @@ def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
         return Polygon()
     zt = np.ascontiguousarray(z.T)  # contourpy wants z[y, x]
     lower = float(min(zt.min(), level) - 1.0)
-    gen = contour_generator(np.asarray(x, float), np.asarray(y, float), zt, fill_type=FillType.OuterOffset,
-                            name="serial")
-    points, offsets = gen.filled(lower, level)
+    points, offsets = _filled(np.asarray(x, float), np.asarray(y, float), zt, lower, level)
     polys = []
     for pts, offs in zip(points, offsets):
         rings = [pts[offs[j]:offs[j + 1]] for j in range(len(offs) - 1)]

@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import reach
+import reach.contours
 import reach.solver
 from reach.bafrs_system import BAFRSSystem
 from reach.bafrs_tables import MixtureTables
@@ -162,8 +163,39 @@ def test_paper_grid_prediction_equals_the_old_paths(monkeypatch):
     tables.merge = False
     monkeypatch.setattr(reach.solver._Stepper, "fused_setup", False)
     monkeypatch.setattr(ofg, "min_over_axes", lambda values, axes: values.min(axis=axes))
+    monkeypatch.setattr(reach.contours, "DIRECT_GENERATOR", False)
     old = old_pred.predict((0.0, 0.0), (0.5, 0.5), times)
     assert old_pred.last_timing["band_rebuilds"] > 3
     assert new.sets[-1].area > 2.0
     for a, b in zip(coordinates(new), coordinates(old)):
         np.testing.assert_array_equal(a, b)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2 ** 31), st.integers(2, 30), st.integers(2, 30), st.floats(-0.5, 0.5))
+def test_direct_contour_generator_gives_contour_generators_contours(seed, nx, ny, level):
+    """The serial generator built directly (finite fields) against `contourpy.contour_generator`: the same points
+    and offsets."""
+    from reach import contours
+
+    rng = np.random.default_rng(seed)
+    x = np.cumsum(rng.uniform(0.1, 1.0, nx))
+    y = np.cumsum(rng.uniform(0.1, 1.0, ny))
+    zt = np.ascontiguousarray(rng.normal(size=(ny, nx)))
+    fast = contours._filled(x, y, zt, float(zt.min() - 1.0), level)
+    contours.DIRECT_GENERATOR = False
+    try:
+        slow = contours._filled(x, y, zt, float(zt.min() - 1.0), level)
+    finally:
+        contours.DIRECT_GENERATOR = True
+    assert len(fast[0]) == len(slow[0])
+    for a, b in zip(fast[0] + fast[1], slow[0] + slow[1]):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_contour_set_of_a_field_with_inf_still_goes_through_contour_generator():
+    x = y = np.linspace(-1.0, 1.0, 21)
+    z = np.hypot(*np.meshgrid(x, y, indexing="ij")) - 0.5
+    z[0, 0] = np.inf
+    g = reach.contours.contour_set(x, y, z)
+    assert g.area == pytest.approx(np.pi * 0.25, rel=0.03)
