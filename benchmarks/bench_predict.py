@@ -21,7 +21,8 @@ that follows the person. In the same run, on one Numba thread:
 - `default-setup-before`: the predictor's default settings with the set-up and read-out of before: the
   dissipation bounds checked and padded by NumPy (`reach.solver._Stepper.fused_setup = False`), the heading
   tables' kept rows found by searchsorted into fresh arrays at every rebuild (`MixtureTables.merge = False`,
-  `MixtureTables.reuse_buffers = False`) and the occupancy's minimum over the belief axis by NumPy;
+  `MixtureTables.reuse_buffers = False`), the occupancy's minimum over the belief axis by NumPy and the contours
+  through `contourpy.contour_generator` (`reach.contours.DIRECT_GENERATOR = False`);
 - `default`: the predictor's default settings: a band of 7 cells along x and y with extrapolated edges and of
   10 cells along the belief axis with frozen edges, rebuilt when the front may have moved, the CFL rate and the
   front's speeds taken over the band's cells (`step_rate="band"`), WENO5 per cell interface along the contiguous
@@ -53,6 +54,7 @@ from _bafrs_kernel_before import use_kernel_before
 from _common import emit, parser, write_docs
 
 import reach
+import reach.contours
 import reach.occupancy_from_grid
 import reach.solver
 from reach.goal_directed_human import GoalDirectedHuman
@@ -127,16 +129,17 @@ def weno_per_cell():
 
 @contextlib.contextmanager
 def setup_before():
-    """The solver's dissipation set-up by NumPy and the occupancy's minimum over the belief axis by NumPy (the
-    code before the two Numba passes of `reach.padded_dissipation` and `min_over_axes`)."""
+    """The solver's dissipation set-up by NumPy, the occupancy's minimum over the belief axis by NumPy and the
+    contours through `contourpy.contour_generator` (the code before `reach.padded_dissipation`, `min_over_axes`
+    and `reach.contours.DIRECT_GENERATOR`)."""
     ofg = reach.occupancy_from_grid
-    old = reach.solver._Stepper.fused_setup, ofg.min_over_axes
-    reach.solver._Stepper.fused_setup = False
+    old = reach.solver._Stepper.fused_setup, ofg.min_over_axes, reach.contours.DIRECT_GENERATOR
+    reach.solver._Stepper.fused_setup = reach.contours.DIRECT_GENERATOR = False
     ofg.min_over_axes = lambda values, axes: values.min(axis=axes)
     try:
         yield
     finally:
-        reach.solver._Stepper.fused_setup, ofg.min_over_axes = old
+        reach.solver._Stepper.fused_setup, ofg.min_over_axes, reach.contours.DIRECT_GENERATOR = old
 
 
 def kernel_context(case: str):
