@@ -238,7 +238,7 @@ class MixtureTables:
         #: write rebuilt tables into two kept buffer sets in turn (False: fresh arrays at every rebuild, as before)
         self.reuse_buffers = True
         self._spare = [None, None]  # the two buffer sets of `_buffers`
-        self._side = 0
+        self._side = self._next_side = 0  # the buffer set holding the current tables; the one being written
 
     @staticmethod
     def fits(system, n_cells: int) -> bool:
@@ -261,6 +261,7 @@ class MixtureTables:
             build = mixture_tables_parallel if parallel else mixture_tables
             build(cells, match, s.shape_arr, s.baxes, s.Lc32, s.Lm32, s.delta, *old, R, OK, PB)
             self.R, self.OK, self.PB = R, OK, PB
+            self._side = self._next_side  # only a completed build moves to the other set
             self.cells = cells.copy()
             self.builds += 1
         out = np.empty(n)
@@ -274,13 +275,15 @@ class MixtureTables:
         a rebuild writes into memory already mapped instead of fresh arrays; new arrays without `incremental` or
         `reuse_buffers`."""
         if not (self.incremental and self.reuse_buffers):
+            self._next_side = self._side
             return (np.empty((n, kr, nh), dtype=np.float32), np.empty((n, nh), dtype=np.uint8), np.empty((n, K)))
-        self._side = 1 - self._side
-        buf = self._spare[self._side]
+        side = 1 - self._side
+        buf = self._spare[side]
         if buf is None or buf[0].shape[0] < n or buf[0].shape[1:] != (kr, nh) or buf[2].shape[1] != K:
             m = max(n + n // 2, 64)
             buf = (np.empty((m, kr, nh), dtype=np.float32), np.empty((m, nh), dtype=np.uint8), np.empty((m, K)))
-            self._spare[self._side] = buf
+            self._spare[side] = buf
+        self._next_side = side
         return buf[0][:n], buf[1][:n], buf[2][:n]
 
     def _match(self, cells) -> np.ndarray:

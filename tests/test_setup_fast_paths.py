@@ -199,3 +199,29 @@ def test_contour_set_of_a_field_with_inf_still_goes_through_contour_generator():
     z[0, 0] = np.inf
     g = reach.contours.contour_set(x, y, z)
     assert g.area == pytest.approx(np.pi * 0.25, rel=0.03)
+
+
+def test_an_interrupted_rebuild_does_not_write_into_the_current_tables(monkeypatch):
+    """A rebuild that fails half-way leaves the current tables where they are: the next rebuild still writes into
+    the other buffer set, and H stays that of tables computed from scratch."""
+    import reach.bafrs_tables as bt
+
+    human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
+    grid = reach.Grid((-2.0, -2.0, 0.0), (2.0, 2.0, 1.0), (21, 19, 17))
+    system = BAFRSSystem(human, grid, 0.1, n_headings=72)
+    tables, fresh = MixtureTables(system), MixtureTables(system)
+    fresh.incremental = False
+    rng = np.random.default_rng(4)
+    first, second, third = np.arange(1000, 3000), np.arange(1200, 3300), np.arange(1100, 3600)
+    p = np.ascontiguousarray(rng.normal(size=(3, len(first))))
+    tables.hamiltonian(first, p, False)
+
+    def fail(*args):
+        raise KeyboardInterrupt
+
+    with monkeypatch.context() as m:
+        m.setattr(bt, "mixture_tables", fail)
+        with pytest.raises(KeyboardInterrupt):
+            tables.hamiltonian(second, np.zeros((3, len(second))), False)
+    p = np.ascontiguousarray(rng.normal(size=(3, len(third))))
+    np.testing.assert_array_equal(tables.hamiltonian(third, p, False), fresh.hamiltonian(third, p, False))
