@@ -28,7 +28,7 @@ def _row_min(rows, out):
         m = rows[i, 0]
         for j in range(1, rows.shape[1]):
             v = rows[i, j]
-            if v < m or v != v:
+            if v < m or np.isnan(v):
                 m = v
         out[i] = m
 
