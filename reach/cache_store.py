@@ -27,8 +27,8 @@ SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py",
            "model_inputs.py", "human_model.py", "intrinsic.py", "rational_irrational_human.py", "occupancy.py",
            "occupancy_from_grid.py", "occupancy_serialisation.py", "polygonal.py", "contours.py", "circumscribed.py",
            "grid_edges.py", "reach_disk.py", "schemes.py", "stencils.py", "cell_hamiltonian.py", "narrowband.py",
-           "padded_dissipation.py", "settings.py", "solution.py", "solver.py", "systems.py", "predictor.py", "cache.py", "cache_entries.py",
-           "rigid_motion.py", "heading_view.py", "cache_store.py")
+           "padded_dissipation.py", "settings.py", "solution.py", "solver.py", "systems.py", "predictor.py",
+           "cache.py", "cache_entries.py", "rigid_motion.py", "heading_view.py", "cache_store.py")
 
 
 def default_cache_dir() -> Path:
