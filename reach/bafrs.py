@@ -23,6 +23,7 @@ from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
+from .schemes import GHOST
 from .solver import Settings, default_margin, solve
 
 
@@ -77,6 +78,11 @@ def window_axis(center: float, half_width: float, cell: float):
 DEFAULT_BAND_XY, DEFAULT_BAND_XY_EDGES = 7, "extrapolate"
 DEFAULT_BAND_BELIEF, DEFAULT_BAND_BELIEF_EDGES = 10, "freeze"
 UNIFORM_BAND, UNIFORM_BAND_EDGES = 10, "freeze"
+
+#: Cells beyond the band's widest half-width (or the active box's margin) at which the initial values are capped
+#: (`BAFRSPredictor.value_cap`): two stencil widths, so that no stencil of a cell of the band reads a capped value
+#: before the front has come within the band's width of it.
+VALUE_CAP_CELLS = 2 * GHOST
 
 
 def default_band_settings(n_belief_axes: int) -> dict:
@@ -330,7 +336,32 @@ class BAFRSPredictor(Predictor):
         hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0) + 0.5 * sp
         hi = np.maximum(hi, lo + 2.0 * sp)
         box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
-        return np.maximum(disk, box)
+        return np.minimum(np.maximum(disk, box), self.value_cap(grid))
+
+    def value_cap(self, grid: Grid) -> float:
+        """The largest initial value (m): `VALUE_CAP_CELLS` beyond the band's (or the active box's) widest reach,
+        in (x, y) cells of `grid`.
+
+        The belief box's term of the initial values grows by one (x, y) cell per belief cell, to tens of metres
+        along a fine belief axis (25 m at 161 belief cells and 0.2 m), where the stencils at the band's ends then
+        read jumps of several metres; capped, the values that matter (those within the band of the front) are
+        unchanged, and so is the zero level set (min(V, c) with c > 0 has the same zero level set and, the
+        Hamiltonian being homogeneous of degree one in the gradient, evolves to the same sets).
+
+        Parameters
+        ----------
+        grid : Grid
+            The prediction's grid.
+
+        Returns
+        -------
+        float
+            (max band half-width, or the box margin without a band, + VALUE_CAP_CELLS) x the largest (x, y)
+            spacing, m.
+        """
+        st = self.settings
+        reach_cells = int(np.max(st.band_widths(grid.ndim))) if st.band is not None else int(st.box_margin)
+        return float((reach_cells + VALUE_CAP_CELLS) * max(grid.spacing[:2]))
 
     def belief_margins(self, grid: Grid, times, raw_sets=None, position=None, belief=None) -> np.ndarray:
         """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.
