@@ -23,7 +23,6 @@ from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
-from .schemes import GHOST
 from .solver import Settings, default_margin, solve
 
 
@@ -79,10 +78,13 @@ DEFAULT_BAND_XY, DEFAULT_BAND_XY_EDGES = 7, "extrapolate"
 DEFAULT_BAND_BELIEF, DEFAULT_BAND_BELIEF_EDGES = 10, "freeze"
 UNIFORM_BAND, UNIFORM_BAND_EDGES = 10, "freeze"
 
-#: Cells beyond the band's widest half-width (or the active box's margin) at which the initial values are capped
-#: (`BAFRSPredictor.value_cap`): two stencil widths, so that no stencil of a cell of the band reads a capped value
-#: before the front has come within the band's width of it.
-VALUE_CAP_CELLS = 2 * GHOST
+#: The initial values' cap, in (x, y) cells (`BAFRSPredictor.value_cap`). Uncapped, a fine belief axis (161 cells
+#: at 0.2 m: values to 25 m) left jumps of several metres at the band's ends, and on the belief-resolution study's
+#: reference (two goals, tube mode, prior 0.9) the band's corner next to a goal became unstable: the set jumped 12
+#: cells outside the exact reach disk at 1 s. 16 and 32 cells remove it, 64 does not; 32 leaves the sets of the
+#: shipped scenarios' and recorded windows' settings unchanged (Hausdorff distance 0 on the full grid and the band;
+#: 16 moved them by up to 0.09 cells). docs/guide/bafrs_numerics.md, tests/test_bafrs_value_cap.py.
+VALUE_CAP_CELLS = 32
 
 
 def default_band_settings(n_belief_axes: int) -> dict:
@@ -339,14 +341,13 @@ class BAFRSPredictor(Predictor):
         return np.minimum(np.maximum(disk, box), self.value_cap(grid))
 
     def value_cap(self, grid: Grid) -> float:
-        """The largest initial value (m): `VALUE_CAP_CELLS` beyond the band's (or the active box's) widest reach,
-        in (x, y) cells of `grid`.
+        """The largest initial value, m: `VALUE_CAP_CELLS` (x, y) cells of `grid`.
 
         The belief box's term of the initial values grows by one (x, y) cell per belief cell, to tens of metres
-        along a fine belief axis (25 m at 161 belief cells and 0.2 m), where the stencils at the band's ends then
-        read jumps of several metres; capped, the values that matter (those within the band of the front) are
-        unchanged, and so is the zero level set (min(V, c) with c > 0 has the same zero level set and, the
-        Hamiltonian being homogeneous of degree one in the gradient, evolves to the same sets).
+        along a fine belief axis (25 m at 161 belief cells and 0.2 m). The cap bounds the jumps that the stencils
+        at the narrow band's ends then read (see `VALUE_CAP_CELLS`); it changes no value near the front, and
+        min(V, c) with c > 0 has the same zero level set, which evolves the same way (the Hamiltonian is
+        homogeneous of degree one in the gradient).
 
         Parameters
         ----------
@@ -356,12 +357,9 @@ class BAFRSPredictor(Predictor):
         Returns
         -------
         float
-            (max band half-width, or the box margin without a band, + VALUE_CAP_CELLS) x the largest (x, y)
-            spacing, m.
+            VALUE_CAP_CELLS x the largest (x, y) spacing of `grid`, m.
         """
-        st = self.settings
-        reach_cells = int(np.max(st.band_widths(grid.ndim))) if st.band is not None else int(st.box_margin)
-        return float((reach_cells + VALUE_CAP_CELLS) * max(grid.spacing[:2]))
+        return float(VALUE_CAP_CELLS * max(grid.spacing[:2]))
 
     def belief_margins(self, grid: Grid, times, raw_sets=None, position=None, belief=None) -> np.ndarray:
         """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.

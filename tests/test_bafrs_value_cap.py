@@ -42,17 +42,16 @@ def test_fine_belief_reference_never_leaves_the_exact_reach_disk():
 
 
 def test_initial_values_are_capped_only_beyond_the_band(monkeypatch):
-    """The cap is (the band's widest half-width + VALUE_CAP_CELLS) x cells, and it leaves every initial value below
-    it as it was: the initial set and the values within the band's reach of it are the uncapped ones."""
+    """The cap is VALUE_CAP_CELLS (x, y) cells, and it leaves every initial value below it as it was: the initial
+    set and the values near it are the uncapped ones."""
     pred = study_reference()
     grid = pred.grid_for(np.zeros(2), 1.0)
     cap = pred.value_cap(grid)
-    widest = max(reach.bafrs.default_band_settings(1)["band"])
-    assert cap == pytest.approx((widest + reach.bafrs.VALUE_CAP_CELLS) * 0.2)
+    assert cap == pytest.approx(reach.bafrs.VALUE_CAP_CELLS * 0.2)
     belief = np.array([0.9, 0.1])
     capped = pred.initial_values(grid, np.zeros(2), belief)
     monkeypatch.setattr(reach.BAFRSPredictor, "value_cap", lambda self, grid: np.inf)
     uncapped = pred.initial_values(grid, np.zeros(2), belief)
-    assert uncapped.max() > 5 * cap        # the belief box's term: tens of metres on 161 belief cells
+    assert uncapped.max() > 3 * cap        # the belief box's term: 25.5 m on 161 belief cells
     np.testing.assert_array_equal(capped, np.minimum(uncapped, cap))
     assert np.array_equal(capped <= 0, uncapped <= 0) and (capped <= 0).any()
