@@ -81,9 +81,9 @@ UNIFORM_BAND, UNIFORM_BAND_EDGES = 10, "freeze"
 #: The initial values' cap, in (x, y) cells (`BAFRSPredictor.value_cap`). Uncapped, a fine belief axis (161 cells
 #: at 0.2 m: values to 25 m) left jumps of several metres at the band's ends, and on the belief-resolution study's
 #: reference (two goals, tube mode, prior 0.9) the band's corner next to a goal became unstable: the set jumped 12
-#: cells outside the exact reach disk at 1 s. 16 and 32 cells remove it, 64 does not; 32 leaves the sets of the
-#: shipped scenarios' and recorded windows' settings unchanged (Hausdorff distance 0 on the full grid and the band;
-#: 16 moved them by up to 0.09 cells). docs/guide/bafrs_numerics.md, tests/test_bafrs_value_cap.py.
+#: cells outside the exact reach disk at 1 s. 16 and 32 cells remove it, 64 does not; at 32 the cap binds at no node
+#: of the shipped scenarios' and recorded windows' settings (16 bound at up to a third of them and moved their sets
+#: by up to 0.09 cells). docs/guide/bafrs_numerics.md, tests/test_bafrs_value_cap.py.
 VALUE_CAP_CELLS = 32
 
 
@@ -320,7 +320,7 @@ class BAFRSPredictor(Predictor):
         -------
         numpy.ndarray
             Array of the grid's shape: max(signed distance to the disk of radius r0 (m), signed distance to the
-            belief box scaled by `belief_scale`).
+            belief box scaled by `belief_scale`), at most `value_cap` (m).
         """
         disk = grid.ball(position, self.r0, dims=(0, 1))
         if self.K == 1:
