@@ -78,6 +78,14 @@ DEFAULT_BAND_XY, DEFAULT_BAND_XY_EDGES = 7, "extrapolate"
 DEFAULT_BAND_BELIEF, DEFAULT_BAND_BELIEF_EDGES = 10, "freeze"
 UNIFORM_BAND, UNIFORM_BAND_EDGES = 10, "freeze"
 
+#: The initial values' cap, in (x, y) cells (`BAFRSPredictor.value_cap`). Uncapped, a fine belief axis (161 cells
+#: at 0.2 m: values to 25 m) left jumps of several metres at the band's ends, and on the belief-resolution study's
+#: reference (two goals, tube mode, prior 0.9) the band's corner next to a goal became unstable: the set jumped 12
+#: cells outside the exact reach disk at 1 s. 16 and 32 cells remove it, 64 does not; at 32 the cap binds at no node
+#: of the shipped scenarios' and recorded windows' settings (16 bound at up to a third of them and moved their sets
+#: by up to 0.09 cells). docs/guide/bafrs_numerics.md, tests/test_bafrs_value_cap.py.
+VALUE_CAP_CELLS = 32
+
 
 def default_band_settings(n_belief_axes: int) -> dict:
     """The narrow-band fields of the BA-FRS predictors' default `Settings` for a grid (x, y, belief...).
@@ -312,7 +320,7 @@ class BAFRSPredictor(Predictor):
         -------
         numpy.ndarray
             Array of the grid's shape: max(signed distance to the disk of radius r0 (m), signed distance to the
-            belief box scaled by `belief_scale`).
+            belief box scaled by `belief_scale`), at most `value_cap` (m).
         """
         disk = grid.ball(position, self.r0, dims=(0, 1))
         if self.K == 1:
@@ -330,7 +338,28 @@ class BAFRSPredictor(Predictor):
         hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0) + 0.5 * sp
         hi = np.maximum(hi, lo + 2.0 * sp)
         box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
-        return np.maximum(disk, box)
+        return np.minimum(np.maximum(disk, box), self.value_cap(grid))
+
+    def value_cap(self, grid: Grid) -> float:
+        """The largest initial value, m: `VALUE_CAP_CELLS` (x, y) cells of `grid`.
+
+        The belief box's term of the initial values grows by one (x, y) cell per belief cell, to tens of metres
+        along a fine belief axis (25 m at 161 belief cells and 0.2 m). The cap bounds the jumps that the stencils
+        at the narrow band's ends then read (see `VALUE_CAP_CELLS`); it changes no value near the front, and
+        min(V, c) with c > 0 has the same zero level set, which evolves the same way (the Hamiltonian is
+        homogeneous of degree one in the gradient).
+
+        Parameters
+        ----------
+        grid : Grid
+            The prediction's grid.
+
+        Returns
+        -------
+        float
+            VALUE_CAP_CELLS x the largest (x, y) spacing of `grid`, m.
+        """
+        return float(VALUE_CAP_CELLS * max(grid.spacing[:2]))
 
     def belief_margins(self, grid: Grid, times, raw_sets=None, position=None, belief=None) -> np.ndarray:
         """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.
