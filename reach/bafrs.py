@@ -1,127 +1,59 @@
 """The belief-augmented forward reachable set (BA-FRS) of a person: `BAFRSPredictor`.
 
 The joint (position, belief) dynamics and their Hamiltonian are `reach.bafrs_system.BAFRSSystem` (kernels in
-`reach.bafrs_kernels`); this module sets up the grid and the initial set of a prediction, solves, and projects the
-solution onto (x, y) as a `reach.Occupancy`.
+`reach.bafrs_kernels`); this module sets up the grid of a prediction, solves, and projects the solution onto
+(x, y) as a `reach.Occupancy`. The initial values are `reach.bafrs_initial_values`, the belief allowance
+`reach.bafrs_belief_margins`, the automatic window `reach.bafrs_window`, the default narrow band
+`reach.bafrs_defaults` and the argument checks `reach.bafrs_inputs`; their names are importable from here too.
 """
 from __future__ import annotations
 
-import math
 import time as _time
 import warnings
 
 import numpy as np
 
+from .bafrs_belief_margins import BAFRSBeliefMargins
+from .bafrs_defaults import (
+    DEFAULT_BAND_BELIEF,
+    DEFAULT_BAND_BELIEF_EDGES,
+    DEFAULT_BAND_XY,
+    DEFAULT_BAND_XY_EDGES,
+    UNIFORM_BAND,
+    UNIFORM_BAND_EDGES,
+    default_band_settings,
+)
+from .bafrs_initial_values import VALUE_CAP_CELLS, BAFRSInitialValues
+from .bafrs_inputs import _check_position, _check_times, _non_negative
 from .bafrs_system import BAFRSSystem
-from .belief_resolution import (BELIEF_ESTIMATES, BELIEF_LAG_RATE, belief_allowance, halved_allowance,
-                                halved_belief_grid)
+from .bafrs_window import check_initial_radius, window_axis
+from .belief_resolution import (
+    BELIEF_ESTIMATES,
+    BELIEF_LAG_RATE,
+    belief_allowance,
+    halved_allowance,
+    halved_belief_grid,
+)
 from .beliefs import validate_belief_vector
+from .circumscribed import circumscribed_disk, grown, grown_simplified
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
-from .circumscribed import circumscribed_disk, grown, grown_simplified
 from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
 from .solver import Settings, default_margin, solve
 
-
-def _check_times(times):
-    """Prediction times (s) as a float64 (T,) array: one flat sequence of at least two finite, strictly
-    increasing numbers (the first is the time of the measurement); ModelError naming the value otherwise."""
-    try:
-        t = np.asarray(times, dtype=float)
-    except (TypeError, ValueError):
-        raise ModelError(f"prediction times must be a sequence of numbers (seconds), got {times!r}") from None
-    if t.ndim != 1 or len(t) < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise ModelError(f"prediction times must be one flat sequence of at least two finite, strictly increasing "
-                         f"numbers (seconds), got {times!r}")
-    return t
+# the names that lived here before the module was split by idea, importable from here as before (reach.frs,
+# reach.bayes, reach.cv, reach.cache and reach.analysis import some of them from here)
+__all__ = ["BELIEF_ESTIMATES", "BELIEF_LAG_RATE", "DEFAULT_BAND_BELIEF", "DEFAULT_BAND_BELIEF_EDGES", "DEFAULT_BAND_XY",
+           "DEFAULT_BAND_XY_EDGES", "UNIFORM_BAND", "UNIFORM_BAND_EDGES", "VALUE_CAP_CELLS", "BAFRSBeliefMargins",
+           "BAFRSInitialValues", "BAFRSPredictor", "BAFRSSystem", "_check_position", "_check_times", "_non_negative",
+           "belief_allowance", "check_initial_radius", "default_band_settings", "halved_allowance",
+           "halved_belief_grid", "window_axis"]
 
 
-def _check_position(position):
-    """A position as a float64 (2,) array of finite metres; ModelError naming the value otherwise."""
-    try:
-        x = np.asarray(position, dtype=float)
-    except (TypeError, ValueError):
-        raise ModelError(f"position must be two finite coordinates (metres), got {position!r}") from None
-    if x.shape != (2,) or not np.all(np.isfinite(x)):
-        raise ModelError(f"position must be two finite coordinates (metres), got {position!r}")
-    return x
-
-
-def check_initial_radius(r0: float, cell: float) -> None:
-    """Raise when a disk of radius r0 (m) may hold no grid node of spacing `cell` (m): its set would be empty,
-    and so would every prediction from it (an unsafe answer). r0 must be at least half a cell's diagonal."""
-    if r0 < cell * math.sqrt(2.0) / 2.0:
-        raise ModelError(f"r0 = {r0} m is smaller than half the diagonal of a {cell} m cell "
-                         f"({cell * math.sqrt(2.0) / 2.0:.4g} m): the initial disk may hold no grid node and the "
-                         f"prediction would be empty; raise r0 or refine the cell")
-
-
-def window_axis(center: float, half_width: float, cell: float):
-    """A grid axis of spacing `cell` covering [center - half_width, center + half_width], snapped to the
-    world lattice (multiples of cell) so that predictions at nearby positions share grid points."""
-    lo = math.floor((center - half_width) / cell) * cell
-    hi = math.ceil((center + half_width) / cell) * cell
-    n = round((hi - lo) / cell) + 1
-    return lo, hi, n
-
-
-# Narrow band of the predictors' default settings, per axis: half-width (cells) and what the stencils read beyond
-# it. Along x and y 7 cells with extrapolated edges (V grows like a distance there), along each belief axis 10 cells
-# with frozen edges, rebuilt when the front may have used up the band's slack (`Settings(band_rebuild="front")`).
-# On the paper grid its sets are within 0.0041 cells of the full grid's (0.0035 on the default window; 1/100 of a
-# cell is the requirement) with 37 % fewer cell updates than the uniform band of 10 cells with frozen edges
-# (`UNIFORM_BAND`, the default before; 0.0024 cells) (docs/guide/solver.md; tests/test_narrowband.py).
-DEFAULT_BAND_XY, DEFAULT_BAND_XY_EDGES = 7, "extrapolate"
-DEFAULT_BAND_BELIEF, DEFAULT_BAND_BELIEF_EDGES = 10, "freeze"
-UNIFORM_BAND, UNIFORM_BAND_EDGES = 10, "freeze"
-
-#: The initial values' cap, in (x, y) cells (`BAFRSPredictor.value_cap`). Uncapped, a fine belief axis (161 cells
-#: at 0.2 m: values to 25 m) left jumps of several metres at the band's ends, and on the belief-resolution study's
-#: reference (two goals, tube mode, prior 0.9) the band's corner next to a goal became unstable: the set jumped 12
-#: cells outside the exact reach disk at 1 s. 16 and 32 cells remove it, 64 does not; at 32 the cap binds at no node
-#: of the shipped scenarios' and recorded windows' settings (16 bound at up to a third of them and moved their sets
-#: by up to 0.09 cells). docs/guide/bafrs_numerics.md, tests/test_bafrs_value_cap.py.
-VALUE_CAP_CELLS = 32
-
-
-def default_band_settings(n_belief_axes: int) -> dict:
-    """The narrow-band fields of the BA-FRS predictors' default `Settings` for a grid (x, y, belief...).
-
-    Parameters
-    ----------
-    n_belief_axes : int
-        Belief axes of the grid (the model's number of hypotheses less one), >= 1.
-
-    Returns
-    -------
-    dict
-        `band` and `band_edges` (one entry per axis: x, y, then the belief axes), `band_rebuild` ("front") and
-        `step_rate` ("band": the step and the front's speeds from the band's cells, the active box looked at only
-        at rebuilds).
-    """
-    n = int(n_belief_axes)
-    return {"band": (DEFAULT_BAND_XY,) * 2 + (DEFAULT_BAND_BELIEF,) * n,
-            "band_edges": (DEFAULT_BAND_XY_EDGES,) * 2 + (DEFAULT_BAND_BELIEF_EDGES,) * n,
-            "band_rebuild": "front", "step_rate": "band"}
-
-
-def _non_negative(name: str, value, unit: str) -> float:
-    """`value` as a finite float >= 0; ModelError naming `name` and the value otherwise."""
-    if isinstance(value, bool) or np.ndim(value) != 0:
-        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}") from None
-    if not (math.isfinite(v) and v >= 0):
-        raise ModelError(f"{name} must be a non-negative number ({unit}), got {value!r}")
-    return v
-
-
-class BAFRSPredictor(Predictor):
+class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
     """Predicts where a person can be with the BA-FRS: `predict(position, belief, times) -> Occupancy`.
 
     Parameters
@@ -300,119 +232,6 @@ class BAFRSPredictor(Predictor):
                 self._system_cache.clear()
             self._system_cache[key] = sys_
         return sys_
-
-    def initial_values(self, grid: Grid, position, belief, box_spacing: float | None = None) -> np.ndarray:
-        """The initial values of a prediction: negative inside the initial set.
-
-        Parameters
-        ----------
-        grid : Grid
-            The prediction's grid (from `grid_for`).
-        position : array_like, shape (2,)
-            Measured position, m.
-        belief : numpy.ndarray, shape (K,)
-            Current belief over the hypotheses.
-        box_spacing : float, optional
-            The belief spacing by which the belief box is grown (default: the grid's); the halved solve of the
-            belief estimate starts from the box of the prediction's grid.
-
-        Returns
-        -------
-        numpy.ndarray
-            Array of the grid's shape: max(signed distance to the disk of radius r0 (m), signed distance to the
-            belief box scaled by `belief_scale`), at most `value_cap` (m).
-        """
-        disk = grid.ball(position, self.r0, dims=(0, 1))
-        if self.K == 1:
-            return disk
-        scale = self.belief_scale
-        if scale is None:
-            scale = float(min(grid.spacing[:2]) / grid.spacing[2])
-        # the belief box [b - w, b + w] (within [0, 1]) grown by half a belief cell on each side, at least two
-        # cells wide: every node of the box is then at least half a cell inside. An edge on a node (a belief at an
-        # axis end, or w a multiple of the spacing) leaves a set of zero thickness along the belief axis that the
-        # dissipation erodes: with belief (0, 1) and 5 or 11 belief cells the set grew at 0.9 of the person's speed.
-        # A larger initial set only adds reachable states (monotonicity), so the set stays an over-approximation.
-        sp = grid.spacing[2] if box_spacing is None else float(box_spacing)
-        lo = np.clip(belief[:-1] - self.belief_halfwidth, 0.0, 1.0) - 0.5 * sp
-        hi = np.clip(belief[:-1] + self.belief_halfwidth, 0.0, 1.0) + 0.5 * sp
-        hi = np.maximum(hi, lo + 2.0 * sp)
-        box = grid.box(lo, hi, dims=tuple(range(2, grid.ndim))) * scale
-        return np.minimum(np.maximum(disk, box), self.value_cap(grid))
-
-    def value_cap(self, grid: Grid) -> float:
-        """The largest initial value, m: `VALUE_CAP_CELLS` (x, y) cells of `grid`.
-
-        The belief box's term of the initial values grows by one (x, y) cell per belief cell, to tens of metres
-        along a fine belief axis (25 m at 161 belief cells and 0.2 m). The cap bounds the jumps that the stencils
-        at the narrow band's ends then read (see `VALUE_CAP_CELLS`); it changes no value near the front, and
-        min(V, c) with c > 0 has the same zero level set, which evolves the same way (the Hamiltonian is
-        homogeneous of degree one in the gradient).
-
-        Parameters
-        ----------
-        grid : Grid
-            The prediction's grid.
-
-        Returns
-        -------
-        float
-            VALUE_CAP_CELLS x the largest (x, y) spacing of `grid`, m.
-        """
-        return float(VALUE_CAP_CELLS * max(grid.spacing[:2]))
-
-    def belief_margins(self, grid: Grid, times, raw_sets=None, position=None, belief=None) -> np.ndarray:
-        """The belief-resolution buffer (m) of each set of a prediction on `grid` at `times`.
-
-        Parameters
-        ----------
-        grid : Grid
-            The prediction's grid (its belief spacing is used).
-        times : array_like, shape (T,)
-            Absolute prediction times, s; times[0] is the time of the measurement.
-        raw_sets : sequence of shapely geometries, optional
-            The prediction's raw (margin 0) (x, y) sets, m, clipped to the exact reach disk, length T. The
-            halved estimate needs them, with `position` and `belief`, and solves again at half the belief
-            resolution.
-        position : array_like, shape (2,), optional
-            Measured position, m (halved estimate).
-        belief : numpy.ndarray, shape (K,), optional
-            Current belief (halved estimate).
-
-        Returns
-        -------
-        numpy.ndarray, shape (T,)
-            Zero at times[0]; then `belief_margin` when it was given, else zero when `margin` was given or the
-            belief does not move (γ and the intrinsic rate 0), else the allowance of `belief_estimate` (zero
-            for K = 1).
-
-        Raises
-        ------
-        ModelError
-            When the halved estimate is asked for without `raw_sets`, `position` and `belief`.
-        """
-        t = np.asarray(times, dtype=float)
-        if self.K == 1:
-            return np.zeros(len(t))
-        if self.belief_margin is not None:
-            return np.where(t > t[0], self.belief_margin, 0.0)
-        moving = self.gamma + (0.0 if self.intrinsic is None else float(self.intrinsic.mixing_rate))
-        if self.margin is not None or moving <= 0:
-            return np.zeros(len(t))
-        bound = belief_allowance(float(self.human.speed), t - t[0], float(max(grid.spacing[2:])), moving,
-                                 self.belief_lag_rate)
-        halved = halved_belief_grid(grid) if self.belief_estimate != "bound" else None
-        if halved is None:
-            return bound
-        if raw_sets is None or position is None or belief is None:
-            raise ModelError("the halved belief estimate needs the prediction's raw sets, position and belief")
-        coarse_grid, ratio = halved
-        start = self.initial_values(coarse_grid, position, belief, box_spacing=grid.spacing[2])
-        sol = solve(self.system_for(coarse_grid), coarse_grid, start, t - t[0], self.settings)
-        coarse = clip_to_reach(Occupancy.from_values(coarse_grid, t, sol.values, dims=(0, 1)), position, self.r0,
-                               float(self.human.speed))
-        estimate = halved_allowance(raw_sets, coarse.sets, ratio, bound)
-        return np.minimum(estimate, bound) if self.belief_estimate == "least" else estimate
 
     def solve(self, position, belief, times):
         """The joint-space solution over (x, y, P_1..P_{K-1}).

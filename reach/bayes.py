@@ -25,7 +25,7 @@ import warnings
 import numpy as np
 from numba import njit
 
-from .bafrs import _check_position, _check_times
+from .bafrs_inputs import _check_position, _check_times
 from .beliefs import validate_belief_vector
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory

@@ -28,7 +28,9 @@ SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py",
            "occupancy_from_grid.py", "occupancy_serialisation.py", "polygonal.py", "contours.py", "circumscribed.py",
            "grid_edges.py", "reach_disk.py", "schemes.py", "stencils.py", "cell_hamiltonian.py", "narrowband.py",
            "padded_dissipation.py", "settings.py", "solution.py", "solver.py", "systems.py", "predictor.py",
-           "cache.py", "cache_entries.py", "rigid_motion.py", "heading_view.py", "cache_store.py")
+           "cache.py", "cache_entries.py", "rigid_motion.py", "heading_view.py", "cache_store.py",
+           "bafrs_inputs.py", "bafrs_window.py", "bafrs_defaults.py", "bafrs_initial_values.py",
+           "bafrs_belief_margins.py")
 
 
 def default_cache_dir() -> Path:

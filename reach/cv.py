@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bafrs import _check_position, _check_times
+from .bafrs_inputs import _check_position, _check_times
 from .errors import ModelError
 from .occupancy import Occupancy
 from .predictor import Predictor

@@ -5,7 +5,8 @@ import time as _time
 
 import numpy as np
 
-from .bafrs import _check_position, _check_times, check_initial_radius, window_axis
+from .bafrs_inputs import _check_position, _check_times
+from .bafrs_window import check_initial_radius, window_axis
 from .errors import GridError, ModelError
 from .grid import Grid, check_memory, solve_bytes
 from .grid_edges import apply_edge_policy, check_on_edge, window_pad

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..bafrs import window_axis
+from ..bafrs_window import window_axis
 from ..errors import GridError, ModelError
 from ..grid import Grid
 from ..solver import Settings
