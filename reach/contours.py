@@ -13,6 +13,7 @@ from contourpy import (
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
+from .errors import GridError
 from .polygonal import as_polygonal
 
 #: build contourpy's serial generator directly for finite fields (False: through `contourpy.contour_generator`,
@@ -59,8 +60,22 @@ def contour_set(x, y, z, level: float = 0.0) -> BaseGeometry:
     -------
     shapely.geometry.base.BaseGeometry
         A Polygon or MultiPolygon (m); an empty Polygon when no node has z <= level.
+
+    Raises
+    ------
+    GridError
+        When z is not of shape (len(x), len(y)), or holds NaN (a node whose value is unknown can be neither
+        inside nor outside the set; +-inf are allowed).
     """
     z = np.asarray(z, dtype=float)
+    nx, ny = np.size(x), np.size(y)
+    if z.shape != (nx, ny):
+        raise GridError(f"contour_set: z has shape {z.shape}, expected (len(x), len(y)) = ({nx}, {ny})")
+    nan = np.isnan(z)
+    if nan.any():
+        first = tuple(int(k) for k in np.argwhere(nan)[0])
+        raise GridError(f"contour_set: z holds {int(nan.sum())} NaN value(s), the first at index {first}; "
+                        f"the region z <= level needs a value at every node")
     if not np.any(z <= level):
         return Polygon()
     zt = np.ascontiguousarray(z.T)  # contourpy wants z[y, x]

@@ -7,7 +7,7 @@ import shapely
 from shapely.geometry import MultiPolygon, Point, Polygon
 
 import reach
-from reach import Grid, Occupancy, OccupancyError, contour_set
+from reach import Grid, GridError, Occupancy, OccupancyError, contour_set
 
 
 def _field(grid, f):
@@ -177,3 +177,16 @@ def test_dict_of_the_older_wkt_layout_still_loads():
 def test_bad_occupancy_dicts(d, words):
     with pytest.raises(OccupancyError, match=words):
         Occupancy.from_dict(d)
+
+
+def test_contour_set_refuses_nan_and_a_wrong_shape_with_our_error():
+    x = np.linspace(-1.0, 1.0, 21)
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    z = np.hypot(X, Y) - 0.5
+    assert abs(contour_set(x, x, z).area - np.pi * 0.25) < 0.02   # the valid field still works
+    z[3, 7] = np.nan
+    with pytest.raises(GridError, match=r"1 NaN value\(s\), the first at index \(3, 7\)"):
+        contour_set(x, x, z)
+    with pytest.raises(GridError, match=r"shape \(21, 20\), expected .* \(21, 21\)"):
+        contour_set(x, x, np.zeros((21, 20)))
+    assert issubclass(GridError, ValueError)
