@@ -17,7 +17,7 @@ LEAD_IN = 1.5
 
 @pytest.fixture(scope="module")
 def both():
-    plain = recorded.window_scenarios(scenes=SCENES, windows=2)
+    plain = recorded.window_scenarios(scenes=SCENES, windows=2, clear_for_lead_in=LEAD_IN)
     lead = recorded.window_scenarios(scenes=SCENES, windows=2, lead_in=LEAD_IN)
     return plain, lead
 

@@ -20,7 +20,9 @@ Choosing a window (`find_windows`), per scene, deterministic (no randomness):
 2. along that path at `approach_speed` (m/s, the robot's cruise), a person "meets" the robot when their
    centre-to-centre distance drops below `meet_distance` (m) while the robot is still walking the path;
 3. a candidate is kept when at least one person meets the robot and nobody is within `clear_start` (m) of the
-   start during the first second; its people are those who come within `include_distance` (m) of the path, the
+   start, nor of the robot walking its path, during the first second (`safeplan.recorded.clear_start`: the
+   distance from the start is exact, on the tracks as the scenario replays them, extended by the lead-in the
+   window is chosen for: `find_windows(lead_in=...)`, `window_scenarios(clear_for_lead_in=...)`); its people are those who come within `include_distance` (m) of the path, the
    `max_humans` nearest to it if there are more (the crowd is *thinned*: the others are left out of the episode,
    which happens in the dense student scenes; `Window.thinned` counts them); the score is the number met minus
    the number left out, then the number met, then fewer people;
@@ -31,7 +33,9 @@ The people in a window's scenario are those present during [t0 - 1 s, t0 + durat
 `lead_in` > 0 (s), every included track whose first annotated sample falls after t0 - 1 s is extended backward
 by `lead_in` seconds at its first observed velocity (`extend_backward`, module `safeplan.recorded.lead_in`), so
 that the person walks into view instead of appearing next to the robot; the recorded samples are kept as they
-are, and the window's key and label carry the lead-in.
+are, and the window's key and label carry the lead-in. The windows are chosen clear for the lead-in
+(`clear_for_lead_in`, by default the lead-in itself); runs with and without a lead-in that give the same
+`clear_for_lead_in` share their windows, because a window clear for a lead-in is clear for every shorter one.
 
 `window_scenarios(**params)` is what a sweep file's `[[recorded]]` table calls. The tables of the benchmark (per
 scene and overall: success, collisions, minimum distance, time to goal, coverage of the true future positions

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .clear_start import CLEAR_SECONDS, closest_to_start, early_samples, window_samples
 from .ethucy import SCENES, Recording, RecordingError, load_recording
-from .lead_in import extend_backward
 
 #: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 41 belief cells cut the
 #: belief-resolution allowance of `reach.belief_resolution.belief_allowance` to 0.25 m per m/s of walking speed at
@@ -81,7 +81,7 @@ def _distance_to_segment(points, a, b) -> np.ndarray:
 def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_length: float = 6.0,
                  approach_speed: float = 0.8, n_angles: int = 6, stride: float = 4.0, meet_distance: float = 1.0,
                  clear_start: float = 1.0, include_distance: float = 4.0, max_humans: int = 8,
-                 dt: float = 0.2) -> list:
+                 dt: float = 0.2, lead_in: float = 0.0) -> list:
     """The chosen windows of one recording (the procedure: see the `safeplan.recorded` package docstring).
 
     Parameters
@@ -103,13 +103,19 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
     meet_distance : float
         Centre-to-centre distance below which a person meets the robot, m.
     clear_start : float
-        Nobody may be this close to the start during the first second, m.
+        Nobody may be this close to the start, nor to the robot walking its path, during the first second, m
+        (`safeplan.recorded.clear_start`).
     include_distance : float
         People coming this close to the path are included, m.
     max_humans : int
         Most people included (the nearest to the path).
     dt : float
-        Time step of the checks, s.
+        Time step of the meeting checks, s (the distance from the start is computed exactly).
+    lead_in : float
+        The lead-in the windows must be clear for, s: the clear-start check covers the tracks extended backward
+        by this many seconds as `window_scenarios(lead_in=...)` replays them (0: as recorded). A window clear for
+        a lead-in is clear for every shorter one (the extension of a shorter lead-in is part of the longer one),
+        as recorded included.
 
     Returns
     -------
@@ -132,7 +138,8 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
         c = np.median(pts, axis=0)
         times = np.arange(t0, t1 + 1e-9, dt)
         tracks = [(tr.pid, on, tr.position_at(times)) for tr in near for on in [tr.present(times)] if on.any()]
-        early = (times - t0) <= 1.0
+        early = (times - t0) <= CLEAR_SECONDS
+        replayed_early = early_samples(near, float(t0), duration, rec.step, lead_in)
         best = None
         for k in range(2 * n_angles):
             th = math.pi * k / n_angles
@@ -142,6 +149,8 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
                 continue
             r = _path_positions(s, g, approach_speed, times)
             walking = (times - t0) * approach_speed <= path_length + 1e-9
+            if closest_to_start(s, replayed_early) < clear_start:
+                continue
             met, people, blocked = 0, [], False
             for pid, on, h in tracks:
                 d = np.hypot(*(h - r).T)
@@ -180,7 +189,7 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
                      sigma: float = 0.3, prior=(0.9, 0.1), model_speed: float | str = "p90",
                      sensing_range: float = 5.0, max_humans: int = 6, include_distance: float = 4.0,
                      meet_distance: float = 1.0, stride: float = 4.0, n_angles: int = 6, delta: float = 0.1,
-                     r0: float = 0.2, lead_in: float = 0.0) -> list:
+                     r0: float = 0.2, lead_in: float = 0.0, clear_for_lead_in: float | None = None) -> list:
     """The scenarios of the benchmark: up to `windows` windows per scene.
 
     Every setting not listed here is in the scenario dict and can be changed with a sweep's `set`.
@@ -233,6 +242,11 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
         into view instead of appearing where the recording starts to annotate them; the recorded samples are
         kept as they are, the behaviour's `source` says that the track was extended, and the window's key and
         label carry the lead-in (episode ids of lead-in runs never equal those without).
+    clear_for_lead_in : float, optional
+        The lead-in the windows are chosen clear for, s, from `lead_in` (the default) up to `duration`: nobody,
+        as replayed with this lead-in, comes within 1 m of the robot's start during the first second
+        (`find_windows`). Runs with and without a lead-in share their windows when both give the same value
+        (the shipped `recorded_loop*` sweeps: 1.5); a window's key and label do not depend on it.
 
     Returns
     -------
@@ -261,6 +275,12 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
             or not 0 <= lead_in <= duration:
         raise RecordingError(f"lead_in: must be a number of seconds from 0 to the duration ({duration:g} s), "
                              f"got {lead_in!r}")
+    if clear_for_lead_in is None:
+        clear_for_lead_in = lead_in
+    if isinstance(clear_for_lead_in, bool) or not isinstance(clear_for_lead_in, (int, float)) \
+            or not math.isfinite(clear_for_lead_in) or not lead_in <= clear_for_lead_in <= duration:
+        raise RecordingError(f"clear_for_lead_in: must be a number of seconds from the lead-in ({lead_in:g} s) to "
+                             f"the duration ({duration:g} s), got {clear_for_lead_in!r}")
     prior = [float(p) for p in prior]
     if len(prior) != 2 or min(prior) < 0 or abs(sum(prior) - 1) > 1e-9:
         raise RecordingError(f"prior: must be (P(rational), P(irrational)) summing to one, got {prior!r}")
@@ -270,7 +290,8 @@ def window_scenarios(scenes=None, windows: int = 2, duration: float = 12.0, data
         v_model = _model_speed(rec, model_speed)
         found = find_windows(rec, windows=windows, duration=duration, path_length=path_length,
                              approach_speed=0.8 * robot_speed, n_angles=n_angles, stride=stride,
-                             meet_distance=meet_distance, include_distance=include_distance, max_humans=max_humans)
+                             meet_distance=meet_distance, include_distance=include_distance, max_humans=max_humans,
+                             lead_in=float(clear_for_lead_in))
         for k, w in enumerate(found):
             data_ = _scenario_dict(rec, w, duration, robot_speed, omega_max, sigma, prior, v_model, sensing_range,
                                    delta, r0, float(lead_in))
@@ -310,14 +331,13 @@ def _scenario_dict(rec: Recording, w: dict, duration: float, robot_speed: float,
     pts = [np.asarray(w["start"][:2]), np.asarray(w["goal"])]
     for pid in w["people"]:
         tr = by_id[pid]
-        keep = (tr.times >= t0 - 1.0 - rec.step) & (tr.times <= t0 + duration + 2.0 + rec.step)
-        t, p = tr.times[keep] - t0, tr.positions[keep]
+        t, p, _ = window_samples(tr.times, tr.positions, t0, duration, rec.step)
         if len(t) < 2:
             continue
         source = f"{Path(rec.path).name} pedestrian {pid}"
-        if lead_in > 0 and tr.times[0] > t0 - 1.0 + 1e-9:
-            first = float(t[0])
-            t, p, v0 = extend_backward(t, p, lead_in, rec.step)
+        first = float(t[0])
+        t, p, v0 = window_samples(tr.times, tr.positions, t0, duration, rec.step, lead_in)
+        if v0 is not None:
             source += (f", extended backward {lead_in:g} s from its first sample (t = {first:.2f} s) at its first "
                        f"velocity ({v0[0]:.3f}, {v0[1]:.3f}) m/s")
         v = float(np.max(np.hypot(*np.diff(p, axis=0).T) / np.diff(t)))
