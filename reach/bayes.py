@@ -15,6 +15,9 @@ The grid ends the computation: probability that moves off it is lost. A set is c
 output time at which it comes within `reach.grid_edges.EDGE_CELLS` cells of the grid's edge or more than
 `LOST_MASS_TOL` of the probability has left the grid; `on_edge` then raises or marks, as for the other
 predictors.
+
+The Numba kernels of the propagation are `reach.bayes_kernels`, the threshold of the smallest set
+`reach.smallest_mass_set`; their names stay importable from here.
 """
 from __future__ import annotations
 
@@ -23,19 +26,20 @@ import time
 import warnings
 
 import numpy as np
-from numba import njit
 
+from .angles import TWO_PI
 from .bafrs_inputs import _check_position, _check_times
+from .bayes_kernels import _advect, _splat_points
 from .beliefs import validate_belief_vector
+from .contours import contour_set
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory
-from .angles import TWO_PI
+from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .human_model import HumanModel
 from .montecarlo import DEFAULT_HEADING_DT
-from .contours import contour_set
-from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
+from .smallest_mass_set import mass_threshold
 
 _TIME_TOL = 1e-9
 #: Probability (of a total of one) that may leave the grid before a prediction counts as cut by its edge.
@@ -43,88 +47,6 @@ LOST_MASS_TOL = 1e-6
 #: Cells by which the smallest `mass` set may reach beyond the reachable disk r0 + v t (bilinear splatting of the
 #: start and of each move; measured: at most 1.6 cells at 0.1 m cells, 0.4 at 0.05 m, 0.3 at 0.025 m).
 SPLAT_SPREAD = 2.0
-
-
-@njit(cache=True)
-def _advect(mass, weights, di, dj, fx, fy, out):
-    """One move of every cell's mass along every heading with bilinear splatting; returns the mass that left.
-
-    mass (nx, ny); weights (nx, ny, H) the heading probabilities of each cell (rows sum to one); the move along
-    heading h is (di[h] + fx[h], dj[h] + fy[h]) cells, with 0 <= fx, fy < 1. `out` (nx, ny) is overwritten.
-    """
-    nx, ny = mass.shape
-    n_h = weights.shape[2]
-    out[:, :] = 0.0
-    lost = 0.0
-    for i in range(nx):
-        for j in range(ny):
-            m = mass[i, j]
-            if m == 0.0:
-                continue
-            for h in range(n_h):
-                w = m * weights[i, j, h]
-                if w == 0.0:
-                    continue
-                i0 = i + di[h]
-                j0 = j + dj[h]
-                ax = fx[h]
-                ay = fy[h]
-                for ci in range(2):
-                    ii = i0 + ci
-                    wx = ax if ci == 1 else 1.0 - ax
-                    for cj in range(2):
-                        jj = j0 + cj
-                        part = w * wx * (ay if cj == 1 else 1.0 - ay)
-                        if 0 <= ii < nx and 0 <= jj < ny:
-                            out[ii, jj] += part
-                        else:
-                            lost += part
-    return lost
-
-
-@njit(cache=True)
-def _splat_points(px, py, w, x0, y0, dx, dy, out):
-    """Add point masses w at (px, py) (metres) bilinearly onto the grid with origin (x0, y0) and spacing (dx, dy)."""
-    nx, ny = out.shape
-    for n in range(px.shape[0]):
-        fx = (px[n] - x0) / dx
-        fy = (py[n] - y0) / dy
-        i0 = int(math.floor(fx))
-        j0 = int(math.floor(fy))
-        ax = fx - i0
-        ay = fy - j0
-        for ci in range(2):
-            for cj in range(2):
-                ii = i0 + ci
-                jj = j0 + cj
-                if 0 <= ii < nx and 0 <= jj < ny:
-                    out[ii, jj] += w[n] * (ax if ci == 1 else 1.0 - ax) * (ay if cj == 1 else 1.0 - ay)
-
-
-def mass_threshold(probs, mass: float) -> float:
-    """ε such that {probs >= ε} is the smallest set of cells holding `mass` (of a total of one).
-
-    Parameters
-    ----------
-    probs : array_like
-        Probability of each cell (any shape), non-negative, summing to at most one.
-    mass : float
-        The probability the set must hold, in (0, 1).
-
-    Returns
-    -------
-    float
-        The value at which the cumulative sum of the values sorted in decreasing order first reaches `mass`.
-        If the cells hold less than `mass` in total (mass left the grid), the smallest positive value (the
-        whole support); 0 when no value is positive.
-    """
-    p = np.sort(np.asarray(probs, dtype=float).ravel())[::-1]
-    cum = np.cumsum(p)
-    k = int(np.searchsorted(cum, mass * (1 - 1e-12)))
-    if k >= len(p):
-        positive = p[p > 0]
-        return float(positive[-1]) if len(positive) else 0.0
-    return float(p[k])
 
 
 class BayesPredictor(Predictor):
@@ -213,7 +135,7 @@ class BayesPredictor(Predictor):
             return self.grid
         # bilinear splatting spreads the smallest `mass` set up to about two cells beyond the reachable disk
         half = self.initial_radius + self.human.speed * horizon + window_pad(self.margin, self.cell, SPLAT_SPREAD)
-        n_half = max(3, int(math.ceil(half / self.cell)))
+        n_half = max(3, math.ceil(half / self.cell))
         check_memory(8.0 * (2 * n_half + 1) ** 2, f"the window of a {horizon:g} s Bayesian prediction "
                                                    f"(one float64 array)")
         extent = n_half * self.cell
@@ -225,7 +147,7 @@ class BayesPredictor(Predictor):
         ring = TWO_PI * self.human.speed * self.dt / (0.5 * float(spacing.min()))
         scale = getattr(self.human, "min_angular_scale", None)
         narrow = 6.0 / scale if scale else 64
-        n = int(math.ceil(max(32, ring, narrow) / 8.0)) * 8
+        n = math.ceil(max(32, ring, narrow) / 8.0) * 8
         return min(n, 720)
 
     def _initial(self, grid: Grid, position: np.ndarray) -> np.ndarray:
@@ -235,7 +157,7 @@ class BayesPredictor(Predictor):
         r0 = self.initial_radius
         if r0 > 0:
             step = min(dx, dy) / 4
-            k = int(math.ceil(r0 / step))
+            k = math.ceil(r0 / step)
             offs = step * np.arange(-k, k + 1)
             ox, oy = np.meshgrid(offs, offs, indexing="ij")
             inside = ox ** 2 + oy ** 2 <= r0 ** 2
@@ -333,7 +255,7 @@ class BayesPredictor(Predictor):
         t_lik = time.perf_counter()
         full_step = offsets(model.speed * self.dt)
         start = self._initial(grid, pos)
-        n_steps = int(math.floor((t[-1] - t[0]) / self.dt + _TIME_TOL))
+        n_steps = math.floor((t[-1] - t[0]) / self.dt + _TIME_TOL)
         out = np.empty((n_k, len(t)) + grid.shape)
         lost_out = np.zeros((n_k, len(t)))
         scratch = np.empty(grid.shape)
@@ -342,7 +264,7 @@ class BayesPredictor(Predictor):
             lost = 0.0
             step_index = 0
             for i, ti in enumerate(t):
-                target = int(math.floor((ti - t[0]) / self.dt + _TIME_TOL))
+                target = math.floor((ti - t[0]) / self.dt + _TIME_TOL)
                 while step_index < min(target, n_steps):
                     nxt = np.empty(grid.shape)
                     lost += _advect(current, weights[k], *full_step, nxt)

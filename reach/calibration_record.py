@@ -4,16 +4,17 @@
 
 A calibration made with coverage "every_group" (`reach.group_conformal`) also records its groups, their sample
 counts and their own quantiles per look-ahead; files written before those keys existed load as "pooled".
+The TOML writing and the checks of the group keys are `reach.calibration_file`.
 """
 from __future__ import annotations
 
-import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .calibration_file import _group_keys, _is_number, _to_toml, _toml_value
 from .calibration_kinds import PREDICTORS, RELATIVE_SPEED, check_kind
 from .conformal import (
     CalibrationError,
@@ -24,8 +25,8 @@ from .conformal import (
     wilson_interval,
 )
 from .group_conformal import COVERAGES
-from .rational_irrational_human import RationalIrrationalHuman
 from .online import OnlinePredictor
+from .rational_irrational_human import RationalIrrationalHuman
 from .speed_band import RelativeSpeedBand, SpeedBandError
 
 
@@ -372,58 +373,5 @@ class Calibration:
                    speed_band=tuple(float(x) for x in band), **groups)
 
 
-def _is_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool)
-
-
-def _group_keys(raw: dict, source: str, n_margins: int) -> dict:
-    """The keys coverage, groups, group_samples and group_margins of a calibration file, checked (absent in
-    files of pooled calibrations and in files written before they existed: "pooled", no groups)."""
-    coverage = raw.get("coverage", "pooled")
-    if coverage not in COVERAGES:
-        raise CalibrationError(f"{source}: coverage = {coverage!r} is not one of {list(COVERAGES)}")
-    groups = raw.get("groups", [])
-    if not isinstance(groups, list) or not all(isinstance(g, str) and g for g in groups):
-        raise CalibrationError(f"{source}: groups must be a list of non-empty strings, got {groups!r}")
-    counts = raw.get("group_samples", [])
-    if not isinstance(counts, list) or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0
-                                               for n in counts):
-        raise CalibrationError(f"{source}: group_samples must be a list of sample counts, got {counts!r}")
-    rows = raw.get("group_margins", [])
-    if not isinstance(rows, list) or not all(isinstance(r, list) and all(_is_number(x) for x in r) for r in rows):
-        raise CalibrationError(f"{source}: group_margins must be a list of lists of numbers, got {rows!r}")
-    if not len(groups) == len(counts) == len(rows):
-        raise CalibrationError(f"{source}: groups ({len(groups)}), group_samples ({len(counts)}) and "
-                               f"group_margins ({len(rows)}) must have one entry per group")
-    for g, r in zip(groups, rows):
-        if len(r) != n_margins:
-            raise CalibrationError(f"{source}: group_margins of group {g!r} has {len(r)} entries, margins "
-                                   f"{n_margins}")
-    if coverage == "every_group" and not groups:
-        raise CalibrationError(f"{source}: coverage = 'every_group' needs groups, group_samples and group_margins")
-    return {"coverage": coverage, "groups": tuple(groups), "group_samples": tuple(counts),
-                "group_margins": tuple(tuple(float(x) for x in r) for r in rows)}
-
-
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return ("inf" if v > 0 else "-inf") if math.isinf(v) else ("nan" if math.isnan(v) else repr(v))
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise CalibrationError(f"cannot write {v!r} to a calibration file")
-
-
-def _to_toml(d: dict) -> str:
-    lines = ["# safeplan / reach calibration (reach.Calibration.load reads it)"]
-    tables = {k: v for k, v in d.items() if isinstance(v, dict)}
-    lines += [f"{k} = {_toml_value(v)}" for k, v in d.items() if not isinstance(v, dict)]
-    for name, t in tables.items():
-        lines += ["", f"[{name}]"] + [f"{k} = {_toml_value(v)}" for k, v in t.items()]
-    return "\n".join(lines) + "\n"
-
+# moved to reach.calibration_file, importable from here as before
+_MOVED = (_is_number, _toml_value)

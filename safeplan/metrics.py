@@ -31,6 +31,10 @@ radius, rho_i the person's; the episode ends at T = t_M. All distances are metre
 
 The metrics read the episode's typed `safeplan.scenario.Scenario` (`episode.scenario`): robot radius, goal and
 goal tolerance, `run.personal_space`, `predictor.r0` and each person's model speed.
+
+The metrics live by family in `safeplan.metrics_proximity` (distances to people), `safeplan.metrics_path` (the
+robot's path) and `safeplan.metrics_prediction` (coverage, conservativeness); every name stays importable from
+here.
 """
 from __future__ import annotations
 
@@ -38,182 +42,28 @@ import math
 
 import numpy as np
 
-from reach import reach_disk
+from .metrics_path import GOAL_SLACK, goal_time, jerk, path_length, resampled_positions
+from .metrics_prediction import conservativeness, coverage, coverage_pairs
+from .metrics_proximity import (
+    _interp,
+    _present_at,
+    _segment_min,
+    first_time_within,
+    min_distance,
+    relative_motion,
+    robot_positions_at,
+    time_within,
+)
 
-from .robot import arc_displacement
+__all__ = ["CONTACT_SLACK", "GOAL_SLACK", "METRICS", "compute_metrics", "conservativeness", "coverage",
+           "coverage_pairs", "first_time_within", "format_table", "goal_time", "jerk", "min_distance",
+           "path_length", "relative_motion", "resampled_positions", "robot_positions_at", "summary",
+           "time_within", "transpose_table"]
+# private helpers moved to safeplan.metrics_proximity, importable from here as before
+_MOVED = (_interp, _present_at, _segment_min)
 
-
-#: Metres added to the goal tolerance when scoring a log: the simulator ends an episode where the chord between
-#: two logged states crosses the tolerance circle, and the arc there may lie outside it by up to its sagitta
-#: (under 0.5 mm at the default limits).
-GOAL_SLACK = 1e-3
 #: Metres added to R + rho when scoring contacts: an episode stopped at the first contact ends touching.
 CONTACT_SLACK = 1e-6
-
-
-# -- geometry of the logged trajectories ------------------------------------------------------------------
-
-def robot_positions_at(times, states, controls, query) -> np.ndarray:
-    """Exact robot positions (Q, 2) at `query` times from a log (times (M,), states (M, >=3), controls (M-1, 2))."""
-    times = np.asarray(times, dtype=float)
-    states = np.asarray(states, dtype=float)
-    controls = np.asarray(controls, dtype=float).reshape(-1, 2)
-    q = np.clip(np.asarray(query, dtype=float).reshape(-1), times[0], times[-1])
-    if len(controls) == 0:
-        return np.repeat(states[:1, :2], len(q), axis=0)
-    j = np.clip(np.searchsorted(times, q, side="right") - 1, 0, len(controls) - 1)
-    dx, dy, _ = arc_displacement(states[j, 2], controls[j, 0], controls[j, 1], q - times[j])
-    return np.column_stack([states[j, 0] + dx, states[j, 1] + dy])
-
-
-def _interp(times, values, query):
-    return np.stack([np.interp(query, times, values[:, k]) for k in range(values.shape[1])], axis=-1)
-
-
-def relative_motion(times, states, controls, human_times, human_positions, human_active=None, t_end=None):
-    """The robot-minus-person relative position on every interval of the merged knot grid within [t0, t_end].
-
-    Returns (grid (G,), rel (G, 2) = r - h at the grid, sagitta (G-1,), present (G-1,) bool: the person is there
-    over the whole interval). Between grid points both the robot's chord and the person move linearly.
-    """
-    times = np.asarray(times, dtype=float)
-    t0 = times[0]
-    t1 = times[-1] if t_end is None else min(float(t_end), times[-1])
-    ht = np.asarray(human_times, dtype=float)
-    hp = np.asarray(human_positions, dtype=float)
-    grid = np.unique(np.concatenate([times[(times >= t0) & (times <= t1)], ht[(ht > t0) & (ht < t1)], [t0, t1]]))
-    r = robot_positions_at(times, states, controls, grid)
-    h = _interp(ht, hp, grid)
-    rel = r - h
-    controls = np.asarray(controls, dtype=float).reshape(-1, 2)
-    if len(grid) > 1 and len(controls):
-        mid = (grid[:-1] + grid[1:]) / 2
-        j = np.clip(np.searchsorted(times, mid, side="right") - 1, 0, len(controls) - 1)
-        dur = np.diff(grid)
-        arc = controls[j, 0] * dur
-        turn = np.abs(controls[j, 1] * dur)
-        sag = np.where(turn > 1e-12, arc * 2 * np.sin(turn / 4) ** 2 / np.maximum(turn, 1e-12), 0.0)
-    else:
-        sag = np.zeros(max(len(grid) - 1, 0))
-    if human_active is None:
-        present = np.ones(max(len(grid) - 1, 0), dtype=bool)
-    else:
-        act = np.asarray(human_active, dtype=float)
-        a = np.interp(grid, ht, act) >= 1.0 - 1e-9
-        present = a[:-1] & a[1:]
-    return grid, rel, sag, present
-
-
-def _present_at(t: float, human_times, human_active) -> bool:
-    """Whether the person is present at time t (s) (always, when there is no presence record)."""
-    if human_active is None:
-        return True
-    return bool(np.interp(t, np.asarray(human_times, dtype=float), np.asarray(human_active, dtype=float))
-                >= 1.0 - 1e-9)
-
-
-def _segment_min(p, q):
-    """Minimum over tau in [0, 1] of |p + tau (q - p)| for rows p, q (N, 2): (distance (N,), tau (N,))."""
-    d = q - p
-    dd = np.einsum("ij,ij->i", d, d)
-    tau = np.where(dd > 0, np.clip(-np.einsum("ij,ij->i", p, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0), 0.0)
-    closest = p + tau[:, None] * d
-    return np.hypot(closest[:, 0], closest[:, 1]), tau
-
-
-def min_distance(times, states, controls, human_times, human_positions, human_active=None, t_end=None):
-    """(distance, time): the continuous-time minimum of the centre-to-centre distance (m) minus the sagitta
-    bound, and when it happens; (inf, nan) if the person is never present."""
-    grid, rel, sag, present = relative_motion(times, states, controls, human_times, human_positions,
-                                              human_active, t_end)
-    if len(grid) < 2:  # a log of one time (an episode that ended at its start): the distance then
-        if len(grid) == 1 and _present_at(grid[0], human_times, human_active):
-            return float(np.hypot(*rel[0])), float(grid[0])
-        return math.inf, math.nan
-    dist, tau = _segment_min(rel[:-1], rel[1:])
-    dist = np.where(present, dist - sag, np.inf)
-    if not np.any(np.isfinite(dist)):
-        return math.inf, math.nan
-    k = int(np.argmin(dist))
-    return float(max(dist[k], 0.0)), float(grid[k] + tau[k] * (grid[k + 1] - grid[k]))
-
-
-def first_time_within(times, states, controls, human_times, human_positions, distance: float,
-                      human_active=None, t_end=None):
-    """The first time (s) the centre-to-centre distance drops below `distance` (continuous), or None."""
-    grid, rel, sag, present = relative_motion(times, states, controls, human_times, human_positions,
-                                              human_active, t_end)
-    if len(grid) < 2:  # a log of one time (an episode that ended at its start): within then, or never
-        if len(grid) == 1 and _present_at(grid[0], human_times, human_active) and np.hypot(*rel[0]) < distance:
-            return float(grid[0])
-        return None
-    dist, _ = _segment_min(rel[:-1], rel[1:])
-    hit = np.flatnonzero(present & (dist - sag < distance))
-    if len(hit) == 0:
-        return None
-    k = int(hit[0])
-    p, d = rel[k], rel[k + 1] - rel[k]
-    a, b, c = d @ d, 2 * p @ d, p @ p - (distance + sag[k]) ** 2
-    if c <= 0 or a <= 0:
-        tau = 0.0
-    else:
-        disc = max(b * b - 4 * a * c, 0.0)
-        tau = min(max((-b - math.sqrt(disc)) / (2 * a), 0.0), 1.0)
-    return float(grid[k] + tau * (grid[k + 1] - grid[k]))
-
-
-def time_within(times, states, controls, human_times, human_positions, distance: float, human_active=None,
-                t_end=None) -> float:
-    """Total time (s) with the centre-to-centre distance below `distance`, exact per linear interval."""
-    grid, rel, _, present = relative_motion(times, states, controls, human_times, human_positions,
-                                            human_active, t_end)
-    if len(grid) < 2 or distance <= 0:
-        return 0.0
-    p = rel[:-1]
-    d = rel[1:] - rel[:-1]
-    a = np.einsum("ij,ij->i", d, d)
-    b = 2 * np.einsum("ij,ij->i", p, d)
-    c = np.einsum("ij,ij->i", p, p) - distance ** 2
-    frac = np.zeros(len(p))
-    flat = a <= 1e-18
-    frac[flat] = (c[flat] < 0).astype(float)
-    disc = b * b - 4 * a * c
-    ok = ~flat & (disc > 0)
-    sq = np.sqrt(np.where(ok, disc, 0.0))
-    lo = np.clip((-b - sq) / np.where(ok, 2 * a, 1.0), 0.0, 1.0)
-    hi = np.clip((-b + sq) / np.where(ok, 2 * a, 1.0), 0.0, 1.0)
-    frac[ok] = (hi - lo)[ok]
-    return float(np.sum(frac * np.diff(grid) * present))
-
-
-def path_length(times, controls) -> float:
-    """Exact arc length (m): sum_j v_j (t_{j+1} - t_j)."""
-    controls = np.asarray(controls, dtype=float).reshape(-1, 2)
-    return float(np.sum(controls[:, 0] * np.diff(np.asarray(times, dtype=float))))
-
-
-def jerk(positions, h: float) -> float:
-    """Mean magnitude (m/s^3) of the third finite difference of positions (K, 2) sampled every h seconds."""
-    p = np.asarray(positions, dtype=float)
-    if len(p) < 4:
-        return 0.0
-    j = (p[3:] - 3 * p[2:-1] + 3 * p[1:-2] - p[:-3]) / h ** 3
-    return float(np.mean(np.hypot(j[:, 0], j[:, 1])))
-
-
-def resampled_positions(times, states, controls, h: float) -> np.ndarray:
-    """Exact robot positions every h seconds on [t0, T] (the last sample at or before T)."""
-    times = np.asarray(times, dtype=float)
-    n = int(math.floor((times[-1] - times[0]) / h + 1e-9))
-    return robot_positions_at(times, states, controls, times[0] + h * np.arange(n + 1))
-
-
-def goal_time(times, states, controls, goal, tolerance: float):
-    """The first time (s) the robot centre is within `tolerance` of `goal` (continuous, on the chords), or None."""
-    times = np.asarray(times, dtype=float)
-    g = np.asarray(goal, dtype=float)
-    return first_time_within(times, states, controls, times, np.repeat(g[None, :], len(times), axis=0),
-                             tolerance + GOAL_SLACK)
 
 
 def summary(values) -> dict:
@@ -222,78 +72,6 @@ def summary(values) -> dict:
     if len(v) == 0:
         return {"mean": None, "max": None}
     return {"mean": float(v.mean()), "max": float(v.max())}
-
-
-# -- the predictor metrics ----------------------------------------------------------------------------------
-
-def coverage_pairs(episode):
-    """Per (step, person, predicted time tau > t_k) with the person present at tau:
-    rows (t_k, i, tau, inside, area, frs_area)."""
-    rows = []
-    sc = episode.scenario
-    r0 = float(sc.predictor.r0)
-    for step in episode.steps:
-        for i, hs in enumerate(step.humans):
-            occ = hs.occupancy
-            if occ is None:
-                continue
-            v = float(sc.humans[i].model.speed)
-            for j in range(1, len(occ.times)):
-                tau = float(occ.times[j])
-                if tau > episode.human_times[-1] + 1e-9 or not episode.human_present(i, tau):
-                    continue
-                p = episode.human_position(i, tau)
-                inside = bool(occ.contains(p[None, :], tau)[0])
-                area = float(occ.sets[j].area)
-                frs = reach_disk(p, r0 + v * (tau - step.t)).area     # the centre does not change the area
-                rows.append((step.t, i, tau, inside, area, frs))
-    return rows
-
-
-def coverage(episode) -> float | None:
-    """Share of the true future positions inside the predicted set at their time (see the module docstring).
-
-    Over every pair (step k, person i, predicted time tau > t_k) with the person present at tau: the fraction
-    with h_i(tau) inside the predicted set at tau.
-
-    Parameters
-    ----------
-    episode : safeplan.Episode
-        A logged episode with its predictions.
-
-    Returns
-    -------
-    float or None
-        The share, in [0, 1]; None when there is no such pair (nothing was predicted).
-    """
-    rows = coverage_pairs(episode)
-    if not rows:
-        return None
-    return float(np.mean([r[3] for r in rows]))
-
-
-def conservativeness(episode) -> float | None:
-    """Mean predicted area over the full FRS area at the same time (see the module docstring).
-
-    sum over the coverage pairs of area(set at tau) / sum of area(reach_disk(r0 + v_i (tau - t_k))), the disk
-    of a person of model speed v_i (m/s) grown from a disk of radius `predictor.r0` (m); area-weighted, so the
-    long look-aheads dominate.
-
-    Parameters
-    ----------
-    episode : safeplan.Episode
-        A logged episode with its predictions.
-
-    Returns
-    -------
-    float or None
-        The ratio (1 for the full FRS clipped to that disk, smaller for tighter predictors); None when there is
-        no pair.
-    """
-    rows = coverage_pairs(episode)
-    if not rows:
-        return None
-    return float(sum(r[4] for r in rows) / sum(r[5] for r in rows))
 
 
 # -- the per-episode table ------------------------------------------------------------------------------------
