@@ -42,7 +42,8 @@ from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
-from .solver import Settings, default_margin, solve
+from .solver import Settings, solve
+from .xy_margin import belief_buffers, check_xy_margin, xy_margin
 
 # the names that lived here before the module was split by idea, importable from here as before (reach.frs,
 # reach.bayes, reach.cv, reach.cache and reach.analysis import some of them from here)
@@ -91,7 +92,13 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
     margin : float, optional
-        Outward buffer of every set for the (x, y) resolution, m; default `reach.default_margin` (one xy cell).
+        Outward buffer of every set for the (x, y) resolution, m; default the margin of `xy_margin`.
+    xy_margin : {"cell", "shared"}
+        How the (x, y) resolution is covered (`reach.xy_margin`): "cell" grows every set by one xy cell in set
+        mode, half a cell in tube mode (`reach.default_margin`), then by the belief allowance; "shared" grows the
+        set at each time by the larger of that cell margin and `reach.xy_margin.XY_SHARED_CELLS` cells plus the
+        belief allowance (measured to cover the xy and belief lags together, benchmarks/study_bafrs_xy_margin.py).
+        Ignored when `margin` is given.
     belief_margin : float, optional
         Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
         the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the
@@ -142,8 +149,9 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
                  clip: bool = True, belief_margin: float | None = None,
-                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "bound"):
+                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "bound", xy_margin: str = "cell"):
         self.on_edge = check_on_edge(on_edge)
+        self.xy_margin = check_xy_margin(xy_margin)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
         if not (np.isfinite(delta) and delta >= 0):
@@ -314,7 +322,7 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         sol = self.solve(position, belief, times)
         t = _check_times(times)
         t2, c2 = _time.perf_counter(), _time.process_time()
-        margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
+        margin = xy_margin(sol.grid, self.settings.mode, self.xy_margin) if self.margin is None else self.margin
         x, b = _check_position(position), validate_belief_vector(belief, self.K)
         raw = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1))
         occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
@@ -323,6 +331,8 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                                     x, b)
         self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
         self.last_belief_margins = extra
+        if self.margin is None:  # with xy_margin="shared" at least the rest of the cell margin
+            extra = belief_buffers(sol.grid, self.settings.mode, self.xy_margin, extra)
         if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
             occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
