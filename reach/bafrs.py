@@ -325,16 +325,19 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         margin = xy_margin(sol.grid, self.settings.mode, self.xy_margin) if self.margin is None else self.margin
         x, b = _check_position(position), validate_belief_vector(belief, self.K)
         raw = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1))
-        occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
         c3 = _time.process_time()
         extra = self.belief_margins(sol.grid, t, clip_to_reach(raw, x, self.r0, float(self.human.speed)).sets,
                                     x, b)
         self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
         self.last_belief_margins = extra
-        if self.margin is None:  # with xy_margin="shared" at least the rest of the cell margin
-            extra = belief_buffers(sol.grid, self.settings.mode, self.xy_margin, extra)
-        if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
-            occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
+        if self.margin is None and self.xy_margin != "cell":
+            # one buffer per time: the larger of the cell margin and the shared margin + the belief allowance
+            total = margin + belief_buffers(sol.grid, self.settings.mode, self.xy_margin, extra)
+            occ = raw.replace_sets([grown_simplified(g, float(d), 0.0) for g, d in zip(raw.sets, total)])
+        else:
+            occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
+            if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
+                occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
         edge = Occupancy.first_edge_time(sol.grid, t, sol.values, dims=(0, 1))
         empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]

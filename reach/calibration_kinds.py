@@ -19,12 +19,15 @@ from .solver import Settings
 #: set's coverage comes from the conformal margins, computed on the scores of the sets as solved, so they take up
 #: the numerical lag of the coarse belief grid (11 cells) together with the model's error; the allowance, a bound
 #: for the worst model (about 0.7 v t on 11 belief cells), would only add area. Files written before the option
-#: existed load with 0 too.
+#: existed load with 0 too. They keep the xy margin they were fitted with (`xy_margin`, `reach.xy_margin`): "cell"
+#: for files that do not record it, whatever the predictor's default.
 PREDICTORS = {
     "bafrs": (lambda m, o: BAFRSPredictor(m, delta=o["delta"], gamma=o["gamma"], r0=o["r0"], cell=o["cell"],
                                           belief_cells=o["belief_cells"], settings=_bafrs_settings(o["mode"]),
-                                          belief_margin=o.get("belief_margin", 0.0)),
-              {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set", "belief_margin": 0.0}),
+                                          belief_margin=o.get("belief_margin", 0.0),
+                                          xy_margin=o.get("xy_margin", "cell")),
+              {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set", "belief_margin": 0.0,
+               "xy_margin": "cell"}),
     "frs": (lambda m, o: FullFRSPredictor(m.speed, r0=o["r0"], cell=o["cell"]), {"cell": 0.4}),
     # window_pad: the automatic window's extra half-width (m) beyond the reach disk; the set is the same in any
     # window that holds it, and with the predictor's own least pad (0.25 m) a 0.9 set of a recorded person
@@ -36,7 +39,7 @@ PREDICTORS = {
 }
 # the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
 PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set",
-                                                     "belief_margin": 0.0,
+                                                     "belief_margin": 0.0, "xy_margin": "cell",
                                                      "band_quantiles": [0.05, 0.95], "band_window": 0.8,
                                                      "speed_scaled": False})
 # the full FRS disk of each person's own top speed (the band's v_hi)
