@@ -26,10 +26,16 @@ def human():
     return reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
 
 
+ESTIMATES = ["bound", "least", "shared"]
+
+
 @pytest.fixture(scope="module")
 def occupancies(human):
-    return {est: reach.BAFRSPredictor(human, delta=0.15, belief_estimate=est).predict((0.0, 0.0), BELIEF, TIMES)
-            for est in ("bound", "least")}
+    """The default (one-cell xy margin, the bound), "least", and "shared": ``xy_margin="shared"`` with the bound."""
+    occ = {est: reach.BAFRSPredictor(human, delta=0.15, belief_estimate=est).predict((0.0, 0.0), BELIEF, TIMES)
+           for est in ("bound", "least")}
+    occ["shared"] = reach.BAFRSPredictor(human, delta=0.15, xy_margin="shared").predict((0.0, 0.0), BELIEF, TIMES)
+    return occ
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +64,14 @@ def test_the_least_allowance_is_at_most_a_third_larger_and_below_the_bound(occup
     assert least.area < 0.985 * bound.area
 
 
-@pytest.mark.parametrize("estimate", ["bound", "least"])
+def test_the_shared_xy_margin_is_at_most_a_quarter_larger(occupancies, reference):
+    """xy_margin="shared": max(one cell, 0.3 cell + the bound) at each time (0.151 m at T instead of 0.221 m)."""
+    shared, bound = occupancies["shared"].sets[-1], occupancies["bound"].sets[-1]
+    assert shared.area <= 1.25 * reference.sets[-1].area, (shared.area, reference.sets[-1].area)
+    assert shared.area < 0.95 * bound.area
+
+
+@pytest.mark.parametrize("estimate", ESTIMATES)
 def test_occupancy_holds_the_finer_reference(occupancies, reference, estimate):
     """Nothing of the finer solve's raw sets is left out (safety against grid refinement)."""
     for k in range(1, len(TIMES)):
@@ -66,7 +79,7 @@ def test_occupancy_holds_the_finer_reference(occupancies, reference, estimate):
         assert ref.difference(occupancies[estimate].sets[k]).area <= 1e-3 * ref.area, f"t = {TIMES[k]}"
 
 
-@pytest.mark.parametrize("estimate", ["bound", "least"])
+@pytest.mark.parametrize("estimate", ESTIMATES)
 def test_occupancy_holds_the_delta_likely_paths(human, occupancies, estimate):
     paths = delta_likely_paths(human, (0.0, 0.0), BELIEF, TIMES, 0.15, n=400, seed=3)
     all_times, final = share_inside(occupancies[estimate], paths, TIMES)
@@ -107,3 +120,19 @@ def test_clip_to_reach_keeps_reachable_points_and_empty_sets():
         reach.clip_to_reach(occ, (0.0, 0.0), 0.1, -1.0)
     with pytest.raises(reach.ReachError, match="center"):
         reach.reach_disk((np.nan, 0.0), 1.0)
+
+
+@pytest.fixture(scope="module")
+def xy_reference(human):
+    """The raw sets on xy cells of 0.025 m (a quarter of the default) with the default belief grid and interval,
+    clipped to the exact reach disk (only reachable positions count)."""
+    pred = reach.BAFRSPredictor(human, delta=0.15, cell=0.025, pad=0.3, margin=0.0)
+    return pred.predict((0.0, 0.0), BELIEF, TIMES)
+
+
+@pytest.mark.parametrize("estimate", ["bound", "shared"])
+def test_occupancy_holds_the_xy_converged_reference(occupancies, xy_reference, estimate):
+    """The quarter-cell solve (the xy lag of the default grid, up to 0.07 m here) is inside at every time."""
+    for k in range(1, len(TIMES)):
+        ref = xy_reference.sets[k]
+        assert ref.difference(occupancies[estimate].sets[k]).area <= 1e-3 * ref.area, f"t = {TIMES[k]}"
