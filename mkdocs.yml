@@ -90,6 +90,7 @@ nav:
       - BA-FRS prediction: results/bench_predict.md
       - BA-FRS symmetry cache: results/bench_cache.md
       - BA-FRS resolution study: results/study_bafrs_resolution.md
+      - BA-FRS xy margin study: results/study_bafrs_xy_margin.md
       - Bayesian predictor: results/bench_bayes.md
       - Prediction analysis: results/bench_analysis.md
       - Planners: results/bench_planners.md

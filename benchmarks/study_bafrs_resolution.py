@@ -112,12 +112,14 @@ def tightness(args):
                ("default: the bound", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
                ("least: the smaller of the halved estimate and the bound",
                 dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least")),
-               ("cell 0.05, least", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least"))]
+               ("cell 0.05, least", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least")),
+               ("xy_margin shared, the bound", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default,
+                                                    xy_margin="shared"))]
     for name, kw in configs:
         band = kw.pop("band")
         edges = kw.pop("band_edges", "extrapolate")
         rebuild = kw.pop("band_rebuild", None)
-        extra = {k: kw[k] for k in ("belief_margin", "belief_estimate") if k in kw}
+        extra = {k: kw[k] for k in ("belief_margin", "belief_estimate", "xy_margin") if k in kw}
         if band is None:
             pred = reach.BAFRSPredictor(tightness_human(), delta=0.15, belief_cells=kw["belief_cells"],
                                         belief_halfwidth=kw["halfwidth"], cell=kw["cell"], clip=kw["clip"], **extra,

@@ -38,12 +38,17 @@ from _common import emit, parser, write_docs
 
 import reach
 from reach.belief_resolution import sticks_out
-from reach.xy_margin import XY_SHARED_CELLS, xy_margin
+from reach.xy_margin import xy_margin
 
 #: the least order used to extrapolate (a smaller measured order counts as 1/2: a larger extrapolated lag)
 MIN_ORDER = 0.5
 #: the reference converged in both xy and belief (K = 2): xy cell h/4, this many belief cells, this interval
 JOINT_BELIEF_CELLS, JOINT_HALFWIDTH = 81, 0.1
+#: the candidate shared xy margin (cells) of the columns shared_cells, spare_* and factor_shared_* (both modes;
+#: reach.xy_margin.XY_SHARED_CELLS ships it for set mode, where it covers every measured lag)
+SHARED_CELLS = 0.3
+#: the cases also solved in tube mode
+TUBE_CASES = ("two_goal p0.5 d0.2", "observed p0.5 d0.1", "tightness p0.7 d0.15")
 #: the factor on the lag of the column needed_bound_1.5_cells
 SAFETY_CHECK = 1.5
 
@@ -102,11 +107,19 @@ def needed_shared(need, allowance, cell_margin, h) -> float:
     return float(max(((need - allowance)[over]).max() / h, 0.0)) if over.any() else 0.0
 
 
+def covered(buffer, need) -> float:
+    """The least factor by which a buffer (m, per time) exceeds the lag it must cover (m, per time)."""
+    over = need > 0
+    return float((buffer[over] / need[over]).min()) if over.any() else float("inf")
+
+
 def study(args):
     rows = []
     cells = [float(c) for c in args.cells.split(",")]
     for name, human, delta, r0, belief, nb, times in cases(args.quick):
         for mode in args.modes.split(","):
+            if mode == "tube" and name not in TUBE_CASES:
+                continue
             for h in cells:
                 fine = {f: raw_sets(human, delta, r0, h / f, nb, mode, belief, times) for f in (1, 2, 4)}
                 coarse, grid, _ = fine[1]
@@ -134,7 +147,7 @@ def study(args):
                         out_default = max(worst(fine[4][0], occ.sets).max(),
                                           worst(jsets, occ.sets).max() if human.n_lambda == 2 else 0.0)
                 cm = xy_margin(grid, mode, "cell")
-                f = xy_margin(grid, mode, "shared")
+                f = SHARED_CELLS * h   # the candidate, in both modes
                 rows.append({"case": name, "mode": mode, "cell_m": h, "lag_half_cells": float(half.max() / h),
                              "lag_quarter_cells": float(e1.max() / h), "step_quarter_cells": float(e2.max() / h),
                              "order": order, "lag_extrapolated_cells": float(lag / h),
@@ -149,11 +162,14 @@ def study(args):
                              "shared_cells": f / h,
                              "spare_bound_cells": float((np.maximum(cm, f + allowance["bound"]) - need).min() / h),
                              "spare_least_cells": float((np.maximum(cm, f + allowance["least"]) - need).min() / h),
+                             "factor_cell_bound": covered(cm + allowance["bound"], need),
+                             "factor_shared_bound": covered(np.maximum(cm, f + allowance["bound"]), need),
+                             "factor_shared_least": covered(np.maximum(cm, f + allowance["least"]), need),
                              "bound_cpu_s": cpu["bound"], "least_cpu_s": cpu["least"],
                              "quarter_cpu_s": fine[4][2]})
                 print(rows[-1], file=sys.stderr, flush=True)
     emit("BA-FRS xy resolution: lag of the raw set behind the xy-converged set (cells of the configuration)", rows,
-         args.json, meta={"xy_shared_cells": XY_SHARED_CELLS, "min_order": MIN_ORDER,
+         args.json, meta={"shared_cells": SHARED_CELLS, "min_order": MIN_ORDER,
                           "joint_reference": f"h/4, {JOINT_BELIEF_CELLS} belief cells +-{JOINT_HALFWIDTH}",
                           "safety_check": SAFETY_CHECK})
     return rows

@@ -96,9 +96,9 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
     xy_margin : {"cell", "shared"}
         How the (x, y) resolution is covered (`reach.xy_margin`): "cell" grows every set by one xy cell in set
         mode, half a cell in tube mode (`reach.default_margin`), then by the belief allowance; "shared" grows the
-        set at each time by the larger of that cell margin and `reach.xy_margin.XY_SHARED_CELLS` cells plus the
-        belief allowance (measured to cover the xy and belief lags together, benchmarks/study_bafrs_xy_margin.py).
-        Ignored when `margin` is given.
+        set at each time by the larger of that cell margin and `reach.xy_margin.XY_SHARED_CELLS` cells (0.3 in set
+        mode; in tube mode half a cell, the same as "cell") plus the belief allowance (measured to cover the xy and
+        belief lags together, benchmarks/study_bafrs_xy_margin.py). Ignored when `margin` is given.
     belief_margin : float, optional
         Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
         the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the
@@ -330,7 +330,7 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                                     x, b)
         self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
         self.last_belief_margins = extra
-        if self.margin is None and self.xy_margin != "cell":
+        if self.margin is None and margin < xy_margin(sol.grid, self.settings.mode, "cell"):
             # one buffer per time: the larger of the cell margin and the shared margin + the belief allowance
             total = margin + belief_buffers(sol.grid, self.settings.mode, self.xy_margin, extra)
             occ = raw.replace_sets([grown_simplified(g, float(d), 0.0) for g, d in zip(raw.sets, total)])

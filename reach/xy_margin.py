@@ -6,12 +6,13 @@ the belief grid (`reach.belief_resolution`). Two ways to cover the xy part (`XY_
 
 - ``"cell"``: one xy cell in set mode, half a cell in tube mode (`reach.default_margin`), then the belief allowance
   on top: the buffer at each time is cell + allowance.
-- ``"shared"``: the buffer at each time is the larger of that cell margin and `XY_SHARED_CELLS` cells + the belief
-  allowance. Where the belief allowance is small (early times, a belief that does not move, an allowance of 0) it
+- ``"shared"``: the buffer at each time is the larger of that cell margin and `XY_SHARED_CELLS` cells (0.3 in set
+  mode; in tube mode the half-cell margin itself) + the belief allowance. Where the belief allowance is small (early times, a belief that does not move, an allowance of 0) it
   is the one-cell margin; where it is large, the allowance's excess over the belief lag covers most of the xy lag.
   benchmarks/study_bafrs_xy_margin.py measures, for each configuration, the xy lag behind the sets solved on xy
   cells h / 2 and h / 4 (and, for two hypotheses, on h / 4 with a fine belief grid) plus that reference's own last
-  refinement step, and the least shared margin that covers it; `XY_SHARED_CELLS` exceeds the largest of them.
+  refinement step, and the least shared margin that covers it; `XY_SHARED_CELLS` exceeds the largest of them in
+  set mode.
 """
 from __future__ import annotations
 
@@ -23,8 +24,10 @@ from .solver import default_margin
 
 #: The xy margins of `reach.BAFRSPredictor(xy_margin=...)`.
 XY_MARGINS = ("cell", "shared")
-#: The xy margin of ``xy_margin="shared"`` in xy cells, beneath the belief allowance (see the module docstring).
-XY_SHARED_CELLS = 0.3
+#: The xy margin of ``xy_margin="shared"`` per solver mode, in xy cells, beneath the belief allowance (see the
+#: module docstring). In tube mode it is the cell margin (half a cell): the measured tube-mode lag is not covered
+#: by less, so there "shared" is "cell".
+XY_SHARED_CELLS = {"set": 0.3, "tube": 0.5}
 
 __all__ = ["XY_MARGINS", "XY_SHARED_CELLS", "belief_buffers", "check_xy_margin", "xy_margin"]
 
@@ -63,7 +66,7 @@ def xy_margin(grid: Grid, mode: str = "set", kind: str = "cell") -> float:
         The solve's `Settings.mode`.
     kind : {"cell", "shared"}
         "cell": `reach.default_margin` (one cell in set mode, half a cell in tube mode); "shared":
-        `XY_SHARED_CELLS` cells, never more than the "cell" margin.
+        ``XY_SHARED_CELLS[mode]`` cells, never more than the "cell" margin.
 
     Returns
     -------
@@ -80,7 +83,7 @@ def xy_margin(grid: Grid, mode: str = "set", kind: str = "cell") -> float:
     cell_margin = default_margin(grid, (0, 1), mode)   # checks the mode
     if check_xy_margin(kind) == "cell":
         return cell_margin
-    return min(XY_SHARED_CELLS * float(max(grid.spacing[0], grid.spacing[1])), cell_margin)
+    return min(XY_SHARED_CELLS[mode] * float(max(grid.spacing[0], grid.spacing[1])), cell_margin)
 
 
 def belief_buffers(grid: Grid, mode: str, kind: str, allowance) -> np.ndarray:

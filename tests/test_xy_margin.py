@@ -27,8 +27,9 @@ def test_the_margins_in_cells(cell):
     assert xy_margin(g, "set", "cell") == pytest.approx(cell)
     assert xy_margin(g, "tube", "cell") == pytest.approx(0.5 * cell)
     assert xy_margin(g, "set", "cell") == reach.default_margin(g, (0, 1), "set")
-    assert xy_margin(g, "set", "shared") == pytest.approx(XY_SHARED_CELLS * cell)
-    assert xy_margin(g, "tube", "shared") == pytest.approx(min(XY_SHARED_CELLS, 0.5) * cell)
+    assert xy_margin(g, "set", "shared") == pytest.approx(XY_SHARED_CELLS["set"] * cell)
+    assert xy_margin(g, "set", "shared") < xy_margin(g, "set", "cell")
+    assert xy_margin(g, "tube", "shared") == xy_margin(g, "tube", "cell")   # tube: no sharing (the study)
 
 
 @settings(max_examples=60, deadline=None)
@@ -38,7 +39,7 @@ def test_the_shared_buffer_is_the_larger_of_the_cell_margin_and_fraction_plus_al
     g = grid(cell)
     cm = (1.0 if mode == "set" else 0.5) * cell      # the one-cell margin, written out
     total = xy_margin(g, mode, "shared") + belief_buffers(g, mode, "shared", allowance)
-    expected = np.maximum(cm, min(XY_SHARED_CELLS * cell, cm) + np.asarray(allowance))
+    expected = np.maximum(cm, min(XY_SHARED_CELLS[mode] * cell, cm) + np.asarray(allowance))
     np.testing.assert_allclose(total, expected, rtol=1e-12, atol=1e-15)
     assert np.all(total >= cm - 1e-15)                    # never below the one-cell margin
     cell_total = xy_margin(g, mode, "cell") + belief_buffers(g, mode, "cell", allowance)
