@@ -3,16 +3,23 @@
 For each configuration (model, prior, δ, mode, xy cell h) the raw (margin 0, no belief allowance, clipped to the
 exact reach disk) (x, y) sets are solved on the xy cells h, h/2 and h/4 with the same belief grid. Per output time
 e1 = how far the h/4 set sticks out of the h set, e2 = how far it sticks out of the h/2 set (m). With a lag
-L(h) = C h^p: e1 / e2 = 2^p + 1, so `order` p = log2(e1 / e2 - 1) (from the worst times), and the converged lag of
-the h set is `lag_extrapolated_cells` = e1 4^p / (4^p - 1) / h (p taken at least 1 / 2). `lag_quarter_cells`: e1 / h,
-`lag_half_cells`: how far the h/2 set sticks out of the h set, / h. `out_measured_m`: how far the h/4 set sticks out
-of the h set grown by the xy margin of ``xy_margin="measured"`` (`reach.xy_margin`), `spare_cells` = (that margin -
-the extrapolated lag) / h (>= 0: the margin covers the extrapolated lag). Worst over the output times (every
-0.25 s, or the case's own).
+L(h) = C h^p: e1 / e2 = 2^p + 1, so `order` p = log2(e1 / e2 - 1) (at the worst time; nan when e1 / e2 <= 2: not
+converging), and the converged lag of the h set is `lag_extrapolated_cells` = e1 4^p / (4^p - 1) / h (p taken at
+least 1/2). `lag_quarter_cells`: e1 / h; `step_quarter_cells`: e2 / h; `lag_half_cells`: how far the h/2 set
+sticks out of the h set, / h. For two hypotheses `joint_lag_cells`: how far the h/4 set on 81 belief cells with
+the interval +-0.1 (converged in both) sticks out of the h set, / h. The need at each time: the larger of e1 and
+that, plus e2 (the h/4 set's own last refinement step). `out_cell_margin_m`: how far the need exceeds the cell
+margin (`reach.default_margin`: one cell in set mode, half in tube mode); `out_default_m`: how far the h/4 sets
+stick out of the default occupancy (cell margin + the bound). `bound_T_m`, `least_T_m`: the belief allowances at
+the last time. `needed_*_cells`: the least shared margin (cells) with which max(cell margin, shared + allowance)
+covers the need (`_1.5`: 1.5 times the need) at every time; `shared_cells`: the candidate SHARED_CELLS (in both
+modes); `spare_*_cells`: min over the times of (max(cell margin, candidate + allowance) - need) / h;
+`factor_*`: the least factor by which a buffer (cell + bound; shared + bound; shared + least) exceeds the need
+(>= 1: covered). CPU seconds per prediction. Worst over the output times after the first.
 
 Models: the scenarios' two-goal model (goals (2, +-2), sigma pi/4, 0.6 m/s, r0 0.15 m, 3 s) at priors 0.5 / 0.7 /
 0.9 and δ 0.05 / 0.2 / 0.3; the tightness case (goals (2.5, 1) and (2.5, -2), sigma pi/5, δ 0.15, prior 0.7,
-1.2 s); the recorded windows' observed-heading model (rational / irrational, sigma 0.3, 1 m/s, δ 0.1, r0 0.2 m,
+1.2 s, here with r0 0.15 m); the recorded windows' observed-heading model (rational / irrational, sigma 0.3, 1 m/s, δ 0.1, r0 0.2 m,
 1.5 s) at priors 0.5 / 0.9; three goals ((2, 2), (2, -2), (-2.5, 0), sigma pi/4, δ 0.1, 17 belief cells, 1 s);
 γ = 1 / s, 41 belief cells (K = 2), interval +-0.2, set and tube modes, xy cells 0.1 and 0.2 m.
 
@@ -21,7 +28,7 @@ Models: the scenarios' two-goal model (goals (2, +-2), sigma pi/4, 0.6 m/s, r0 0
     python benchmarks/study_bafrs_xy_margin.py --cost [--json] [--repeats 5]
 
 With --cost: the CPU seconds per prediction (median of --repeats runs after one untimed run, in one process) with
-``xy_margin="cell"`` and ``"measured"``, on the tightness case (the default grid) and the paper grid (two goals,
+``xy_margin="cell"`` and ``"shared"``, on the tightness case (the default grid) and the paper grid (two goals,
 0.1 m, 41 belief cells, 1.5 s); run it with NUMBA_NUM_THREADS=1 for one core.
 """
 from __future__ import annotations
@@ -176,7 +183,7 @@ def study(args):
 
 
 def cost(args):
-    """CPU seconds per prediction with the one-cell and the measured xy margin, in the same run."""
+    """CPU seconds per prediction with the one-cell and the shared xy margin, in the same run."""
     tight = reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
     paper = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     runs = [("tightness case, default grid (0.1 m, 41 belief cells, 1.2 s)", tight, 0.15, (0.7, 0.3),

@@ -42,7 +42,7 @@ from .grid_edges import apply_edge_policy, check_on_edge, window_pad
 from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
-from .solver import Settings, solve
+from .solver import Settings, default_margin, solve
 from .xy_margin import belief_buffers, check_xy_margin, xy_margin
 
 # the names that lived here before the module was split by idea, importable from here as before (reach.frs,
@@ -330,7 +330,7 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                                     x, b)
         self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
         self.last_belief_margins = extra
-        if self.margin is None and margin < xy_margin(sol.grid, self.settings.mode, "cell"):
+        if self.margin is None and margin < default_margin(sol.grid, (0, 1), self.settings.mode):
             # one buffer per time: the larger of the cell margin and the shared margin + the belief allowance
             total = margin + belief_buffers(sol.grid, self.settings.mode, self.xy_margin, extra)
             occ = raw.replace_sets([grown_simplified(g, float(d), 0.0) for g, d in zip(raw.sets, total)])
