@@ -8,6 +8,9 @@ the ratio tested is slightly stricter than the converged one.
 
 The default belief allowance is the worst-model bound (0.12 m at T here); `belief_estimate="least"`, the smaller of
 it and the estimate from a solve at half the belief resolution, is 0.097 m. Both are checked for containment.
+`xy_margin="shared"` (reach.xy_margin) grows each set by max(one cell, 0.3 cell + the bound): 0.151 m at T
+instead of 0.221 m, 1.23 times the converged area (an option: benchmarks/study_bafrs_xy_margin.py measures where it
+does not cover the xy lag). Each is checked for containment of the references and of the δ-likely paths.
 """
 import numpy as np
 import pytest
