@@ -97,8 +97,10 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         How the (x, y) resolution is covered (`reach.xy_margin`): "cell" grows every set by one xy cell in set
         mode, half a cell in tube mode (`reach.default_margin`), then by the belief allowance; "shared" grows the
         set at each time by the larger of that cell margin and `reach.xy_margin.XY_SHARED_CELLS` cells (0.3 in set
-        mode; in tube mode half a cell, the same as "cell") plus the belief allowance (measured to cover the xy and
-        belief lags together, benchmarks/study_bafrs_xy_margin.py). Ignored when `margin` is given.
+        mode; in tube mode half a cell, the same as "cell") plus the belief allowance. "shared" is smaller where
+        the allowance is large, but does not cover the measured xy lag on every configuration
+        (benchmarks/study_bafrs_xy_margin.py; guide page "BA-FRS numerics", section "The xy margin"): "cell" is
+        the safe default. Ignored when `margin` is given.
     belief_margin : float, optional
         Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
         the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the

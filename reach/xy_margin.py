@@ -11,8 +11,10 @@ the belief grid (`reach.belief_resolution`). Two ways to cover the xy part (`XY_
   is the one-cell margin; where it is large, the allowance's excess over the belief lag covers most of the xy lag.
   benchmarks/study_bafrs_xy_margin.py measures, for each configuration, the xy lag behind the sets solved on xy
   cells h / 2 and h / 4 (and, for two hypotheses, on h / 4 with a fine belief grid) plus that reference's own last
-  refinement step, and the least shared margin that covers it; `XY_SHARED_CELLS` exceeds the largest of them in
-  set mode.
+  refinement step, and the factor by which each buffer covers it. The shared margin covers it on the tightness
+  case of `tests/test_tightness.py` (1.23 times the converged area there, against 1.35 with "cell") and on most
+  configurations, but not on all (e.g. the two-goal model at δ 0.3, the observed-heading model at prior 0.9 on
+  0.2 m cells), so "cell" is the default.
 """
 from __future__ import annotations
 
