@@ -43,6 +43,7 @@ from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
 from .solver import Settings, default_margin, solve
+from .xy_margin import belief_buffers, check_xy_margin, xy_margin
 
 # the names that lived here before the module was split by idea, importable from here as before (reach.frs,
 # reach.bayes, reach.cv, reach.cache and reach.analysis import some of them from here)
@@ -91,7 +92,15 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
     margin : float, optional
-        Outward buffer of every set for the (x, y) resolution, m; default `reach.default_margin` (one xy cell).
+        Outward buffer of every set for the (x, y) resolution, m; default the margin of `xy_margin`.
+    xy_margin : {"cell", "shared"}
+        How the (x, y) resolution is covered (`reach.xy_margin`): "cell" grows every set by one xy cell in set
+        mode, half a cell in tube mode (`reach.default_margin`), then by the belief allowance; "shared" grows the
+        set at each time by the larger of that cell margin and `reach.xy_margin.XY_SHARED_CELLS` cells (0.3 in set
+        mode; in tube mode half a cell, the same as "cell") plus the belief allowance. "shared" is smaller where
+        the allowance is large, but does not cover the measured xy lag on every configuration
+        (benchmarks/study_bafrs_xy_margin.py; guide page "BA-FRS numerics", section "The xy margin"): "cell" is
+        the safe default. Ignored when `margin` is given.
     belief_margin : float, optional
         Outward buffer of the set at each time for the belief resolution, m, on top of `margin`. Default: with
         the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the
@@ -142,8 +151,9 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
                  clip: bool = True, belief_margin: float | None = None,
-                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "bound"):
+                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "bound", xy_margin: str = "cell"):
         self.on_edge = check_on_edge(on_edge)
+        self.xy_margin = check_xy_margin(xy_margin)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
         if not (np.isfinite(delta) and delta >= 0):
@@ -314,17 +324,22 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         sol = self.solve(position, belief, times)
         t = _check_times(times)
         t2, c2 = _time.perf_counter(), _time.process_time()
-        margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
+        margin = xy_margin(sol.grid, self.settings.mode, self.xy_margin) if self.margin is None else self.margin
         x, b = _check_position(position), validate_belief_vector(belief, self.K)
         raw = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1))
-        occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
         c3 = _time.process_time()
         extra = self.belief_margins(sol.grid, t, clip_to_reach(raw, x, self.r0, float(self.human.speed)).sets,
                                     x, b)
         self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
         self.last_belief_margins = extra
-        if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
-            occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
+        if self.margin is None and margin < default_margin(sol.grid, (0, 1), self.settings.mode):
+            # one buffer per time: the larger of the cell margin and the shared margin + the belief allowance
+            total = margin + belief_buffers(sol.grid, self.settings.mode, self.xy_margin, extra)
+            occ = raw.replace_sets([grown_simplified(g, float(d), 0.0) for g, d in zip(raw.sets, total)])
+        else:
+            occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
+            if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
+                occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
         edge = Occupancy.first_edge_time(sol.grid, t, sol.values, dims=(0, 1))
         empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
