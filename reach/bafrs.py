@@ -233,7 +233,7 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
             self._system_cache[key] = sys_
         return sys_
 
-    def solve(self, position, belief, times):
+    def solve(self, position, belief, times, outputs: str = "full"):
         """The joint-space solution over (x, y, P_1..P_{K-1}).
 
         Parameters
@@ -244,6 +244,8 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
             Current belief (non-negative, summing to 1).
         times : array_like, shape (T,)
             Absolute prediction times, s, strictly increasing, T >= 2; times[0] is the time of the measurement.
+        outputs : {"full", "projection"}
+            What the solution keeps (`reach.solve`): the values, or only their (x, y) projection (`predict`).
 
         Returns
         -------
@@ -274,7 +276,7 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                      f"a BA-FRS prediction over {horizon:g} s on {grid}")
         system = self.system_for(grid)
         t1 = _time.perf_counter()
-        sol = solve(system, grid, self.initial_values(grid, x, b), t - t[0], self.settings)
+        sol = solve(system, grid, self.initial_values(grid, x, b), t - t[0], self.settings, outputs=outputs)
         t2 = _time.perf_counter()
         self.last_timing = {"setup": t1 - t0, "solve": t2 - t1, **{k: v for k, v in sol.stats.items()}}
         self.last_solution = sol
@@ -311,12 +313,12 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         ReachWarning
             When the BA-FRS is empty at some time and the full FRS disk is used there.
         """
-        sol = self.solve(position, belief, times)
+        sol = self.solve(position, belief, times, outputs="projection")  # last_solution.values: solved again
         t = _check_times(times)
         t2, c2 = _time.perf_counter(), _time.process_time()
         margin = default_margin(sol.grid, (0, 1), self.settings.mode) if self.margin is None else self.margin
         x, b = _check_position(position), validate_belief_vector(belief, self.K)
-        raw = Occupancy.from_values(sol.grid, t, sol.values, dims=(0, 1))
+        raw = Occupancy.from_values(sol.grid, t, sol.projection(), dims=(0, 1))
         occ = raw.replace_sets([grown_simplified(g, margin, 0.0) for g in raw.sets]) if margin > 0 else raw
         c3 = _time.process_time()
         extra = self.belief_margins(sol.grid, t, clip_to_reach(raw, x, self.r0, float(self.human.speed)).sets,
@@ -326,7 +328,7 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         if np.any(extra > 0):  # the belief resolution's allowance, growing with the time since the measurement
             occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
-        edge = Occupancy.first_edge_time(sol.grid, t, sol.values, dims=(0, 1))
+        edge = Occupancy.first_edge_time(sol.grid, t, sol.projection(), dims=(0, 1))
         empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
         if empty:
             # no state of the BA-FRS survives (e.g. no heading is δ-likely there): the person is still somewhere,

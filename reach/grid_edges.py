@@ -32,8 +32,10 @@ def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDG
     ----------
     grid : reach.Grid
         The grid `values` lives on.
-    values : array_like of float, shape (T, *grid.shape)
-        The value function V at each of T times.
+    values : array_like of float, shape (T, *grid.shape) or (T, grid.shape[a], grid.shape[b])
+        The value function V at each of T times, or, on a grid of more than two axes, its projection onto the two
+        axes a < b of `dims` (the minimum over the others, `reach.Solution.projection`): a node of the projection
+        is in the set exactly when one of the nodes it projects is, so both give the same answer.
     dims : tuple of int, optional
         The grid axes whose ends are edges (default (0, 1), position x and y).
     level : float, optional
@@ -49,20 +51,27 @@ def edge_contact(grid, values, dims=(0, 1), level: float = 0.0, cells: int = EDG
     Raises
     ------
     OccupancyError
-        When `values` does not have shape (T, *grid.shape).
+        When `values` has neither shape.
     """
     values = np.asarray(values)
-    if values.ndim != grid.ndim + 1 or values.shape[1:] != tuple(grid.shape):
-        raise OccupancyError(f"values of shape {values.shape} do not match a grid of shape {grid.shape}")
+    dims = tuple(int(d) for d in dims)
+    pair = tuple(sorted(dims))
+    # the projection onto the two axes `dims` (the minimum over the others): axis i of it is grid axis pair[i]
+    projected = (grid.ndim > 2 and len(set(dims)) == 2 and values.ndim == 3 and all(0 <= d < grid.ndim for d in dims)
+                 and values.shape[1:] == (grid.shape[pair[0]], grid.shape[pair[1]]))
+    if not projected and (values.ndim != grid.ndim + 1 or values.shape[1:] != tuple(grid.shape)):
+        raise OccupancyError(f"values of shape {values.shape} do not match a grid of shape {grid.shape} (nor are "
+                             f"they its projection onto axes {dims})")
     cells = int(cells)
     hit = np.zeros(values.shape[0], dtype=bool)
     for d in dims:
         if grid.periodic[d]:
             continue
         n = grid.shape[d]
+        axis = pair.index(d) if projected else d
         # the two end slabs as views (no copy of the values); the same nodes as before when they overlap
         for part in (slice(0, min(cells + 1, n)), slice(max(n - cells - 1, 0), n)):
-            sub = values[(slice(None),) * (d + 1) + (part,)]
+            sub = values[(slice(None),) * (axis + 1) + (part,)]
             hit |= (sub <= level).reshape(values.shape[0], -1).any(axis=1)
     return hit
 

@@ -62,6 +62,31 @@ def min_over_axes(values: np.ndarray, axes: tuple) -> np.ndarray:
     return out.reshape(lead)
 
 
+def is_projection(grid, times, values, dims) -> bool:
+    """Whether `values` is the projection of T = len(`times`) value functions on a grid of more than two axes onto
+    its two axes `dims`: shape (T, grid.shape[a], grid.shape[b]) with a < b the axes (`reach.Solution.projection`).
+
+    Parameters
+    ----------
+    grid : reach.Grid
+        The grid.
+    times : numpy.ndarray, shape (T,)
+        The output times, s.
+    values : numpy.ndarray
+        The values or their projection.
+    dims : tuple of int
+        Two distinct axes of the grid.
+
+    Returns
+    -------
+    bool
+        True for such a projection; False for anything else (on a 2-D grid the values are their own projection,
+        and this is False).
+    """
+    a, b = sorted(dims)
+    return grid.ndim > 2 and values.shape == (len(times), grid.shape[a], grid.shape[b])
+
+
 class OccupancyFromGrid:
     """The constructors of `reach.Occupancy` that read a value function on a grid (a base class of it)."""
 
@@ -79,8 +104,10 @@ class OccupancyFromGrid:
             The grid `values` lives on.
         times : array_like of float, shape (T,)
             Strictly increasing times (s) of the T value functions.
-        values : array_like of float, shape (T, *grid.shape)
-            The value function V at each time; the set is where V <= `level`.
+        values : array_like of float, shape (T, *grid.shape) or (T, grid.shape[a], grid.shape[b])
+            The value function V at each time; the set is where V <= `level`. Or, on a grid of more than two
+            axes, already its projection onto the axes a < b of `dims` (`reach.Solution.projection`): the
+            minimum over the other axes, the two axes in the grid's order.
         dims : tuple of int, optional
             The two grid axes to project onto (default (0, 1), position x and y); V is minimised over the
             other axes. (1, 0) swaps the roles of x and y.
@@ -99,18 +126,21 @@ class OccupancyFromGrid:
         Raises
         ------
         OccupancyError
-            When `values` does not have shape (T, *grid.shape) or `dims` are not two distinct axes of the grid.
+            When `values` has neither shape or `dims` are not two distinct axes of the grid.
         """
         values = np.asarray(values)
         times = np.asarray(times, dtype=float).reshape(-1)
-        if values.shape != (len(times),) + tuple(grid.shape):
-            raise OccupancyError(f"values of shape {values.shape} do not match {len(times)} times on a grid "
-                                 f"of shape {grid.shape}")
         dims = tuple(int(d) for d in dims)
         if len(dims) != 2 or len(set(dims)) != 2 or any(d < 0 or d >= grid.ndim for d in dims):
             raise OccupancyError(f"dims must name two distinct axes of a {grid.ndim}-D grid, got {dims}")
-        others = tuple(d + 1 for d in range(grid.ndim) if d not in dims)
-        proj = min_over_axes(values, others) if others else values
+        if is_projection(grid, times, values, dims):  # already the minimum over the other axes
+            proj = values
+        else:
+            if values.shape != (len(times),) + tuple(grid.shape):
+                raise OccupancyError(f"values of shape {values.shape} do not match {len(times)} times on a grid "
+                                     f"of shape {grid.shape} (nor are they its projection onto axes {dims})")
+            others = tuple(d + 1 for d in range(grid.ndim) if d not in dims)
+            proj = min_over_axes(values, others) if others else values
         if dims[0] > dims[1]:
             proj = np.swapaxes(proj, 1, 2)
         x, y = grid.axes[min(dims)], grid.axes[max(dims)]
@@ -135,8 +165,9 @@ class OccupancyFromGrid:
             The grid `values` lives on.
         times : array_like of float, shape (T,)
             The times (s) of the T value functions.
-        values : array_like of float, shape (T, *grid.shape)
-            The value function V at each time.
+        values : array_like of float, shape (T, *grid.shape) or (T, grid.shape[a], grid.shape[b])
+            The value function V at each time, or its projection onto the two axes a < b of `dims` (see
+            `from_values`).
         dims : tuple of int, optional
             The grid axes whose ends are edges (default (0, 1), position x and y).
         level : float, optional

@@ -12,7 +12,9 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
   dissipation 1/2 sum_i alpha_i (D+_i - D-_i), in one pass;
 - `rk_update`: the TVD Runge-Kutta combination V <- a u0 + (1 - a) (V + dt (diss - H)) in place, with the
   tube-mode minimum;
-- `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field.
+- `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field;
+- `box_copy_finite`, `box_min_finite`: an output time's values, or their minimum over the trailing axes, checked
+  finite.
 
 `maxnum32` is the float32 maximum that lets the systems' heading loops vectorise (`reach.bafrs_kernels`).
 """
@@ -23,7 +25,7 @@ from numba import njit, prange
 
 from .stencils import GHOST, ORDER, SCHEMES, WENO5_PER_CELL, lf_row, maxnum32
 
-__all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max",
+__all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max", "box_min_finite",
            "fill_ghosts_axis", "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
 
 # -- box addressing ---------------------------------------------------------------------------------------
@@ -123,6 +125,32 @@ def box_copy_finite(V, strides, lo, bshape, out):
             v = V[base + j]
             out[o + j] = v
             bad += v * 0.0
+    return bad == 0.0
+
+
+@njit(cache=True, error_model="numpy", fastmath={"reassoc"})
+def box_min_finite(V, strides, lo, bshape, n_lead, out):
+    """out (prod(bshape[:n_lead]),) <- the minimum of the box of the padded values V over its trailing axes
+    n_lead..ndim-1, for each index of its leading axes (C order); returns whether every value of the box is finite.
+
+    The minimum keeps the first of equal values (as `reach.occupancy_from_grid.min_over_axes`, so the same
+    numbers as numpy's `min`); the finiteness check is that of `box_copy_finite`. 1 <= n_lead < ndim."""
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    per_lead = 1  # rows of the box per index of the leading axes
+    for d in range(n_lead, nd - 1):
+        per_lead *= bshape[d]
+    bad = 0.0
+    for i in range(out.shape[0]):
+        m = np.inf
+        for r in range(i * per_lead, (i + 1) * per_lead):
+            base = _row_base(r, strides, lo, bshape)
+            row = V[base:base + nin]
+            for j in range(nin):  # two loops: the minimum and the check vectorise apart, not together
+                m = min(m, row[j])
+            for j in range(nin):
+                bad += row[j] * 0.0
+        out[i] = m
     return bad == 0.0
 
 

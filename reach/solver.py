@@ -26,11 +26,11 @@ from .schemes import (
     SCHEMES,
     SERIAL,
     WENO5_PER_CELL,
-    box_copy_finite,
     fill_ghosts_box,
 )
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
+from .solver_outputs import OutputKeeper
 
 __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hamiltonian_on_cells", "solve"]
 
@@ -327,7 +327,8 @@ class _Stepper:
         return t + dt
 
 
-def solve(system, grid: Grid, initial_values, times, settings: Settings | None = None) -> Solution:
+def solve(system, grid: Grid, initial_values, times, settings: Settings | None = None, *, outputs: str = "full",
+          project_onto=(0, 1)) -> Solution:
     """Solve D_t V + H(z, grad V) = 0 from V(times[0]) = initial_values and return V at every output time.
 
     Parameters
@@ -344,11 +345,19 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
         target. The time step lands exactly on every one of them.
     settings : Settings, optional
         Numerical settings; default ``Settings()`` (WENO5, RK3, CFL 0.75, set mode, forward, active box).
+    outputs : {"full", "projection"}
+        What the solution keeps of each output time: "full", the values on the whole grid; "projection", only
+        their minimum over the axes other than `project_onto` (what an occupancy on those axes reads; a 2-D
+        array per time instead of a grid-sized one). The solve is the same either way; a projection-only
+        solution computes its full `Solution.values` on first use by solving again (`Solution.outputs`).
+    project_onto : tuple of int
+        The two grid axes of the projection (default x and y, (0, 1)); only with ``outputs="projection"``.
 
     Returns
     -------
     Solution
-        The values, of shape (T, *grid.shape), with ``values[0] = initial_values``, and solver statistics.
+        The values, of shape (T, *grid.shape), with ``values[0] = initial_values``, or with
+        ``outputs="projection"`` their projection `Solution.projection`, and solver statistics.
 
     Raises
     ------
@@ -356,7 +365,8 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
         When the grid, initial values or times are malformed, the system's dissipation bounds do not fit the
         grid or are negative, or the solution becomes NaN or infinite.
     SettingsError
-        When `settings` is not a `reach.Settings`.
+        When `settings` is not a `reach.Settings`, `outputs` is neither "full" nor "projection", or
+        `project_onto` are not two distinct axes of the grid.
 
     Warns
     -----
@@ -368,19 +378,22 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     if not isinstance(settings, Settings):
         raise SettingsError(f"settings must be a reach.Settings, got {type(settings).__name__}")
     l0, times = _check_inputs(system, grid, initial_values, times)
+    keep = OutputKeeper(grid, len(times), outputs, project_onto)  # checks `outputs` and `project_onto`
     wall = _time.perf_counter()
     st = _Stepper(system, grid, settings, l0)
-    out = np.empty((len(times),) + grid.shape)
-    out[0] = l0
+    keep.keep(0, st.Vf, st.strides)
     t = times[0]
-    zero = np.zeros(grid.ndim, dtype=np.int64)
-    gshape = np.array(grid.shape, dtype=np.int64)
     for k in range(1, len(times)):
         while t < times[k]:
             t = st.step(t, times[k])
         t = times[k]
-        if not box_copy_finite(st.Vf, st.strides, zero, gshape, out[k].reshape(-1)):  # out[k] <- V, checked
+        if not keep.keep(k, st.Vf, st.strides):  # the values at times[k], or their projection, checked finite
             raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
                              f"{type(system).__name__}.hamiltonian and .dissipation")
     st.stats["wall"] = _time.perf_counter() - wall
-    return Solution(grid=grid, times=times, values=out, settings=settings, stats=st.stats)
+    if keep.values is not None:
+        return Solution(grid=grid, times=times, values=keep.values, settings=settings, stats=st.stats)
+    l0 = l0.copy()  # what solving again starts from, whatever the caller does with its array afterwards
+    return Solution(grid=grid, times=times, settings=settings, stats=st.stats, projection=keep.projection,
+                    project_onto=keep.dims,
+                    recompute=lambda: solve(system, grid, l0, times, settings).values)
