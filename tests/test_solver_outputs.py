@@ -117,7 +117,7 @@ def test_projection_only_solution_without_a_way_to_solve_again():
     made = solve(system, grid, l0, TIMES[:2], outputs="projection")
     bare = reach.Solution(grid, made.times, projection=made.projection(), settings=made.settings)
     with pytest.raises(ReachError, match="kept only its projection onto axes \\(0, 1\\).*outputs='full'"):
-        bare.values
+        _ = bare.values
     assert bare.occupancy(margin=0.0).sets[0].equals(made.occupancy(margin=0.0).sets[0])
     with pytest.raises(ReachError, match="has shape \\(2, 41, 41\\), got \\(2, 41, 24\\)"):
         reach.Solution(grid, made.times, projection=np.zeros((2, 41, 24)))
@@ -137,7 +137,7 @@ def test_bad_outputs_and_axes():
 
 
 def test_non_finite_values_are_caught_in_projection_mode():
-    system, grid, l0 = dubins_case()
+    _, grid, l0 = dubins_case()
 
     class NaNCar(DubinsCarSystem):
         def hamiltonian(self, grid, box, t, p):
