@@ -22,16 +22,20 @@ that follows the person. In the same run, on one Numba thread:
   dissipation bounds checked and padded by NumPy (`reach.solver._Stepper.fused_setup = False`), the heading
   tables' kept rows found by searchsorted into fresh arrays at every rebuild (`MixtureTables.merge = False`,
   `MixtureTables.reuse_buffers = False`), the occupancy's minimum over the belief axis by NumPy and the contours
-  through `contourpy.contour_generator` (`reach.contours.DIRECT_GENERATOR = False`);
+  through `contourpy.contour_generator` (`reach.contours.DIRECT_GENERATOR = False`), and the full values of
+  every output time kept (as `-outputs-before`);
+- `default-outputs-before`: the predictor's default settings, its solve keeping the full values of every output
+  time (`reach.solve(..., outputs="full")`, 16 grid-sized arrays) and the occupancy and the edge check reading
+  them, instead of only their minimum over the belief axis (`outputs="projection"`, what `predict` asks for);
 - `default`: the predictor's default settings: a band of 7 cells along x and y with extrapolated edges and of
   10 cells along the belief axis with frozen edges, rebuilt when the front may have moved, the CFL rate and the
   front's speeds taken over the band's cells (`step_rate="band"`), WENO5 per cell interface along the contiguous
-  (belief) axis.
+  (belief) axis, and only the (x, y) projection of each output time kept.
 
 The timed runs go round the cases (one run of each case in turn, `--repeats` rounds). Reports the median
 wall and CPU time per prediction, the median CPU time split per phase (derivatives and
 band-edge ghost cells, Hamiltonian, band rebuilds, other solver work, contouring, and the rest: set-up, the
-active box, the step's rate, output copies), the solver's step count and
+active box, the step's rate, the outputs kept), the solver's step count and
 cell updates, the final area, the largest distance of the raw zero level sets to the full grid's (in cells;
 one full-grid solve per grid) and the peak memory of a fresh process.
 
@@ -66,9 +70,10 @@ PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
          "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before",
-         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-setup-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
+         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-setup-before",
+         "bafrs-paper-grid-default-outputs-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
          "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before", "bafrs-window-default-step-before",
-         "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
+         "bafrs-window-default-outputs-before", "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
 
 
 def settings_for(case: str):
@@ -87,14 +92,23 @@ def settings_for(case: str):
     return None
 
 
+class FullOutputPredictor(reach.BAFRSPredictor):
+    """The BA-FRS predictor with the read-out of before: its solve keeps the full values of every output time
+    whatever `predict` asks for, and the occupancy and the edge check read them."""
+
+    def solve(self, position, belief, times, outputs="full"):
+        return super().solve(position, belief, times, outputs="full")
+
+
 def make(case: str, settings=None):
     """The predictor of a case; `settings` overrides the case's solver settings."""
     human = GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     settings = settings or settings_for(case)
+    cls = FullOutputPredictor if case.endswith(("-outputs-before", "-setup-before")) else reach.BAFRSPredictor
     if case.startswith("bafrs-paper-grid"):
-        return reach.BAFRSPredictor(human, delta=0.1, grid=reach.Grid(**PAPER_GRID), settings=settings)
+        return cls(human, delta=0.1, grid=reach.Grid(**PAPER_GRID), settings=settings)
     if case.startswith("bafrs-window"):
-        return reach.BAFRSPredictor(human, delta=0.1, settings=settings)
+        return cls(human, delta=0.1, settings=settings)
     if case == "frs-window":
         return reach.FullFRSPredictor(speed=0.6)
     raise ValueError(case)
@@ -221,7 +235,7 @@ def main(argv=None):
             key = case.split("-")[1]
             if key not in references:  # the full grid (no active box, no band)
                 references[key] = full_grid_values(case)
-            distance = front_distance_cells(pred.last_solution.grid, references[key], pred.last_solution.values)
+            distance = front_distance_cells(pred.last_solution.grid, references[key], pred.last_solution.projection())
         rows.append({
             "case": case,
             "median_s": float(np.median(walls)),
