@@ -4,8 +4,13 @@
 The same numbers as the NumPy expressions they replace in `reach.solver._Stepper` (`_Stepper.fused_setup = False`
 runs those): the per-axis minimum and maximum are exact, the rate field is summed over the axes in the same order
 (``0 + alpha_0 / dx_0 + alpha_1 / dx_1 + ...``), and the ghost cells stay zero.
+
+The padded arrays can come from a `PaddedPool`, which keeps those of finished solves (zero ghost cells, the
+interior overwritten by the next fill) instead of mapping and zeroing fresh memory for every solve.
 """
 from __future__ import annotations
+
+import threading
 
 import numpy as np
 from numba import njit
@@ -98,7 +103,59 @@ def fill_padded_dissipation(alpha, strides, alpha_row, inv_dx, alpha_f, rate_f) 
           np.asarray(inv_dx, dtype=float), alpha_f, rate_f)
 
 
-def padded_dissipation(alpha, pshape, strides, inv_dx, use_global: bool, fused: bool = True):
+class PaddedPool:
+    """Padded float64 arrays kept between solves: `take` gives rows of a padded layout whose ghost cells are zero,
+    `give` returns them when the solve is done.
+
+    Only arrays whose ghost cells are still zero may be given back (the dissipation arrays: the fill writes the
+    grid's cells only, and the solver only reads them); their interior is overwritten by the next fill. At most
+    `max_bytes` are kept in all (an array that would exceed it is not kept). Thread-safe: concurrent solves each
+    take their own arrays.
+
+    Parameters
+    ----------
+    max_bytes : int
+        The most memory kept between solves, bytes.
+    """
+
+    def __init__(self, max_bytes: int = 64 * 2 ** 20):
+        self.max_bytes = int(max_bytes)
+        self._kept = {}  # (rows, padded shape) -> list of arrays
+        self._lock = threading.Lock()
+
+    def take(self, rows: int, pshape) -> np.ndarray:
+        """An array of shape (rows, prod(pshape)), zero at least in the ghost cells of the padded shape `pshape`
+        (fresh zeros when none is kept)."""
+        key = (int(rows), tuple(int(n) for n in pshape))
+        with self._lock:
+            kept = self._kept.get(key)
+            if kept:
+                return kept.pop()
+        return np.zeros((key[0], int(np.prod(key[1], dtype=np.int64))))
+
+    def give(self, arr: np.ndarray, pshape) -> None:
+        """Keep `arr` (rows, prod(pshape)), its ghost cells zero, for a later `take`, within `max_bytes`."""
+        key = (int(arr.shape[0]), tuple(int(n) for n in pshape))
+        with self._lock:
+            if arr.nbytes + self.kept_bytes() <= self.max_bytes:
+                self._kept.setdefault(key, []).append(arr)
+
+    def kept_bytes(self) -> int:
+        """The memory the pool holds, bytes."""
+        return sum(a.nbytes for kept in self._kept.values() for a in kept)
+
+    def clear(self) -> None:
+        """Release every kept array."""
+        with self._lock:
+            self._kept.clear()
+
+
+#: the pool of the solver's dissipation arrays (`reach.solver`)
+PADDED_POOL = PaddedPool()
+
+
+def padded_dissipation(alpha, pshape, strides, inv_dx, use_global: bool, fused: bool = True,
+                       pool: PaddedPool | None = None):
     """The solver's dissipation arrays: constant per-axis bounds where they are, per-cell ones in the padded
     layout elsewhere, and the CFL rate field.
 
@@ -116,6 +173,9 @@ def padded_dissipation(alpha, pshape, strides, inv_dx, use_global: bool, fused: 
         Global Lax-Friedrichs: every axis takes its largest bound everywhere (no per-cell bounds).
     fused : bool, optional
         The two Numba passes (default; for a C-ordered `alpha`); False: the NumPy expressions (the same numbers).
+    pool : PaddedPool, optional
+        Where the fused path takes `alpha_f` and `rate_f` from (give them back when the solve is done); default
+        fresh arrays.
 
     Returns
     -------
@@ -143,7 +203,11 @@ def padded_dissipation(alpha, pshape, strides, inv_dx, use_global: bool, fused: 
     alpha_row[full] = np.arange(len(full))
     n_padded = int(np.prod(pshape))
     if fused:
-        alpha_f, rate_f = np.zeros((len(full), n_padded)), np.zeros(n_padded)
+        if pool is None:
+            alpha_f, rate_f = np.zeros((len(full), n_padded)), np.zeros((1, n_padded))
+        else:
+            alpha_f, rate_f = pool.take(len(full), pshape), pool.take(1, pshape)
+        rate_f = rate_f.reshape(n_padded)
         fill_padded_dissipation(alpha, strides, alpha_row, inv_dx, alpha_f, rate_f)
         return amax, alpha_row, alpha_f, rate_f, None
     ghost = (pshape[0] - alpha.shape[1]) // 2

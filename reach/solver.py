@@ -19,7 +19,7 @@ from .cell_hamiltonian import hamiltonian_on_cells
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .narrowband import Band, band_max, band_min
-from .padded_dissipation import padded_dissipation
+from .padded_dissipation import PADDED_POOL, padded_dissipation
 from .schemes import (
     GHOST,
     PARALLEL,
@@ -112,7 +112,7 @@ class _Stepper:
             raise ReachError(f"{type(system).__name__}.dissipation gave shape {alpha.shape}, which does not "
                              f"broadcast to {(nd,) + self.shape}") from None
         setup = padded_dissipation(alpha, self.pshape, self.strides, self.inv_dx, settings.dissipation == "global",
-                                   self.fused_setup)
+                                   self.fused_setup, PADDED_POOL)
         if setup is None:
             raise ReachError(f"{type(system).__name__}.dissipation gave negative or non-finite bounds")
         amax, self.alpha_row, self.alpha_f, self.rate_f, self.rate_c = setup
@@ -139,6 +139,13 @@ class _Stepper:
             # Settings(step_rate="band"): the step's rate and the front's speeds over the band's cells, per rebuild
             self.band_rate = None
             self.front_speed = self.axis_speed
+
+    def release(self):
+        """Give the per-cell dissipation arrays back to `PADDED_POOL` for the next solve (the solve is done)."""
+        if self.rate_f is not None:
+            PADDED_POOL.give(self.alpha_f, self.pshape)
+            PADDED_POOL.give(self.rate_f.reshape(1, -1), self.pshape)
+        self.alpha_f = self.rate_f = None
 
     def _box_arrays(self):
         lo = np.array([b.start for b in self.box], dtype=np.int64)
@@ -366,7 +373,7 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
         grid or are negative, or the solution becomes NaN or infinite.
     SettingsError
         When `settings` is not a `reach.Settings`, `outputs` is neither "full" nor "projection", or
-        `project_onto` are not two distinct axes of the grid.
+        with ``outputs="projection"`` `project_onto` are not two distinct axes of the grid.
 
     Warns
     -----
@@ -390,6 +397,7 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
         if not keep.keep(k, st.Vf, st.strides):  # the values at times[k], or their projection, checked finite
             raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
                              f"{type(system).__name__}.hamiltonian and .dissipation")
+    st.release()
     st.stats["wall"] = _time.perf_counter() - wall
     if keep.values is not None:
         return Solution(grid=grid, times=times, values=keep.values, settings=settings, stats=st.stats)

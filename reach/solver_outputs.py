@@ -60,25 +60,26 @@ class OutputKeeper:
         "full": `values`, shape (T, *grid.shape); "projection": `projection`, shape (T, grid.shape[a],
         grid.shape[b]), the minimum of the values over the axes other than a < b, the two `project_onto` axes.
     project_onto : sequence of int
-        The two axes of the projection.
+        The two axes of the projection (only with ``outputs="projection"``).
 
     Raises
     ------
     SettingsError
-        When `outputs` is not one of `OUTPUTS`, or `project_onto` are not two distinct axes of the grid.
+        When `outputs` is not one of `OUTPUTS`, or, for a projection, `project_onto` are not two distinct axes of
+        the grid.
     """
 
     def __init__(self, grid, n_times: int, outputs: str, project_onto=(0, 1)):
         if not isinstance(outputs, str) or outputs not in OUTPUTS:
             raise SettingsError(f"outputs must be one of {', '.join(OUTPUTS)}, got {outputs!r}")
-        self.dims = check_projection_axes(grid, project_onto)
         self.shape = tuple(grid.shape)
         self.zero = np.zeros(grid.ndim, dtype=np.int64)
         self.gshape = np.array(grid.shape, dtype=np.int64)
-        self.values = self.projection = self.scratch = None
-        if outputs == "full":
+        self.values = self.projection = self.scratch = self.dims = None
+        if outputs == "full":  # `project_onto` plays no part (a 1-D grid has no two axes)
             self.values = np.empty((n_times,) + self.shape)
             return
+        self.dims = check_projection_axes(grid, project_onto)
         self.others = tuple(d for d in range(grid.ndim) if d not in self.dims)
         self.projection = np.empty((n_times, self.shape[self.dims[0]], self.shape[self.dims[1]]))
         # the minimum over the trailing axes in one pass over the padded values; any other axes via a copy

@@ -1,8 +1,9 @@
 """The fast paths around the BA-FRS solve give the numbers of the NumPy code they replace.
 
 - `reach.occupancy_from_grid.min_over_axes` against numpy's `min` (NaN rows included);
-- `reach.padded_dissipation.padded_dissipation` (two Numba passes) against its NumPy path (`fused=False`, the
-  solver's code before), and its check of negative or non-finite bounds;
+- `reach.padded_dissipation.padded_dissipation` (two Numba passes, into fresh arrays or ones kept from earlier
+  solves) against its NumPy path (`fused=False`, the solver's code before), and its check of negative or
+  non-finite bounds;
 - the heading tables' merge of sorted cell lists and their two reused buffer sets against searchsorted and tables
   built from scratch, over a sequence of bands that grow, shrink and move;
 - the paper-grid prediction with all of them against the same prediction on the old paths: the same polygons.
@@ -16,6 +17,7 @@ from hypothesis.extra import numpy as hnp
 
 import reach
 import reach.contours
+import reach.padded_dissipation
 import reach.solver
 from reach.bafrs_system import BAFRSSystem
 from reach.bafrs_tables import MixtureTables
@@ -225,3 +227,50 @@ def test_an_interrupted_rebuild_does_not_write_into_the_current_tables(monkeypat
             tables.hamiltonian(second, np.zeros((3, len(second))), False)
     p = np.ascontiguousarray(rng.normal(size=(3, len(third))))
     np.testing.assert_array_equal(tables.hamiltonian(third, p, False), fresh.hamiltonian(third, p, False))
+
+
+def test_padded_pool_reuses_arrays_and_their_old_interior_never_shows():
+    """Arrays kept from an earlier solve (their interior holding that solve's bounds) give the same arrays as
+    fresh zeros: the fill overwrites every grid cell, the ghost cells stay zero."""
+    from reach.padded_dissipation import PaddedPool
+
+    rng = np.random.default_rng(11)
+    shape = (7, 6, 9)
+    pshape, strides = padded_strides(shape)
+    inv_dx = np.array([10.0, 8.0, 40.0])
+    pool = PaddedPool()
+    first = padded_dissipation(rng.uniform(0.1, 0.9, (3,) + shape), pshape, strides, inv_dx, False, pool=pool)
+    pool.give(first[2], pshape)
+    pool.give(first[3].reshape(1, -1), pshape)
+    assert pool.kept_bytes() == first[2].nbytes + first[3].nbytes
+    alpha = rng.uniform(0.1, 0.9, (3,) + shape)
+    again = padded_dissipation(alpha, pshape, strides, inv_dx, False, pool=pool)
+    assert again[2] is first[2] and np.shares_memory(again[3], first[3])  # the kept arrays, reused
+    assert pool.kept_bytes() == 0
+    fresh = padded_dissipation(alpha, pshape, strides, inv_dx, False, fused=False)
+    for a, b in zip(again[:4], fresh[:4]):
+        np.testing.assert_array_equal(a, b)
+    # another padded shape never gets them; nor is more than max_bytes kept
+    pool.give(again[2], pshape)
+    assert pool.take(3, (pshape[0], pshape[2], pshape[1])) is not again[2]
+    small = PaddedPool(max_bytes=again[2].nbytes - 1)
+    small.give(again[2], pshape)
+    assert small.kept_bytes() == 0
+
+
+def test_repeated_solves_with_pooled_arrays_give_the_same_values():
+    human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
+    grid = reach.Grid((-2.0, -2.0, 0.0), (2.0, 2.0, 1.0), (21, 19, 17))
+    other = reach.Grid((-2.0, -2.0, 0.0), (2.0, 2.0, 1.0), (19, 21, 17))  # the same padded size, other layout
+    times = np.linspace(0.0, 0.5, 3)
+
+    def run(g):
+        system = BAFRSSystem(human, g, 0.1)
+        l0 = np.maximum(g.ball((0.0, 0.0), 0.4, dims=(0, 1)), np.abs(g.axes[2] - 0.5)[None, None, :] - 0.3)
+        return reach.solve(system, g, l0, times, reach.Settings(integrator="rk2")).values
+
+    reach.padded_dissipation.PADDED_POOL.clear()
+    first = run(grid)
+    assert reach.padded_dissipation.PADDED_POOL.kept_bytes() > 0  # the finished solve gave its arrays back
+    run(other)
+    np.testing.assert_array_equal(run(grid), first)

@@ -231,3 +231,11 @@ def test_bafrs_solve_default_keeps_the_values():
     proj = pred.solve((0.0, 0.0), (0.5, 0.5), TIMES, outputs="projection")
     assert np.array_equal(proj.projection(), sol.values.min(axis=3))
     assert dataclasses.is_dataclass(proj.settings)
+
+
+def test_full_outputs_on_a_one_axis_grid_ignore_the_projection_axes():
+    grid = Grid(lo=(-1.0,), hi=(1.0,), shape=(41,))
+    sol = solve(Translation((0.5,)), grid, np.abs(grid.axes[0]) - 0.2, TIMES)
+    assert sol.outputs == "full" and sol.values.shape == (len(TIMES), 41)
+    with pytest.raises(SettingsError, match="two distinct axes of a 1-D grid"):
+        solve(Translation((0.5,)), grid, np.abs(grid.axes[0]) - 0.2, TIMES, outputs="projection")
