@@ -30,7 +30,7 @@ from .schemes import (
 )
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
-from .solver_outputs import OutputKeeper
+from .solver_outputs import OutputKeeper, SolveAgain
 
 __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hamiltonian_on_cells", "solve"]
 
@@ -401,7 +401,7 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     st.stats["wall"] = _time.perf_counter() - wall
     if keep.values is not None:
         return Solution(grid=grid, times=times, values=keep.values, settings=settings, stats=st.stats)
-    l0 = l0.copy()  # what solving again starts from, whatever the caller does with its array afterwards
+    # what solving again starts from: a copy, whatever the caller does with its array afterwards
     return Solution(grid=grid, times=times, settings=settings, stats=st.stats, projection=keep.projection,
-                    project_onto=keep.dims,
-                    recompute=lambda: solve(system, grid, l0, times, settings).values)
+                    project_onto=keep.dims, recompute=SolveAgain(system, grid, l0.copy(), times, settings))
+

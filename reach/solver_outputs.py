@@ -12,7 +12,7 @@ import numpy as np
 from .errors import SettingsError
 from .schemes import box_copy_finite, box_min_finite
 
-__all__ = ["OUTPUTS", "OutputKeeper", "check_projection_axes"]
+__all__ = ["OUTPUTS", "OutputKeeper", "SolveAgain", "check_projection_axes"]
 
 #: The choices of `reach.solve`'s `outputs`
 OUTPUTS = ("full", "projection")
@@ -113,3 +113,17 @@ class OutputKeeper:
         finite = box_copy_finite(Vf, strides, self.zero, self.gshape, self.scratch.reshape(-1))
         self.projection[k] = self.scratch.min(axis=self.others)
         return finite
+
+
+class SolveAgain:
+    """The full values of a projection-only solve, by solving again: ``SolveAgain(system, grid, l0, times,
+    settings)()`` is ``reach.solve(system, grid, l0, times, settings).values`` (a picklable callable, unlike a
+    closure, so that a projection-only `reach.Solution` pickles)."""
+
+    def __init__(self, system, grid, initial_values, times, settings):
+        self.args = (system, grid, initial_values, times, settings)
+
+    def __call__(self) -> np.ndarray:
+        from .solver import solve  # solver imports this module
+
+        return solve(*self.args).values

@@ -239,3 +239,13 @@ def test_full_outputs_on_a_one_axis_grid_ignore_the_projection_axes():
     assert sol.outputs == "full" and sol.values.shape == (len(TIMES), 41)
     with pytest.raises(SettingsError, match="two distinct axes of a 1-D grid"):
         solve(Translation((0.5,)), grid, np.abs(grid.axes[0]) - 0.2, TIMES, outputs="projection")
+
+
+def test_projection_only_solution_pickles_and_solves_again_after():
+    import pickle
+
+    system, grid, l0 = dubins_case()
+    proj = solve(system, grid, l0, TIMES[:3], outputs="projection")
+    back = pickle.loads(pickle.dumps(proj))
+    assert back.outputs == "projection" and np.array_equal(back.projection(), proj.projection())
+    assert np.array_equal(back.values, solve(system, grid, l0, TIMES[:3]).values)
