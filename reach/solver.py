@@ -19,18 +19,18 @@ from .cell_hamiltonian import hamiltonian_on_cells
 from .errors import ReachError, ReachWarning, SettingsError
 from .grid import Grid
 from .narrowband import Band, band_max, band_min
-from .padded_dissipation import padded_dissipation
+from .padded_dissipation import PADDED_POOL, padded_dissipation
 from .schemes import (
     GHOST,
     PARALLEL,
     SCHEMES,
     SERIAL,
     WENO5_PER_CELL,
-    box_copy_finite,
     fill_ghosts_box,
 )
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
+from .solver_outputs import OutputKeeper, SolveAgain
 
 __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hamiltonian_on_cells", "solve"]
 
@@ -112,7 +112,7 @@ class _Stepper:
             raise ReachError(f"{type(system).__name__}.dissipation gave shape {alpha.shape}, which does not "
                              f"broadcast to {(nd,) + self.shape}") from None
         setup = padded_dissipation(alpha, self.pshape, self.strides, self.inv_dx, settings.dissipation == "global",
-                                   self.fused_setup)
+                                   self.fused_setup, PADDED_POOL)
         if setup is None:
             raise ReachError(f"{type(system).__name__}.dissipation gave negative or non-finite bounds")
         amax, self.alpha_row, self.alpha_f, self.rate_f, self.rate_c = setup
@@ -139,6 +139,13 @@ class _Stepper:
             # Settings(step_rate="band"): the step's rate and the front's speeds over the band's cells, per rebuild
             self.band_rate = None
             self.front_speed = self.axis_speed
+
+    def release(self):
+        """Give the per-cell dissipation arrays back to `PADDED_POOL` for the next solve (the solve is done)."""
+        if self.rate_f is not None:
+            PADDED_POOL.give(self.alpha_f, self.pshape)
+            PADDED_POOL.give(self.rate_f.reshape(1, -1), self.pshape)
+        self.alpha_f = self.rate_f = None
 
     def _box_arrays(self):
         lo = np.array([b.start for b in self.box], dtype=np.int64)
@@ -327,7 +334,8 @@ class _Stepper:
         return t + dt
 
 
-def solve(system, grid: Grid, initial_values, times, settings: Settings | None = None) -> Solution:
+def solve(system, grid: Grid, initial_values, times, settings: Settings | None = None, *, outputs: str = "full",
+          project_onto=(0, 1)) -> Solution:
     """Solve D_t V + H(z, grad V) = 0 from V(times[0]) = initial_values and return V at every output time.
 
     Parameters
@@ -344,11 +352,19 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
         target. The time step lands exactly on every one of them.
     settings : Settings, optional
         Numerical settings; default ``Settings()`` (WENO5, RK3, CFL 0.75, set mode, forward, active box).
+    outputs : {"full", "projection"}
+        What the solution keeps of each output time: "full", the values on the whole grid; "projection", only
+        their minimum over the axes other than `project_onto` (what an occupancy on those axes reads; a 2-D
+        array per time instead of a grid-sized one). The solve is the same either way; a projection-only
+        solution computes its full `Solution.values` on first use by solving again (`Solution.outputs`).
+    project_onto : tuple of int
+        The two grid axes of the projection (default x and y, (0, 1)); only with ``outputs="projection"``.
 
     Returns
     -------
     Solution
-        The values, of shape (T, *grid.shape), with ``values[0] = initial_values``, and solver statistics.
+        The values, of shape (T, *grid.shape), with ``values[0] = initial_values``, or with
+        ``outputs="projection"`` their projection `Solution.projection`, and solver statistics.
 
     Raises
     ------
@@ -356,7 +372,8 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
         When the grid, initial values or times are malformed, the system's dissipation bounds do not fit the
         grid or are negative, or the solution becomes NaN or infinite.
     SettingsError
-        When `settings` is not a `reach.Settings`.
+        When `settings` is not a `reach.Settings`, `outputs` is neither "full" nor "projection", or
+        with ``outputs="projection"`` `project_onto` are not two distinct axes of the grid.
 
     Warns
     -----
@@ -368,19 +385,23 @@ def solve(system, grid: Grid, initial_values, times, settings: Settings | None =
     if not isinstance(settings, Settings):
         raise SettingsError(f"settings must be a reach.Settings, got {type(settings).__name__}")
     l0, times = _check_inputs(system, grid, initial_values, times)
+    keep = OutputKeeper(grid, len(times), outputs, project_onto)  # checks `outputs` and `project_onto`
     wall = _time.perf_counter()
     st = _Stepper(system, grid, settings, l0)
-    out = np.empty((len(times),) + grid.shape)
-    out[0] = l0
+    keep.keep(0, st.Vf, st.strides)
     t = times[0]
-    zero = np.zeros(grid.ndim, dtype=np.int64)
-    gshape = np.array(grid.shape, dtype=np.int64)
     for k in range(1, len(times)):
         while t < times[k]:
             t = st.step(t, times[k])
         t = times[k]
-        if not box_copy_finite(st.Vf, st.strides, zero, gshape, out[k].reshape(-1)):  # out[k] <- V, checked
+        if not keep.keep(k, st.Vf, st.strides):  # the values at times[k], or their projection, checked finite
             raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
                              f"{type(system).__name__}.hamiltonian and .dissipation")
+    st.release()
     st.stats["wall"] = _time.perf_counter() - wall
-    return Solution(grid=grid, times=times, values=out, settings=settings, stats=st.stats)
+    if keep.values is not None:
+        return Solution(grid=grid, times=times, values=keep.values, settings=settings, stats=st.stats)
+    # what solving again starts from: a copy, whatever the caller does with its array afterwards
+    return Solution(grid=grid, times=times, settings=settings, stats=st.stats, projection=keep.projection,
+                    project_onto=keep.dims, recompute=SolveAgain(system, grid, l0.copy(), times, settings))
+
