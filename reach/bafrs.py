@@ -330,8 +330,10 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         x, b = _check_position(position), validate_belief_vector(belief, self.K)
         raw = Occupancy.from_values(sol.grid, t, sol.projection(), dims=(0, 1))
         c3 = _time.process_time()
-        extra = self.belief_margins(sol.grid, t, clip_to_reach(raw, x, self.r0, float(self.human.speed)).sets,
-                                    x, b)
+        # only the halved estimate compares sets; the bound needs none (saves the intersections)
+        clipped = (None if self.belief_estimate == "bound"
+                   else clip_to_reach(raw, x, self.r0, float(self.human.speed)).sets)
+        extra = self.belief_margins(sol.grid, t, clipped, x, b)
         self.last_timing["cpu_belief_estimate"] = _time.process_time() - c3
         self.last_belief_margins = extra
         if self.margin is None and margin < default_margin(sol.grid, (0, 1), self.settings.mode):

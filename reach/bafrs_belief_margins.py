@@ -68,8 +68,8 @@ class BAFRSBeliefMargins:
             raise ModelError("the halved belief estimate needs the prediction's raw sets, position and belief")
         coarse_grid, ratio = halved
         start = self.initial_values(coarse_grid, position, belief, box_spacing=grid.spacing[2])
-        sol = solve(self.system_for(coarse_grid), coarse_grid, start, t - t[0], self.settings)
-        coarse = clip_to_reach(Occupancy.from_values(coarse_grid, t, sol.values, dims=(0, 1)), position, self.r0,
+        sol = solve(self.system_for(coarse_grid), coarse_grid, start, t - t[0], self.settings, outputs="projection")
+        coarse = clip_to_reach(Occupancy.from_values(coarse_grid, t, sol.projection(), dims=(0, 1)), position, self.r0,
                                float(self.human.speed))
         estimate = halved_allowance(raw_sets, coarse.sets, ratio, bound)
         return np.minimum(estimate, bound) if self.belief_estimate == "least" else estimate
