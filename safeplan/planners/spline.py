@@ -14,10 +14,13 @@ iteration t_f <- max(t_f max v / v_max, t_f max |omega| / omega_max, min_duratio
 candidates needing more than the horizon (or whose time warp would run backwards, c3 > 3) are dropped.
 After t_f the robot stands at the waypoint until the end of the horizon (and is checked there too).
 
+Cruising candidates (`spline_cruise`) end at speed v_end = v_max instead (p'(1) = t_f v_end / f in the warp)
+and drive straight on after t_f; the rest of the previous plan (`spline_memory`) is one more candidate.
+
 Every candidate is evaluated at the plan times against the collision grids (`collision.CollisionGrids`:
 the humans' sets at each sample time and the static obstacles); its cost is the distance of its end to the
-goal, the mean distance of its samples to the goal (progress), and hinge-squared obstacle and prediction
-terms for samples inside a comfort band (goal distances are measured around the static obstacles,
+goal, the mean distance of its samples to the goal (progress), and the means over its samples of hinge-squared
+obstacle and prediction terms inside a comfort band (goal distances are measured around the static obstacles,
 `geodesic.GoalDistance`, as Bansal et al. do with fast marching); the cheapest candidate that is collision-free on the grids is
 executed through `tracking.controls_through` and verified exactly like every plan.
 """
@@ -35,24 +38,13 @@ from .evasive import EvasiveFallback
 from .extension import ExtendsPredictions, check_beyond_prediction
 from .geodesic import GoalGuide
 from .goal_disk import goal_gap, goal_waypoints
+from .spline_cruise import cruise_waypoints, straight_on
+from .spline_memory import PreviousPlan
+from .spline_waypoints import waypoint_grid
 from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
 
-
-def waypoint_grid(reach: float, n_distance: int, n_bearing: int, n_heading: int,
-                  max_bearing: float = 0.5 * math.pi, heading_spread: float = math.pi / 4) -> np.ndarray:
-    """Waypoints (M, 3) = (x, y, heading) in the robot's frame (metres, radians), M = n_distance n_bearing n_heading.
-
-    Positions on a polar grid: distances reach / n_distance .. reach, bearings in [-max_bearing, max_bearing];
-    headings 2 * bearing (the heading at the end of the circular arc through the point) plus offsets in
-    [-heading_spread, heading_spread]. Binning headings around the arc heading keeps most candidates
-    dynamically feasible; a plain (x, y, heading) box wastes most of its candidates on loops.
-    """
-    ds = np.linspace(reach / n_distance, reach, n_distance)
-    bs = np.linspace(-max_bearing, max_bearing, n_bearing)
-    hs = np.linspace(-heading_spread, heading_spread, n_heading)
-    d, b, h = np.meshgrid(ds, bs, hs, indexing="ij")
-    return np.column_stack([(d * np.cos(b)).ravel(), (d * np.sin(b)).ravel(), (2 * b + h).ravel()])
+__all__ = ["SplinePlanner", "waypoint_grid"]
 
 
 _DURATION_TABLES: dict = {}  # shared by planners with the same robot, horizon and grid
@@ -63,7 +55,9 @@ class SplinePlanner(ExtendsPredictions, Planner):
 
     Call `plan` (the `Planner` interface). The candidates join the current state to the waypoints of
     `waypoint_grid` (16 x 19 x 16 = 4864 by default), spread over the distance the robot can cover in the horizon,
-    plus the goal itself at 9 headings when it is within reach. Shortest durations are tabulated per start speed
+    and stop there; the cruising candidates (`spline_cruise`, 832) reach their waypoints at full speed and drive
+    straight on; the goal itself at 9 headings when it is within reach; and the rest of the previous plan
+    (`spline_memory`). Shortest durations are tabulated per start speed
     (13 bins) at construction (shared between planners with the same robot, horizon and grid).
 
     Parameters
@@ -100,9 +94,12 @@ class SplinePlanner(ExtendsPredictions, Planner):
     w_progress : float, optional
         Weight of the mean distance of its samples to the goal; default 1.
     w_obstacle : float, optional
-        Weight of the hinge-squared shortfall of obstacle clearance within the comfort band; default 20.
+        Weight of the mean over the samples of the hinge-squared shortfall of obstacle clearance within the comfort
+        band (m^2); default 20.
     w_human : float, optional
-        Weight of the hinge-squared shortfall of clearance from the predicted sets; default 20.
+        Weight of the mean hinge-squared shortfall of clearance from the predicted sets within the comfort band;
+        default 20. (Means, not sums: a candidate that skirts a set all along costs at most w comfort^2 = 1.8 m of
+        goal distance at the defaults, so the way past a person beats a wide detour.)
     w_turn : float, optional
         Weight of the waypoint's heading change |thg| (rad); default 0.02. All weights are >= 0.
     feasibility_samples : int, optional
@@ -115,14 +112,14 @@ class SplinePlanner(ExtendsPredictions, Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
-    beyond_prediction : str, optional
-        What the plan is checked against after a prediction ends, when it ends before the horizon: "extend"
-        (default) carries the last sets' motion and growth on for `extend_by` seconds
-        (`extension.extend_occupancy`, never smaller than holding) and holds the last extended set; "hold" holds
-        the prediction's last set.
-    extend_by : float, optional
-        How far (s) "extend" carries a prediction on, positive; default 0.5, the closed loop's replan period
-        (the part of the plan the next replan's prediction covers); inf: to the plan's end.
+    beyond_prediction, extend_by : optional
+        What the plan is checked against after a prediction ends: see `extension.ExtendsPredictions`.
+    cruise : bool, optional
+        Add the cruising candidates (`spline_cruise`: splines that end at v_max and drive straight on to the
+        horizon's end), default True: without them every candidate ends at rest and the robot never holds full
+        speed.
+    keep_previous : bool, optional
+        Add the rest of the last accepted plan as a candidate (`spline_memory`), default True.
     goal_tolerance : float, optional
         Distance (m) from the goal within which the robot has arrived (the closed loop ends there; the scenario's
         `robot.goal_tolerance`); default 0 (the goal point). With a positive tolerance the goal costs count a
@@ -148,6 +145,7 @@ class SplinePlanner(ExtendsPredictions, Planner):
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
                  turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0,
+                 cruise: bool = True, keep_previous: bool = True,
                  beyond_prediction: str = "extend",
                  extend_by: float = 0.5):
         self._set_robot_and_horizon(robot, horizon, dt)
@@ -183,6 +181,15 @@ class SplinePlanner(ExtendsPredictions, Planner):
             _DURATION_TABLES[key] = np.stack([self.durations(*self.coefficients(self.waypoints, v), v)
                                               for v in self._speed_bins])
         self._duration_table = _DURATION_TABLES[key]  # (speed bins, M) shortest durations, s (inf: infeasible)
+        self.cruise = bool(cruise)
+        self.cruise_waypoints = cruise_waypoints(self.horizon, self.robot.v_max) if self.cruise else np.zeros((0, 3))
+        ckey = key + ("cruise",)
+        if self.cruise and ckey not in _DURATION_TABLES:  # cruising candidates start and end at v_max
+            vmax = self.robot.v_max
+            _DURATION_TABLES[ckey] = self.durations(*self.coefficients(self.cruise_waypoints, vmax), vmax,
+                                                    v_end=np.full(len(self.cruise_waypoints), vmax))
+        self._cruise_table = _DURATION_TABLES.get(ckey, np.zeros(0))
+        self.previous = PreviousPlan() if keep_previous else None
         self.guide = GoalGuide(self.robot.radius)
         self.fallback = EvasiveFallback(self.robot, self.brake_decel) if evasive else None
 
@@ -217,17 +224,23 @@ class SplinePlanner(ExtendsPredictions, Planner):
         return (a1, b1, c1, a2, b2, np.zeros_like(f)), f
 
     @staticmethod
-    def _warp(s, c3):
-        """p(s) and dp/ds for a warp ending at speed 0: a3 = c3 - 2, b3 = 3 - 2 c3 (s (..., S), c3 (..., 1))."""
-        a3, b3 = c3 - 2.0, 3.0 - 2.0 * c3
+    def _warp(s, c3, e3=0.0):
+        """p(s) and dp/ds for a warp with p'(0) = c3 and p'(1) = e3 = t_f v_end / f: a3 = c3 + e3 - 2,
+        b3 = 3 - 2 c3 - e3 (s (..., S), c3 and e3 (..., 1))."""
+        a3, b3 = c3 + e3 - 2.0, 3.0 - 2.0 * c3 - e3
         return ((a3 * s + b3) * s + c3) * s, (3 * a3 * s + 2 * b3) * s + c3
 
-    def _limits_ratio(self, coef, f, v0: float, duration):
+    @staticmethod
+    def _end_speed(v_end, f):
+        """The end speeds (M,) (zeros for None)."""
+        return np.zeros_like(f) if v_end is None else np.broadcast_to(np.asarray(v_end, dtype=float), f.shape)
+
+    def _limits_ratio(self, coef, f, v0: float, duration, v_end=None):
         """max over s of (speed / v_max, |omega| / omega_max) for each candidate at the given durations (M,)."""
         a1, b1, c1, a2, b2, c2 = (c[:, None] for c in coef)
         t = duration[:, None]
         c3 = t * v0 / f[:, None]
-        p, dp = self._warp(self._s[None, :], c3)
+        p, dp = self._warp(self._s[None, :], c3, t * self._end_speed(v_end, f)[:, None] / f[:, None])
         xp = (3 * a1 * p + 2 * b1) * p + c1
         yp = (3 * a2 * p + 2 * b2) * p + c2
         xpp = 6 * a1 * p + 2 * b1
@@ -239,7 +252,7 @@ class SplinePlanner(ExtendsPredictions, Planner):
         return np.max(speed, axis=1) / self.robot.v_max, np.max(np.abs(omega), axis=1) / self.robot.omega_max, \
             backwards
 
-    def feasible(self, coef, f, v0: float, duration, tol: float = 1e-3) -> np.ndarray:
+    def feasible(self, coef, f, v0: float, duration, tol: float = 1e-3, v_end=None) -> np.ndarray:
         """Whether each candidate respects v_max and omega_max at the feasibility samples with the given durations,
         its time warp runs forward (c3 <= 3) and it fits in the horizon.
 
@@ -255,17 +268,19 @@ class SplinePlanner(ExtendsPredictions, Planner):
             The durations t_f (s).
         tol : float, optional
             Relative tolerance on the speed and turn-rate limits, default 1e-3.
+        v_end : numpy.ndarray of float, shape (M,), or None, optional
+            The speeds (m/s) at the waypoints; None (default): 0.
 
         Returns
         -------
         numpy.ndarray of bool, shape (M,)
             True for the feasible candidates.
         """
-        rv, rw, backwards = self._limits_ratio(coef, f, v0, duration)
+        rv, rw, backwards = self._limits_ratio(coef, f, v0, duration, v_end)
         ok = (rv <= 1.0 + tol) & (rw <= 1.0 + tol) & ~backwards & (duration <= self.horizon + 1e-9)
         return ok & (duration * v0 / f <= 3.0)
 
-    def durations(self, coef, f, v0: float, steps: int = 6) -> np.ndarray:
+    def durations(self, coef, f, v0: float, steps: int = 6, v_end=None) -> np.ndarray:
         """Shortest feasible duration t_f in [min_duration, horizon] s of each candidate, inf where none.
 
         Speed and turn rate fall as t_f grows (the start speed v0 is held exactly), so a vectorised bisection
@@ -281,6 +296,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
             The start speed (m/s).
         steps : int, optional
             Bisection steps, default 6.
+        v_end : numpy.ndarray of float, shape (M,), or None, optional
+            The speeds (m/s) at the waypoints; None (default): 0.
 
         Returns
         -------
@@ -289,19 +306,19 @@ class SplinePlanner(ExtendsPredictions, Planner):
         """
         lo = np.full(len(f), min(self.min_duration, self.horizon))
         hi = np.full(len(f), self.horizon)
-        ok_hi = self.feasible(coef, f, v0, hi)
-        ok_lo = self.feasible(coef, f, v0, lo)
+        ok_hi = self.feasible(coef, f, v0, hi, v_end=v_end)
+        ok_lo = self.feasible(coef, f, v0, lo, v_end=v_end)
         for _ in range(steps):
             mid = (lo + hi) / 2
-            ok = self.feasible(coef, f, v0, mid)
+            ok = self.feasible(coef, f, v0, mid, v_end=v_end)
             hi = np.where(ok, mid, hi)
             lo = np.where(ok, lo, mid)
         out = np.where(ok_lo, lo, hi)
         return np.where(ok_hi | ok_lo, out, np.inf)
 
-    def positions(self, coef, f, v0: float, duration) -> np.ndarray:
-        """Robot-frame positions of each candidate at the plan offsets 0, dt, ..., horizon; the robot stands at the
-        waypoint after t_f.
+    def positions(self, coef, f, v0: float, duration, v_end=None) -> np.ndarray:
+        """Robot-frame positions of each candidate at the plan offsets 0, dt, ..., horizon; after t_f the robot
+        stands at the waypoint (v_end 0) or drives straight on along its heading at v_end (`spline_cruise`).
 
         Parameters
         ----------
@@ -313,6 +330,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
             The start speed (m/s).
         duration : numpy.ndarray of float, shape (M,)
             The durations t_f (s).
+        v_end : numpy.ndarray of float, shape (M,), or None, optional
+            The speeds (m/s) at the waypoints; None (default): 0.
 
         Returns
         -------
@@ -321,11 +340,19 @@ class SplinePlanner(ExtendsPredictions, Planner):
         """
         a1, b1, c1, a2, b2, c2 = (c[:, None] for c in coef)
         t = duration[:, None]
+        ve = self._end_speed(v_end, f)
         s = np.minimum(self._offsets[None, :] / t, 1.0)
-        p, _ = self._warp(s, t * v0 / f[:, None])
+        p, _ = self._warp(s, t * v0 / f[:, None], t * ve[:, None] / f[:, None])
         x = ((a1 * p + b1) * p + c1) * p
         y = ((a2 * p + b2) * p + c2) * p
-        return np.stack([x, y], axis=-1)
+        out = np.stack([x, y], axis=-1)
+        if v_end is None or not np.any(ve > 0):
+            return out
+        end_xy = np.column_stack([a1[:, 0] + b1[:, 0] + c1[:, 0], a2[:, 0] + b2[:, 0] + c2[:, 0]])
+        tangent = np.column_stack([3 * a1[:, 0] + 2 * b1[:, 0] + c1[:, 0], 3 * a2[:, 0] + 2 * b2[:, 0] + c2[:, 0]])
+        tangent /= np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-12)[:, None]
+        beyond = self._offsets[None, :] > t
+        return np.where(beyond[..., None], straight_on(end_xy, tangent, ve, self._offsets, duration), out)
 
     def goal_waypoints(self, goal_local) -> np.ndarray:
         """`goal_disk.goal_waypoints` for this planner: reach v_max horizon, its goal_tolerance."""
@@ -337,14 +364,27 @@ class SplinePlanner(ExtendsPredictions, Planner):
 
     # -- planning ----------------------------------------------------------------------------------------------
     def reset(self) -> None:
-        """Forget the cached grids (the planner keeps no warm start)."""
+        """Forget the cached grids and the previous plan."""
         self.collision.clear()
         self.guide.clear()
+        if self.previous is not None:
+            self.previous.clear()
+
+    def _accepted(self, problem: Problem, times: np.ndarray, attempt: Attempt, plan) -> None:
+        """Keep the accepted plan's rollout: its rest is a candidate at the next replan (`spline_memory`)."""
+        if self.previous is not None:
+            self.previous.remember(plan.times, plan.states)
+
+    def _rejected(self, problem: Problem) -> None:
+        """No verified plan: the next replan starts without a previous plan."""
+        if self.previous is not None:
+            self.previous.clear()
 
     def _prepare(self, problem: Problem, times: np.ndarray) -> dict:
         field = self.guide.field(problem.goal, problem.obstacles, problem.obstacle_union, problem.state[:2],
                                  self.robot.v_max * self.horizon)
-        return {"grids": self.collision.grids(problem, times), "goal_distance": field, "ranked": None}
+        return {"grids": self.collision.grids(problem, times), "goal_distance": field, "ranked": None,
+                "times": times}
 
     def _attempt_names(self, problem: Problem) -> tuple:
         """The best candidate, then (status fallback) the next best ones, each verified exactly, and the turn
@@ -369,6 +409,19 @@ class SplinePlanner(ExtendsPredictions, Planner):
             self._target_of = memo
         return memo[1]
 
+    def _family(self, waypoints, v_start: float, v_end: float, table):
+        """The feasible candidates of one family from the start speed v_start to waypoints (M, 3) reached at v_end
+        (m/s), with the tabulated durations `table` (the first of them; the rest computed): (waypoints, durations,
+        robot-frame positions (K, N+1, 2)) of the feasible ones."""
+        coef, f = self.coefficients(waypoints, v_start)
+        ve = np.full(len(f), float(v_end))
+        dur = np.concatenate([table, self.durations(tuple(cc[len(table):] for cc in coef), f[len(table):], v_start,
+                                                    v_end=ve[len(table):])])
+        keep = np.isfinite(dur)
+        keep[keep] = self.feasible(tuple(cc[keep] for cc in coef), f[keep], v_start, dur[keep], v_end=ve[keep])
+        coef = tuple(cc[keep] for cc in coef)
+        return waypoints[keep], dur[keep], self.positions(coef, f[keep], v_start, dur[keep], ve[keep])
+
     def _rank(self, problem: Problem, ctx: dict) -> dict:
         """Score every candidate; returns the feasible ones ranked by cost (collision-free on the grids first)."""
         grids = ctx["grids"]
@@ -376,26 +429,31 @@ class SplinePlanner(ExtendsPredictions, Planner):
         rel_goal = problem.goal - problem.state[:2]
         c, s = math.cos(th0), math.sin(th0)
         goal_local = np.array([c * rel_goal[0] + s * rel_goal[1], -s * rel_goal[0] + c * rel_goal[1]])
-        waypoints = np.vstack([self.waypoints, self.goal_waypoints(goal_local)])
-        coef, f = self.coefficients(waypoints, v0)
         # durations: the larger of the tabulated ones at the neighbouring start speeds, then verified at v0
-        # (the goal candidates are computed directly)
+        # (the goal candidates are computed directly); the cruising ones start and end at v_max
         j = int(np.clip(np.searchsorted(self._speed_bins, v0), 1, len(self._speed_bins) - 1))
-        table = np.maximum(self._duration_table[j - 1], self._duration_table[j])
-        dur = np.concatenate([table, self.durations(tuple(c[len(table):] for c in coef), f[len(table):], v0)])
-        finite = np.isfinite(dur)
-        ok = np.zeros(len(dur), dtype=bool)
-        ok[finite] = self.feasible(tuple(c[finite] for c in coef), f[finite], v0, dur[finite])
-        keep = ok
-        n_candidates = int(keep.sum())
-        if n_candidates == 0:
-            return {"order": np.zeros(0, int), "n": 0, "n_free": 0}
-        coef = tuple(cc[keep] for cc in coef)
-        f, dur, waypoints = f[keep], dur[keep], waypoints[keep]
-        local = self.positions(coef, f, v0, dur)  # (M, N+1, 2)
+        goal_wps = self.goal_waypoints(goal_local)
+        families = [self._family(np.vstack([self.waypoints, goal_wps]), v0, 0.0,
+                                 np.maximum(self._duration_table[j - 1], self._duration_table[j]))]
+        if self.cruise:
+            families.append(self._family(self.cruise_waypoints, self.robot.v_max, self.robot.v_max,
+                                         self._cruise_table))
+        waypoints = np.vstack([fam[0] for fam in families])
+        dur = np.concatenate([fam[1] for fam in families])
+        local = np.concatenate([fam[2] for fam in families])  # (M, N+1, 2)
         world = np.empty_like(local)
         world[..., 0] = x0 + c * local[..., 0] - s * local[..., 1]
         world[..., 1] = y0 + s * local[..., 0] + c * local[..., 1]
+        shifted = self.previous.shifted(problem.state, ctx["times"]) if self.previous is not None else None
+        if shifted is not None:  # the rest of the previous plan, last (`spline_memory`)
+            world = np.concatenate([world, shifted[None]])
+            rel = shifted[-1] - shifted[-2] if np.any(shifted[-1] != shifted[-2]) else np.array([c, s])
+            end_heading = math.remainder(math.atan2(rel[1], rel[0]) - th0, 2 * math.pi)
+            waypoints = np.vstack([waypoints, [[0.0, 0.0, end_heading]]])
+            dur = np.append(dur, self.horizon)
+        n_candidates = len(world)
+        if n_candidates == 0:
+            return {"order": np.zeros(0, int), "n": 0, "n_free": 0}
         d_h = grids.human_distance(world[:, 1:])
         d_o = grids.obstacle_distance(world[:, 1:])
         short_h = grids.human_clearance[None, :] - d_h
@@ -405,8 +463,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
         goal_dist = self.goal_gap(ctx["goal_distance"](world))
         turn = np.abs(np.angle(np.exp(1j * waypoints[:, 2])))
         cost = (w["goal"] * goal_dist[:, -1] + w["progress"] * goal_dist[:, 1:].mean(axis=1)
-                + w["obstacle"] * np.sum(np.maximum(short_o + self.comfort, 0) ** 2, axis=1)
-                + w["human"] * np.sum(np.maximum(short_h + self.comfort, 0) ** 2, axis=1)
+                + w["obstacle"] * np.mean(np.maximum(short_o + self.comfort, 0) ** 2, axis=1)
+                + w["human"] * np.mean(np.maximum(short_h + self.comfort, 0) ** 2, axis=1)
                 + w["turn"] * turn)
         order = np.lexsort((cost, ~free))  # collision-free first, then by cost
         return {"order": order, "free": free, "world": world, "cost": cost, "durations": dur,
