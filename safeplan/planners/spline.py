@@ -189,6 +189,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
             _DURATION_TABLES[ckey] = self.durations(*self.coefficients(self.cruise_waypoints, vmax), vmax,
                                                     v_end=np.full(len(self.cruise_waypoints), vmax))
         self._cruise_table = _DURATION_TABLES.get(ckey, np.zeros(0))
+        reachable = np.isfinite(self._cruise_table)  # tight turns at v_max are never feasible: drop them
+        self.cruise_waypoints, self._cruise_table = self.cruise_waypoints[reachable], self._cruise_table[reachable]
         self.previous = PreviousPlan() if keep_previous else None
         self.guide = GoalGuide(self.robot.radius)
         self.fallback = EvasiveFallback(self.robot, self.brake_decel) if evasive else None
