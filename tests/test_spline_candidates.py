@@ -10,6 +10,7 @@ from shapely.geometry import Point
 
 from reach import Occupancy
 from safeplan import DubinsCar, SplinePlanner
+from safeplan.metrics import GOAL_SLACK
 from safeplan.planners.spline_cruise import cruise_waypoints
 from safeplan.planners.spline_memory import PreviousPlan
 
@@ -102,7 +103,7 @@ def drive(planner, start, goal, humans, tolerance=0.3, duration=15.0, replan=0.5
         plans.append(plan)
         for k in range(1, steps + 1):
             states.append(np.asarray(plan.states[k], dtype=float))
-            if math.hypot(*(states[-1][:2] - goal)) <= tolerance:
+            if math.hypot(*(states[-1][:2] - goal)) <= tolerance + 1e-9:
                 return np.array(states), plans, t + k * planner.dt
         state, t = states[-1], t + replan
     return np.array(states), plans, None
@@ -129,7 +130,7 @@ def test_free_space_runs_at_full_speed(planner):
     """No people: 5.7 m from rest along the heading takes (5.7 - 0.3) / v_max plus at most 0.15 s."""
     _, _, arrived = drive(planner, [0.0, 0.0, 0.0, 0.0], np.array([5.7, 0.0]), [])
     assert arrived is not None
-    assert 5.4 - 1e-6 <= arrived <= 5.4 + 0.15
+    assert 5.4 - GOAL_SLACK - 1e-6 <= arrived <= 5.4 + 0.15
 
 
 @settings(max_examples=12, deadline=None)

@@ -7,7 +7,7 @@ import pytest
 
 from safeplan import DubinsCar, SplinePlanner
 from safeplan.errors import PlannerError
-from safeplan.metrics import compute_metrics
+from safeplan.metrics import GOAL_SLACK, compute_metrics
 from safeplan.simulate import simulate
 
 V_MAX = 1.0
@@ -60,7 +60,7 @@ def test_free_space_time_to_goal_is_near_the_straight_line_time(distance):
     """From rest, pointing at the goal: no faster than (distance - tolerance) / v_max (physics) and no more than
     0.15 s slower (the cruising candidates drive at v_max from the start: the car has no acceleration limit and no
     other reason to be slow); the planner that aims at the goal point (tolerance 0) stops on it and arrives later."""
-    free = (distance - TOL) / V_MAX
+    free = (distance - TOL - GOAL_SLACK) / V_MAX     # arrival counts within the tolerance plus GOAL_SLACK
     t = compute_metrics(simulate(free_space(distance)))["time_to_goal"]
     t_point = compute_metrics(simulate(free_space(distance, planner_tolerance=0.0)))["time_to_goal"]
     assert free - 1e-6 <= t <= free + 0.15

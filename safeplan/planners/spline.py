@@ -15,7 +15,8 @@ candidates needing more than the horizon (or whose time warp would run backwards
 After t_f the robot stands at the waypoint until the end of the horizon (and is checked there too).
 
 Cruising candidates (`spline_cruise`) end at speed v_end = v_max instead (p'(1) = t_f v_end / f in the warp)
-and drive straight on after t_f; the rest of the previous plan (`spline_memory`) is one more candidate.
+and drive straight on after t_f; arc candidates (`spline_arcs`) are exact Dubins motions (two arcs at a
+constant speed); the rest of the previous plan (`spline_memory`) is one more candidate.
 
 Every candidate is evaluated at the plan times against the collision grids (`collision.CollisionGrids`:
 the humans' sets at each sample time and the static obstacles); its cost is the distance of its end to the
@@ -38,6 +39,7 @@ from .evasive import EvasiveFallback
 from .extension import ExtendsPredictions, check_beyond_prediction
 from .geodesic import GoalGuide
 from .goal_disk import goal_gap, goal_waypoints
+from .spline_arcs import ARC_BINS, SLOW_ARC_BINS, arc_controls, arc_positions
 from .spline_cruise import cruise_waypoints, straight_on
 from .spline_memory import PreviousPlan
 from .spline_waypoints import waypoint_grid
@@ -56,8 +58,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
     Call `plan` (the `Planner` interface). The candidates join the current state to the waypoints of
     `waypoint_grid` (16 x 19 x 16 = 4864 by default), spread over the distance the robot can cover in the horizon,
     and stop there; the cruising candidates (`spline_cruise`, 832) reach their waypoints at full speed and drive
-    straight on; the goal itself at 9 headings when it is within reach; and the rest of the previous plan
-    (`spline_memory`). Shortest durations are tabulated per start speed
+    straight on; the arc candidates (`spline_arcs`, 1242: two circular arcs at full or half speed); the goal
+    itself at 9 headings when it is within reach; and the rest of the previous plan (`spline_memory`). Shortest durations are tabulated per start speed
     (13 bins) at construction (shared between planners with the same robot, horizon and grid).
 
     Parameters
@@ -118,6 +120,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
         Add the cruising candidates (`spline_cruise`: splines that end at v_max and drive straight on to the
         horizon's end), default True: without them every candidate ends at rest and the robot never holds full
         speed.
+    arcs : bool, optional
+        Add the arc candidates (`spline_arcs`: two circular arcs at full or half speed, 972 + 270), default True.
     keep_previous : bool, optional
         Add the rest of the last accepted plan as a candidate (`spline_memory`), default True.
     goal_tolerance : float, optional
@@ -145,7 +149,7 @@ class SplinePlanner(ExtendsPredictions, Planner):
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
                  turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0,
-                 cruise: bool = True, keep_previous: bool = True,
+                 cruise: bool = True, arcs: bool = True, keep_previous: bool = True,
                  beyond_prediction: str = "extend",
                  extend_by: float = 0.5):
         self._set_robot_and_horizon(robot, horizon, dt)
@@ -192,6 +196,13 @@ class SplinePlanner(ExtendsPredictions, Planner):
         reachable = np.isfinite(self._cruise_table)  # tight turns at v_max are never feasible: drop them
         self.cruise_waypoints, self._cruise_table = self.cruise_waypoints[reachable], self._cruise_table[reachable]
         self.previous = PreviousPlan() if keep_previous else None
+        self.arcs = bool(arcs)
+        if self.arcs:  # exact Dubins motions, the same in the robot's frame at every replan (`spline_arcs`)
+            self.arc_controls = np.vstack([
+                arc_controls(self.robot.v_max, self.robot.omega_max, self.horizon, ARC_BINS),
+                arc_controls(self.robot.v_max, self.robot.omega_max, self.horizon, SLOW_ARC_BINS, 0.5)])
+            local, heading = arc_positions(self.arc_controls, self._offsets)
+            self._arc_family = (np.column_stack([local[:, -1], heading]), np.full(len(local), self.horizon), local)
         self.guide = GoalGuide(self.robot.radius)
         self.fallback = EvasiveFallback(self.robot, self.brake_decel) if evasive else None
 
@@ -440,6 +451,8 @@ class SplinePlanner(ExtendsPredictions, Planner):
         if self.cruise:
             families.append(self._family(self.cruise_waypoints, self.robot.v_max, self.robot.v_max,
                                          self._cruise_table))
+        if self.arcs:
+            families.append(self._arc_family)
         waypoints = np.vstack([fam[0] for fam in families])
         dur = np.concatenate([fam[1] for fam in families])
         local = np.concatenate([fam[2] for fam in families])  # (M, N+1, 2)
