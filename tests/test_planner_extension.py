@@ -153,13 +153,13 @@ def test_extend_by_stops_the_extension_and_ends_on_time():
 # -- a crossing walker beyond the prediction's end -----------------------------------------------------------
 
 # The robot starts along +x at 1 m/s; a walker crosses its path at 1.5 m/s where the robot is about 2.6-2.9 s
-# later (the spline planner's plans slow down toward their waypoint, the NLP's keep going): inside the plan's
+# later (where depends on each planner's speed along its plan): inside the plan's
 # 3 s horizon but after the 1.6 s prediction ends.
 CROSS_VEL = (0.0, 1.5)
 CROSS_STATE, CROSS_GOAL = np.array([0.0, 0.0, 0.0, 1.0]), np.array([8.0, 0.0])
 
 
-@pytest.mark.parametrize("kind, start", [("spline", (1.9, -3.9)), ("nlp", (3.0, -4.4))])
+@pytest.mark.parametrize("kind, start", [("spline", (2.7, -4.2)), ("nlp", (3.0, -4.4))])
 def test_a_held_prediction_lets_the_plan_drive_into_the_walkers_3s_position(kind, start):
     """Holding the 1.6 s set, the verified plan meets the true walker before its end; extending the
     prediction to the plan's end (extend_by = inf), the plan is verified against the extended sets and keeps

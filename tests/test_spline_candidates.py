@@ -54,7 +54,7 @@ def test_cruising_candidates_end_at_full_speed_and_drive_straight_on(fine):
     dur = fine.durations(coef, f, v, v_end=ve)
     ok = np.isfinite(dur)
     assert ok.sum() > 0.3 * len(wps)
-    assert len(fine.cruise_waypoints) == ok.sum()      # the planner keeps exactly the feasible ones
+    assert len(fine.cruise_waypoints) >= ok.sum()      # kept: those feasible from some start speed
     pos = fine.positions(tuple(c[ok] for c in coef), f[ok], v, dur[ok], ve[ok])
     dt = fine.dt
     vel = np.diff(pos, axis=1) / dt                               # (K, N, 2), mid-step velocities
@@ -127,10 +127,11 @@ def test_takes_the_gap_between_two_people(planner):
 
 
 def test_free_space_runs_at_full_speed(planner):
-    """No people: 5.7 m from rest along the heading takes (5.7 - 0.3) / v_max plus at most 0.15 s."""
+    """No people: 5.7 m from rest along the heading takes (5.7 - 0.3) / v_max plus v_max / (2 a) = 0.25 s (getting
+    to v_max at the arc candidates' a = 2 m/s^2) plus at most 0.05 s."""
     _, _, arrived = drive(planner, [0.0, 0.0, 0.0, 0.0], np.array([5.7, 0.0]), [])
     assert arrived is not None
-    assert 5.4 - GOAL_SLACK - 1e-6 <= arrived <= 5.4 + 0.15
+    assert 5.4 - GOAL_SLACK - 1e-6 <= arrived <= 5.4 + CAR.v_max / (2 * 2.0) + 0.05
 
 
 @settings(max_examples=12, deadline=None)

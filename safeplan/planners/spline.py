@@ -122,6 +122,9 @@ class SplinePlanner(ExtendsPredictions, Planner):
         speed.
     arcs : bool, optional
         Add the arc candidates (`spline_arcs`: two circular arcs at full or half speed, 972 + 270), default True.
+    arc_accel : float, optional
+        How fast (m/s^2) an arc candidate's speed goes from the current one to its own, positive (inf: at once);
+        default 2.
     keep_previous : bool, optional
         Add the rest of the last accepted plan as a candidate (`spline_memory`), default True.
     goal_tolerance : float, optional
@@ -149,7 +152,7 @@ class SplinePlanner(ExtendsPredictions, Planner):
                  w_goal: float = 1.0, w_progress: float = 1.0, w_obstacle: float = 20.0, w_human: float = 20.0,
                  w_turn: float = 0.02, feasibility_samples: int = 21, n_checked: int = 5,
                  turn_first: bool = True, evasive: bool = True, goal_tolerance: float = 0.0,
-                 cruise: bool = True, arcs: bool = True, keep_previous: bool = True,
+                 cruise: bool = True, arcs: bool = True, arc_accel: float = 2.0, keep_previous: bool = True,
                  beyond_prediction: str = "extend",
                  extend_by: float = 0.5):
         self._set_robot_and_horizon(robot, horizon, dt)
@@ -188,21 +191,22 @@ class SplinePlanner(ExtendsPredictions, Planner):
         self.cruise = bool(cruise)
         self.cruise_waypoints = cruise_waypoints(self.horizon, self.robot.v_max) if self.cruise else np.zeros((0, 3))
         ckey = key + ("cruise",)
-        if self.cruise and ckey not in _DURATION_TABLES:  # cruising candidates start and end at v_max
-            vmax = self.robot.v_max
-            _DURATION_TABLES[ckey] = self.durations(*self.coefficients(self.cruise_waypoints, vmax), vmax,
-                                                    v_end=np.full(len(self.cruise_waypoints), vmax))
-        self._cruise_table = _DURATION_TABLES.get(ckey, np.zeros(0))
-        reachable = np.isfinite(self._cruise_table)  # tight turns at v_max are never feasible: drop them
-        self.cruise_waypoints, self._cruise_table = self.cruise_waypoints[reachable], self._cruise_table[reachable]
+        if self.cruise and ckey not in _DURATION_TABLES:  # cruising candidates end at v_max
+            vmax = np.full(len(self.cruise_waypoints), self.robot.v_max)
+            _DURATION_TABLES[ckey] = np.stack([
+                self.durations(*self.coefficients(self.cruise_waypoints, v), v, v_end=vmax)
+                for v in self._speed_bins])
+        self._cruise_table = _DURATION_TABLES.get(ckey, np.zeros((len(self._speed_bins), 0)))
+        reachable = np.isfinite(self._cruise_table).any(axis=0)  # drop those feasible from no start speed
+        self.cruise_waypoints, self._cruise_table = self.cruise_waypoints[reachable], self._cruise_table[:, reachable]
         self.previous = PreviousPlan() if keep_previous else None
         self.arcs = bool(arcs)
+        self.arc_accel = float(arc_accel) if math.isinf(float(arc_accel)) else _positive_finite(
+            "arc_accel", arc_accel)
         if self.arcs:  # exact Dubins motions, the same in the robot's frame at every replan (`spline_arcs`)
             self.arc_controls = np.vstack([
                 arc_controls(self.robot.v_max, self.robot.omega_max, self.horizon, ARC_BINS),
                 arc_controls(self.robot.v_max, self.robot.omega_max, self.horizon, SLOW_ARC_BINS, 0.5)])
-            local, heading = arc_positions(self.arc_controls, self._offsets)
-            self._arc_family = (np.column_stack([local[:, -1], heading]), np.full(len(local), self.horizon), local)
         self.guide = GoalGuide(self.robot.radius)
         self.fallback = EvasiveFallback(self.robot, self.brake_decel) if evasive else None
 
@@ -443,16 +447,17 @@ class SplinePlanner(ExtendsPredictions, Planner):
         c, s = math.cos(th0), math.sin(th0)
         goal_local = np.array([c * rel_goal[0] + s * rel_goal[1], -s * rel_goal[0] + c * rel_goal[1]])
         # durations: the larger of the tabulated ones at the neighbouring start speeds, then verified at v0
-        # (the goal candidates are computed directly); the cruising ones start and end at v_max
+        # (the goal candidates are computed directly)
         j = int(np.clip(np.searchsorted(self._speed_bins, v0), 1, len(self._speed_bins) - 1))
         goal_wps = self.goal_waypoints(goal_local)
         families = [self._family(np.vstack([self.waypoints, goal_wps]), v0, 0.0,
                                  np.maximum(self._duration_table[j - 1], self._duration_table[j]))]
         if self.cruise:
-            families.append(self._family(self.cruise_waypoints, self.robot.v_max, self.robot.v_max,
-                                         self._cruise_table))
+            families.append(self._family(self.cruise_waypoints, v0, self.robot.v_max,
+                                         np.maximum(self._cruise_table[j - 1], self._cruise_table[j])))
         if self.arcs:
-            families.append(self._arc_family)
+            arcs, heading = arc_positions(self.arc_controls, v0, self.arc_accel, self.dt, self.n_steps)
+            families.append((np.column_stack([arcs[:, -1], heading]), np.full(len(arcs), self.horizon), arcs))
         waypoints = np.vstack([fam[0] for fam in families])
         dur = np.concatenate([fam[1] for fam in families])
         local = np.concatenate([fam[2] for fam in families])  # (M, N+1, 2)

@@ -1,8 +1,9 @@
 """Arc candidates of the spline planner: two circular arcs at a constant speed, exact Dubins motions.
 
-The robot sets its speed and turn rate directly (`DubinsCar`: no acceleration limit), so the quickest way
-past a person or toward a goal off the heading is to turn at a constant rate and then go on at another one
-(a turn-then-straight path when the second rate is 0). Splines pinned to the start speed and to zero or full
+The robot sets its speed and turn rate directly (`DubinsCar`), so the quickest way past a person or toward a
+goal off the heading is to turn at a constant rate and then go on at another one (a turn-then-straight path when
+the second rate is 0), the speed going from the current one to the candidate's at a bounded rate (2 m/s^2 by
+default, the planner's `arc_accel`: the plan stays continuous in speed to within 0.1 m/s per 0.1 s step). Splines pinned to the start speed and to zero or full
 speed at their waypoint bend more slowly than that; these candidates add the motions the robot can make at
 full speed (and at half speed, for the tighter turns near people) to the sampled ones, scored and checked
 like them.
@@ -59,26 +60,40 @@ def _arc(x, y, th, v, w, dt):
     return x1, y1, th1
 
 
-def arc_positions(controls, offsets) -> tuple[np.ndarray, np.ndarray]:
-    """Robot-frame positions of the arc candidates at the plan offsets (start at the origin, heading 0).
+def arc_positions(controls, v0: float, accel: float, dt: float, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Robot-frame positions of the arc candidates at the plan times (start at the origin, heading 0).
+
+    Step k (k = 0 .. n_steps - 1) holds the speed min(v, v0 + accel (k + 1/2) dt) (or max(v, v0 - ...) when
+    slowing down: the speed changes from the current one at `accel`) and the turn rate omega1 while
+    (k + 1/2) dt < tau, omega2 after; each step is integrated exactly (one circular arc).
 
     Parameters
     ----------
     controls : numpy.ndarray of float, shape (M, 4)
         (v, omega1, tau, omega2) rows, from `arc_controls`.
-    offsets : numpy.ndarray of float, shape (N+1,)
-        The plan offsets (s), from 0.
+    v0 : float
+        The current speed (m/s).
+    accel : float
+        How fast the speed goes from v0 to each candidate's speed (m/s^2), positive (inf: at once).
+    dt : float
+        The plan step (s).
+    n_steps : int
+        Steps N.
 
     Returns
     -------
     positions : numpy.ndarray of float, shape (M, N+1, 2)
         The positions (m).
     end_heading : numpy.ndarray of float, shape (M,)
-        The heading at the last offset (rad, relative to the start heading).
+        The heading after the last step (rad, relative to the start heading).
     """
-    v, w1, tau, w2 = (controls[:, k][:, None] for k in range(4))
-    t = np.asarray(offsets, dtype=float)[None, :]
-    first = np.minimum(t, tau)
-    x, y, th = _arc(0.0, 0.0, 0.0, v, w1, first)
-    x, y, th = _arc(x, y, th, v, w2, np.maximum(t - tau, 0.0))
-    return np.stack([x, y], axis=-1), th[:, -1]
+    v, w1, tau, w2 = (controls[:, k] for k in range(4))
+    m = len(controls)
+    out = np.zeros((m, n_steps + 1, 2))
+    x, y, th = np.zeros(m), np.zeros(m), np.zeros(m)
+    for k in range(n_steps):
+        mid = (k + 0.5) * dt
+        speed = np.where(v >= v0, np.minimum(v, v0 + accel * mid), np.maximum(v, v0 - accel * mid))
+        x, y, th = _arc(x, y, th, speed, np.where(mid < tau, w1, w2), dt)
+        out[:, k + 1, 0], out[:, k + 1, 1] = x, y
+    return out, th
