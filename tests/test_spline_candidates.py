@@ -97,7 +97,7 @@ def drive(planner, start, goal, humans, tolerance=0.3, duration=15.0, replan=0.5
     planner.reset()
     state = np.asarray(start, dtype=float)
     t, states, plans = 0.0, [state], []
-    steps = int(round(replan / planner.dt))
+    steps = round(replan / planner.dt)
     while t < duration:
         plan = planner.plan(state, goal, humans=humans, t0=t)
         plans.append(plan)
