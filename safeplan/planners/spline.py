@@ -115,8 +115,11 @@ class SplinePlanner(ThirdOrderSplines, ExtendsPredictions, Planner):
     evasive : bool, optional
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
-    beyond_prediction, extend_by : optional
-        What the plan is checked against after a prediction ends: see `extension.ExtendsPredictions`.
+    beyond_prediction : str, optional
+        What the plan is checked against after a prediction ends (default "extend"): see
+        `extension.ExtendsPredictions`.
+    extend_by : float, optional
+        How far (s) "extend" carries a prediction on (default 0.5): see `extension.ExtendsPredictions`.
     cruise : bool, optional
         Add the cruising candidates (`spline_cruise`: splines that end at v_max and drive straight on to the
         horizon's end), default True: without them every candidate ends at rest and the robot never holds full
