@@ -15,8 +15,8 @@ candidates needing more than the horizon (or whose time warp would run backwards
 After t_f the robot stands at the waypoint until the end of the horizon (and is checked there too).
 
 Cruising candidates (`spline_cruise`) end at speed v_end = v_max instead (p'(1) = t_f v_end / f in the warp)
-and drive straight on after t_f; arc candidates (`spline_arcs`) are exact Dubins motions (two arcs at a
-constant speed); the rest of the previous plan (`spline_memory`) is one more candidate.
+and drive straight on after t_f; arc candidates (`spline_arcs`) are exact Dubins motions (two arcs, the speed
+going from v0 to the arc's at a bounded rate); the rest of the previous plan (`spline_memory`) is one more candidate.
 
 Every candidate is evaluated at the plan times against the collision grids (`collision.CollisionGrids`:
 the humans' sets at each sample time and the static obstacles); its cost is the distance of its end to the
@@ -58,10 +58,11 @@ class SplinePlanner(ThirdOrderSplines, ExtendsPredictions, Planner):
 
     Call `plan` (the `Planner` interface). The candidates join the current state to the waypoints of
     `waypoint_grid` (16 x 19 x 16 = 4864 by default), spread over the distance the robot can cover in the horizon,
-    and stop there; the cruising candidates (`spline_cruise`, 832) reach their waypoints at full speed and drive
-    straight on; the arc candidates (`spline_arcs`, 1242: two circular arcs at full or half speed); the goal
-    itself at 9 headings when it is within reach; and the rest of the previous plan (`spline_memory`). Shortest durations are tabulated per start speed
-    (13 bins) at construction (shared between planners with the same robot, horizon and grid).
+    and stop there; the cruising candidates (`spline_cruise`, 394 of 832) reach their waypoints at full speed and
+    drive straight on; the arc candidates (`spline_arcs`, 1242: two circular arcs at full or half speed, reached
+    from the current speed at `arc_accel`); the goal itself at 9 headings when it is within reach; and the rest of
+    the previous plan (`spline_memory`). Shortest durations are tabulated per start speed (13 bins) at
+    construction (shared between planners with the same robot, horizon and grid).
 
     Parameters
     ----------
