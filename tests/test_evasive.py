@@ -84,9 +84,9 @@ def test_a_person_walking_at_the_robot_gets_a_safe_evasive_plan_where_braking_co
     assert gap.min() >= -1e-3  # the disk polygon is inscribed in the circle: up to 1e-3 m inside it
 
 
-def test_braking_is_kept_when_nothing_threatens():
+def test_braking_is_kept_when_nothing_threatens_and_progress_is_not_preferred():
     problem = make_problem(ROBOT, [0, 0, 0, 0.4], (4, 0), obstacles=[box(3, 2, 4, 3)])
-    plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
+    plan = EvasiveFallback(ROBOT, prefer_progress=False).plan(problem, TIMES, "test", 0.0)
     assert plan.status == PlanStatus.BRAKING and plan.safe
     np.testing.assert_allclose(plan.controls, braking_plan(ROBOT, problem, TIMES, 1.0, "", 0.0).controls)
 
@@ -177,7 +177,8 @@ def situations(draw):
 @given(situations())
 def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
     """An evasive plan never overlaps a static obstacle or a person's set at t0 (otherwise the braking plan comes
-    back); when braking is safe the result is safe with at least braking's clearance."""
+    back); when braking is safe the result is safe with at least braking's clearance capped at `enough` (0.5 m;
+    compared to the 1 mm the choice rounds to)."""
     state, goal, obstacles, people = situation
     problem = make_problem(ROBOT, state, goal, obstacles, people)
     plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
@@ -190,7 +191,7 @@ def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
         assert plan.status in (PlanStatus.BRAKING, PlanStatus.INFEASIBLE)
         np.testing.assert_allclose(plan.controls, brake.controls)
     if brake.safe:
-        assert plan.safe and plan.clearance >= brake.clearance - 1e-9
+        assert plan.safe and plan.clearance >= min(brake.clearance, 0.5) - 5e-4 - 1e-9
 
 
 def sets_in_force(occ, t):

@@ -17,12 +17,18 @@ person's set at t0, taken as standing for the whole horizon), is dropped. The te
 (`plan.check_trajectory`) against the union of those sets, so a kept candidate provably never enters them.
 
 Braking, the plan returned without this fallback, is the baseline: it is always a candidate (never
-rejected), so a safe braking plan is never replaced by an unsafe motion or one with less clearance.
+rejected), so a safe braking plan is never replaced by an unsafe motion, nor by one with less clearance than
+braking's clearance capped at `enough`.
 
 Choice: among the candidates that are collision-free over the horizon (exact check of the real problem), the
-largest minimum clearance to the predicted sets at their times, capped at `enough` metres; ties (every
-candidate at or beyond the cap, or the same clearance to 1 mm) go to braking, then to the one ending nearest
-the goal. When no candidate is collision-free: first, passive safety for an imminent contact: a candidate that
+largest minimum clearance to the predicted sets at their times, capped at `enough` metres. Among the
+candidates at or beyond the cap (clearance enough: none is safer than another), progress decides
+(`prefer_progress`, default on): the one ending nearest the goal, provided it ends at least `min_progress` m
+nearer than braking does; braking otherwise (a motion that gains nothing is not worth taking). So a robot whose
+planner found no verified plan toward the goal (e.g. the optimiser stuck behind a set) still drives toward it
+along a simple motion that keeps `enough` metres from every predicted set, instead of waiting or moving off to
+where the clearance is largest. Ties below the cap (the same clearance to 1 mm) go to braking, then to the one
+ending nearest the goal; with `prefer_progress` off, ties at the cap too. When no candidate is collision-free: first, passive safety for an imminent contact: a candidate that
 meets a predicted set within `imminent` seconds (the closed loop's replan period by default: a contact that
 soon cannot be undone by the next replan) while still moving (faster than `at_rest` m/s over the step of the
 contact) ranks after every candidate that does not (one at rest when the set reaches it, or meeting it later),
@@ -87,7 +93,9 @@ class EvasiveFallback:
     than `imminent` with the robot faster than `at_rest` is ranked last among unsafe candidates (passive safety,
     module docstring); likely_enough (m): the distance from the people's likely positions (their sets' centroids)
     beyond which unsafe candidates are not told apart by it (module docstring); swerve: add the candidates that
-    turn while driving (module docstring).
+    turn while driving (module docstring); prefer_progress, min_progress (m): among the candidates with
+    clearance `enough`, the one ending nearest the goal when it ends at least `min_progress` m nearer than
+    braking (module docstring).
     """
 
     def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
@@ -95,8 +103,10 @@ class EvasiveFallback:
                                                                       0.75 * math.pi, math.pi),
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
                  n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0,
-                 swerve: bool = True):
+                 swerve: bool = True, prefer_progress: bool = True, min_progress: float = 0.1):
         self.robot = robot
+        self.prefer_progress = bool(prefer_progress)
+        self.min_progress = _positive_finite("min_progress", min_progress, allow_zero=True)
         self.swerve = bool(swerve)
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
@@ -155,24 +165,47 @@ class EvasiveFallback:
                                 swerve_controls(r, f * r.v_max, turn, dt, n)))
         return out
 
-    def contact_times(self, problem: Problem, times, positions) -> np.ndarray:
+    @staticmethod
+    def sets_over(problem: Problem, times) -> list:
+        """Every person's predicted set at each plan time: a list (N+1) of lists (one shapely geometry per person
+        whose set is not empty then, `set_at`), built once per evasive replan for `contact_times` and
+        `likely_gaps`.
+
+        Parameters
+        ----------
+        problem : safeplan.plan.Problem
+            The query; its humans' occupancies give the sets.
+        times : array_like of float, shape (N+1,)
+            The plan times (s).
+
+        Returns
+        -------
+        list of list of shapely.geometry.base.BaseGeometry
+            Entry k holds the non-empty sets at times[k] (m).
+        """
+        out = []
+        for t in np.asarray(times, dtype=float):
+            now = [set_at(occ, float(t)) for occ in problem.humans]
+            out.append([g for g in now if not g.is_empty])
+        return out
+
+    def contact_times(self, problem: Problem, times, positions, sets=None) -> np.ndarray:
         """Seconds after t0 at which each candidate's disk first meets a predicted set (C,), inf if never.
 
         positions (C, N+1, 2): the candidates' centres at the plan times (N+1,); sampled at those times
-        against each person's set then (`set_at`), so this ranks candidates and proves nothing.
+        against each person's set then (`sets`: `sets_over(problem, times)`, built here when None), so this
+        ranks candidates and proves nothing.
         """
         times = np.asarray(times, dtype=float)
+        sets = self.sets_over(problem, times) if sets is None else sets
         first = np.full(len(positions), np.inf)
-        for occ in problem.humans:
-            for k in range(len(times)):
-                g = set_at(occ, float(times[k]))
-                if g.is_empty:
-                    continue
+        for k in range(len(times)):
+            for g in sets[k]:
                 hit = shapely.distance(g, shapely.points(positions[:, k])) < self.robot.radius
                 first = np.where(hit & (first > times[k] - times[0]), times[k] - times[0], first)
         return first
 
-    def likely_gaps(self, problem: Problem, times, positions) -> np.ndarray:
+    def likely_gaps(self, problem: Problem, times, positions, sets=None) -> np.ndarray:
         """The smallest distance over the plan times from each candidate's centre to the centroid of any
         person's set at that time (`set_at`), where the person most likely is. Ranks candidates; proves nothing.
 
@@ -184,6 +217,8 @@ class EvasiveFallback:
             The plan times (s).
         positions : numpy.ndarray of float, shape (C, N+1, 2)
             The candidates' centres (m) at the plan times.
+        sets : list or None, optional
+            The sets at the plan times, `sets_over(problem, times)`; None builds them.
 
         Returns
         -------
@@ -191,12 +226,10 @@ class EvasiveFallback:
             The distances (m); inf without people.
         """
         times = np.asarray(times, dtype=float)
+        sets = self.sets_over(problem, times) if sets is None else sets
         gap = np.full(len(positions), np.inf)
-        for occ in problem.humans:
-            for k in range(len(times)):
-                g = set_at(occ, float(times[k]))
-                if g.is_empty:
-                    continue
+        for k in range(len(times)):
+            for g in sets[k]:
                 c = np.asarray(g.centroid.coords[0])
                 gap = np.minimum(gap, np.hypot(*(positions[:, k] - c).T))
         return gap
@@ -276,18 +309,26 @@ class EvasiveFallback:
         screened = list(zip(hard, np.where(hard >= 0, clear, -math.inf)))
         poses = np.stack([rollout_unchecked(problem.state[:3], u, np.diff(times))[:, :2] for _, u in cands])
         goal_gap = np.hypot(*(poses[:, -1] - problem.goal).T)
-        contact = self.contact_times(problem, times, poses)
+        sets = self.sets_over(problem, times)
+        contact = self.contact_times(problem, times, poses, sets)
         # moving into an imminent contact: the speed over the plan step that ends at the contact's sample time
         dt = float(times[1] - times[0])
         k_hit = np.clip(np.round(np.where(np.isfinite(contact), contact, 0.0) / dt).astype(int), 0, len(times) - 1)
         speed_at = np.array([float(u[k - 1, 0]) if k > 0 else float(problem.state[3])
                              for (_, u), k in zip(cands, k_hit)])
         rams = np.isfinite(contact) & (contact <= self.imminent + 1e-9) & (speed_at > self.at_rest)
-        likely = np.round(np.minimum(self.likely_gaps(problem, times, poses), self.likely_enough), 2)
+        likely = np.round(np.minimum(self.likely_gaps(problem, times, poses, sets), self.likely_enough), 2)
+
+        # progress: among candidates at the clearance cap, the end distance to the goal of those ending at least
+        # min_progress m nearer than braking; every other one counts as braking's (the tie then goes to braking)
+        gains = self.prefer_progress & (goal_gap <= goal_gap[0] - self.min_progress)
+        progress_gap = np.round(np.where(gains, goal_gap, goal_gap[0]), 3)
 
         def rank_key(i, clearance):
             if clearance >= 0:
-                return (0, -round(min(clearance, self.enough), 3), 0.0, 0.0, i != 0, goal_gap[i])
+                capped = round(min(clearance, self.enough), 3)
+                ahead = progress_gap[i] if capped >= round(self.enough, 3) else progress_gap[0]
+                return (0, -capped, ahead, 0.0, i != 0, goal_gap[i])
             return (1, bool(rams[i]), -likely[i], -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
 
         kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]

@@ -127,9 +127,20 @@ def extend_all(humans, t_final: float, extend_by: float = math.inf):
 
 
 class ExtendsPredictions:
-    """Mixin for a `safeplan.plan.Planner`: when `self.beyond_prediction` is "extend", `plan` extends every
-    occupancy that ends before the plan's end (`extend_occupancy`) by up to `self.extend_by` seconds before
-    planning (and holds the last extended set after that); "hold" holds the last set.
+    """Mixin for a `safeplan.plan.Planner`: what the plan is checked against after a prediction ends, when it
+    ends before the horizon.
+
+    The planner's two constructor parameters of that name (checked by `check_beyond_prediction`):
+
+    Parameters
+    ----------
+    beyond_prediction : str
+        "extend" (default): `plan` carries every occupancy that ends before the plan's end on by its last sets'
+        motion and growth for `extend_by` seconds (`extend_occupancy`, never smaller than holding the last set)
+        and holds the last extended set after that; "hold": the prediction's last set is held.
+    extend_by : float
+        How far (s) "extend" carries a prediction on, positive; 0.5 in the shipped planners, the closed loop's
+        replan period (the part of the plan the next replan's prediction covers); inf: to the plan's end.
     """
 
     beyond_prediction: str = "extend"

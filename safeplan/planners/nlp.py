@@ -79,6 +79,7 @@ from .extension import ExtendsPredictions, check_beyond_prediction
 from .geodesic import GoalGuide
 from .nlp_formulation import NLPStructure
 from .nlp_guess import InitialGuesses
+from .nlp_progress import restart_if_stalled
 from .nlp_solver import ipopt_options, solvers_for, warm_options
 from .tracking import controls_through
 from .turning import TURN_FIRST_BEARING, bearing_to, turn_then
@@ -157,13 +158,10 @@ class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
         When no attempt gives a verified plan, return the evasive plan (`evasive.EvasiveFallback`, status
         `evasive`) instead of braking; default True.
     beyond_prediction : str, optional
-        What the plan is checked against after a prediction ends, when it ends before the horizon: "extend"
-        (default) carries the last sets' motion and growth on for `extend_by` seconds
-        (`extension.extend_occupancy`, never smaller than holding) and holds the last extended set; "hold" holds
-        the prediction's last set.
+        "extend" (default) or "hold": what the plan is checked against after a prediction that ends before the
+        horizon (`extension.ExtendsPredictions`, which documents it).
     extend_by : float, optional
-        How far (s) "extend" carries a prediction on, positive; default 0.5, the closed loop's replan period
-        (the part of the plan the next replan's prediction covers); inf: to the plan's end.
+        How far (s) "extend" carries a prediction on; default 0.5 (`extension.ExtendsPredictions`).
     creep_speed : float or None, optional
         v_eps (m/s), the speed below which the turn-rate and heading rows are relaxed (module docstring),
         positive; None (default) uses 0.05 v_max.
@@ -182,6 +180,12 @@ class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
         `mumps_permuting_scaling` 0: cheaper iterations on this small, well-scaled NLP) and CasADi does not build
         the unused gradient of the Lagrangian (`nlp_solver.ipopt_options`); False: IPOPT's and CasADi's
         defaults. An `ipopt_options` entry overrides either IPOPT setting.
+    restart_stalled : bool, optional
+        When a verified warm plan gains less than `stall_fraction` of min(v_max horizon, the distance to the
+        target) toward the target, solve the cold attempt too and take its plan when it is verified and gains
+        more (`nlp_progress`: the warm start otherwise keeps detouring around where people were); default True.
+    stall_fraction : float, optional
+        The fraction above, in [0, 1]; default 0.25.
     compiled : bool, optional
         Evaluate the NLP's core functions (cost, rows, Jacobian, Hessian) as C compiled with the system's C
         compiler, cached on disk in `<cache>/nlp/` (`nlp_compiled`): the first planner of a structure on a
@@ -209,8 +213,12 @@ class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
                  turn_first: bool = True, evasive: bool = True, creep_speed: float | None = None,
                  goal_smoothing: float = 0.05, warm_slack: float = 0.1, reuse_solver: bool = True,
                  lean_ipopt: bool = True, compiled: bool = False, beyond_prediction: str = "extend",
-                 extend_by: float = 0.5):
+                 extend_by: float = 0.5, restart_stalled: bool = True, stall_fraction: float = 0.25):
         self._set_robot_and_horizon(robot, horizon, dt)
+        self.restart_stalled = bool(restart_stalled)
+        self.stall_fraction = _positive_finite("stall_fraction", stall_fraction, allow_zero=True)
+        if self.stall_fraction > 1:
+            raise PlannerError(f"stall_fraction must lie in [0, 1], got {stall_fraction!r}")
         self.beyond_prediction, self.extend_by = check_beyond_prediction(beyond_prediction, extend_by)
         self.turn_first = bool(turn_first)
         if n_control_points is None:
@@ -358,6 +366,13 @@ class NLPPlanner(ExtendsPredictions, InitialGuesses, Planner):
         return float(np.linalg.norm(predicted[0] - problem.state[:2])) < 0.5
 
     def _attempt(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
+        if name == "warm" and self.restart_stalled:
+            return restart_if_stalled(self, problem, times, ctx["target"], self._solve(problem, times, name, ctx),
+                                      lambda: self._solve(problem, times, "cold", ctx))
+        return self._solve(problem, times, name, ctx)
+
+    def _solve(self, problem: Problem, times: np.ndarray, name: str, ctx: dict) -> Attempt:
+        """One attempt: `name` is warm, cold, cold_slow (IPOPT from that attempt's guess) or turn."""
         if name == "turn":
             return turn_then(self.robot, problem, times, ctx["target"], self.brake_decel,
                              lambda sub, sub_times: self._attempt(sub, sub_times, "cold",
