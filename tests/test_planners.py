@@ -386,7 +386,9 @@ def test_solver_exceptions_become_a_non_ok_plan(nlp, monkeypatch):
     for solver in nlp._solvers.values():
         monkeypatch.setattr(solver, "solve", boom)
     plan = nlp.plan([0, 0, 0, 0.3], (2, 0))
-    assert not plan.ok and plan.status == PlanStatus.BRAKING
+    # nothing threatens: the evasive fallback drives toward the goal (clearance enough, progress) instead of
+    # braking; either way not ok, verified collision-free, and the message names the failure
+    assert not plan.ok and plan.status in (PlanStatus.EVASIVE, PlanStatus.BRAKING) and plan.collision_free
     assert "RuntimeError: simulated CasADi failure" in plan.message
 
 
