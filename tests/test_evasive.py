@@ -177,8 +177,9 @@ def situations(draw):
 @given(situations())
 def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
     """An evasive plan never overlaps a static obstacle or a person's set at t0 (otherwise the braking plan comes
-    back); when braking is safe the result is safe with at least braking's clearance capped at `enough` (0.5 m;
-    compared to the 1 mm the choice rounds to)."""
+    back); when braking is safe the result is safe with at least braking's clearance capped at
+    `progress_clearance` (0.2 m, a motion toward the goal) or `enough` (0.5 m, otherwise; compared to the 1 mm
+    the choice rounds to)."""
     state, goal, obstacles, people = situation
     problem = make_problem(ROBOT, state, goal, obstacles, people)
     plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
@@ -191,7 +192,9 @@ def test_the_evasive_plan_never_enters_a_set_that_holds_now(situation):
         assert plan.status in (PlanStatus.BRAKING, PlanStatus.INFEASIBLE)
         np.testing.assert_allclose(plan.controls, brake.controls)
     if brake.safe:
-        assert plan.safe and plan.clearance >= min(brake.clearance, 0.5) - 5e-4 - 1e-9
+        floor = 0.2 if np.hypot(*(plan.states[-1, :2] - goal)) <= np.hypot(*(brake.states[-1, :2] - goal)) - 0.1 \
+            else 0.5
+        assert plan.safe and plan.clearance >= min(brake.clearance, floor) - 5e-4 - 1e-9
 
 
 def sets_in_force(occ, t):

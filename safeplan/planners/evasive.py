@@ -18,17 +18,19 @@ person's set at t0, taken as standing for the whole horizon), is dropped. The te
 
 Braking, the plan returned without this fallback, is the baseline: it is always a candidate (never
 rejected), so a safe braking plan is never replaced by an unsafe motion, nor by one with less clearance than
-braking's clearance capped at `enough`.
+braking's clearance capped at `enough`, except by a progress-making one that keeps `progress_clearance`.
 
-Choice: among the candidates that are collision-free over the horizon (exact check of the real problem), the
-largest minimum clearance to the predicted sets at their times, capped at `enough` metres. Among the
-candidates at or beyond the cap (clearance enough: none is safer than another), progress decides
-(`prefer_progress`, default on): the one ending nearest the goal, provided it ends at least `min_progress` m
-nearer than braking does; braking otherwise (a motion that gains nothing is not worth taking). So a robot whose
-planner found no verified plan toward the goal (e.g. the optimiser stuck behind a set) still drives toward it
-along a simple motion that keeps `enough` metres from every predicted set, instead of waiting or moving off to
-where the clearance is largest. Ties below the cap (the same clearance to 1 mm) go to braking, then to the one
-ending nearest the goal; with `prefer_progress` off, ties at the cap too. When no candidate is collision-free: first, passive safety for an imminent contact: a candidate that
+Choice: among the candidates that are collision-free over the horizon (exact check of the real problem), those
+that make progress come first (`prefer_progress`, default on): a candidate whose clearance is at least
+`progress_clearance` m (0.2 m, at most `enough`) and that ends at least `min_progress` m (0.1 m) nearer the goal
+than braking does; among them the one ending nearest the goal (to 10 cm), then the larger clearance. The
+fallback runs when the planner found no verified plan toward the goal, often because the optimiser or the
+sampled curves got stuck behind a set although a simple motion toward the goal keeps clear of every predicted
+set over the horizon: such a motion is verified exactly as a planner's plan is, while the motion that keeps
+the most clearance usually leads away from the goal. Without such a candidate (or with `prefer_progress` off),
+the largest minimum clearance to the predicted sets at their times, capped at `enough` metres; ties (every
+candidate at or beyond the cap, or the same clearance to 1 mm) go to braking, then to the one ending nearest
+the goal. When no candidate is collision-free: first, passive safety for an imminent contact: a candidate that
 meets a predicted set within `imminent` seconds (the closed loop's replan period by default: a contact that
 soon cannot be undone by the next replan) while still moving (faster than `at_rest` m/s over the step of the
 contact) ranks after every candidate that does not (one at rest when the set reaches it, or meeting it later),
@@ -93,9 +95,9 @@ class EvasiveFallback:
     than `imminent` with the robot faster than `at_rest` is ranked last among unsafe candidates (passive safety,
     module docstring); likely_enough (m): the distance from the people's likely positions (their sets' centroids)
     beyond which unsafe candidates are not told apart by it (module docstring); swerve: add the candidates that
-    turn while driving (module docstring); prefer_progress, min_progress (m): among the candidates with
-    clearance `enough`, the one ending nearest the goal when it ends at least `min_progress` m nearer than
-    braking (module docstring).
+    turn while driving (module docstring); prefer_progress, min_progress (m), progress_clearance (m): the
+    collision-free candidates keeping at least `progress_clearance` (at most `enough`) and ending at least
+    `min_progress` m nearer the goal than braking come first, nearest the goal first (module docstring).
     """
 
     def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
@@ -103,10 +105,12 @@ class EvasiveFallback:
                                                                       0.75 * math.pi, math.pi),
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
                  n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0,
-                 swerve: bool = True, prefer_progress: bool = True, min_progress: float = 0.1):
+                 swerve: bool = True, prefer_progress: bool = True, min_progress: float = 0.1,
+                 progress_clearance: float = 0.2):
         self.robot = robot
         self.prefer_progress = bool(prefer_progress)
         self.min_progress = _positive_finite("min_progress", min_progress, allow_zero=True)
+        self.progress_clearance = _positive_finite("progress_clearance", progress_clearance, allow_zero=True)
         self.swerve = bool(swerve)
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
@@ -319,16 +323,18 @@ class EvasiveFallback:
         rams = np.isfinite(contact) & (contact <= self.imminent + 1e-9) & (speed_at > self.at_rest)
         likely = np.round(np.minimum(self.likely_gaps(problem, times, poses, sets), self.likely_enough), 2)
 
-        # progress: among candidates at the clearance cap, the end distance to the goal of those ending at least
-        # min_progress m nearer than braking; every other one counts as braking's (the tie then goes to braking)
+        # progress: a collision-free candidate keeping at least progress_clearance m and ending at least
+        # min_progress m nearer the goal than braking ranks before every other collision-free one, nearest the goal
+        # (to 10 cm) first; the rest rank by clearance capped at `enough`, ties to braking (module docstring)
         gains = self.prefer_progress & (goal_gap <= goal_gap[0] - self.min_progress)
-        progress_gap = np.round(np.where(gains, goal_gap, goal_gap[0]), 3)
+        progress_min = min(self.progress_clearance, self.enough)
 
         def rank_key(i, clearance):
             if clearance >= 0:
                 capped = round(min(clearance, self.enough), 3)
-                ahead = progress_gap[i] if capped >= round(self.enough, 3) else progress_gap[0]
-                return (0, -capped, ahead, 0.0, i != 0, goal_gap[i])
+                if gains[i] and clearance >= progress_min:
+                    return (0, 0, round(goal_gap[i], 1), -capped, i != 0, goal_gap[i])
+                return (0, 1, -capped, 0.0, i != 0, goal_gap[i])
             return (1, bool(rams[i]), -likely[i], -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
 
         kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]
