@@ -13,7 +13,12 @@ from reach import Occupancy
 from safeplan import DubinsCar, NLPPlanner
 from safeplan.errors import PlannerError
 from safeplan.plan import Attempt, make_problem
-from safeplan.planners.nlp_progress import MIN_EXTRA_GAIN, required_gain, restart_if_stalled, target_gain
+from safeplan.planners.nlp_progress import (
+    MIN_EXTRA_GAIN,
+    required_gain,
+    restart_if_stalled,
+    target_gain,
+)
 
 ROBOT = DubinsCar(v_max=1.0)
 HORIZON, DT = 3.0, 0.1
@@ -97,7 +102,7 @@ def test_after_the_blocking_set_has_gone_the_planner_heads_for_the_goal():
     stand = Occupancy.from_disks(TIMES, np.tile([1.6, 0.0], (len(TIMES), 1)), 0.5)
     first = planner.plan([0.0, 0.0, 0.0, 0.5], GOAL, humans=[stand], t0=0.0)
     assert first.ok
-    k = int(round(0.5 / DT))
+    k = round(0.5 / DT)
     state = first.states[k]
     second = planner.plan(state, GOAL, humans=[], t0=0.5)
     assert second.ok
