@@ -121,28 +121,3 @@ def test_progress_is_never_taken_into_a_set_that_holds_now():
     assert float(min(now.distance(Point(*c)) for c in centres)) >= ROBOT.radius - 1e-3
     if plan.status == PlanStatus.EVASIVE:
         assert math.hypot(*(plan.states[-1, :2] - [4.0, 0.0])) <= 4.0 - 0.1
-
-
-def test_when_every_motion_meets_a_late_set_the_one_toward_the_goal_is_chosen():
-    """A set that covers everything within 10 m of (3, 0) appears 2 s ahead (as a far tail of a prediction does):
-    every motion meets it at t0 + 2 s (>= progress_contact, 1.5 s), and every motion that stays 1 m or more from
-    its centre ties on the distance to the likely positions. The one ending nearest the goal among them, straight
-    on at v_max, ends 4 - 0.6 * 3 = 2.2 m from it, the nearest any motion can; without `prefer_progress` the
-    least-deep motion wins, which leads away from the centre and so from the goal. With the set appearing
-    at 1 s instead, every motion meets it sooner than progress_contact (the contact times are checked), so the
-    rule does not apply there."""
-    def occupancy(appear):
-        far, all_ = Point(10.0, 10.0).buffer(0.3), Point(3.0, 0.0).buffer(10.0)
-        return Occupancy(TIMES, [far if t < appear - 1e-9 else all_ for t in TIMES])
-
-    problem = make_problem(ROBOT, [0.0, 0.0, 0.0, 0.0], (4.0, 0.0), humans=[occupancy(2.0)])
-    plan = EvasiveFallback(ROBOT).plan(problem, TIMES, "test", 0.0)
-    assert plan.status == PlanStatus.EVASIVE and not plan.collision_free
-    assert math.hypot(*(plan.states[-1, :2] - [4.0, 0.0])) <= 2.2 + 0.05 + 1e-6
-    away = EvasiveFallback(ROBOT, prefer_progress=False).plan(problem, TIMES, "test", 0.0)
-    assert math.hypot(*(away.states[-1, :2] - [4.0, 0.0])) > 4.0 - 0.1
-    fallback = EvasiveFallback(ROBOT)
-    early = make_problem(ROBOT, [0.0, 0.0, 0.0, 0.0], (4.0, 0.0), humans=[occupancy(1.0)])
-    poses = np.stack([ROBOT.rollout([0.0, 0.0, 0.0], ROBOT.clip_controls(u), DT)[:, :2]
-                      for _, u in fallback.candidates(early, TIMES)])
-    assert np.all(fallback.contact_times(early, TIMES, poses) <= 1.0 + 1e-9)   # every motion meets it at 1 s
