@@ -36,10 +36,8 @@ soon cannot be undone by the next replan) while still moving (faster than `at_re
 contact) ranks after every candidate that does not (one at rest when the set reaches it, or meeting it later),
 so that if a contact comes, the robot is not the one driving into it; then the one that keeps farthest from where
 the people most likely are (`likely_gaps`: the smallest distance over the horizon from the robot centre to the
-centroid of each person's set at the same time, capped at `likely_enough` m and compared to 1 cm); then, with
-`prefer_progress`, the candidates that end `min_progress` m nearer the goal than braking and first meet a set no
-sooner than `progress_contact` s (1.5 s: three replan periods of the closed loop, each of which plans again with
-a newer prediction), nearest the goal first (to 10 cm); then the one that meets a predicted set latest (sampled at the plan times, `contact_times`), then the largest clearance. A
+centroid of each person's set at the same time, capped at `likely_enough` m and compared to 1 cm); then the one
+that meets a predicted set latest (sampled at the plan times, `contact_times`), then the largest clearance. A
 predicted set that blocks every motion is much wider than the person in it: "latest" alone lets the robot drive
 across the person's likely path (e.g. sideways into the lane of a person walking at it) because the far edge of
 the set is met a little later; the distance to the centroids ranks that motion after the ones that stay clear of
@@ -99,9 +97,7 @@ class EvasiveFallback:
     beyond which unsafe candidates are not told apart by it (module docstring); swerve: add the candidates that
     turn while driving (module docstring); prefer_progress, min_progress (m), progress_clearance (m): the
     collision-free candidates keeping at least `progress_clearance` (at most `enough`) and ending at least
-    `min_progress` m nearer the goal than braking come first, nearest the goal first; progress_contact (s): among
-    candidates that meet a set, those gaining `min_progress` whose first contact is no sooner than this rank
-    before the later-contact rule (module docstring).
+    `min_progress` m nearer the goal than braking come first, nearest the goal first (module docstring).
     """
 
     def __init__(self, robot: DubinsCar, brake_decel: float = 1.0, speeds=(0.5, 1.0),
@@ -110,12 +106,11 @@ class EvasiveFallback:
                  n_away: int = 3, enough: float = 0.5, screen_spacing: float = 0.1, spacing: float = 0.02,
                  n_refined: int = 3, imminent: float = 0.5, at_rest: float = 0.05, likely_enough: float = 1.0,
                  swerve: bool = True, prefer_progress: bool = True, min_progress: float = 0.1,
-                 progress_clearance: float = 0.2, progress_contact: float = 1.5):
+                 progress_clearance: float = 0.2):
         self.robot = robot
         self.prefer_progress = bool(prefer_progress)
         self.min_progress = _positive_finite("min_progress", min_progress, allow_zero=True)
         self.progress_clearance = _positive_finite("progress_clearance", progress_clearance, allow_zero=True)
-        self.progress_contact = _positive_finite("progress_contact", progress_contact, allow_zero=True)
         self.swerve = bool(swerve)
         self.brake_decel = float(brake_decel)
         self.speeds = tuple(float(np.clip(s, 0.0, 1.0)) for s in speeds)
@@ -340,11 +335,7 @@ class EvasiveFallback:
                 if gains[i] and clearance >= progress_min:
                     return (0, 0, round(goal_gap[i], 1), -capped, i != 0, goal_gap[i])
                 return (0, 1, -capped, 0.0, i != 0, goal_gap[i])
-            # progress among the unsafe: after passive safety and the distance to the likely positions, a
-            # candidate that gains min_progress m and meets a set no sooner than progress_contact s first
-            late = gains[i] and contact[i] >= self.progress_contact - 1e-9
-            return (1, bool(rams[i]), -likely[i], (0, round(goal_gap[i], 1)) if late else (1, 0.0), -contact[i],
-                    -round(clearance, 3), i != 0, goal_gap[i])
+            return (1, bool(rams[i]), -likely[i], -contact[i], -round(clearance, 3), i != 0, goal_gap[i])
 
         kept = [i for i, (hard, _) in enumerate(screened) if hard >= 0 and i > 0]
         best = sorted(kept, key=lambda i: rank_key(i, screened[i][1]))[:self.n_refined]
