@@ -304,11 +304,13 @@ def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) ->
         view[sl(n + GHOST, n + 2 * GHOST)] = view[sl(GHOST, 2 * GHOST)]
     else:
         e, f = view[sl(GHOST)], view[sl(GHOST + 1)]
-        slope = np.copysign(np.abs(e - f), e)
+        step = np.abs(e - f) if n < 3 else np.minimum(np.abs(e - f), np.abs(f - view[sl(GHOST + 2)]))
+        slope = np.copysign(step, e)
         for k in range(1, GHOST + 1):
             view[sl(GHOST - k)] = e + k * slope
         e, f = view[sl(n + GHOST - 1)], view[sl(n + GHOST - 2)]
-        slope = np.copysign(np.abs(e - f), e)
+        step = np.abs(e - f) if n < 3 else np.minimum(np.abs(e - f), np.abs(f - view[sl(n + GHOST - 3)]))
+        slope = np.copysign(step, e)
         for k in range(1, GHOST + 1):
             view[sl(n + GHOST - 1 + k)] = e + k * slope
 
@@ -343,11 +345,17 @@ def fill_ghosts_box(V, strides, pshape, lo, bshape, axis, periodic):
         else:
             e = V[base + GHOST * s]
             f = V[base + (GHOST + 1) * s]
-            slope = math.copysign(abs(e - f), e)
+            step = abs(e - f)
+            if n >= 3:
+                step = min(step, abs(f - V[base + (GHOST + 2) * s]))
+            slope = math.copysign(step, e)
             for k in range(1, GHOST + 1):
                 V[base + (GHOST - k) * s] = e + k * slope
             e = V[base + (n + GHOST - 1) * s]
             f = V[base + (n + GHOST - 2) * s]
-            slope = math.copysign(abs(e - f), e)
+            step = abs(e - f)
+            if n >= 3:
+                step = min(step, abs(f - V[base + (n + GHOST - 3) * s]))
+            slope = math.copysign(step, e)
             for k in range(1, GHOST + 1):
                 V[base + (n + GHOST - 1 + k) * s] = e + k * slope
