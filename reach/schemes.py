@@ -284,7 +284,9 @@ def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) ->
 
     Only the cells inside `box` (a tuple of slices, unpadded indices) along the other axes are refreshed:
     they are all a kernel on that box reads. Periodic axes wrap; the others extrapolate linearly away from
-    the zero level (as ToolboxLS does), so no spurious zero crossing appears at the boundary.
+    the zero level (as ToolboxLS does), so no spurious zero crossing appears at the boundary, with the slope
+    min(|V_0 - V_1|, |V_1 - V_2|) of the edge's two steps: the edge's own step alone feeds back on itself at an
+    inflow edge (values coming in from outside the grid) and grows exponentially.
     """
     nd = padded.ndim
     if box is not None:
