@@ -25,8 +25,12 @@ from numba import njit, prange
 
 from .stencils import GHOST, ORDER, SCHEMES, WENO5_PER_CELL, lf_row, maxnum32
 
-__all__ = ["GHOST", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max", "box_min_finite",
+__all__ = ["GHOST", "GHOST_SLOPE_RATIO", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max", "box_min_finite",
            "fill_ghosts_axis", "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
+
+#: the ghost layers' slope beyond a non-periodic edge is at most this times the step next to the edge's
+#: (`fill_ghosts_axis`): an inflow edge's own step cannot feed back on itself
+GHOST_SLOPE_RATIO = 2.0
 
 # -- box addressing ---------------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
@@ -285,8 +289,10 @@ def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) ->
     Only the cells inside `box` (a tuple of slices, unpadded indices) along the other axes are refreshed:
     they are all a kernel on that box reads. Periodic axes wrap; the others extrapolate linearly away from
     the zero level (as ToolboxLS does), so no spurious zero crossing appears at the boundary, with the slope
-    min(|V_0 - V_1|, |V_1 - V_2|) of the edge's two steps: the edge's own step alone feeds back on itself at an
-    inflow edge (values coming in from outside the grid) and grows exponentially.
+    min(|V_0 - V_1|, GHOST_SLOPE_RATIO |V_1 - V_2|): the edge's own step alone feeds back on itself at an inflow
+    edge (values coming in from outside the grid) and grows exponentially. Values whose step at the edge is less
+    than that ratio times the next one (a distance, any smooth function on a fine enough grid) are extrapolated
+    with the edge's own step.
     """
     nd = padded.ndim
     if box is not None:
@@ -306,12 +312,12 @@ def fill_ghosts_axis(padded: np.ndarray, axis: int, periodic: bool, box=None) ->
         view[sl(n + GHOST, n + 2 * GHOST)] = view[sl(GHOST, 2 * GHOST)]
     else:
         e, f = view[sl(GHOST)], view[sl(GHOST + 1)]
-        step = np.abs(e - f) if n < 3 else np.minimum(np.abs(e - f), np.abs(f - view[sl(GHOST + 2)]))
+        step = np.abs(e - f) if n < 3 else np.minimum(np.abs(e - f), GHOST_SLOPE_RATIO * np.abs(f - view[sl(GHOST + 2)]))
         slope = np.copysign(step, e)
         for k in range(1, GHOST + 1):
             view[sl(GHOST - k)] = e + k * slope
         e, f = view[sl(n + GHOST - 1)], view[sl(n + GHOST - 2)]
-        step = np.abs(e - f) if n < 3 else np.minimum(np.abs(e - f), np.abs(f - view[sl(n + GHOST - 3)]))
+        step = np.abs(e - f) if n < 3 else np.minimum(np.abs(e - f), GHOST_SLOPE_RATIO * np.abs(f - view[sl(n + GHOST - 3)]))
         slope = np.copysign(step, e)
         for k in range(1, GHOST + 1):
             view[sl(n + GHOST - 1 + k)] = e + k * slope
@@ -349,7 +355,7 @@ def fill_ghosts_box(V, strides, pshape, lo, bshape, axis, periodic):
             f = V[base + (GHOST + 1) * s]
             step = abs(e - f)
             if n >= 3:
-                step = min(step, abs(f - V[base + (GHOST + 2) * s]))
+                step = min(step, GHOST_SLOPE_RATIO * abs(f - V[base + (GHOST + 2) * s]))
             slope = math.copysign(step, e)
             for k in range(1, GHOST + 1):
                 V[base + (GHOST - k) * s] = e + k * slope
@@ -357,7 +363,7 @@ def fill_ghosts_box(V, strides, pshape, lo, bshape, axis, periodic):
             f = V[base + (n + GHOST - 2) * s]
             step = abs(e - f)
             if n >= 3:
-                step = min(step, abs(f - V[base + (n + GHOST - 3) * s]))
+                step = min(step, GHOST_SLOPE_RATIO * abs(f - V[base + (n + GHOST - 3) * s]))
             slope = math.copysign(step, e)
             for k in range(1, GHOST + 1):
                 V[base + (n + GHOST - 1 + k) * s] = e + k * slope

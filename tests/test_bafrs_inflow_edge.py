@@ -43,18 +43,21 @@ def test_person_between_goals_stays_inside_the_exact_reach_disk_on_the_automatic
 
 
 def test_ghost_slope_is_limited_by_the_interior_slope():
-    """A line whose edge value jumped (an inflow edge): the ghost layers continue the interior's slope, not the
-    jump, on both sides; a linear line is extrapolated exactly."""
-    from reach.schemes import GHOST, fill_ghosts_axis, fill_ghosts_box
-    interior = np.array([9.0, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 20.0])
-    for line, want_lo, want_hi in ((interior, 9.0 + 0.5 * np.arange(GHOST, 0, -1), 20.0 + 0.5 * np.arange(1, GHOST + 1)),
-                                   (np.linspace(1.0, 4.5, 8), 1.0 + 0.5 * np.arange(GHOST, 0, -1),
-                                    4.5 + 0.5 * np.arange(1, GHOST + 1))):
+    """A line whose edge value jumped (an inflow edge): the ghost layers continue GHOST_SLOPE_RATIO times the
+    interior's step, not the jump, on both sides; a line whose step changes by less than that ratio at the edge
+    (here a linear line, and steps 0.9 next to 0.5) is extrapolated with the edge's own step, as before."""
+    from reach.schemes import GHOST, GHOST_SLOPE_RATIO, fill_ghosts_axis, fill_ghosts_box
+    k = np.arange(1, GHOST + 1)
+    r = GHOST_SLOPE_RATIO
+    cases = ((np.array([9.0, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 20.0]), 9.0 + r * 0.5 * k, 20.0 + r * 0.5 * k),
+             (np.linspace(1.0, 4.5, 8), 1.0 + 0.5 * k, 4.5 + 0.5 * k),
+             (np.array([1.9, 1.0, 0.5, 0.2, 0.4, 0.6, 1.1, 2.0]), 1.9 + 0.9 * k, 2.0 + 0.9 * k))
+    for line, want_lo, want_hi in cases:
         padded = np.zeros(len(line) + 2 * GHOST)
         padded[GHOST:-GHOST] = line
         flat = padded.copy()
         fill_ghosts_axis(padded, 0, False)
-        np.testing.assert_allclose(padded[:GHOST], want_lo)
+        np.testing.assert_allclose(padded[:GHOST][::-1], want_lo)
         np.testing.assert_allclose(padded[-GHOST:], want_hi)
         fill_ghosts_box(flat, np.array([1], dtype=np.int64), np.array([len(flat)], dtype=np.int64),
                         np.array([0], dtype=np.int64), np.array([len(line)], dtype=np.int64), 0, False)
