@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 import reach
+from reach.schemes import GHOST, GHOST_SLOPE_RATIO, fill_ghosts_axis, fill_ghosts_box
 
 
 def misspecified_goal_predictor():
@@ -46,7 +47,6 @@ def test_ghost_slope_is_limited_by_the_interior_slope():
     """A line whose edge value jumped (an inflow edge): the ghost layers continue GHOST_SLOPE_RATIO times the
     interior's step, not the jump, on both sides; a line whose step changes by less than that ratio at the edge
     (here a linear line, and steps 0.9 next to 0.5) is extrapolated with the edge's own step, as before."""
-    from reach.schemes import GHOST, GHOST_SLOPE_RATIO, fill_ghosts_axis, fill_ghosts_box
     k = np.arange(1, GHOST + 1)
     r = GHOST_SLOPE_RATIO
     cases = ((np.array([9.0, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 20.0]), 9.0 + r * 0.5 * k, 20.0 + r * 0.5 * k),
