@@ -111,6 +111,9 @@ class CachedBAFRSPredictor(CacheTableEntries, Predictor):
         The convergence rate of the bound, as for `reach.BAFRSPredictor`.
     belief_estimate : {"least", "halved", "bound"}
         The default belief allowance, as for `reach.BAFRSPredictor` (default "bound").
+    xy_margin : {"cell", "shared"}
+        The xy margin of every entry, as for `reach.BAFRSPredictor` (default "cell": one xy cell; "shared": the
+        larger of one cell and 0.3 cell + the belief allowance, see `reach.xy_margin`).
     belief_intervals : int, optional
         The number of equal intervals of P(rational) in [0, 1] in the table, >= 1; default belief_cells - 1,
         one per belief cell.
@@ -147,7 +150,7 @@ class CachedBAFRSPredictor(CacheTableEntries, Predictor):
                  belief_intervals: int | None = None, containment_margin: float | None = None,
                  clip_to_reach: bool = False, cache_dir=None, persist: bool = True,
                  belief_margin: float | None = None, belief_lag_rate: float = BELIEF_LAG_RATE,
-                 belief_estimate: str = "bound"):
+                 belief_estimate: str = "bound", xy_margin: str = "cell"):
         if not is_symmetric(human):
             raise ModelError(f"CachedBAFRSPredictor needs a RationalIrrationalHuman with a fixed nominal heading "
                              f"(its sets are then rigid motions of one set), got {human!r}; use "
@@ -163,7 +166,7 @@ class CachedBAFRSPredictor(CacheTableEntries, Predictor):
         common = dict(delta=delta, gamma=gamma, cell=cell, pad=pad, belief_cells=belief_cells, r0=r0,
                       n_headings=n_headings, intrinsic=intrinsic, settings=settings, belief_scale=belief_scale,
                       margin=margin, belief_margin=belief_margin, belief_lag_rate=belief_lag_rate,
-                      belief_estimate=belief_estimate)
+                      belief_estimate=belief_estimate, xy_margin=xy_margin)
         #: the direct predictor of the canonical problem (origin, heading 0) with these settings
         self.direct = BAFRSPredictor(canonical, belief_halfwidth=belief_halfwidth, **common)
         n = _check_table_size(int(belief_cells) - 1 if belief_intervals is None else belief_intervals)
@@ -198,6 +201,7 @@ class CachedBAFRSPredictor(CacheTableEntries, Predictor):
                 "n_headings": d.n_headings, "intrinsic": intr, "settings": dataclasses.asdict(d.settings),
                 "belief_scale": d.belief_scale, "margin": d.margin, "belief_margin": d.belief_margin,
                 "belief_lag_rate": d.belief_lag_rate, "belief_estimate": d.belief_estimate,
+                "xy_margin": d.xy_margin,
                 "belief_intervals": self.belief_intervals,
                 "containment_margin": self.containment_margin, "clip_to_reach": self.clip_to_reach,
                 "library": library_version(), "source": source_digest()}

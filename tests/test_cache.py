@@ -92,6 +92,25 @@ def test_lookup_contains_the_direct_solve_at_heading_zero(tmp_path):
 
 
 
+def test_the_shared_xy_margin_is_carried_to_every_entry(tmp_path):
+    """xy_margin="shared" reaches the entries: at heading 0 the looked-up set contains the direct solve with the
+    same margin at every time, and is smaller than the one-cell margin's where the belief allowance exceeds 0.7
+    cell (here 0.675 m/s x t on 11 belief cells: from t = 0.25 s on) and the set does not fill the reach disk (a
+    belief that keeps the headings near the nominal one: P(rational) 0.8 and above here)."""
+    shared, cell = make(tmp_path, xy_margin="shared"), make(tmp_path)
+    assert shared.direct.xy_margin == "shared" and cell.direct.xy_margin == "cell"
+    for p in (0.83, 0.95):
+        looked_up = shared.predict((0.0, 0.0), (p, 1 - p), TIMES, heading=0.0)
+        solved = shared.direct.predict((0.0, 0.0), (p, 1 - p), TIMES)
+        wide = cell.predict((0.0, 0.0), (p, 1 - p), TIMES, heading=0.0)
+        for k in range(len(TIMES)):
+            assert excess(solved.sets[k], looked_up.sets[k]) <= TOL, (p, k)
+            assert excess(looked_up.sets[k], wide.sets[k]) <= TOL, (p, k)
+        assert looked_up.sets[-1].area < 0.95 * wide.sets[-1].area, p
+    with pytest.raises(reach.ModelError, match="xy_margin"):
+        make(tmp_path, xy_margin="half")
+
+
 def test_containment_needs_the_wider_box_and_the_margin(tmp_path):
     """The test above can fail: the direct solve at the far end of the interval is not contained in the set
     computed around the interval's start alone (the belief matters), so containment needs the widened box."""
@@ -217,7 +236,7 @@ def test_the_key_changes_with_every_parameter_that_changes_the_sets(tmp_path):
                 dict(belief_halfwidth=0.15), dict(n_headings=96), dict(pad=0.6), dict(margin=0.3),
                 dict(belief_scale=0.5), dict(belief_intervals=5), dict(containment_margin=0.2),
                 dict(settings=reach.Settings(scheme="eno2", integrator="rk2")),
-                dict(intrinsic=reach.MixingToward((0.5, 0.5), 0.1))]
+                dict(intrinsic=reach.MixingToward((0.5, 0.5), 0.1)), dict(xy_margin="shared")]
     keys = {key}
     for v in variants:
         keys.add(make(tmp_path, **v).cache_key(TIMES))
