@@ -7,7 +7,10 @@ current values every few steps (`reach.Settings.band_rebuild`), as in the narrow
 stays well inside the band, and the cells outside keep their last values, except, with
 `Settings(band_edges="extrapolate")` (the solver's default), the GHOST cells beyond each end of the band along
 each axis (the cells its stencils read), which are refreshed by sign-preserving linear extrapolation at every
-stage (`extrapolate_band_edges`). The extrapolation suits values that grow like a distance away from the front;
+stage (`extrapolate_band_edges`), its slope limited to `BAND_SLOPE_RATIO` times the step inside the band: an end
+where values come in from outside the band (an inflow end) would otherwise feed on its own step and grow
+exponentially, as the grid's ghost layers did (`reach.schemes.GHOST_SLOPE_RATIO`). The extrapolation suits
+values that grow like a distance away from the front;
 along the BA-FRS's belief axes they do not, and there frozen edges ("freeze") follow the full grid closer
 (docs/guide/bafrs_numerics.md). A forward or backward reachable set has a Hamiltonian
 homogeneous of degree one in p, so V is constant along the characteristics and a value away from the front
@@ -26,10 +29,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .schemes import GHOST, lf_row, rk_row
+from .schemes import GHOST, GHOST_SLOPE_RATIO, lf_row, rk_row
 
 _SERIAL = {"cache": True, "error_model": "numpy"}
 _PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
+
+#: the slope beyond a band's end along an extrapolated axis is at most this times the step next to the end's
+#: (`extrapolate_band_edges`), as at the grid's edges (`reach.schemes.GHOST_SLOPE_RATIO`): an inflow end's own step
+#: cannot feed back on itself. ``math.inf`` gives the unlimited slope |e - f| of before (for comparisons only).
+BAND_SLOPE_RATIO = GHOST_SLOPE_RATIO
 
 
 @njit(**_SERIAL)
@@ -149,12 +157,13 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, mark, line, seg
 
 
 @njit(**_SERIAL)
-def band_edge_list(strides, lo, bshape, gshape, periodic, mark, axes, end, inner, step, count):
+def band_edge_list(strides, lo, bshape, gshape, periodic, mark, axes, end, inner, inner2, step, count):
     """The ends of the band's runs along the axes `axes`, and the cells beyond them that its stencils read.
 
     Along each axis d with axes[d], where a run of band cells ends (or starts), edge r gets: end[r] the padded
     flat index of the run's end cell, inner[r] that of its neighbour inside the run (the end cell itself for a
-    run of one cell), step[r] = +strides[d] or -strides[d] (outward) and count[r] the number of cells beyond the
+    run of one cell), inner2[r] that of the next cell inside (-1 for a run of fewer than three cells),
+    step[r] = +strides[d] or -strides[d] (outward) and count[r] the number of cells beyond the
     end to refresh: up to GHOST, fewer where another band cell or the padded array's end comes first. The order
     is that in which `extrapolate_band_edges` must apply them (a cell between two close runs takes the later
     value). mark (uint8, box cells, C order): 1 for the band's cells (as left by `build_band`). Returns the
@@ -202,6 +211,8 @@ def band_edge_list(strides, lo, bshape, gshape, periodic, mark, axes, end, inner
                         if k > 0:
                             end[ne] = p0 + i * s
                             inner[ne] = p0 + (i - 1) * s if before else p0 + i * s
+                            inner2[ne] = p0 + (i - 2) * s if before and i > 1 and mark[c0 + (i - 2) * L] == 1 \
+                                else -1
                             step[ne] = s
                             count[ne] = k
                             ne += 1
@@ -218,6 +229,8 @@ def band_edge_list(strides, lo, bshape, gshape, periodic, mark, axes, end, inner
                         if k > 0:
                             end[ne] = p0 + i * s
                             inner[ne] = p0 + (i + 1) * s if after else p0 + i * s
+                            inner2[ne] = p0 + (i + 2) * s if after and i + 2 < n and mark[c0 + (i + 2) * L] == 1 \
+                                else -1
                             step[ne] = -s
                             count[ne] = k
                             ne += 1
@@ -225,19 +238,29 @@ def band_edge_list(strides, lo, bshape, gshape, periodic, mark, axes, end, inner
 
 
 @njit(**_SERIAL)
-def extrapolate_band_edges(V, end, inner, step, count):
+def extrapolate_band_edges(V, end, inner, inner2, step, count, ratio):
     """Overwrite the cells beyond the band's ends (the edges of `band_edge_list`) by linear extrapolation.
 
-    Beyond each end, cell k = 1..count gets e + k slope, e the end cell's value and slope = copysign(|e - f|, e)
-    from its neighbour f inside the band: the boundary condition of the grid's edges
-    (`reach.schemes.fill_ghosts_axis`), which never makes a zero crossing. Without it the stencils would read
-    values frozen since the band left them, whose growing jump to the band's values leaks into the band through
-    the dissipation. Only cells outside the band are written, and in the list's order.
+    Beyond each end, cell k = 1..count gets e + k slope, e the end cell's value and slope = copysign(m, e) with
+    m = min(|e - f|, ratio |f - g|), f and g the next two cells inside the band (m = |e - f| where the run has
+    fewer than three cells): the boundary condition of the grid's edges (`reach.schemes.fill_ghosts_axis`), which
+    never makes a zero crossing. Without it the stencils would read values frozen since the band left them, whose
+    growing jump to the band's values leaks into the band through the dissipation. The limit (`BAND_SLOPE_RATIO`)
+    matters at an end where values come in from outside the band: there the end's value is set by the cells
+    beyond it, so a slope taken from its own step grows with itself, and its kink moves the front inside the
+    band. A distance-like line, whose steps change by less than `ratio` at the end, is extrapolated with the
+    end's own step. Only cells outside the band are written, and in the list's order.
+
+    V: padded values, flat (in place); end, inner, inner2, step, count (n_edges,) int64 from `band_edge_list`;
+    ratio: the limit (inf: the end's own step).
     """
     for r in range(end.shape[0]):
         e0 = V[end[r]]
         f0 = V[inner[r]]
-        slope = abs(e0 - f0) if e0 >= 0.0 else -abs(e0 - f0)
+        m = abs(e0 - f0)
+        if inner2[r] >= 0:
+            m = min(m, ratio * abs(f0 - V[inner2[r]]))
+        slope = m if e0 >= 0.0 else -m
         b = end[r]
         s = step[r]
         for k in range(1, count[r] + 1):
@@ -356,16 +379,17 @@ class Band:
 
     def extrapolate(self, Vf, strides, axes):
         """Refresh the cells beyond the band's ends along `axes` (ndim,) bool that its stencils read
-        (`extrapolate_band_edges`; the list of ends is made once per rebuild, `band_edge_list`)."""
+        (`extrapolate_band_edges` with the slope limit `BAND_SLOPE_RATIO`, read at each call; the list of ends is
+        made once per rebuild, `band_edge_list`)."""
         if self._edges is None or not np.array_equal(self._edge_axes, axes):
             nbox = int(np.prod(self.bshape))
             m = 2 * len(self.gshape) * max(int(np.count_nonzero(self.mark[:nbox])), 1)  # two ends per cell and axis
-            end, inner, step, count = (np.empty(m, dtype=np.int64) for _ in range(4))
+            end, inner, inner2, step, count = (np.empty(m, dtype=np.int64) for _ in range(5))
             ne = band_edge_list(strides, self.lo, self.bshape, self.gshape, self.periodic, self.mark, axes, end,
-                                inner, step, count)
-            self._edges = (end[:ne], inner[:ne], step[:ne], count[:ne])
+                                inner, inner2, step, count)
+            self._edges = (end[:ne], inner[:ne], inner2[:ne], step[:ne], count[:ne])
             self._edge_axes = np.array(axes, dtype=np.bool_)
-        extrapolate_band_edges(Vf, *self._edges)
+        extrapolate_band_edges(Vf, *self._edges, float(BAND_SLOPE_RATIO))
 
     def kernels(self, parallel: bool):
         """(lf_terms, rk_update, gather) on the band, serial or parallel."""

@@ -21,7 +21,7 @@ from reach import (
     SettingsError,
     solve,
 )
-from reach.narrowband import Band
+from reach.narrowband import BAND_SLOPE_RATIO, Band
 from reach.schemes import GHOST
 from reach.solver import _Stepper
 
@@ -260,7 +260,8 @@ def test_front_rebuilds_follow_the_slowest_axis_and_keep_the_front_inside_the_ba
 
 def test_extrapolated_band_edges_follow_the_linear_rule():
     """Beyond each end of a run of band cells along an extrapolated axis, the next cells (up to GHOST, up to
-    the next band cell) hold e + k copysign(|e - f|, e), e the end value and f its neighbour in the run; along
+    the next band cell) hold e + k copysign(min(|e - f|, BAND_SLOPE_RATIO |f - g|), e), e the end value and f, g
+    the next cells in the run (|e - f| in a run of fewer than three cells); along
     a frozen axis nothing outside the band changes. Checked against a direct loop over the lines."""
     rng = np.random.default_rng(5)
     shape = (14, 17)
@@ -293,8 +294,13 @@ def test_extrapolated_band_edges_follow_the_linear_rule():
                         if has_next:
                             continue
                         e = line[GHOST + i]
-                        f = line[GHOST + neighbour] if (before if direction == 1 else after) else e
-                        slope = abs(e - f) if e >= 0 else -abs(e - f)
+                        inside = before if direction == 1 else after
+                        f = line[GHOST + neighbour] if inside else e
+                        step = abs(e - f)
+                        i2 = i - 2 * direction  # the next cell inside: the slope is at most 2 times its step
+                        if inside and 0 <= i2 < n and m[i2]:
+                            step = min(step, BAND_SLOPE_RATIO * abs(f - line[GHOST + i2]))
+                        slope = step if e >= 0 else -step
                         for k in range(1, GHOST + 1):
                             ii = i + direction * k
                             if 0 <= ii < n and m[ii]:
