@@ -258,7 +258,7 @@ def extrapolate_band_edges(V, end, inner, inner2, step, count, ratio):
         e0 = V[end[r]]
         f0 = V[inner[r]]
         m = abs(e0 - f0)
-        if inner2[r] >= 0:
+        if inner2[r] >= 0 and ratio < np.inf:
             m = min(m, ratio * abs(f0 - V[inner2[r]]))
         slope = m if e0 >= 0.0 else -m
         b = end[r]
