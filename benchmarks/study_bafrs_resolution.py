@@ -1,12 +1,13 @@
 """Refinement study of the BA-FRS belief resolution: the shipped configurations against converged references.
 
-For the configurations users get (belief cells 11, 15, 21, 31, 41 with the default interval +-0.2 and the default
-margins: the one-cell xy margin and the belief-resolution allowance of reach.belief_resolution), at xy cells 0.1,
+For the configurations users get (belief cells 11, 15, 21, 31, 41 and 61 with the default interval +-0.2 and the
+default margins: the one-cell xy margin and the belief-resolution allowance of reach.belief_resolution; the default of
+reach.BAFRSPredictor for two hypotheses is 61 cells with "least", of safeplan and the cache the bound), at xy cells 0.1,
 0.2 and 0.25 m, priors 0.5 / 0.9 / 0.98, set and tube modes, for the scenarios' two-goal model (goals (2, +-2),
 sigma pi/4, 0.6 m/s, δ 0.2, r0 0.15 m, 3 s) and the recorded windows' observed-heading model (rational /
 irrational, sigma 0.3, heading 0, 1 m/s, δ 0.1, r0 0.2 m, 1.5 s), each at γ = 1 / s: how far a reference sticks
 out of the configuration's raw set (`raw_lag_m`), of its set with the xy margin alone (`out_xy_margin_m`), with
-the default, the worst-model bound (`out_bound_m`, `belief_estimate="bound"`), with the halved-resolution estimate
+the worst-model bound (`out_bound_m`, `belief_estimate="bound"`), with the halved-resolution estimate
 alone (`out_halved_m`) and with the smaller of the two (`out_least_m`, `belief_estimate="least"`; 0 = contained),
 worst over the output times (every 0.25 s). The reference is the raw set (margin 0, clipped to the exact reach
 disk) on the same xy cell with 161 belief cells and the thinner interval +-0.1; `ref_conv_m` is how far it sticks
@@ -19,7 +20,7 @@ last time; `mc_inside` and `least_mc_inside`: the share of valid Monte-Carlo δ-
 
     python benchmarks/study_bafrs_resolution.py [--json] [--quick] [--write-docs]
         [--models two_goal,observed] [--cells 0.1,0.2,0.25] [--priors 0.5,0.9,0.98] [--modes set,tube]
-        [--belief-cells 11,15,21,31,41] [--gamma 1.0] [--paths 200] [--intervals]
+        [--belief-cells 11,15,21,31,41,61] [--gamma 1.0] [--paths 200] [--intervals]
     python benchmarks/study_bafrs_resolution.py --tightness [--json] [--quick]
     python benchmarks/study_bafrs_resolution.py --cost [--json] [--repeats 5]
 
@@ -32,10 +33,11 @@ With --tightness: the occupancy area of the predictor's configurations on the ti
 convergence (area and symmetric difference to the next coarser one).
 
 With --cost: the CPU seconds per prediction (median of --repeats runs after one untimed run, in one process) of
-the default belief allowance (the bound) and of "least" (a solve at half the belief resolution, and the smaller of
-the halved estimate and the bound), with the halved estimate's own allowance, on the tightness case (the default grid), the
-scenarios' configuration (two-goal model, 0.2 m, 31 belief cells, 3 s) and the recorded windows' (observed-heading
-model, 0.25 m, 41 belief cells, 1.5 s); run it with NUMBA_NUM_THREADS=1 for one core.
+the worst-model bound and of "least" (a solve at half the belief resolution, and the smaller of the halved
+estimate and the bound), with the halved estimate's own allowance, on the tightness case (the former default grid
+of 41 belief cells and the default of 61), the scenarios' configuration (two-goal model, 0.2 m, 31 belief cells,
+3 s) and the recorded windows' (observed-heading model, 0.25 m, 41 belief cells, 1.5 s); run it with
+NUMBA_NUM_THREADS=1 for one core. The default against the former default: benchmarks/bench_bafrs_defaults.py.
 """
 from __future__ import annotations
 
@@ -100,6 +102,7 @@ def tightness(args):
         print(rows[-1], file=sys.stderr, flush=True)
     ref_area = float(prev.area)
     default = reach.bafrs.default_band_settings(1)
+    default61 = reach.bafrs.default_band_settings(1, 61)     # the default's belief band on 61 cells: 15
     xy = {"belief_margin": 0.0}    # the xy margin alone
     configs = [("former default (box, no clip), xy margin alone",
                 {"cell": 0.1, "belief_cells": 41, "halfwidth": 0.2, "clip": False, "band": None, **xy}),
@@ -109,12 +112,17 @@ def tightness(args):
                 dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, **xy)),
                ("interval +-0.1, xy margin alone", dict(cell=0.1, belief_cells=41, halfwidth=0.1, **default, **xy)),
                ("cell 0.05, xy margin alone", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, **xy)),
-               ("default: the bound", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default)),
-               ("least: the smaller of the halved estimate and the bound",
+               ("former default (41 cells): the bound", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default,
+                                                             belief_estimate="bound")),
+               ("41 cells, least: the smaller of the halved estimate and the bound",
                 dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least")),
+               ("61 cells, the bound", dict(cell=0.1, belief_cells=61, halfwidth=0.2, **default61,
+                                            belief_estimate="bound")),
+               ("default: 61 cells, least", dict(cell=0.1, belief_cells=61, halfwidth=0.2, **default61,
+                                                 belief_estimate="least")),
                ("cell 0.05, least", dict(cell=0.05, belief_cells=41, halfwidth=0.2, **default, belief_estimate="least")),
                ("xy_margin shared, the bound", dict(cell=0.1, belief_cells=41, halfwidth=0.2, **default,
-                                                    xy_margin="shared"))]
+                                                    belief_estimate="bound", xy_margin="shared"))]
     for name, kw in configs:
         band = kw.pop("band")
         edges = kw.pop("band_edges", "extrapolate")
@@ -146,7 +154,10 @@ def tightness(args):
 
 def cost(args):
     """CPU seconds per prediction of the "least" allowance against the bound, in the same run (see above)."""
-    cases = [("tightness case, default grid (0.1 m, 41 belief cells, 1.2 s)",
+    cases = [("tightness case, former default grid (0.1 m, 41 belief cells, 1.2 s)",
+              lambda **kw: reach.BAFRSPredictor(tightness_human(), delta=0.15, belief_cells=41, **kw), (0.7, 0.3),
+              TIGHT_TIMES),
+             ("tightness case, default grid (0.1 m, 61 belief cells, 1.2 s)",
               lambda **kw: reach.BAFRSPredictor(tightness_human(), delta=0.15, **kw), (0.7, 0.3), TIGHT_TIMES)]
     for name, cell, nb, prior, label in (
             ("two_goal", 0.2, 31, 0.5, "scenarios, two-goal (0.2 m, 31 belief cells, 3 s), prior 0.5"),
@@ -180,13 +191,13 @@ def cost(args):
         row["cpu_ratio"] = row["least_cpu_s"] / row["bound_cpu_s"]
         rows.append(row)
         print(row, file=sys.stderr, flush=True)
-    emit("BA-FRS belief allowance: CPU seconds per prediction, least vs the bound (the default)", rows, args.json,
+    emit("BA-FRS belief allowance: CPU seconds per prediction, least vs the bound", rows, args.json,
          meta={"repeats": args.repeats, "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "all")})
 
 
 # --- the configurations users get: belief cells x xy cell x prior x mode x model, against converged references ---
 
-USER_BELIEF_CELLS = (11, 15, 21, 31, 41)
+USER_BELIEF_CELLS = (11, 15, 21, 31, 41, 61)
 USER_CELLS = (0.1, 0.2, 0.25)
 USER_PRIORS = (0.5, 0.9, 0.98)
 USER_MODES = ("set", "tube")
@@ -194,6 +205,8 @@ USER_MODES = ("set", "tube")
 #: the reference contains the BA-FRS of the point belief once converged in the belief cells); its convergence is
 #: checked against the next coarser belief grid with the same interval
 REF_BELIEF_CELLS, REF_CHECK_CELLS, REF_HALFWIDTH = 161, 81, 0.1
+#: the references' narrow band: that of 41 belief cells (10 cells along the belief axis)
+REF_BAND_CELLS = 41
 
 
 def user_model(name):
@@ -207,13 +220,14 @@ def user_model(name):
     raise SystemExit(f"unknown model {name!r}; choose two_goal or observed")
 
 
-def user_predictor(human, delta, gamma, r0, cell, belief_cells, halfwidth, mode, **kw):
+def user_predictor(human, delta, gamma, r0, cell, belief_cells, halfwidth, mode, band_cells=None, **kw):
     """A predictor of the study; a set reaching the window's edge is marked, not refused (the window's edge lies
     beyond the exact reach disk, and every set compared is clipped to that disk): the column `edge_marked` counts
-    the predictions of a row so marked."""
+    the predictions of a row so marked. The narrow band is the predictor's default for `band_cells` belief cells
+    (default `belief_cells`; the references keep the band of 41 cells, 10 along the belief axis)."""
     kw.setdefault("on_edge", "mark")
-    settings = reach.Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8,
-                              **reach.bafrs.default_band_settings(1))
+    band = reach.bafrs.default_band_settings(1, belief_cells if band_cells is None else band_cells)
+    settings = reach.Settings(scheme="weno5", integrator="rk2", mode=mode, dissipation="local", box_margin=8, **band)
     return reach.BAFRSPredictor(human, delta=delta, gamma=gamma, cell=cell, belief_cells=belief_cells,
                                 belief_halfwidth=halfwidth, r0=max(r0, 0.75 * cell), settings=settings, **kw)
 
@@ -276,7 +290,7 @@ def users(args):
                     refs = {}
                     for nb in (REF_CHECK_CELLS, REF_BELIEF_CELLS):
                         ref = user_predictor(human, delta, gamma, r0, cell, nb, REF_HALFWIDTH, mode, margin=0.0,
-                                             belief_margin=0.0)
+                                             belief_margin=0.0, band_cells=REF_BAND_CELLS)
                         c0 = time.process_time()
                         marked = ref.predict(position, belief, times).truncated_from is not None
                         refs[nb] = (raw_sets(ref, position, times), time.process_time() - c0, marked)

@@ -3,8 +3,8 @@
 The joint (position, belief) dynamics and their Hamiltonian are `reach.bafrs_system.BAFRSSystem` (kernels in
 `reach.bafrs_kernels`); this module sets up the grid of a prediction, solves, and projects the solution onto
 (x, y) as a `reach.Occupancy`. The initial values are `reach.bafrs_initial_values`, the belief allowance
-`reach.bafrs_belief_margins`, the automatic window `reach.bafrs_window`, the default narrow band
-`reach.bafrs_defaults` and the argument checks `reach.bafrs_inputs`; their names are importable from here too.
+`reach.bafrs_belief_margins`, the automatic window `reach.bafrs_window`, the default belief grid and narrow
+band `reach.bafrs_defaults` and the argument checks `reach.bafrs_inputs`; their names are importable from here too.
 """
 from __future__ import annotations
 
@@ -22,6 +22,8 @@ from .bafrs_defaults import (
     UNIFORM_BAND,
     UNIFORM_BAND_EDGES,
     default_band_settings,
+    default_belief_cells,
+    default_belief_estimate,
 )
 from .bafrs_initial_values import VALUE_CAP_CELLS, BAFRSInitialValues
 from .bafrs_inputs import _check_position, _check_times, _non_negative
@@ -75,8 +77,10 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
     pad : float
         Extra half-width of the automatic window, m; at least EDGE_CELLS + 1/2 cells are used, so the
         prediction never reaches the window's edge.
-    belief_cells : int
-        Points per belief axis of the automatic window, >= 5.
+    belief_cells : int, optional
+        Points per belief axis of the automatic window, >= 5. Default (`reach.bafrs_defaults.default_belief_cells`):
+        61 for two hypotheses, 41 for three or more (the belief grid has belief_cells^(K-1) points per (x, y)
+        cell).
     r0 : float
         Radius of the initial disk around the measured position, m, > 0, at least half a cell's diagonal.
     belief_halfwidth : float
@@ -87,7 +91,8 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         An intrinsic belief change; default none.
     settings : Settings, optional
         Solver settings. Default: WENO5, RK2, set mode, local dissipation, box margin 8 and the per-axis narrow
-        band of `default_band_settings` (7 cells along x and y, 10 along each belief axis).
+        band of `default_band_settings` (7 cells along x and y; along each belief axis 10 cells on up to 41 belief
+        points, in proportion beyond: 15 on 61).
     belief_scale : float, optional
         m per unit of probability by which belief offsets are scaled in the initial values; default one belief
         cell to one position cell.
@@ -106,12 +111,13 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         the default `margin`, the allowance of `belief_estimate` (a coarse belief grid's set falls short of the
         converged one); with a `margin` given, none (the given margin is the whole buffer, so ``margin=0`` gives
         the raw zero level sets). A number gives that buffer at every time after the measurement (0: none).
-    belief_estimate : {"least", "halved", "bound"}
-        The default belief allowance. "halved" estimates the lag from a second solve at half the belief
+    belief_estimate : {"least", "halved", "bound"}, optional
+        The default belief allowance (default `reach.bafrs_defaults.default_belief_estimate`: "least" for two
+        hypotheses, "bound" for three or more). "halved" estimates the lag from a second solve at half the belief
         resolution (`reach.belief_resolution.halved_allowance`; the second solve costs a third to a half of the
         prediction's own); "bound" is the worst-model bound `belief_allowance`, growing with the time since
-        the measurement and the belief spacing whatever the case's lag (default); "least" the smaller of the two
-        at each time (never larger than the bound, for 1.2-1.6 times the CPU time). On a grid whose halved belief
+        the measurement and the belief spacing whatever the case's lag; "least" the smaller of the two at each
+        time (never larger than the bound, for 1.2-1.6 times the CPU time of the bound). On a grid whose halved belief
         axes would have fewer than `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief cells)
         all three are the bound.
     belief_lag_rate : float
@@ -147,15 +153,18 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
     kind = "bafrs"
 
     def __init__(self, human, delta: float, gamma: float = 1.0, grid: Grid | None = None, cell: float = 0.1,
-                 pad: float = 0.5, belief_cells: int = 41, r0: float = 0.1, belief_halfwidth: float = 0.2,
+                 pad: float = 0.5, belief_cells: int | None = None, r0: float = 0.1, belief_halfwidth: float = 0.2,
                  n_headings: int = 72, intrinsic=None, settings: Settings | None = None,
                  belief_scale: float | None = None, margin: float | None = None, on_edge: str = "raise",
                  clip: bool = True, belief_margin: float | None = None,
-                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str = "bound", xy_margin: str = "cell"):
+                 belief_lag_rate: float = BELIEF_LAG_RATE, belief_estimate: str | None = None,
+                 xy_margin: str = "cell"):
         self.on_edge = check_on_edge(on_edge)
         self.xy_margin = check_xy_margin(xy_margin)
         if not hasattr(human, "likelihood") or not hasattr(human, "n_lambda"):
             raise ModelError(f"human must be a reach human model with a likelihood, got {type(human).__name__}")
+        belief_cells = default_belief_cells(human.n_lambda) if belief_cells is None else belief_cells
+        belief_estimate = default_belief_estimate(human.n_lambda) if belief_estimate is None else belief_estimate
         if not (np.isfinite(delta) and delta >= 0):
             raise ModelError(f"delta must be a non-negative density threshold (1/rad), got {delta}")
         if not (np.isfinite(gamma) and gamma >= 0):
@@ -176,9 +185,9 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         self.belief_cells, self.r0 = int(belief_cells), float(r0)
         self.belief_halfwidth = float(belief_halfwidth)
         self.n_headings, self.intrinsic = int(n_headings), intrinsic
+        belief_points = max(grid.shape[2:], default=self.belief_cells) if grid is not None else self.belief_cells
         self.settings = settings or Settings(scheme="weno5", integrator="rk2", mode="set", dissipation="local",
-                                             box_margin=8,
-                                             **default_band_settings(self.K - 1))
+                                             box_margin=8, **default_band_settings(self.K - 1, belief_points))
         self.clip = bool(clip)
         self.belief_scale, self.margin = belief_scale, margin
         self.belief_margin, self.belief_lag_rate = belief_margin, belief_lag_rate

@@ -2,8 +2,9 @@
 
 On a belief grid of spacing db the BA-FRS's (x, y) projection converges from below, at about first order: the
 thin, contracting slab of beliefs is eroded by the scheme, and the set falls short of the converged one. Two
-allowances cover that shortfall (docs/guide/bafrs_numerics.md, "The belief resolution"); the default of
-`reach.BAFRSPredictor` is the bound, ``belief_estimate="least"`` takes the smaller of the two at each time:
+allowances cover that shortfall (docs/guide/bafrs_numerics.md, "The belief resolution");
+``belief_estimate="least"``, the default of `reach.BAFRSPredictor` for two hypotheses
+(`reach.bafrs_defaults.default_belief_estimate`), takes the smaller of the two at each time:
 
 - ``"halved"``: a second solve at half the belief resolution. With a
   first-order lag L(db) = C db, the finer set sticks out of the coarser one by D = L(r db) - L(db) = (r - 1) L(db)

@@ -90,7 +90,10 @@ class CachedBAFRSPredictor(CacheTableEntries, Predictor):
     pad : float
         Extra half-width of the window, m.
     belief_cells : int
-        Points of the belief axis.
+        Points of the belief axis; default 41 with the bound (`belief_estimate`), the defaults of
+        `reach.BAFRSPredictor` before its two-hypothesis default of 61 points with "least": a table holds
+        belief_cells - 1 entries, each a solve, and the tables of the shipped calibrations and scenarios keep
+        the sets they were measured with.
     r0 : float
         Radius of the initial disk, m.
     belief_halfwidth : float

@@ -20,14 +20,17 @@ from .solver import Settings
 #: the numerical lag of the coarse belief grid (11 cells) together with the model's error; the allowance, a bound
 #: for the worst model (about 0.7 v t on 11 belief cells), would only add area. Files written before the option
 #: existed load with 0 too. They keep the xy margin they were fitted with (`xy_margin`, `reach.xy_margin`): "cell"
-#: for files that do not record it, whatever the predictor's default.
+#: for files that do not record it, whatever the predictor's default. Likewise the belief grid: `belief_cells` is
+#: always recorded (the kind's default 11 for a file without it, not the predictor's), and `belief_estimate`
+#: (what allowance a calibration with a `belief_margin` of None would add) is "bound" for files without it.
 PREDICTORS = {
     "bafrs": (lambda m, o: BAFRSPredictor(m, delta=o["delta"], gamma=o["gamma"], r0=o["r0"], cell=o["cell"],
                                           belief_cells=o["belief_cells"], settings=_bafrs_settings(o["mode"]),
                                           belief_margin=o.get("belief_margin", 0.0),
-                                          xy_margin=o.get("xy_margin", "cell")),
+                                          xy_margin=o.get("xy_margin", "cell"),
+                                          belief_estimate=o.get("belief_estimate", "bound")),
               {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set", "belief_margin": 0.0,
-               "xy_margin": "cell"}),
+               "xy_margin": "cell", "belief_estimate": "bound"}),
     "frs": (lambda m, o: FullFRSPredictor(m.speed, r0=o["r0"], cell=o["cell"]), {"cell": 0.4}),
     # window_pad: the automatic window's extra half-width (m) beyond the reach disk; the set is the same in any
     # window that holds it, and with the predictor's own least pad (0.25 m) a 0.9 set of a recorded person
@@ -40,7 +43,7 @@ PREDICTORS = {
 # the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
 PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set",
                                                      "belief_margin": 0.0, "xy_margin": "cell",
-                                                     "band_quantiles": [0.05, 0.95], "band_window": 0.8,
+                                                     "belief_estimate": "bound", "band_quantiles": [0.05, 0.95], "band_window": 0.8,
                                                      "speed_scaled": False})
 # the full FRS disk of each person's own top speed (the band's v_hi)
 PREDICTORS["frs:band"] = (PREDICTORS["frs"][0], {"cell": 0.4, "band_quantiles": [0.05, 0.95], "band_window": 0.8,

@@ -15,9 +15,11 @@ import reach
 from .errors import SafeplanError, ScenarioError
 from .scenario import PLANNER_KINDS, PREDICTOR_KINDS, PredictorConfig, Scenario
 
-#: Default keyword arguments of each predictor when the scenario gives none (see scenarios/*.toml).
+#: Default keyword arguments of each predictor when the scenario gives none (see scenarios/*.toml). The BA-FRS's
+#: belief allowance is pinned to the worst-model bound, with which the closed-loop results were measured
+#: (`reach.BAFRSPredictor`'s own default for two hypotheses is "least").
 PREDICTOR_DEFAULTS = {
-    "bafrs": dict(delta=0.2, cell=0.2, belief_cells=21),
+    "bafrs": dict(delta=0.2, cell=0.2, belief_cells=21, belief_estimate="bound"),
     "bayes": dict(mass=0.95),
     "frs": dict(cell=0.2),
 }

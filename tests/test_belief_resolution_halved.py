@@ -81,10 +81,10 @@ def two_goal(belief_cells=41, **kw):
 
 @pytest.fixture(scope="module")
 def two_goal_case():
-    """"least", the bound (the default) and the raw sets on 161 belief cells with the interval +-0.1 (the
-    reference)."""
+    """"least", the bound (the former default on 41 cells) and the raw sets on 161 belief cells with the interval
+    +-0.1 (the reference)."""
     belief = (0.7, 0.3)
-    default, bound = two_goal(belief_estimate="least"), two_goal()
+    default, bound = two_goal(belief_estimate="least"), two_goal(belief_estimate="bound")
     occ, bound_occ = default.predict(ORIGIN, belief, TIGHT_TIMES), bound.predict(ORIGIN, belief, TIGHT_TIMES)
     ref = two_goal(161, belief_halfwidth=0.1, margin=0.0)
     ref.predict(ORIGIN, belief, TIGHT_TIMES)
@@ -129,7 +129,25 @@ def test_the_halved_estimate_needs_the_raw_sets():
         pred.belief_margins(pred.grid_for(ORIGIN, 1.5), TIMES)
 
 
-@pytest.mark.parametrize("value", ["richardson", "", None, 2])
+@pytest.mark.parametrize("value", ["richardson", "", "Least", 2])
 def test_bad_belief_estimate_is_a_model_error(value):
     with pytest.raises(reach.ModelError, match="belief_estimate"):
         observed(belief_estimate=value)
+
+
+def test_the_default_belief_grid_depends_on_the_number_of_hypotheses():
+    """Two hypotheses: 61 belief cells and "least" (a halved solve on 31 cells); three or more: 41 cells per
+    axis (41^(K-1) belief points per xy cell) and the bound; a fixed grid's own belief points set the band."""
+    two = reach.BAFRSPredictor(reach.RationalIrrationalHuman(sigma=0.3, speed=1.0), delta=0.1)
+    assert (two.belief_cells, two.belief_estimate, two.settings.band) == (61, "least", (7, 7, 15))
+    assert two.grid_for(ORIGIN, 1.5).shape[2] == 61
+    assert halved_belief_grid(two.grid_for(ORIGIN, 1.5))[0].shape[2] == 31
+    three = reach.BAFRSPredictor(reach.GoalDirectedHuman(goals=[(2, 2), (2, -2), (3, 0)], speed=0.6, sigma=0.8),
+                                 delta=0.1)
+    assert (three.belief_cells, three.belief_estimate, three.settings.band) == (41, "bound", (7, 7, 10, 10))
+    assert three.grid_for(ORIGIN, 1.5).shape[2:] == (41, 41)
+    paper = reach.BAFRSPredictor(reach.RationalIrrationalHuman(sigma=0.3, speed=1.0), delta=0.1,
+                                 grid=reach.Grid((-4, -4, 0), (4, 4, 1), (81, 81, 41)))
+    assert paper.settings.band == (7, 7, 10) and paper.belief_estimate == "least"
+    explicit = observed(21, belief_estimate=None)
+    assert (explicit.belief_cells, explicit.belief_estimate, explicit.settings.band) == (21, "least", (7, 7, 10))

@@ -179,3 +179,33 @@ def test_bad_input_gets_our_errors():
         reach.calibrate([tracks[0], (np.array([0.0, 0.0]), np.zeros((2, 2)))], predictor="cv")
     with pytest.raises(CalibrationError, match="not options"):
         reach.calibrate(tracks, predictor="cv", options={"delta": 0.1})
+
+
+def test_a_calibration_file_loads_the_belief_grid_it_was_fitted_with(tmp_path):
+    """reach.BAFRSPredictor's own default for two hypotheses is 61 belief cells with "least": a shipped file,
+    fitted before, records 11 cells and no belief_estimate, and its predictor is the one it was fitted with (11
+    cells, the bound, no allowance); a file without belief_cells gets the kind's 11, and a recorded
+    belief_estimate survives a save / load round trip. New calibrations record both keys."""
+    from pathlib import Path
+
+    from reach.calibration_kinds import PREDICTORS
+    assert reach.BAFRSPredictor(reach.RationalIrrationalHuman(sigma=0.3, speed=1.0), delta=0.1).belief_cells == 61
+    path = Path(__file__).resolve().parent.parent / "safeplan" / "sweeps" / "calibrations" / "bafrs-biwi_eth.toml"
+    text = path.read_text()
+    assert "belief_estimate" not in text and "belief_cells = 11" in text
+    cal = reach.Calibration.load(path)
+    pred = cal.factory()(cal.model())
+    assert (pred.belief_cells, pred.belief_estimate, pred.belief_margin) == (11, "bound", 0.0)
+    assert pred.grid_for((0.0, 0.0), cal.horizon).shape[2] == 11
+    without = dict(cal.options)
+    del without["belief_cells"]
+    bare = reach.Calibration(**{**cal.to_dict(), "prior": tuple(cal.prior), "options": without})
+    assert bare.factory()(bare.model()).belief_cells == 11
+    for kind in ("bafrs", "bafrs:band"):
+        assert PREDICTORS[kind][1]["belief_cells"] == 11 and PREDICTORS[kind][1]["belief_estimate"] == "bound"
+    least = reach.Calibration(**{**cal.to_dict(), "prior": tuple(cal.prior),
+                                 "options": {**PREDICTORS["bafrs"][1], **cal.options, "belief_estimate": "least"}})
+    saved = least.save(tmp_path / "least.toml")
+    assert 'belief_estimate = "least"' in saved.read_text() and "belief_cells = 11" in saved.read_text()
+    back = reach.Calibration.load(saved)
+    assert back.factory()(back.model()).belief_estimate == "least"

@@ -63,17 +63,18 @@ PAPER_GRID = Grid((-4.0, -4.0, 0.0), (4.0, 4.0, 1.0), (81, 81, 41))
 def test_bafrs_default_band_is_within_a_hundredth_of_a_cell_of_the_full_grid(grid):
     """The BA-FRS predictor's default settings (the per-axis narrow band of reach.bafrs.default_band_settings: 7
     cells along x and y with extrapolated edges, 10 along the belief axis with frozen edges, rebuilt when the front
-    may have moved), on the default window and on the paper's grid: their sets are within 1/100 of a cell of the
+    may have moved), on the default window of 41 belief cells (the default for two hypotheses is 61, with a belief
+    band of 15: tests/test_bafrs_default_grid.py) and on the paper's grid: their sets are within 1/100 of a cell of the
     full grid's, with fewer cell updates than the full grid and a third fewer than the uniform band of before
     (10 cells with frozen edges on every axis, also within 1/100 of a cell), and fewer band rebuilds."""
     human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
     times = np.linspace(0.0, 1.5, 16)
-    default = reach.BAFRSPredictor(human, delta=0.1, grid=grid)
+    default = reach.BAFRSPredictor(human, delta=0.1, grid=grid, belief_cells=41)
     assert default.settings.band == (7, 7, 10)
     assert default.settings.band_edges == ("extrapolate", "extrapolate", "freeze")
-    full = reach.BAFRSPredictor(human, delta=0.1, grid=grid,
+    full = reach.BAFRSPredictor(human, delta=0.1, grid=grid, belief_cells=41,
                                 settings=dataclasses.replace(default.settings, band=None, active_box=False))
-    uniform = reach.BAFRSPredictor(human, delta=0.1, grid=grid, settings=dataclasses.replace(
+    uniform = reach.BAFRSPredictor(human, delta=0.1, grid=grid, belief_cells=41, settings=dataclasses.replace(
         default.settings, band=reach.bafrs.UNIFORM_BAND, band_edges=reach.bafrs.UNIFORM_BAND_EDGES,
         band_rebuild=None))
     a = full.solve((0.0, 0.0), (0.5, 0.5), times)

@@ -2,15 +2,16 @@
 
 The case (issue 11): goals (2.5, 1) and (2.5, -2), sigma pi/5, speed 0.6 m/s, δ 0.15, prior (0.7, 0.3), 1.2 s.
 Offline (benchmarks/study_bafrs_resolution.py --tightness) the raw set at T (no margin) converges to
-0.976 m^2 (xy cell 0.025 m, 161 belief cells, interval +-0.05; 0.986 m^2 with 81 cells and +-0.1, 0.957 and
-0.967 m^2 at 0.05 m). The reference here is the 0.05 m / 81-cell / +-0.1 one, 1 % below the converged area, so
-the ratio tested is slightly stricter than the converged one.
+0.977 m^2 (xy cell 0.025 m, 161 belief cells, interval +-0.05; 0.986 m^2 with 81 cells and +-0.1, 0.968 and
+0.958 m^2 at 0.05 m). The reference here is the 0.05 m / 81-cell / +-0.1 one (0.968 m^2), 1 % below the
+converged area, so the ratio tested is slightly stricter than the converged one.
 
-The default belief allowance is the worst-model bound (0.12 m at T here); `belief_estimate="least"`, the smaller of
-it and the estimate from a solve at half the belief resolution, is 0.097 m. Both are checked for containment.
-`xy_margin="shared"` (reach.xy_margin) grows each set by max(one cell, 0.3 cell + the bound): 0.151 m at T
-instead of 0.221 m, 1.23 times the converged area (an option: benchmarks/study_bafrs_xy_margin.py measures where it
-does not cover the xy lag). Each is checked for containment of the references and of the δ-likely paths.
+The default (two hypotheses: 61 belief cells, `belief_estimate="least"`, the smaller of the worst-model bound and
+the estimate from a solve at half the belief resolution) grows the set by the one-cell xy margin and 0.049 m at
+T; the former default (41 cells, the bound) by 0.12 m, the bound on 61 cells by 0.081 m. `xy_margin="shared"`
+(reach.xy_margin) on 41 cells with the bound grows each set by max(one cell, 0.3 cell + the bound): 0.151 m at T
+instead of 0.221 m (an option: benchmarks/study_bafrs_xy_margin.py measures where it does not cover the xy lag).
+Each is checked for containment of the references and of the δ-likely paths.
 """
 import numpy as np
 import pytest
@@ -29,21 +30,24 @@ def human():
     return reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
 
 
-ESTIMATES = ["bound", "least", "shared"]
+ESTIMATES = ["default", "former", "bound61", "shared"]
+#: the former default (41 belief cells, the bound) and the bound on the default's 61 cells
+FORMER = {"belief_cells": 41, "belief_estimate": "bound"}
+BOUND61 = {"belief_cells": 61, "belief_estimate": "bound"}
 
 
 @pytest.fixture(scope="module")
 def occupancies(human):
-    """The default (one-cell xy margin, the bound), "least", and "shared": ``xy_margin="shared"`` with the bound."""
-    occ = {est: reach.BAFRSPredictor(human, delta=0.15, belief_estimate=est).predict((0.0, 0.0), BELIEF, TIMES)
-           for est in ("bound", "least")}
-    occ["shared"] = reach.BAFRSPredictor(human, delta=0.15, xy_margin="shared").predict((0.0, 0.0), BELIEF, TIMES)
-    return occ
+    """The default (61 belief cells, "least"), the former default, the bound on 61 cells, and "shared":
+    ``xy_margin="shared"`` on the former default."""
+    configs = {"default": {}, "former": FORMER, "bound61": BOUND61, "shared": {**FORMER, "xy_margin": "shared"}}
+    return {name: reach.BAFRSPredictor(human, delta=0.15, **kw).predict((0.0, 0.0), BELIEF, TIMES)
+            for name, kw in configs.items()}
 
 
 @pytest.fixture(scope="module")
 def default_occupancy(occupancies):
-    return occupancies["bound"]
+    return occupancies["default"]
 
 
 @pytest.fixture(scope="module")
@@ -54,24 +58,35 @@ def reference(human):
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
 
 
-def test_occupancy_is_at_most_two_fifths_larger_than_the_converged_raw_set(default_occupancy, reference):
+def test_the_default_is_at_most_a_quarter_larger_than_the_converged_raw_set(human, default_occupancy, reference):
+    """Issue 11: the default occupancy at most 1.25 times the converged raw set (1.23 measured offline; 1.24
+    times this reference, which is 1 % smaller)."""
+    pred = reach.BAFRSPredictor(human, delta=0.15)
+    assert (pred.belief_cells, pred.belief_estimate) == (61, "least")
     occ, ref = default_occupancy.sets[-1], reference.sets[-1]
-    assert 0.93 < ref.area < 1.0  # the offline convergence (0.957-0.986 m^2 over four refinements)
-    # 1.15 with the xy margin alone; the belief-resolution bound (0.12 m at T on 41 belief cells) adds the rest
-    assert occ.area <= 1.4 * ref.area, (occ.area, ref.area)
+    assert 0.93 < ref.area < 1.0  # the offline convergence (0.958-0.986 m^2 over four refinements)
+    assert occ.area <= 1.25 * ref.area, (occ.area, ref.area)
 
 
-def test_the_least_allowance_is_at_most_a_third_larger_and_below_the_bound(occupancies, reference):
-    least, bound = occupancies["least"].sets[-1], occupancies["bound"].sets[-1]
-    assert least.area <= 1.33 * reference.sets[-1].area, (least.area, reference.sets[-1].area)
-    assert least.area < 0.985 * bound.area
+def test_the_former_default_is_at_most_two_fifths_larger_and_the_default_smaller(occupancies, reference):
+    """41 belief cells with the bound (0.12 m at T): 1.36 times the reference; the default is 9 % smaller."""
+    former, default = occupancies["former"].sets[-1], occupancies["default"].sets[-1]
+    assert former.area <= 1.4 * reference.sets[-1].area, (former.area, reference.sets[-1].area)
+    assert default.area < 0.93 * former.area, (default.area, former.area)
+
+
+def test_the_least_allowance_is_below_the_bound_on_the_same_grid(occupancies):
+    """On 61 cells the halved estimate (0.049 m at T) is smaller than the bound (0.081 m)."""
+    least, bound = occupancies["default"].sets[-1], occupancies["bound61"].sets[-1]
+    assert least.area < 0.98 * bound.area, (least.area, bound.area)
 
 
 def test_the_shared_xy_margin_is_at_most_a_quarter_larger(occupancies, reference):
-    """xy_margin="shared": max(one cell, 0.3 cell + the bound) at each time (0.151 m at T instead of 0.221 m)."""
-    shared, bound = occupancies["shared"].sets[-1], occupancies["bound"].sets[-1]
+    """xy_margin="shared" on 41 cells with the bound: max(one cell, 0.3 cell + the bound) at each time (0.151 m at
+    T instead of 0.221 m)."""
+    shared, former = occupancies["shared"].sets[-1], occupancies["former"].sets[-1]
     assert shared.area <= 1.25 * reference.sets[-1].area, (shared.area, reference.sets[-1].area)
-    assert shared.area < 0.95 * bound.area
+    assert shared.area < 0.95 * former.area
 
 
 @pytest.mark.parametrize("estimate", ESTIMATES)
@@ -127,15 +142,16 @@ def test_clip_to_reach_keeps_reachable_points_and_empty_sets():
 
 @pytest.fixture(scope="module")
 def xy_reference(human):
-    """The raw sets on xy cells of 0.025 m (a quarter of the default) with the default belief grid and interval,
-    clipped to the exact reach disk (only reachable positions count)."""
+    """The raw sets on xy cells of 0.025 m (a quarter of the default) with the default belief grid (61 cells) and
+    interval, clipped to the exact reach disk (only reachable positions count)."""
     pred = reach.BAFRSPredictor(human, delta=0.15, cell=0.025, pad=0.3, margin=0.0)
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
 
 
-@pytest.mark.parametrize("estimate", ["bound", "shared"])
+@pytest.mark.parametrize("estimate", ["default", "shared"])
 def test_occupancy_holds_the_xy_converged_reference(occupancies, xy_reference, estimate):
-    """The quarter-cell solve (the xy lag of the default grid, up to 0.07 m here) is inside at every time."""
+    """The quarter-cell solve (the xy lag of the default grid, up to 0.07 m here) is inside at every time (on 61
+    belief cells: for the 41 cells of "shared" it holds the belief lag between the two grids too)."""
     for k in range(1, len(TIMES)):
         ref = xy_reference.sets[k]
         assert ref.difference(occupancies[estimate].sets[k]).area <= 1e-3 * ref.area, f"t = {TIMES[k]}"

@@ -81,7 +81,8 @@ def test_without_a_belief_allowance_shared_is_the_cell_margin(tight_human):
 def test_shared_grows_each_set_by_the_larger_of_the_two_buffers(tight_human):
     """The shared occupancy is the raw set grown by max(cell, 0.3 cell + allowance), clipped: checked against a
     construction of that buffer with shapely alone on the predictor's own raw sets."""
-    pred = reach.BAFRSPredictor(tight_human, delta=0.15, xy_margin="shared")
+    former = {"belief_cells": 41, "belief_estimate": "bound"}   # the grid and allowance the margin was measured on
+    pred = reach.BAFRSPredictor(tight_human, delta=0.15, xy_margin="shared", **former)
     occ = pred.predict((0.0, 0.0), (0.7, 0.3), TIMES)
     sol = pred.last_solution
     raw = reach.Occupancy.from_values(sol.grid, TIMES, sol.values, margin=0.0)
@@ -92,7 +93,7 @@ def test_shared_grows_each_set_by_the_larger_of_the_two_buffers(tight_human):
         assert exact.difference(occ.sets[k]).area <= 1e-3 * exact.area, TIMES[k]
         assert occ.sets[k].area <= 1.01 * exact.area
     assert pred.last_belief_margins[-1] > 0.07     # the bound at 1.2 s: the shared margin's saving is real
-    cell = reach.BAFRSPredictor(tight_human, delta=0.15).predict((0.0, 0.0), (0.7, 0.3), TIMES)
+    cell = reach.BAFRSPredictor(tight_human, delta=0.15, **former).predict((0.0, 0.0), (0.7, 0.3), TIMES)
     assert occ.sets[-1].area < 0.95 * cell.sets[-1].area
 
 
