@@ -117,9 +117,10 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         resolution (`reach.belief_resolution.halved_allowance`; the second solve costs a third to a half of the
         prediction's own); "bound" is the worst-model bound `belief_allowance`, growing with the time since
         the measurement and the belief spacing whatever the case's lag; "least" the smaller of the two at each
-        time (never larger than the bound, for 1.2-1.6 times the CPU time of the bound). On a grid whose halved belief
-        axes would have fewer than `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief cells)
-        all three are the bound.
+        time (never larger than the bound, for 1.25-1.7 times the CPU time of the bound). On a grid whose halved
+        belief axes would have fewer than `reach.belief_resolution.HALVED_MIN_CELLS` points (fewer than 21 belief
+        cells) all three are the bound. Why these defaults: docs/guide/bafrs_numerics.md, "The belief
+        resolution".
     belief_lag_rate : float
         The convergence rate of the bound (see `belief_allowance`), >= 0; default
         `reach.belief_resolution.BELIEF_LAG_RATE`, which bounds the rates measured over the shipped configurations.

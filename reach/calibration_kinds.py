@@ -43,8 +43,8 @@ PREDICTORS = {
 # the BA-FRS whose speed band follows the person's observed speed (`reach.speed_band`)
 PREDICTORS["bafrs:band"] = (PREDICTORS["bafrs"][0], {"delta": 0.1, "cell": 0.4, "belief_cells": 11, "mode": "set",
                                                      "belief_margin": 0.0, "xy_margin": "cell",
-                                                     "belief_estimate": "bound", "band_quantiles": [0.05, 0.95], "band_window": 0.8,
-                                                     "speed_scaled": False})
+                                                     "belief_estimate": "bound", "band_quantiles": [0.05, 0.95],
+                                                     "band_window": 0.8, "speed_scaled": False})
 # the full FRS disk of each person's own top speed (the band's v_hi)
 PREDICTORS["frs:band"] = (PREDICTORS["frs"][0], {"cell": 0.4, "band_quantiles": [0.05, 0.95], "band_window": 0.8,
                                                  "speed_scaled": False})
