@@ -74,7 +74,7 @@ TIGHT_TIMES = np.linspace(0.0, 1.2, 7)
 
 
 def two_goal(belief_cells=41, **kw):
-    """The tightness case (tests/test_tightness.py) on the default grid: 0.1 m, 41 belief cells."""
+    """The tightness case (tests/test_tightness.py) on the 0.1 m window with 41 belief cells (None: the default)."""
     human = reach.GoalDirectedHuman(goals=[(2.5, 1.0), (2.5, -2.0)], speed=0.6, sigma=np.pi / 5)
     return reach.BAFRSPredictor(human, delta=0.15, belief_cells=belief_cells, **kw)
 
@@ -96,6 +96,17 @@ def two_goal_case():
 
 def test_the_halved_allowance_holds_the_finer_reference(two_goal_case):
     _, occ, _, _, ref = two_goal_case
+    for k in range(1, len(TIGHT_TIMES)):
+        assert sticks_out(ref[k], occ.sets[k]) <= 1e-6, f"t = {TIGHT_TIMES[k]}"
+
+
+def test_the_default_belief_grid_holds_the_finer_reference(two_goal_case):
+    """The default for two hypotheses (61 belief cells, "least": 0.049 m at 1.2 s) against the 161-cell reference."""
+    ref = two_goal_case[4]
+    pred = two_goal(None)
+    occ = pred.predict(ORIGIN, (0.7, 0.3), TIGHT_TIMES)
+    assert (pred.belief_cells, pred.belief_estimate) == (61, "least")
+    assert pred.last_belief_margins[-1] < 0.7 * belief_allowance(0.6, TIGHT_TIMES, 1 / 60)[-1]
     for k in range(1, len(TIGHT_TIMES)):
         assert sticks_out(ref[k], occ.sets[k]) <= 1e-6, f"t = {TIGHT_TIMES[k]}"
 

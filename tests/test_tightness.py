@@ -52,7 +52,8 @@ def default_occupancy(occupancies):
 
 @pytest.fixture(scope="module")
 def reference(human):
-    """The raw (margin 0) sets on a grid twice as fine in x and y and in belief, with the thinner interval."""
+    """The raw (margin 0) sets on a grid twice as fine in x and y, on 81 belief cells (the default 61, the former
+    41), with the thinner interval."""
     pred = reach.BAFRSPredictor(human, delta=0.15, cell=0.05, belief_cells=81, belief_halfwidth=0.1, pad=0.3,
                                 margin=0.0, clip=False, settings=Settings(integrator="rk2", box_margin=12, band=10))
     return pred.predict((0.0, 0.0), BELIEF, TIMES)
