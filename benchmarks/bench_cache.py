@@ -65,7 +65,7 @@ def bench_setting(name: str, cfg: dict, repeats: int, folder: str) -> dict:
     rng = np.random.default_rng(0)
     row = {"setting": name}
 
-    direct = reach.BAFRSPredictor(human, **cfg["opts"])
+    direct = reach.BAFRSPredictor(human, **{"belief_estimate": "bound", **cfg["opts"]})  # the allowance of the table
     direct.predict((0.0, 0.0), (0.9, 0.1), times)  # compile / load the kernels
     c0 = time.process_time()
     med, _, _ = median_time(lambda: direct.predict((0.0, 0.0), (0.9, 0.1), times), repeats, warmup=0)
@@ -119,7 +119,7 @@ def bench_setting(name: str, cfg: dict, repeats: int, folder: str) -> dict:
 
     def direct_one(x, b, h):
         model = reach.RationalIrrationalHuman(nominal_heading=h, **cfg["model"])
-        return reach.BAFRSPredictor(model, **cfg["opts"]).predict(x, b, times)
+        return reach.BAFRSPredictor(model, **{"belief_estimate": "bound", **cfg["opts"]}).predict(x, b, times)
 
     med, _, _ = median_time(lambda: step(direct_one), max(1, repeats // 2), warmup=0)
     row["step6_direct_ms"] = 1e3 * med

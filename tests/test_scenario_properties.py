@@ -5,7 +5,7 @@ import json
 import math
 
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, assume, given, settings, strategies as st
 
 from safeplan import ScenarioError
 from safeplan.scenario import check_scenario
@@ -59,7 +59,10 @@ def scenarios(draw):
     for i in range(draw(st.integers(1, 2))):
         p = draw(st.floats(0.05, 0.95))
         if draw(st.booleans()):
-            model = {"kind": "goal_directed", "goals": [_inside(draw, b), _inside(draw, b)],
+            first, second = _inside(draw, b), _inside(draw, b)
+            # two goals closer than the model's at-goal tolerance are one hypothesis twice (refused by the model)
+            assume(math.hypot(first[0] - second[0], first[1] - second[1]) > 0.01)
+            model = {"kind": "goal_directed", "goals": [first, second],
                      "sigma": draw(st.floats(0.05, 1.5)), "prior": [p, 1 - p]}
         else:
             model = {"kind": "rational_irrational", "sigma": draw(st.floats(0.05, 1.5)),
