@@ -41,8 +41,13 @@ BAND_SLOPE_RATIO = GHOST_SLOPE_RATIO
 
 
 @njit(**_SERIAL)
-def build_band(V, strides, lo, bshape, gshape, periodic, widths, mark, line, seg_base, seg_len, seg_off, cells):
+def build_band(V, strides, lo, bshape, gshape, periodic, widths, level, mark, line, seg_base, seg_len, seg_off,
+               cells):
     """Find the band inside the box (lo, bshape) of the padded flat values V; return (n_segments, n_cells).
+
+    The band's cells are those within `widths` of an interface of {V <= 0} or of {V <= level} (level >= 0, units
+    of V; 0: only the former): a part of the set thinner than a cell, whose nodes all have 0 < V <= level, stays
+    in the band (`reach.solver.BOX_LEVEL_CELLS`).
 
     strides (ndim,): strides of the padded array in elements; gshape (ndim,): the unpadded grid shape;
     periodic (ndim,) bool: axes that wrap (the box spans them whole); widths (ndim,) int64: the band's half-width
@@ -76,12 +81,14 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, mark, line, seg
             gb += (lo[d] + i) * gstr[d]
         rbase[r] = pb
         gbase[r] = gb
-    # line <- 1 where V <= 0; mark <- 1 at both cells of every neighbour pair of different signs
+    # line <- 2 where V <= 0, 1 where 0 < V <= level, 0 elsewhere; mark <- 1 at both cells of every neighbour pair
+    # of different lines (a sign change of V or of V - level)
     for r in range(nrow):
         pb = rbase[r]
         o = r * nin
         for j in range(nin):
-            line[o + j] = 1 if V[pb + j] <= 0.0 else 0
+            v = V[pb + j]
+            line[o + j] = (1 if v <= 0.0 else 0) + (1 if v <= level else 0)
     for c in range(nbox):
         mark[c] = 0
     L = nbox
@@ -366,10 +373,11 @@ class Band:
         self.rebuilds = 0
         self._edges = None
 
-    def rebuild(self, Vf, strides, lo, bshape):
-        """Recompute the band inside the box (lo, bshape) from the padded flat values Vf."""
-        ns, nc = build_band(Vf, strides, lo, bshape, self.gshape, self.periodic, self.widths, self.mark, self.line,
-                            self._base, self._len, self._off, self._cells)
+    def rebuild(self, Vf, strides, lo, bshape, level=0.0):
+        """Recompute the band inside the box (lo, bshape) from the padded flat values Vf: the cells near an
+        interface of {V <= 0} or of {V <= level} (`build_band`; level in units of V)."""
+        ns, nc = build_band(Vf, strides, lo, bshape, self.gshape, self.periodic, self.widths, float(level), self.mark,
+                            self.line, self._base, self._len, self._off, self._cells)
         self.seg_base, self.seg_len, self.seg_off = self._base[:ns], self._len[:ns], self._off[:ns]
         self.cells = self._cells[:nc]
         self.lo, self.bshape = lo.copy(), bshape.copy()  # the box that `mark` is laid out on

@@ -173,35 +173,42 @@ def box_max(F, strides, lo, bshape):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
-    """Index range (unpadded, per axis) of the cells of the box with V <= 0: ext_lo, ext_hi inclusive.
+def _box_extent(V, strides, lo, bshape, level, ext_lo, ext_hi):
+    """Index range (unpadded, per axis) of the cells of the box with V <= level: ext_lo, ext_hi inclusive.
 
-    Returns False (and leaves ext_* untouched) when there is no such cell.
+    level >= 0, in the units of V. Returns 0 (and leaves ext_* untouched) when no cell has V <= level, 1 when
+    some cell has V <= level but none V <= 0, 2 when some cell has V <= 0.
     """
     nd = bshape.shape[0]
     nin = bshape[nd - 1]
     nr = _n_rows(bshape)
     first = np.empty(nr, dtype=np.int64)
     last = np.empty(nr, dtype=np.int64)
+    inside = np.empty(nr, dtype=np.int64)
     for r in prange(nr):
         base = _row_base(r, strides, lo, bshape)
         f = -1
         g = -1
+        k = 0
         for j in range(nin):
-            if V[base + j] <= 0.0:
+            v = V[base + j]
+            if v <= level:
                 if f < 0:
                     f = j
                 g = j
+                if v <= 0.0:
+                    k = 1
         first[r] = f
         last[r] = g
-    found = False
+        inside[r] = k
+    found = 0
     for d in range(nd):
         ext_lo[d] = bshape[d]
         ext_hi[d] = -1
     for r in range(nr):
         if first[r] < 0:
             continue
-        found = True
+        found = max(found, 1 + inside[r])
         rem = r + 0
         for d in range(nd - 2, -1, -1):
             i = rem % bshape[d]
@@ -214,11 +221,43 @@ def _box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
             ext_lo[nd - 1] = first[r]
         if last[r] > ext_hi[nd - 1]:
             ext_hi[nd - 1] = last[r]
-    if found:
+    if found > 0:
         for d in range(nd):
             ext_lo[d] += lo[d]
             ext_hi[d] += lo[d]
     return found
+
+
+@njit(cache=True, error_model="numpy")
+def front_step(V, strides, lo, bshape, active):
+    """The largest |V(a) - V(b)| over the neighbour pairs (a, b) of the box, along the axes where `active`, with
+    V(a) <= 0 < V(b) or V(b) <= 0 < V(a): one cell of V across its zero level set (units of V). 0 when no pair
+    of the box changes sign. Wrapped pairs of periodic axes are not visited.
+    """
+    nd = bshape.shape[0]
+    nin = bshape[nd - 1]
+    m = 0.0
+    for r in range(_n_rows(bshape)):
+        base = _row_base(r, strides, lo, bshape)
+        rem = r + 0
+        for d in range(nd - 2, -1, -1):
+            i = rem % bshape[d]
+            rem = rem // bshape[d]
+            if not active[d] or i + 1 >= bshape[d]:
+                continue
+            s = strides[d]
+            for j in range(nin):
+                a = V[base + j]
+                b = V[base + j + s]
+                if (a <= 0.0) != (b <= 0.0):
+                    m = max(m, abs(a - b))
+        if active[nd - 1]:
+            for j in range(nin - 1):
+                a = V[base + j]
+                b = V[base + j + 1]
+                if (a <= 0.0) != (b <= 0.0):
+                    m = max(m, abs(a - b))
+    return m
 
 
 # -- the kernels: each body above compiled twice, serial and parallel ---------------------------------------
@@ -259,13 +298,13 @@ def box_gather_parallel(V, strides, lo, bshape, out):
 
 
 @njit(**_SERIAL)
-def box_extent(V, strides, lo, bshape, ext_lo, ext_hi):
-    return _box_extent(V, strides, lo, bshape, ext_lo, ext_hi)
+def box_extent(V, strides, lo, bshape, level, ext_lo, ext_hi):
+    return _box_extent(V, strides, lo, bshape, level, ext_lo, ext_hi)
 
 
 @njit(**_PARALLEL)
-def box_extent_parallel(V, strides, lo, bshape, ext_lo, ext_hi):
-    return _box_extent(V, strides, lo, bshape, ext_lo, ext_hi)
+def box_extent_parallel(V, strides, lo, bshape, level, ext_lo, ext_hi):
+    return _box_extent(V, strides, lo, bshape, level, ext_lo, ext_hi)
 
 
 class Kernels:

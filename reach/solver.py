@@ -28,6 +28,7 @@ from .schemes import (
     WENO5_PER_CELL,
     fill_ghosts_box,
 )
+from .schemes import front_step
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
 from .solver_outputs import OutputKeeper, SolveAgain
@@ -40,6 +41,12 @@ __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hami
 # machine, 2 threads made a 201^2 solve 10-15x slower when the other core was busy, and gained at most 25 % on the
 # 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
 PARALLEL_MIN_CELLS = 1_000_000
+
+#: the active box follows the cells with V <= this many cells of V (the largest step of the initial values
+#: across their zero level set, `reach.schemes.front_step`), not only those with V <= 0: a part of the set
+#: thinner than the grid's resolution has no node with V <= 0 but nodes with V of a fraction of a cell, and can
+#: grow back (`_Stepper.update_box`). 0 gives the box of {V <= 0} of before (for comparisons only).
+BOX_LEVEL_CELLS = 1.0
 
 
 def _clock():
@@ -85,6 +92,10 @@ class _Stepper:
     #: the dissipation bounds checked, and written into the padded layout, in two Numba passes
     #: (`reach.padded_dissipation`); False: the NumPy expressions of before (the same numbers)
     fused_setup = True
+    #: V units: the active box and the band follow the cells with V <= this (`update_box`; set at its first call)
+    box_level = None
+    #: no cell has V <= 0 since the last look at the box (`update_box`; `step` warns once)
+    set_vanished = False
 
     def __init__(self, system, grid, settings, l0):
         self.system, self.grid, self.s = system, grid, settings
@@ -154,15 +165,24 @@ class _Stepper:
 
     # -- the active box -----------------------------------------------------------------------------
     def update_box(self):
-        if self.box is None:  # the set vanished: it stays empty (H(z, 0) = 0, so no set appears from nothing)
+        """The active box: the extent of the cells with V <= `box_level`, widened by the margin (whole periodic
+        axes); None when no cell has V <= box_level, and from then on (the set stays empty: H(z, 0) = 0, so no
+        set appears from nothing). `box_level` is BOX_LEVEL_CELLS cells of V across the front of the initial
+        values: a part of the set thinner than a cell, which no node sees with V <= 0, keeps its nodes of small
+        positive V in the box and can grow back. `set_vanished`: no cell has V <= 0 (but some V <= box_level)."""
+        if self.box is None:
             return
         if not self.s.active_box:
             self.box = tuple(slice(0, n) for n in self.shape)
             return
         lo, bshape = self._box_arrays()
+        if self.box_level is None:  # the first call: V holds the initial values
+            self.box_level = BOX_LEVEL_CELLS * float(front_step(self.Vf, self.strides, lo, bshape, self.active))
         ext_lo = np.empty(self.nd, dtype=np.int64)
         ext_hi = np.empty(self.nd, dtype=np.int64)
-        if not self.kernels.box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
+        found = self.kernels.box_extent(self.Vf, self.strides, lo, bshape, self.box_level, ext_lo, ext_hi)
+        self.set_vanished = found == 1
+        if found == 0:
             self.box = None
             return
         m = self.s.box_margin if self.band is None else max(self.s.box_margin, int(self.band.widths.max()) + 2)
@@ -283,21 +303,24 @@ class _Stepper:
             due = self.rebuild_due(dt)
             if due:
                 self.update_box()
-            elif band_min(self.Vf, self.band.seg_base, self.band.seg_len) > 0.0:
-                self.box = None
+            else:
+                least = band_min(self.Vf, self.band.seg_base, self.band.seg_len)
+                self.set_vanished = least > 0.0
+                if least > self.box_level:
+                    self.box = None
         else:
             self.update_box()
-        if self.box is None:  # the set is empty: nothing can be reached
-            if had_set:
-                if not np.isfinite(self.V[self.inner]).all():
-                    raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
-                                     f"{type(self.system).__name__}.hamiltonian and .dissipation")
-                self.stats["empty_from"] = float(t)
-                if self.stats["steps"] > 0:
-                    warnings.warn(
-                        f"the set {{V <= 0}} vanished at t = {t:g}: a set only a cell or two wide can be erased by the "
-                        f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
-                        f"initial set", ReachWarning, stacklevel=3)
+        if (self.box is None or self.set_vanished) and "empty_from" not in self.stats:  # the first time only
+            if not np.isfinite(self.V[self.inner]).all():
+                raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
+                                 f"{type(self.system).__name__}.hamiltonian and .dissipation")
+            self.stats["empty_from"] = float(t)
+            if self.stats["steps"] > 0:
+                warnings.warn(
+                    f"the set {{V <= 0}} vanished at t = {t:g}: a set only a cell or two wide can be erased by the "
+                    f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
+                    f"initial set", ReachWarning, stacklevel=3)
+        if self.box is None:  # nothing within box_level of the set: nothing can be reached
             return t_stop
         if due is None:
             dt = self.step_length(self.max_rate(), t, t_stop)
@@ -309,7 +332,7 @@ class _Stepper:
             if due is None:
                 due = self.rebuild_due(dt)
             if due:
-                self.band.rebuild(self.Vf, self.strides, lo, bshape)
+                self.band.rebuild(self.Vf, self.strides, lo, bshape, self.box_level)
                 self.stats["band_rebuilds"] += 1
                 if on_band:  # the new band's cells set the step and the front's speeds until the next rebuild
                     self.band_rate, self.front_speed = self.band_rates()
