@@ -39,6 +39,7 @@ from .circumscribed import circumscribed_disk, grown, grown_simplified
 from .errors import GridError, ModelError, ReachWarning
 from .grid import Grid, check_memory, solve_bytes
 from .grid_edges import apply_edge_policy, check_on_edge, window_pad
+from .lost_parts import first_lost_part
 from .occupancy import Occupancy
 from .predictor import Predictor
 from .reach_disk import clip_to_reach
@@ -346,17 +347,25 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
                 occ = occ.replace_sets([grown(g, float(e)) for g, e in zip(occ.sets, extra)])
         # the joint solution's (x, y) projection reaching the grid's edge (the belief axes' ends are no edge)
         edge = Occupancy.first_edge_time(sol.grid, t, sol.projection(), dims=(0, 1))
-        empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty]
+        # from the time the solver's set {V <= 0} vanished (`reach.Solution.stats` "empty_from"), a set that grows
+        # back (a part of it thinner than a cell, kept by the active box) lacks the parts that did not: none is used
+        # and from the first time a part of the (x, y) set has no successor (`reach.lost_parts`)
+        vanished = sol.stats.get("empty_from")
+        lost = first_lost_part(sol.projection(), t, sol.grid.spacing[:2], float(self.human.speed))
+        empty = [k for k in range(1, len(t)) if occ.sets[k].is_empty or (lost is not None and k >= lost)
+                 or (vanished is not None and t[k] - t[0] >= vanished)]
         if empty:
-            # no state of the BA-FRS survives (e.g. no heading is δ-likely there): the person is still somewhere,
-            # so those times fall back to the full FRS disk r0 + v (t - t0) plus the margin (never an empty answer)
+            # no state of the BA-FRS survives (e.g. no heading is δ-likely there, or the set vanished numerically):
+            # the person is still somewhere, so those times fall back to the full FRS disk r0 + v (t - t0) plus the
+            # margin (never an empty answer)
             x = np.asarray(position, dtype=float)
             sets = list(occ.sets)
             for k in empty:
                 sets[k] = circumscribed_disk(x, self.r0 + float(self.human.speed) * (t[k] - t[0]) + margin)
             occ = Occupancy(t, sets)
+            why = "" if vanished is None and lost is None else ", or a part of it vanished numerically"
             warnings.warn(f"BA-FRS empty at {len(empty)} of {len(t) - 1} prediction times (no δ-likely heading, "
-                          f"δ = {self.delta}); the full FRS is used there", ReachWarning, stacklevel=2)
+                          f"δ = {self.delta}{why}); the full FRS is used there", ReachWarning, stacklevel=2)
         if self.clip:  # the exact full FRS: removes nothing reachable
             occ = clip_to_reach(occ, _check_position(position), self.r0, float(self.human.speed))
         self.last_timing["contour"] = _time.perf_counter() - t2

@@ -38,6 +38,9 @@ _PARALLEL = {"cache": True, "error_model": "numpy", "parallel": True}
 #: (`extrapolate_band_edges`), as at the grid's edges (`reach.schemes.GHOST_SLOPE_RATIO`): an inflow end's own step
 #: cannot feed back on itself. ``math.inf`` gives the unlimited slope |e - f| of before (for comparisons only).
 BAND_SLOPE_RATIO = GHOST_SLOPE_RATIO
+#: around an interface of {V <= level} (`build_band`) the band's half-width is this many cells less than around
+#: the zero level set's (at least GHOST + 1)
+LEVEL_WIDTH_LESS = 2
 
 
 @njit(**_SERIAL)
@@ -45,9 +48,11 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, level, mark, li
                cells):
     """Find the band inside the box (lo, bshape) of the padded flat values V; return (n_segments, n_cells).
 
-    The band's cells are those within `widths` of an interface of {V <= 0} or of {V <= level} (level >= 0, units
-    of V; 0: only the former): a part of the set thinner than a cell, whose nodes all have 0 < V <= level, stays
-    in the band (`reach.solver.BOX_LEVEL_CELLS`).
+    The band's cells are those within `widths` of an interface of {V <= 0}, or within `widths` less
+    `LEVEL_WIDTH_LESS` (at least GHOST + 1) of an interface of {V <= level} (level >= 0, units of V; 0: only the
+    former): a part of the set thinner than a cell, whose nodes all have 0 < V <= level, stays in the band
+    (`reach.solver.BOX_LEVEL_CELLS`), and the few cells of small positive V just outside an ordinary front do
+    not widen its band.
 
     strides (ndim,): strides of the padded array in elements; gshape (ndim,): the unpadded grid shape;
     periodic (ndim,) bool: axes that wrap (the box spans them whole); widths (ndim,) int64: the band's half-width
@@ -81,8 +86,8 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, level, mark, li
             gb += (lo[d] + i) * gstr[d]
         rbase[r] = pb
         gbase[r] = gb
-    # line <- 2 where V <= 0, 1 where 0 < V <= level, 0 elsewhere; mark <- 1 at both cells of every neighbour pair
-    # of different lines (a sign change of V or of V - level)
+    # line <- 2 where V <= 0, 1 where 0 < V <= level, 0 elsewhere; mark <- 2 at both cells of every neighbour pair
+    # across the zero level (a sign change of V), 1 at those of the other pairs of different lines (of V - level)
     for r in range(nrow):
         pb = rbase[r]
         o = r * nin
@@ -103,11 +108,15 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, level, mark, li
                 a = o + i * L
                 b = o + ((i + 1) % n) * L
                 for j in range(L):
-                    if line[a + j] != line[b + j]:
-                        mark[a + j] = 1
-                        mark[b + j] = 1
+                    la = line[a + j]
+                    lb = line[b + j]
+                    if la != lb:
+                        kind = 2 if (la == 2) != (lb == 2) else 1
+                        mark[a + j] = max(mark[a + j], kind)
+                        mark[b + j] = max(mark[b + j], kind)
     # dilate by widths[d] along each axis d in turn (a Chebyshev ball is the product of intervals): a cell is in
-    # when a marked cell is at most `width` slabs before or after it; line holds the result of the axis
+    # (2) when a cell marked 2 is at most `width` slabs before or after it, else (1) when a marked cell is at most
+    # `width1`; line holds the result of the axis, and the kinds carry over to the next axis
     L = nbox
     for d in range(nd):
         n = bshape[d]
@@ -115,32 +124,44 @@ def build_band(V, strides, lo, bshape, gshape, periodic, widths, level, mark, li
         wrap = periodic[d] and n == gshape[d]
         nout = nbox // (n * L)
         width = widths[d]
+        width1 = min(width, max(width - LEVEL_WIDTH_LESS, GHOST + 1))
         last = np.empty(L, dtype=np.int64)
+        last1 = np.empty(L, dtype=np.int64)
         for ob in range(nout):
             o = ob * n * L
             for j in range(L):
                 last[j] = -(1 << 40)
+                last1[j] = -(1 << 40)
             for i in range(-n if wrap else 0, n):  # forward: the nearest marked slab at or before i
                 a = o + (i % n) * L
                 for j in range(L):
-                    if mark[a + j] == 1:
+                    if mark[a + j] == 2:
                         last[j] = i
+                    if mark[a + j] >= 1:
+                        last1[j] = i
                 if i >= 0:
                     for j in range(L):
-                        line[a + j] = 1 if i - last[j] <= width else 0
+                        line[a + j] = 2 if i - last[j] <= width else (1 if i - last1[j] <= width1 else 0)
             for j in range(L):
                 last[j] = 1 << 40
+                last1[j] = 1 << 40
             for i in range(2 * n - 1 if wrap else n - 1, -1, -1):  # backward: at or after i
                 a = o + (i % n) * L
                 for j in range(L):
-                    if mark[a + j] == 1:
+                    if mark[a + j] == 2:
                         last[j] = i
+                    if mark[a + j] >= 1:
+                        last1[j] = i
                 if i < n:
                     for j in range(L):
                         if last[j] - i <= width:
+                            line[a + j] = 2
+                        elif last1[j] - i <= width1 and line[a + j] == 0:
                             line[a + j] = 1
         for c in range(nbox):
             mark[c] = line[c]
+    for c in range(nbox):  # 1 for every cell of the band (`band_edge_list` reads it)
+        mark[c] = 1 if mark[c] > 0 else 0
     # runs along the last axis
     ns = 0
     nc = 0

@@ -42,11 +42,15 @@ __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hami
 # 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
 PARALLEL_MIN_CELLS = 1_000_000
 
-#: the active box follows the cells with V <= this many cells of V (the largest step of the initial values
-#: across their zero level set, `reach.schemes.front_step`), not only those with V <= 0: a part of the set
-#: thinner than the grid's resolution has no node with V <= 0 but nodes with V of a fraction of a cell, and can
-#: grow back (`_Stepper.update_box`). 0 gives the box of {V <= 0} of before (for comparisons only).
-BOX_LEVEL_CELLS = 1.0
+#: the active box and the band also follow the cells with V <= this many cells of V (one cell of V: the largest
+#: step of the initial values across their zero level set, `reach.schemes.front_step`), not only those with
+#: V <= 0: a part of the set thinner than a cell has no node with V <= 0 but nodes with V of a fraction of a cell
+#: (at most half a cell for a distance-like V), and can grow back (`_Stepper.update_box`). 0 gives the box and
+#: band of {V <= 0} of before (for comparisons only).
+BOX_LEVEL_CELLS = 0.5
+#: the margin around the cells with 0 < V <= the level is the box's margin less this many cells (at least
+#: 2 GHOST): the few cells of small positive V just outside an ordinary front do not widen its box
+BOX_LEVEL_MARGIN_LESS = 2
 
 
 def _clock():
@@ -165,29 +169,37 @@ class _Stepper:
 
     # -- the active box -----------------------------------------------------------------------------
     def update_box(self):
-        """The active box: the extent of the cells with V <= `box_level`, widened by the margin (whole periodic
-        axes); None when no cell has V <= box_level, and from then on (the set stays empty: H(z, 0) = 0, so no
-        set appears from nothing). `box_level` is BOX_LEVEL_CELLS cells of V across the front of the initial
-        values: a part of the set thinner than a cell, which no node sees with V <= 0, keeps its nodes of small
-        positive V in the box and can grow back. `set_vanished`: no cell has V <= 0 (but some V <= box_level)."""
+        """The active box: the extent of the cells with V <= 0 widened by the margin, and that of the cells with
+        V <= `box_level` widened by the margin less BOX_LEVEL_MARGIN_LESS (whole periodic axes); None when no
+        cell has V <= box_level, and from then on (the set stays empty: H(z, 0) = 0, so no set appears from
+        nothing). `box_level` is BOX_LEVEL_CELLS cells of V across the front of the initial values: a part of
+        the set thinner than a cell, which no node sees with V <= 0, keeps its nodes of small positive V in the
+        box and can grow back. `set_vanished`: no cell has V <= 0 (without an active box too)."""
         if self.box is None:
             return
-        if not self.s.active_box:
-            self.box = tuple(slice(0, n) for n in self.shape)
-            return
         lo, bshape = self._box_arrays()
-        if self.box_level is None:  # the first call: V holds the initial values
-            self.box_level = BOX_LEVEL_CELLS * float(front_step(self.Vf, self.strides, lo, bshape, self.active))
         ext_lo = np.empty(self.nd, dtype=np.int64)
         ext_hi = np.empty(self.nd, dtype=np.int64)
+        if not self.s.active_box:
+            self.set_vanished = self.kernels.box_extent(self.Vf, self.strides, lo, bshape, 0.0, ext_lo, ext_hi) == 0
+            return
+        if self.box_level is None:  # the first call: V holds the initial values
+            self.box_level = BOX_LEVEL_CELLS * float(front_step(self.Vf, self.strides, lo, bshape, self.active))
         found = self.kernels.box_extent(self.Vf, self.strides, lo, bshape, self.box_level, ext_lo, ext_hi)
-        self.set_vanished = found == 1
+        self.set_vanished = found < 2
         if found == 0:
             self.box = None
             return
         m = self.s.box_margin if self.band is None else max(self.s.box_margin, int(self.band.widths.max()) + 2)
-        self.box = tuple(slice(0, n) if self.grid.periodic[d] else
-                         slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
+        m_level = max(m - BOX_LEVEL_MARGIN_LESS, 2 * GHOST)
+        start = [int(e) - m_level for e in ext_lo]
+        stop = [int(e) + m_level + 1 for e in ext_hi]
+        if found == 2 and self.box_level > 0.0:  # the cells with V <= 0, with the whole margin
+            self.kernels.box_extent(self.Vf, self.strides, lo, bshape, 0.0, ext_lo, ext_hi)
+        if found == 2:
+            start = [min(a, int(e) - m) for a, e in zip(start, ext_lo)]
+            stop = [max(b, int(e) + m + 1) for b, e in zip(stop, ext_hi)]
+        self.box = tuple(slice(0, n) if self.grid.periodic[d] else slice(max(start[d], 0), min(stop[d], n))
                          for d, n in enumerate(self.shape))
 
     def band_rates(self):
