@@ -27,6 +27,8 @@ that follows the person. In the same run, on one Numba thread:
 - `default-outputs-before`: the predictor's default settings, its solve keeping the full values of every output
   time (`reach.solve(..., outputs="full")`, 16 grid-sized arrays) and the occupancy and the edge check reading
   them, instead of only their minimum over the belief axis (`outputs="projection"`, what `predict` asks for);
+- `default-level-before`: the predictor's default settings with the active box and the band of {V <= 0} alone
+  (`reach.solver.BOX_LEVEL_CELLS = 0`; the default also follows the cells with V within half a cell of V);
 - `default`: the predictor's default settings: a band of 7 cells along x and y with extrapolated edges and of
   10 cells along the belief axis with frozen edges, rebuilt when the front may have moved, the CFL rate and the
   front's speeds taken over the band's cells (`step_rate="band"`), WENO5 per cell interface along the contiguous
@@ -71,9 +73,9 @@ PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
          "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before",
          "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-setup-before",
-         "bafrs-paper-grid-default-outputs-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
+         "bafrs-paper-grid-default-outputs-before", "bafrs-paper-grid-default-level-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
          "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before", "bafrs-window-default-step-before",
-         "bafrs-window-default-outputs-before", "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
+         "bafrs-window-default-outputs-before", "bafrs-window-default-level-before", "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
 
 
 def settings_for(case: str):
@@ -156,6 +158,17 @@ def setup_before():
         reach.solver._Stepper.fused_setup, ofg.min_over_axes, reach.contours.DIRECT_GENERATOR = old
 
 
+@contextlib.contextmanager
+def box_level_before():
+    """The active box and the band of {V <= 0} alone (`reach.solver.BOX_LEVEL_CELLS = 0`)."""
+    old = reach.solver.BOX_LEVEL_CELLS
+    reach.solver.BOX_LEVEL_CELLS = 0.0
+    try:
+        yield
+    finally:
+        reach.solver.BOX_LEVEL_CELLS = old
+
+
 def kernel_context(case: str):
     """The kernels a case runs with: the Hamiltonian of before issue 11 for `-kernel-before`, WENO5 per cell for
     `-step-before`, the NumPy set-up and read-out for `-setup-before`, the current ones otherwise."""
@@ -165,6 +178,8 @@ def kernel_context(case: str):
         return weno_per_cell()
     if case.endswith("-setup-before"):
         return setup_before()
+    if case.endswith("-level-before"):
+        return box_level_before()
     return contextlib.nullcontext()
 
 

@@ -48,7 +48,7 @@ def first_lost_part(projection, times, spacing, speed: float) -> int | None:
         cur = P[k] <= 0.0
         if prev.any():
             labels, n = ndimage.label(prev, structure=eight)
-            r = int(math.ceil(speed * (t[k] - t[k - 1]) / h)) + 1
+            r = math.ceil(speed * (t[k] - t[k - 1]) / h) + 1
             near = ndimage.maximum_filter(cur, size=2 * r + 1, mode="constant", cval=False)
             if np.unique(labels[near & prev]).size < n:
                 return k

@@ -12,7 +12,8 @@ Kernels (all `cache=True`; each in a serial and a `parallel=True` version, over 
   dissipation 1/2 sum_i alpha_i (D+_i - D-_i), in one pass;
 - `rk_update`: the TVD Runge-Kutta combination V <- a u0 + (1 - a) (V + dt (diss - H)) in place, with the
   tube-mode minimum;
-- `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= 0}, max of a field;
+- `box_gather`, `box_extent`, `box_max`: copy the box, find the extent of {V <= level}, max of a field;
+  `front_step`: one cell of V across its zero level set;
 - `box_copy_finite`, `box_min_finite`: an output time's values, or their minimum over the trailing axes, checked
   finite.
 
@@ -213,14 +214,10 @@ def _box_extent(V, strides, lo, bshape, level, ext_lo, ext_hi):
         for d in range(nd - 2, -1, -1):
             i = rem % bshape[d]
             rem = rem // bshape[d]
-            if i < ext_lo[d]:
-                ext_lo[d] = i
-            if i > ext_hi[d]:
-                ext_hi[d] = i
-        if first[r] < ext_lo[nd - 1]:
-            ext_lo[nd - 1] = first[r]
-        if last[r] > ext_hi[nd - 1]:
-            ext_hi[nd - 1] = last[r]
+            ext_lo[d] = min(ext_lo[d], i)
+            ext_hi[d] = max(ext_hi[d], i)
+        ext_lo[nd - 1] = min(ext_lo[nd - 1], first[r])
+        ext_hi[nd - 1] = max(ext_hi[nd - 1], last[r])
     if found > 0:
         for d in range(nd):
             ext_lo[d] += lo[d]

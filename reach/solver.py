@@ -27,8 +27,8 @@ from .schemes import (
     SERIAL,
     WENO5_PER_CELL,
     fill_ghosts_box,
+    front_step,
 )
-from .schemes import front_step
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
 from .solver_outputs import OutputKeeper, SolveAgain
