@@ -31,7 +31,7 @@ SOURCES = ("bafrs.py", "bafrs_kernels.py", "bafrs_system.py", "bafrs_tables.py",
            "predictor.py",
            "cache.py", "cache_entries.py", "rigid_motion.py", "heading_view.py", "cache_store.py",
            "bafrs_inputs.py", "bafrs_window.py", "bafrs_defaults.py", "bafrs_initial_values.py",
-           "bafrs_belief_margins.py")
+           "bafrs_belief_margins.py", "lost_parts.py")
 
 
 def default_cache_dir() -> Path:
