@@ -141,7 +141,9 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
     each side and at least two cells wide, so that every node of the box lies at least half a cell inside. The occupancy is the projection onto (x, y) by a
     minimum over the belief axes, buffered outward by `margin` and, at each time, by the belief allowance
     (`belief_margin`). At a time where the BA-FRS is empty (no
-    δ-likely heading) the full FRS disk is used instead, with a `reach.ReachWarning`: the answer is never
+    δ-likely heading), and from the time its set vanished numerically or a part of its (x, y) set has no
+    successor (`reach.lost_parts.first_lost_part`), the full FRS disk is used instead, with a
+    `reach.ReachWarning`: the answer is never
     empty.
     """
 
@@ -322,7 +324,8 @@ class BAFRSPredictor(BAFRSInitialValues, BAFRSBeliefMargins, Predictor):
         Warns
         -----
         ReachWarning
-            When the BA-FRS is empty at some time and the full FRS disk is used there.
+            When the BA-FRS is empty at some time, or has vanished or lost a part numerically, and the full FRS
+            disk is used there.
         """
         sol = self.solve(position, belief, times, outputs="projection")  # last_solution.values: solved again
         t = _check_times(times)
