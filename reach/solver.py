@@ -27,6 +27,7 @@ from .schemes import (
     SERIAL,
     WENO5_PER_CELL,
     fill_ghosts_box,
+    front_step,
 )
 from .settings import _STAGES, Settings
 from .solution import Solution, default_margin
@@ -40,6 +41,16 @@ __all__ = ["PARALLEL_MIN_CELLS", "Settings", "Solution", "default_margin", "hami
 # machine, 2 threads made a 201^2 solve 10-15x slower when the other core was busy, and gained at most 25 % on the
 # 3-D benchmark when idle, so only very large boxes (4-D grids) go parallel by default.
 PARALLEL_MIN_CELLS = 1_000_000
+
+#: the active box and the band also follow the cells with V <= this many cells of V (one cell of V: the largest
+#: step of the initial values across their zero level set, `reach.schemes.front_step`), not only those with
+#: V <= 0: a part of the set thinner than a cell has no node with V <= 0 but nodes with V of a fraction of a cell
+#: (at most half a cell for a distance-like V), and can grow back (`_Stepper.update_box`). 0 gives the box and
+#: band of {V <= 0} of before (for comparisons only).
+BOX_LEVEL_CELLS = 0.5
+#: the margin around the cells with 0 < V <= the level is the box's margin less this many cells (at least
+#: 2 GHOST): the few cells of small positive V just outside an ordinary front do not widen its box
+BOX_LEVEL_MARGIN_LESS = 2
 
 
 def _clock():
@@ -85,6 +96,10 @@ class _Stepper:
     #: the dissipation bounds checked, and written into the padded layout, in two Numba passes
     #: (`reach.padded_dissipation`); False: the NumPy expressions of before (the same numbers)
     fused_setup = True
+    #: V units: the active box and the band follow the cells with V <= this (`update_box`; set at its first call)
+    box_level = None
+    #: no cell has V <= 0 since the last look at the box (`update_box`; `step` warns once)
+    set_vanished = False
 
     def __init__(self, system, grid, settings, l0):
         self.system, self.grid, self.s = system, grid, settings
@@ -154,20 +169,37 @@ class _Stepper:
 
     # -- the active box -----------------------------------------------------------------------------
     def update_box(self):
-        if self.box is None:  # the set vanished: it stays empty (H(z, 0) = 0, so no set appears from nothing)
-            return
-        if not self.s.active_box:
-            self.box = tuple(slice(0, n) for n in self.shape)
+        """The active box: the extent of the cells with V <= 0 widened by the margin, and that of the cells with
+        V <= `box_level` widened by the margin less BOX_LEVEL_MARGIN_LESS (whole periodic axes); None when no
+        cell has V <= box_level, and from then on (the set stays empty: H(z, 0) = 0, so no set appears from
+        nothing). `box_level` is BOX_LEVEL_CELLS cells of V across the front of the initial values: a part of
+        the set thinner than a cell, which no node sees with V <= 0, keeps its nodes of small positive V in the
+        box and can grow back. `set_vanished`: no cell has V <= 0 (without an active box too)."""
+        if self.box is None:
             return
         lo, bshape = self._box_arrays()
         ext_lo = np.empty(self.nd, dtype=np.int64)
         ext_hi = np.empty(self.nd, dtype=np.int64)
-        if not self.kernels.box_extent(self.Vf, self.strides, lo, bshape, ext_lo, ext_hi):
+        if not self.s.active_box:
+            self.set_vanished = self.kernels.box_extent(self.Vf, self.strides, lo, bshape, 0.0, ext_lo, ext_hi) == 0
+            return
+        if self.box_level is None:  # the first call: V holds the initial values
+            self.box_level = BOX_LEVEL_CELLS * float(front_step(self.Vf, self.strides, lo, bshape, self.active))
+        found = self.kernels.box_extent(self.Vf, self.strides, lo, bshape, self.box_level, ext_lo, ext_hi)
+        self.set_vanished = found < 2
+        if found == 0:
             self.box = None
             return
         m = self.s.box_margin if self.band is None else max(self.s.box_margin, int(self.band.widths.max()) + 2)
-        self.box = tuple(slice(0, n) if self.grid.periodic[d] else
-                         slice(max(int(ext_lo[d]) - m, 0), min(int(ext_hi[d]) + m + 1, n))
+        m_level = max(m - BOX_LEVEL_MARGIN_LESS, 2 * GHOST)
+        start = [int(e) - m_level for e in ext_lo]
+        stop = [int(e) + m_level + 1 for e in ext_hi]
+        if found == 2 and self.box_level > 0.0:  # the cells with V <= 0, with the whole margin
+            self.kernels.box_extent(self.Vf, self.strides, lo, bshape, 0.0, ext_lo, ext_hi)
+        if found == 2:
+            start = [min(a, int(e) - m) for a, e in zip(start, ext_lo)]
+            stop = [max(b, int(e) + m + 1) for b, e in zip(stop, ext_hi)]
+        self.box = tuple(slice(0, n) if self.grid.periodic[d] else slice(max(start[d], 0), min(stop[d], n))
                          for d, n in enumerate(self.shape))
 
     def band_rates(self):
@@ -283,21 +315,24 @@ class _Stepper:
             due = self.rebuild_due(dt)
             if due:
                 self.update_box()
-            elif band_min(self.Vf, self.band.seg_base, self.band.seg_len) > 0.0:
-                self.box = None
+            else:
+                least = band_min(self.Vf, self.band.seg_base, self.band.seg_len)
+                self.set_vanished = least > 0.0
+                if least > self.box_level:
+                    self.box = None
         else:
             self.update_box()
-        if self.box is None:  # the set is empty: nothing can be reached
-            if had_set:
-                if not np.isfinite(self.V[self.inner]).all():
-                    raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
-                                     f"{type(self.system).__name__}.hamiltonian and .dissipation")
-                self.stats["empty_from"] = float(t)
-                if self.stats["steps"] > 0:
-                    warnings.warn(
-                        f"the set {{V <= 0}} vanished at t = {t:g}: a set only a cell or two wide can be erased by the "
-                        f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
-                        f"initial set", ReachWarning, stacklevel=3)
+        if (self.box is None or self.set_vanished) and "empty_from" not in self.stats:  # the first time only
+            if not np.isfinite(self.V[self.inner]).all():
+                raise ReachError(f"the solution became NaN or infinite by t = {t:g}: check "
+                                 f"{type(self.system).__name__}.hamiltonian and .dissipation")
+            self.stats["empty_from"] = float(t)
+            if self.stats["steps"] > 0:
+                warnings.warn(
+                    f"the set {{V <= 0}} vanished at t = {t:g}: a set only a cell or two wide can be erased by the "
+                    f"Lax-Friedrichs dissipation in mode 'set'; use mode='tube', a finer grid or a larger "
+                    f"initial set", ReachWarning, stacklevel=3)
+        if self.box is None:  # nothing within box_level of the set: nothing can be reached
             return t_stop
         if due is None:
             dt = self.step_length(self.max_rate(), t, t_stop)
@@ -309,7 +344,7 @@ class _Stepper:
             if due is None:
                 due = self.rebuild_due(dt)
             if due:
-                self.band.rebuild(self.Vf, self.strides, lo, bshape)
+                self.band.rebuild(self.Vf, self.strides, lo, bshape, self.box_level)
                 self.stats["band_rebuilds"] += 1
                 if on_band:  # the new band's cells set the step and the front's speeds until the next rebuild
                     self.band_rate, self.front_speed = self.band_rates()
