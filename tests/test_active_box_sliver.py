@@ -29,8 +29,9 @@ CELL = 0.1
 @pytest.fixture(scope="module")
 def predictors():
     human = reach.RationalIrrationalHuman(sigma=0.3, goal=(0, 4))
-    default = reach.BAFRSPredictor(human, delta=0.5, gamma=1.0, cell=CELL, belief_cells=21)
-    full = reach.BAFRSPredictor(human, delta=0.5, gamma=1.0, cell=CELL, belief_cells=21,
+    # the bound: the same belief allowance for both (the halved estimate would differ with the solves compared)
+    default = reach.BAFRSPredictor(human, delta=0.5, gamma=1.0, cell=CELL, belief_cells=21, belief_estimate="bound")
+    full = reach.BAFRSPredictor(human, delta=0.5, gamma=1.0, cell=CELL, belief_cells=21, belief_estimate="bound",
                                 settings=dataclasses.replace(default.settings, band=None, active_box=False))
     return human, default, full
 
