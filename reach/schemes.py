@@ -23,9 +23,9 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .stencils import GHOST, ORDER, SCHEMES, WENO5_PER_CELL, lf_row, maxnum32
+from .stencils import GHOST, ORDER, SCHEMES, SLICED_ROWS, WENO5_PER_CELL, lf_row, maxnum32
 
-__all__ = ["GHOST", "GHOST_SLOPE_RATIO", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max", "box_min_finite",
+__all__ = ["GHOST", "GHOST_SLOPE_RATIO", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "SLICED_ROWS", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max", "box_min_finite",
            "fill_ghosts_axis", "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
 
 #: the ghost layers' slope beyond a non-periodic edge is at most this times the step next to the edge's
@@ -78,18 +78,20 @@ def _lf_terms(V, strides, lo, bshape, inv_dx, scheme, sign, active, alpha_c, alp
 
 @njit(cache=True, inline="always", error_model="numpy")
 def rk_row(V, base, o, nin, u0, h, diss, dt, a, tube):
-    """`_rk_update` for one run of `nin` cells: padded flat index `base`, offset `o` into u0, h and diss."""
+    """`_rk_update` for one run of `nin` cells: padded flat index `base`, offset `o` into u0, h and diss.
+
+    The arrays are indexed directly by uint64 indices (no views of the run, no wrap-around checks; as
+    `reach.stencils._lf_row_indexed`)."""
     b = 1.0 - a
-    v = V[base:base + nin]
-    u = u0[o:o + nin]
-    hh = h[o:o + nin]
-    ds = diss[o:o + nin]
+    ub = np.uint64(base)
+    uo = np.uint64(o)
     if tube:
-        for j in range(nin):
-            v[j] = min(a * u[j] + b * (v[j] + dt * (ds[j] - hh[j])), u[j])
+        for j in range(np.uint64(nin)):
+            u = u0[uo + j]
+            V[ub + j] = min(a * u + b * (V[ub + j] + dt * (diss[uo + j] - h[uo + j])), u)
     else:
-        for j in range(nin):
-            v[j] = a * u[j] + b * (v[j] + dt * (ds[j] - hh[j]))
+        for j in range(np.uint64(nin)):
+            V[ub + j] = a * u0[uo + j] + b * (V[ub + j] + dt * (diss[uo + j] - h[uo + j]))
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -25,6 +25,7 @@ from .schemes import (
     PARALLEL,
     SCHEMES,
     SERIAL,
+    SLICED_ROWS,
     WENO5_PER_CELL,
     fill_ghosts_box,
 )
@@ -82,6 +83,9 @@ class _Stepper:
     #: WENO5 along the contiguous axis per cell interface (`reach.stencils._weno5_pair`); False: per cell, as
     #: before (the same numbers to rounding, slower; for the benchmark's before/after)
     weno_pairs = True
+    #: the runs of cells indexed directly by the stencils (`reach.stencils._lf_row_indexed`); False: through array
+    #: views of each run, as before (`SLICED_ROWS`; the same numbers, slower; for the benchmark's before/after)
+    indexed_rows = True
     #: the dissipation bounds checked, and written into the padded layout, in two Numba passes
     #: (`reach.padded_dissipation`); False: the NumPy expressions of before (the same numbers)
     fused_setup = True
@@ -96,6 +100,8 @@ class _Stepper:
         self.scheme = SCHEMES[settings.scheme]
         if self.scheme == SCHEMES["weno5"] and not self.weno_pairs:
             self.scheme = WENO5_PER_CELL
+        if not self.indexed_rows:
+            self.scheme += SLICED_ROWS
         self.pshape = tuple(n + 2 * GHOST for n in self.shape)
         self.pshape_arr = np.array(self.pshape, dtype=np.int64)
         self.V = np.zeros(self.pshape)

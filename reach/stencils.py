@@ -10,7 +10,12 @@ and D- at cell i + 1 are WENO5 combinations of the same five first differences i
 their smoothness indicators and weights; computing both at once does that work once per interface instead of
 twice per cell. Along the other axes a cell's neighbours lie in other runs, and each cell is evaluated on its own.
 The per-cell form on every axis (`WENO5_PER_CELL`, the scheme code of before) gives the same numbers to rounding.
+
+`lf_row` indexes the arrays directly with unsigned indices (`_lf_row_indexed`) instead of taking views of each
+run (`_lf_row_sliced`, the body of before, still run for a scheme code plus `SLICED_ROWS`): the same arithmetic,
+so the same numbers bit for bit, without the per-run cost of creating and reference-counting some thirty views.
 """
+import numpy as np
 from llvmlite import ir as llvm_ir
 from numba import njit, types
 from numba.core import cgutils
@@ -23,6 +28,9 @@ SCHEMES = {"first": 0, "eno2": 1, "weno5": 2}
 # per-interface evaluation: the same numbers to rounding, about a third slower (`reach.solver._Stepper.weno_pairs`)
 WENO5_PER_CELL = 3
 ORDER = {"first": 1, "eno2": 2, "weno5": 5}
+# added to a scheme code: `lf_row` runs the body of before, which takes array views (slices) of each run
+# (`_lf_row_sliced`; the same numbers, slower: `reach.solver._Stepper.indexed_rows`)
+SLICED_ROWS = 4
 
 
 # -- the one-axis stencils --------------------------------------------------------------------------------
@@ -140,15 +148,102 @@ def maxnum32(typingctx, a, b):
 
 
 
+# unsigned index constants: an index of type uint64 needs no wrap-around check for negative values (numba adds
+# one to every signed index), so loops that index the arrays directly still vectorise; an int64 operand would turn
+# the sum into a float64, so every index term below is uint64
+_U1, _U2, _U3, _U4, _U5, _U6 = (np.uint64(i) for i in range(1, 7))
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def lf_row(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
     """Costates and Lax-Friedrichs dissipation for one run of `nin` cells along the last axis.
 
     V: padded values, flat; base: padded flat index of the run's first cell; o: its offset in the outputs
-    p (ndim, n) = sign (D- + D+) / 2 per axis and diss (n,) = 1/2 sum_i alpha_i (D+_i - D-_i). Scheme 0/1/2 (first, ENO2, WENO5; WENO5 per interface along the last axis, see
-    `_weno5_pair`) or `WENO5_PER_CELL`. Shared by the box kernels (one run per row of the box) and the
-    narrow-band kernels (`reach.narrowband`, one run per segment of the band).
+    p (ndim, n) = sign (D- + D+) / 2 per axis and diss (n,) = 1/2 sum_i alpha_i (D+_i - D-_i). Scheme 0/1/2 (first,
+    ENO2, WENO5; WENO5 per interface along the last axis, see `_weno5_pair`) or `WENO5_PER_CELL`, each plus
+    `SLICED_ROWS` for the body of before (`_lf_row_sliced`: the same numbers). Shared by the box kernels (one run
+    per row of the box) and the narrow-band kernels (`reach.narrowband`, one run per segment of the band).
     """
+    if scheme >= SLICED_ROWS:
+        _lf_row_sliced(V, strides, base, o, nin, inv_dx, scheme - SLICED_ROWS, sign, active, alpha_c, alpha_row,
+                       alpha_f, p, diss)
+    else:
+        _lf_row_indexed(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p,
+                        diss)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lf_row_indexed(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+    """`lf_row` with every array indexed directly by uint64 indices: no array views, whose creation and reference
+    counting cost about 0.2 us per run of cells (a third of the work on the BA-FRS's band, whose runs are some 40
+    cells long); the same arithmetic in the same order as `_lf_row_sliced`, so the same numbers."""
+    nd = strides.shape[0]
+    n = np.uint64(nin)
+    uo = np.uint64(o)
+    ub = np.uint64(base)
+    for j in range(n):
+        diss[uo + j] = 0.0
+    for d in range(nd):
+        ud = np.uint64(d)
+        if not active[d]:
+            for j in range(n):
+                p[ud, uo + j] = 0.0
+            continue
+        inv = inv_dx[d]
+        ar = alpha_row[d]
+        per_cell = ar >= 0  # the bounds of axis d per cell (row ar of alpha_f), or the constant row d of alpha_c
+        ua = np.uint64(ar if per_cell else 0)
+        if scheme == 2 and d == nd - 1:
+            # along the run: interface k + 1 (between cells k and k + 1) gives D+ of cell k and D- of cell k + 1,
+            # which cell k + 1 takes from this iteration (a first-order recurrence, which LLVM vectorises)
+            w = ub - _U3
+            dl, _ = _weno5_pair((V[w + _U1] - V[w]) * inv, (V[w + _U2] - V[w + _U1]) * inv,
+                                (V[w + _U3] - V[w + _U2]) * inv, (V[w + _U4] - V[w + _U3]) * inv,
+                                (V[w + _U5] - V[w + _U4]) * inv)
+            for k in range(n):
+                q = w + k
+                dnext, dr = _weno5_pair((V[q + _U2] - V[q + _U1]) * inv, (V[q + _U3] - V[q + _U2]) * inv,
+                                        (V[q + _U4] - V[q + _U3]) * inv, (V[q + _U5] - V[q + _U4]) * inv,
+                                        (V[q + _U6] - V[q + _U5]) * inv)
+                p[ud, uo + k] = sign * 0.5 * (dl + dr)
+                al = alpha_f[ua, ub + k] if per_cell else alpha_c[ud, k]
+                diss[uo + k] += 0.5 * al * (dr - dl)
+                dl = dnext
+            continue
+        s1 = np.uint64(strides[d])
+        s2 = s1 + s1
+        s3 = s2 + s1
+        s4 = s3 + s1
+        s5 = s4 + s1
+        s6 = s5 + s1
+        b = ub - s3  # the cell three strides before the run's first
+        if scheme == 2 or scheme == WENO5_PER_CELL:
+            for j in range(n):
+                q = b + j
+                dl, dr = _weno5(V[q], V[q + s1], V[q + s2], V[q + s3], V[q + s4], V[q + s5], V[q + s6], inv)
+                p[ud, uo + j] = sign * 0.5 * (dl + dr)
+                al = alpha_f[ua, ub + j] if per_cell else alpha_c[ud, j]
+                diss[uo + j] += 0.5 * al * (dr - dl)
+        elif scheme == 1:
+            for j in range(n):
+                q = b + j
+                dl, dr = _eno2(V[q + s1], V[q + s2], V[q + s3], V[q + s4], V[q + s5], inv)
+                p[ud, uo + j] = sign * 0.5 * (dl + dr)
+                al = alpha_f[ua, ub + j] if per_cell else alpha_c[ud, j]
+                diss[uo + j] += 0.5 * al * (dr - dl)
+        else:
+            for j in range(n):
+                q = b + j
+                dl, dr = _first(V[q + s1], V[q + s2], V[q + s3], V[q + s4], V[q + s5], inv)
+                p[ud, uo + j] = sign * 0.5 * (dl + dr)
+                al = alpha_f[ua, ub + j] if per_cell else alpha_c[ud, j]
+                diss[uo + j] += 0.5 * al * (dr - dl)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _lf_row_sliced(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss):
+    """`lf_row` as before `_lf_row_indexed`: array views (slices) of the run's cells along each axis, indexed from
+    0 (scheme 0/1/2 or `WENO5_PER_CELL`, without `SLICED_ROWS`)."""
     nd = strides.shape[0]
     ds = diss[o:o + nin]
     for j in range(nin):
