@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .bafrs_runs import RunTables
 from .schemes import maxnum32
 
 _CHUNK = 64  # cells per parallel task
@@ -160,38 +161,6 @@ def _tabulated_hamiltonian(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, fus
             out[c] = drift + best
 
 
-_U0, _U1, _U2 = np.uint64(0), np.uint64(1), np.uint64(2)
-
-
-def _tabulated_hamiltonian_one_axis(p, R, OK, PB, ev, evlo, gamma, mix_rate, mix_ref, out):
-    """`_tabulated_hamiltonian` with `fused` for one belief axis (K = 2), every array indexed directly by uint64
-    indices (no views of a cell's rows, no wrap-around checks): the same arithmetic in the same order, so the same
-    numbers."""
-    n = out.shape[0]
-    nh = np.uint64(ev.shape[1])
-    banded = evlo.shape[1] > 0  # an empty evlo: one speed
-    nchunk = (n + _CHUNK - 1) // _CHUNK
-    for ch in prange(nchunk):
-        for c in range(ch * _CHUNK, min(n, (ch + 1) * _CHUNK)):
-            uc = np.uint64(c)
-            px = np.float32(p[_U0, uc])
-            py = np.float32(p[_U1, uc])
-            pb = p[_U2, uc]
-            P0 = PB[uc, _U0]
-            w = np.float32(pb * gamma * P0)
-            best = np.float32(-3e38)
-            if banded:
-                for j in range(nh):
-                    v = maxnum32(px * ev[_U0, j] + py * ev[_U1, j], px * evlo[_U0, j] + py * evlo[_U1, j]) \
-                        + w * R[uc, _U0, j]
-                    best = maxnum32(best, v if OK[uc, j] else np.float32(-3e38))
-            else:
-                for j in range(nh):
-                    v = px * ev[_U0, j] + py * ev[_U1, j] + w * R[uc, _U0, j]
-                    best = maxnum32(best, v if OK[uc, j] else np.float32(-3e38))
-            out[uc] = pb * (mix_rate * (mix_ref[0] - P0) - gamma * P0) + best
-
-
 def _same_cells(a, b):
     """Whether the int64 arrays a and b (n,) hold the same indices (np.array_equal without its temporaries)."""
     if a.shape[0] != b.shape[0]:
@@ -235,8 +204,6 @@ mixture_tables = njit(parallel=False, **_OPTIONS)(_mixture_tables)
 mixture_tables_parallel = njit(parallel=True, **_OPTIONS)(_mixture_tables)
 tabulated_hamiltonian = njit(parallel=False, **_OPTIONS)(_tabulated_hamiltonian)
 tabulated_hamiltonian_parallel = njit(parallel=True, **_OPTIONS)(_tabulated_hamiltonian)
-tabulated_hamiltonian_one_axis = njit(parallel=False, **_OPTIONS)(_tabulated_hamiltonian_one_axis)
-tabulated_hamiltonian_one_axis_parallel = njit(parallel=True, **_OPTIONS)(_tabulated_hamiltonian_one_axis)
 
 
 class MixtureTables:
@@ -266,9 +233,11 @@ class MixtureTables:
         self.incremental = True
         #: one pass over the headings per cell with one belief axis (False: the separate loops of the general case)
         self.fused = True
-        #: the one-pass kernel with its tables indexed directly (`_tabulated_hamiltonian_one_axis`; False: through
-        #: views of each cell's rows, as before; the same numbers)
-        self.indexed = True
+        #: with one belief axis and `fused`, keep only the allowed headings' ratios, as runs (`reach.bafrs_runs`;
+        #: False: every heading's and the mask, as before; the same numbers, bit for bit)
+        self.runs = True
+        self._runs = None  # the RunTables, made on first use
+        self._built_runs = False  # whether the current tables are run tables
         self.copied = 0
         #: match sorted cell lists by a merge (False: NumPy's searchsorted, as before; the same rows)
         self.merge = True
@@ -290,9 +259,21 @@ class MixtureTables:
         rows of the cells that were already there are copied, the others computed."""
         s = self.system
         n = len(cells)
-        if self.cells is None or not same_cells(self.cells, cells):
-            nh, K = s.ev.shape[1], s.K
+        use_runs = self.runs and self.fused and s.K == 2
+        if self.cells is None or not same_cells(self.cells, cells) or use_runs != self._built_runs:
+            if use_runs != self._built_runs:  # the other kind of tables: nothing to copy from
+                self.cells = None
             match = self._match(cells)
+            if use_runs:
+                if self._runs is None:
+                    self._runs = RunTables(s)
+                self._runs.build(cells, match)
+                self._built_runs = True
+                self.cells = cells.copy()
+                self.builds += 1
+                return self._runs.hamiltonian(p, parallel)
+            self._built_runs = False
+            nh, K = s.ev.shape[1], s.K
             R, OK, PB = self._buffers(n, max(K - 1, 1), nh, K)
             old = (self.R, self.OK, self.PB) if self.cells is not None else (R[:0], OK[:0], PB[:0])
             build = mixture_tables_parallel if parallel else mixture_tables
@@ -301,11 +282,9 @@ class MixtureTables:
             self._side = self._next_side  # only a completed build moves to the other set
             self.cells = cells.copy()
             self.builds += 1
+        if use_runs:
+            return self._runs.hamiltonian(p, parallel)
         out = np.empty(n)
-        if self.fused and self.indexed and self.PB.shape[1] == 2:
-            kernel = tabulated_hamiltonian_one_axis_parallel if parallel else tabulated_hamiltonian_one_axis
-            kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, out)
-            return out
         kernel = tabulated_hamiltonian_parallel if parallel else tabulated_hamiltonian
         kernel(p, self.R, self.OK, self.PB, s.ev32, s.evlo32, s.gamma, s.mix_rate, s.mix_ref, self.fused, out)
         return out
