@@ -23,7 +23,15 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .stencils import GHOST, ORDER, SCHEMES, SLICED_ROWS, WENO5_PER_CELL, lf_row, maxnum32
+from .stencils import (
+    GHOST,
+    ORDER,
+    SCHEMES,
+    SLICED_ROWS,
+    WENO5_PER_CELL,
+    lf_row,
+    maxnum32,
+)
 
 __all__ = ["GHOST", "GHOST_SLOPE_RATIO", "ORDER", "PARALLEL", "SCHEMES", "SERIAL", "SLICED_ROWS", "WENO5_PER_CELL", "Kernels", "box_copy_finite", "box_max", "box_min_finite",
            "fill_ghosts_axis", "fill_ghosts_box", "lf_row", "lf_terms", "maxnum32", "rk_row", "rk_update"]
