@@ -88,7 +88,7 @@ def test_opposite_goals_have_two_runs_one_wrapping_and_match_the_definition():
     p = costates(system, len(cells), np.random.default_rng(2))
     tables = MixtureTables(system)
     h = tables.hamiltonian(cells, p, False)
-    PB, RP, RS, RL, RO, RC = tables._runs.tables
+    _, RP, RS, RL, _, _ = tables._runs.tables
     nh = system.ev.shape[1]
     runs_per_cell = np.diff(RP)
     assert runs_per_cell.max() >= 2 and runs_per_cell.min() >= 1
