@@ -42,7 +42,8 @@ def _run_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_PB, old_RP, old_
     idx = np.empty(nd, dtype=np.int64)
     m = np.empty(nh, dtype=np.float32)
     mm = np.empty(nh, dtype=np.float32)
-    rr = np.empty(nh, dtype=np.float32)
+    rr = np.empty(2 * nh, dtype=np.float32)
+    ok = np.empty(2 * nh, dtype=np.uint8)
     nr = 0  # runs so far
     nv = 0  # ratios so far
     prev = -2
@@ -90,23 +91,28 @@ def _run_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_PB, old_RP, old_
         Lq = Lc[q]
         Mq = Lm[q]
         p0 = np.float32(P[0])
-        for j in range(nh):
-            m[j] = p0 * Lq[0, j]
-            mm[j] = p0 * Mq[0, j]
+        L0 = Lq[0]
+        M0 = Mq[0]
+        for j in range(nh):  # the loops of the masked tables' build (`_mixture_tables`), so the same float32 numbers
+            m[j] = p0 * L0[j]
+            mm[j] = p0 * M0[j]
         for k in range(1, K):
             pk = np.float32(P[k])
+            Lk = Lq[k]
+            Mk = Mq[k]
             for j in range(nh):
-                m[j] += pk * Lq[k, j]
-                mm[j] += pk * Mq[k, j]
-        for j in range(nh):  # the ratios of every heading in one vectorised loop, as the masked tables' (bit for bit)
-            rr[j] = Lq[0, j] / (m[j] + np.float32(1e-30))
+                m[j] += pk * Lk[j]
+                mm[j] += pk * Mk[j]
         n_allowed = 0
-        first_excluded = -1
         for j in range(nh):
-            if mm[j] >= d32:
-                n_allowed += 1
-            elif first_excluded < 0:
-                first_excluded = j
+            n_allowed += 1 if mm[j] >= d32 else 0
+        for j in range(nh):
+            rr[j] = L0[j] / (m[j] + np.float32(1e-30))
+        # the ratios and the allowed flags laid out twice along j: a run may go on past the last heading to the first
+        for j in range(nh):
+            rr[nh + j] = rr[j]
+            ok[j] = 1 if mm[j] >= d32 else 0
+            ok[nh + j] = ok[j]
         if n_allowed == 0 or n_allowed == nh:  # every heading allowed (none δ-likely: nothing can be excluded)
             if nr + 1 > cap:
                 return -1
@@ -118,24 +124,45 @@ def _run_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_PB, old_RP, old_
             nv += nh
             nr += 1
             continue
-        # walk once round the circle from the first excluded heading: every run starts after an excluded one
-        t = 0
-        while t < nh:
-            j = (first_excluded + t) % nh
-            if not mm[j] >= d32:
-                t += 1
-                continue
+        n_runs = 0  # run starts: an allowed heading after an excluded one (circularly), and their index sum
+        start_sum = 0
+        for j in range(nh):
+            f = ok[nh + j] & (1 - ok[nh + j - 1])
+            n_runs += f
+            start_sum += j * f
+        if n_runs == 1:  # one run (the usual δ-likely cone): it starts at start_sum and holds every allowed heading
             if nr + 1 > cap:
                 return -1
-            RS[nr] = j
+            RS[nr] = start_sum
+            RL[nr] = n_allowed
             RO[nr] = nv
-            length = 0
-            while t < nh and mm[(first_excluded + t) % nh] >= d32:
-                jj = (first_excluded + t) % nh
-                RC[nv + length] = rr[jj]
-                length += 1
-                t += 1
+            for t in range(n_allowed):
+                RC[nv + t] = rr[start_sum + t]
+            nv += n_allowed
+            nr += 1
+            continue
+        first_excluded = 0
+        while ok[first_excluded]:
+            first_excluded += 1
+        # walk once round the circle from the first excluded heading: every run starts after an excluded one
+        # (RS + RL up to 2 nh - 1)
+        j = first_excluded + 1
+        end = first_excluded + nh
+        while j < end:
+            if not ok[j]:
+                j += 1
+                continue
+            start = j
+            while ok[j]:  # ends at the latest at `end`, an excluded heading
+                j += 1
+            if nr + 1 > cap:
+                return -1
+            length = j - start
+            RS[nr] = start if start < nh else start - nh
             RL[nr] = length
+            RO[nr] = nv
+            for t in range(length):
+                RC[nv + t] = rr[start + t]
             nv += length
             nr += 1
     RP[n] = nr

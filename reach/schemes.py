@@ -158,12 +158,11 @@ def box_min_finite(V, strides, lo, bshape, n_lead, out):
     for i in range(out.shape[0]):
         m = np.inf
         for r in range(i * per_lead, (i + 1) * per_lead):
-            base = _row_base(r, strides, lo, bshape)
-            row = V[base:base + nin]
-            for j in range(nin):  # two loops: the minimum and the check vectorise apart, not together
-                m = min(m, row[j])
-            for j in range(nin):
-                bad += row[j] * 0.0
+            base = np.uint64(_row_base(r, strides, lo, bshape))  # unsigned: no view of the row, no wrap-around check
+            for j in range(np.uint64(nin)):  # two loops: the minimum and the check vectorise apart, not together
+                m = min(m, V[base + j])
+            for j in range(np.uint64(nin)):
+                bad += V[base + j] * 0.0
         out[i] = m
     return bad == 0.0
 
