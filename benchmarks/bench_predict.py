@@ -24,6 +24,10 @@ that follows the person. In the same run, on one Numba thread:
   `MixtureTables.reuse_buffers = False`), the occupancy's minimum over the belief axis by NumPy and the contours
   through `contourpy.contour_generator` (`reach.contours.DIRECT_GENERATOR = False`), and the full values of
   every output time kept (as `-outputs-before`);
+- `default-step4-before`: the predictor's default settings with the solver step's kernels of before: the
+  stencils' runs of cells taken as array views (`reach.solver._Stepper.indexed_rows = False`; now indexed
+  directly) and the one-pass heading tables of every heading with a mask (`MixtureTables.runs = False`; now only
+  the allowed headings' ratios, as runs, `reach.bafrs_runs`); the same numbers bit for bit;
 - `default-outputs-before`: the predictor's default settings, its solve keeping the full values of every output
   time (`reach.solve(..., outputs="full")`, 16 grid-sized arrays) and the occupancy and the edge check reading
   them, instead of only their minimum over the belief axis (`outputs="projection"`, what `predict` asks for);
@@ -70,7 +74,8 @@ PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
          "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before",
-         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-setup-before",
+         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-step4-before",
+         "bafrs-paper-grid-default-setup-before",
          "bafrs-paper-grid-default-outputs-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
          "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before", "bafrs-window-default-step-before",
          "bafrs-window-default-outputs-before", "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
@@ -127,6 +132,8 @@ def make_for_timing(case: str):
         system._tables.fused = system._tables.incremental = False
     if case.endswith("-setup-before"):
         system._tables.merge = system._tables.reuse_buffers = False
+    if case.endswith("-step4-before"):
+        system._tables.runs = False
     return pred
 
 
@@ -156,13 +163,28 @@ def setup_before():
         reach.solver._Stepper.fused_setup, ofg.min_over_axes, reach.contours.DIRECT_GENERATOR = old
 
 
+@contextlib.contextmanager
+def sliced_rows():
+    """The stencils' runs of cells taken as array views (`reach.stencils._lf_row_sliced`, the body before
+    `_lf_row_indexed`)."""
+    old = reach.solver._Stepper.indexed_rows
+    reach.solver._Stepper.indexed_rows = False
+    try:
+        yield
+    finally:
+        reach.solver._Stepper.indexed_rows = old
+
+
 def kernel_context(case: str):
     """The kernels a case runs with: the Hamiltonian of before issue 11 for `-kernel-before`, WENO5 per cell for
-    `-step-before`, the NumPy set-up and read-out for `-setup-before`, the current ones otherwise."""
+    `-step-before`, the stencils' rows as views for `-step4-before`, the NumPy set-up and read-out for
+    `-setup-before`, the current ones otherwise."""
     if case.endswith("-kernel-before"):
         return use_kernel_before()
     if case.endswith("-step-before"):
         return weno_per_cell()
+    if case.endswith("-step4-before"):
+        return sliced_rows()
     if case.endswith("-setup-before"):
         return setup_before()
     return contextlib.nullcontext()
