@@ -12,8 +12,9 @@ twice per cell. Along the other axes a cell's neighbours lie in other runs, and 
 The per-cell form on every axis (`WENO5_PER_CELL`, the scheme code of before) gives the same numbers to rounding.
 
 `lf_row` indexes the arrays directly with unsigned indices (`_lf_row_indexed`) instead of taking views of each
-run (`_lf_row_sliced`, the body of before, still run for a scheme code plus `SLICED_ROWS`): the same arithmetic,
-so the same numbers bit for bit, without the per-run cost of creating and reference-counting some thirty views.
+run (`_lf_row_sliced`, the body of before, still run for a scheme code plus `SLICED_ROWS` and for runs longer than
+`INDEXED_RUN_MAX`): the same arithmetic, so the same numbers bit for bit, without the per-run cost of creating and
+reference-counting some thirty views (about a tenth of the derivatives' time on the BA-FRS band's runs).
 """
 import numpy as np
 from llvmlite import ir as llvm_ir
@@ -31,6 +32,9 @@ ORDER = {"first": 1, "eno2": 2, "weno5": 5}
 # added to a scheme code: `lf_row` runs the body of before, which takes array views (slices) of each run
 # (`_lf_row_sliced`; the same numbers, slower: `reach.solver._Stepper.indexed_rows`)
 SLICED_ROWS = 4
+# runs longer than this take the views anyway: on a box's long rows their cost is negligible, and the indexed body
+# measured a percent or two slower there (the narrow band's runs along the BA-FRS belief axis are 24-41 cells)
+INDEXED_RUN_MAX = 64
 
 
 # -- the one-axis stencils --------------------------------------------------------------------------------
@@ -161,12 +165,15 @@ def lf_row(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alph
     V: padded values, flat; base: padded flat index of the run's first cell; o: its offset in the outputs
     p (ndim, n) = sign (D- + D+) / 2 per axis and diss (n,) = 1/2 sum_i alpha_i (D+_i - D-_i). Scheme 0/1/2 (first,
     ENO2, WENO5; WENO5 per interface along the last axis, see `_weno5_pair`) or `WENO5_PER_CELL`, each plus
-    `SLICED_ROWS` for the body of before (`_lf_row_sliced`: the same numbers). Shared by the box kernels (one run
-    per row of the box) and the narrow-band kernels (`reach.narrowband`, one run per segment of the band).
+    `SLICED_ROWS` for the body of before (`_lf_row_sliced`: the same numbers), which runs longer than
+    `INDEXED_RUN_MAX` cells take too. Shared by the box kernels (one run per row of the box) and the narrow-band
+    kernels (`reach.narrowband`, one run per segment of the band).
     """
     if scheme >= SLICED_ROWS:
         _lf_row_sliced(V, strides, base, o, nin, inv_dx, scheme - SLICED_ROWS, sign, active, alpha_c, alpha_row,
                        alpha_f, p, diss)
+    elif nin > INDEXED_RUN_MAX:  # a long run (a box's row): the views' cost is spread over many cells
+        _lf_row_sliced(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p, diss)
     else:
         _lf_row_indexed(V, strides, base, o, nin, inv_dx, scheme, sign, active, alpha_c, alpha_row, alpha_f, p,
                         diss)

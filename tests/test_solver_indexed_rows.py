@@ -15,6 +15,7 @@ import pytest
 import reach
 from reach.grid import Grid
 from reach.solver import Settings, _Stepper, solve
+from reach.stencils import INDEXED_RUN_MAX
 from reach.systems import ConstantSpeedHuman, DubinsCarSystem
 
 
@@ -42,7 +43,9 @@ def both(system, grid, l0, times, settings, weno_pairs=True):
                          ids=["first", "eno2", "weno5-pairs", "weno5-per-cell"])
 @pytest.mark.parametrize("band", [None, 5], ids=["box", "band"])
 def test_disk_solve_is_the_same_bit_for_bit_and_grows_at_the_speed(scheme, weno_pairs, band):
-    grid = Grid((-2.0, -2.0), (2.0, 2.0), (81, 81))
+    # rows of 61 cells: short enough for the indexed body on the box too (`reach.stencils.INDEXED_RUN_MAX`)
+    assert 61 <= INDEXED_RUN_MAX
+    grid = Grid((-2.0, -2.0), (2.0, 2.0), (81, 61))
     l0 = grid.ball((0.1, -0.2), 0.5)
     times = np.linspace(0.0, 0.8, 5)
     new, old = both(ConstantSpeedHuman(1.0), grid, l0, times, Settings(scheme=scheme, band=band), weno_pairs)
@@ -50,10 +53,11 @@ def test_disk_solve_is_the_same_bit_for_bit_and_grows_at_the_speed(scheme, weno_
     # the front of a disk growing at speed 1: radius 0.5 + t (the solver is right, not only unchanged)
     x, y = np.meshgrid(*grid.axes, indexing="ij")
     r = np.hypot(x - 0.1, y + 0.2)
-    near = np.abs(new.values[-1]) < 2 * grid.spacing[0]
+    h = max(grid.spacing)
+    near = np.abs(new.values[-1]) < 2 * h
     assert near.any()
     tol = {"first": 0.06, "eno2": 0.03, "weno5": 0.02}[scheme]
-    assert np.max(np.abs(r[near] - 1.3)) < tol + 2 * grid.spacing[0]
+    assert np.max(np.abs(r[near] - 1.3)) < tol + 2 * h
 
 
 @pytest.mark.parametrize("band", [None, 6], ids=["box", "band"])
