@@ -233,11 +233,6 @@ class RunTables:
         self._side = 0
         self.regrown = 0  # builds done again with more room for the runs
 
-    @staticmethod
-    def nbytes_per_cell(system) -> int:
-        """Upper bound of the tables' bytes per cell (every heading allowed, one run)."""
-        return 4 * system.ev.shape[1] + 16 + 8 + 24
-
     def build(self, cells, match) -> None:
         """Make the tables of the flat grid indices `cells` (n,) int64, copying the rows of cell match[c] >= 0 of the
         current tables (match (n,) int64, -1 for a cell to compute)."""

@@ -212,7 +212,9 @@ class MixtureTables:
     A rebuild of the narrow band keeps most of its cells (the front moves by a few cells between rebuilds), so a
     rebuild of the tables copies the rows of the cells it already has and computes only the new ones
     (`incremental`; `copied` counts the rows copied at the last rebuild). With one belief axis the Hamiltonian
-    takes one pass over the headings per cell (`fused`). Both are on by default and change only the time taken:
+    takes one pass over the headings per cell (`fused`), from tables of the allowed headings' ratios only, as runs
+    of consecutive headings (`runs`, `reach.bafrs_runs.RunTables`: the same numbers bit for bit as the masked tables
+    of every heading). These are on by default and change only the time taken:
     switched off, every row is recomputed at a rebuild and the maximum takes the separate loops of the general
     case (the same numbers up to float32 rounding). The rows kept are found by a merge of the two sorted cell
     lists (`merge`; NumPy's searchsorted otherwise, or for unsorted cells), and a rebuild writes into the one of
