@@ -27,7 +27,7 @@ that follows the person. In the same run, on one Numba thread:
 - `default-step4-before`: the predictor's default settings with the solver step's kernels of before: the
   stencils' runs of cells taken as array views (`reach.solver._Stepper.indexed_rows = False`; now indexed
   directly) and the one-pass heading tables of every heading with a mask (`MixtureTables.runs = False`; now only
-  the allowed headings' ratios, as runs, `reach.bafrs_runs`); the same numbers bit for bit;
+  the allowed headings' ratios, as runs, `reach.bafrs_tables.RunTables`); the same numbers bit for bit;
 - `default-outputs-before`: the predictor's default settings, its solve keeping the full values of every output
   time (`reach.solve(..., outputs="full")`, 16 grid-sized arrays) and the occupancy and the edge check reading
   them, instead of only their minimum over the belief axis (`outputs="projection"`, what `predict` asks for);

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .bafrs_runs import RunTables
+from .bafrs_kernels import run_hamiltonian, run_hamiltonian_parallel, run_tables
 from .schemes import maxnum32
 
 _CHUNK = 64  # cells per parallel task
@@ -213,7 +213,7 @@ class MixtureTables:
     rebuild of the tables copies the rows of the cells it already has and computes only the new ones
     (`incremental`; `copied` counts the rows copied at the last rebuild). With one belief axis the Hamiltonian
     takes one pass over the headings per cell (`fused`), from tables of the allowed headings' ratios only, as runs
-    of consecutive headings (`runs`, `reach.bafrs_runs.RunTables`: the same numbers bit for bit as the masked tables
+    of consecutive headings (`runs`, `reach.bafrs_tables.RunTables`: the same numbers bit for bit as the masked tables
     of every heading). These are on by default and change only the time taken:
     switched off, every row is recomputed at a rebuild and the maximum takes the separate loops of the general
     case (the same numbers up to float32 rounding). The rows kept are found by a merge of the two sorted cell
@@ -235,7 +235,7 @@ class MixtureTables:
         self.incremental = True
         #: one pass over the headings per cell with one belief axis (False: the separate loops of the general case)
         self.fused = True
-        #: with one belief axis and `fused`, keep only the allowed headings' ratios, as runs (`reach.bafrs_runs`;
+        #: with one belief axis and `fused`, keep only the allowed headings' ratios, as runs (`RunTables`;
         #: False: every heading's and the mask, as before; the same numbers, bit for bit)
         self.runs = True
         self._runs = None  # the RunTables, made on first use
@@ -327,3 +327,72 @@ class MixtureTables:
         match[hit] = pos[hit]
         self.copied = int(np.count_nonzero(hit))
         return match
+
+
+class RunTables:
+    """The run tables of the cells of the last build, for a `reach.bafrs_system.BAFRSSystem` with one belief axis:
+    only the allowed headings' ratios, as runs of consecutive headings (the layout is in `reach.bafrs_kernels`).
+
+    A band's tables do not fit in the core's cache, and reading them is most of the Hamiltonian's time: a cell of
+    these tables reads about half the bytes of the masked tables of every heading (`MixtureTables.runs = False`),
+    and its loop needs no mask. The maximum is over the same float32 values, so H is the same, bit for bit.
+    Two buffer sets are kept and written in turn, so that a rebuild copies the kept cells' rows from the current
+    tables into memory already mapped.
+
+    Parameters
+    ----------
+    system : BAFRSSystem
+        The system (two hypotheses) whose likelihood tables, δ and belief axis the tables are computed from.
+    """
+
+    def __init__(self, system):
+        self.system = system
+        nh = system.ev.shape[1]
+        self.evx = np.ascontiguousarray(np.concatenate([system.ev32, system.ev32], axis=1))
+        lo = system.evlo32
+        self.evlox = np.ascontiguousarray(np.concatenate([lo, lo], axis=1)) if lo.shape[1] > 0 else lo
+        self.nh = nh
+        #: the runs' capacity a build starts with, per cell (grown and built again when a band has more)
+        self.runs_per_cell = 2.0
+        self.tables = None  # (PB, RP, RS, RL, RO, RC) of the current cells
+        self._spare = [None, None]
+        self._side = 0
+        self.regrown = 0  # builds done again with more room for the runs
+
+    def build(self, cells, match) -> None:
+        """Make the tables of the flat grid indices `cells` (n,) int64, copying the rows of cell match[c] >= 0 of the
+        current tables (match (n,) int64, -1 for a cell to compute)."""
+        s = self.system
+        n = len(cells)
+        side = 1 - self._side
+        cap = max(int(self.runs_per_cell * n), 1)
+        while True:
+            buf = self._spare[side]
+            if buf is None or buf[0].shape[0] < n or buf[2].shape[0] < cap or buf[5].shape[0] < n * self.nh:
+                m = max(n + n // 2, 64)
+                mr = max(cap, int(self.runs_per_cell * m))
+                buf = (np.empty((m, 2)), np.empty(m + 1, dtype=np.int64), np.empty(mr, dtype=np.int64),
+                       np.empty(mr, dtype=np.int64), np.empty(mr, dtype=np.int64), np.empty(m * self.nh, dtype=np.float32))
+                self._spare[side] = buf
+            PB, RP, RS, RL, RO, RC = buf[0][:n], buf[1][:n + 1], buf[2], buf[3], buf[4], buf[5]
+            old = self.tables if self.tables is not None else (PB[:0], RP[:1] * 0, RS[:0], RL[:0], RO[:0], RC[:0])
+            if self.tables is None:
+                match = np.full(n, -1, dtype=np.int64)
+            nr = run_tables(cells, match, s.shape_arr, s.baxes, s.Lc32, s.Lm32, s.delta, *old, PB, RP, RS, RL, RO,
+                            RC)
+            if nr >= 0:
+                break
+            cap = 2 * RS.shape[0]  # more runs than the capacity: grow the run arrays and build again
+            self._spare[side] = None
+            self.regrown += 1
+        self.tables = (PB, RP, RS, RL, RO, RC)
+        self._side = side
+
+    def hamiltonian(self, p, parallel: bool) -> np.ndarray:
+        """H (n,) at the cells of the last `build` for costates p (3, n), float64."""
+        s = self.system
+        PB, RP, RS, RL, RO, RC = self.tables
+        out = np.empty(PB.shape[0])
+        kernel = run_hamiltonian_parallel if parallel else run_hamiltonian
+        kernel(p, PB, RP, RS, RL, RO, RC, self.evx, self.evlox, s.gamma, s.mix_rate, s.mix_ref, out)
+        return out

@@ -1,4 +1,4 @@
-"""The BA-FRS run tables (reach.bafrs_runs.RunTables): with one belief axis, only the allowed headings' ratios, as
+"""The BA-FRS run tables (reach.bafrs_tables.RunTables): with one belief axis, only the allowed headings' ratios, as
 runs of consecutive headings, instead of every heading's and a mask.
 
 The maximum is over the same float32 values, so H must equal that of the masked one-pass tables of before
@@ -13,9 +13,8 @@ import pytest
 from test_bafrs_kernel import reference_hamiltonian
 
 import reach
-from reach.bafrs_runs import RunTables
 from reach.bafrs_system import BAFRSSystem
-from reach.bafrs_tables import MixtureTables
+from reach.bafrs_tables import MixtureTables, RunTables
 from reach.beliefs import MixingToward
 
 

@@ -207,8 +207,7 @@ def test_contour_set_of_a_field_with_inf_still_goes_through_contour_generator():
 def test_an_interrupted_rebuild_does_not_write_into_the_current_tables(monkeypatch, runs):
     """A rebuild that fails half-way leaves the current tables where they are: the next rebuild still writes into
     the other buffer set, and H stays that of tables computed from scratch (the masked tables of every heading and
-    the run tables of the allowed ones, `reach.bafrs_runs`)."""
-    import reach.bafrs_runs as br
+    the run tables of the allowed ones, `reach.bafrs_tables.RunTables`)."""
     import reach.bafrs_tables as bt
 
     human = reach.GoalDirectedHuman(goals=[(2.0, 2.0), (2.0, -2.0)], speed=0.6, sigma=np.pi / 4)
@@ -226,7 +225,7 @@ def test_an_interrupted_rebuild_does_not_write_into_the_current_tables(monkeypat
         raise KeyboardInterrupt
 
     with monkeypatch.context() as m:
-        m.setattr(br if runs else bt, "run_tables" if runs else "mixture_tables", fail)
+        m.setattr(bt, "run_tables" if runs else "mixture_tables", fail)
         with pytest.raises(KeyboardInterrupt):
             tables.hamiltonian(second, np.zeros((3, len(second))), False)
     p = np.ascontiguousarray(rng.normal(size=(3, len(third))))
