@@ -314,32 +314,22 @@ def _run_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_PB, old_RP, old_
             rr[nh + j] = rr[j]
             ok[j] = 1 if mm[j] >= d32 else 0
             ok[nh + j] = ok[j]
-        if n_allowed == 0 or n_allowed == nh:  # every heading allowed (none δ-likely: nothing can be excluded)
-            if nr + 1 > cap:
-                return -1
-            RS[nr] = 0
-            RL[nr] = nh
-            RO[nr] = nv
-            for j in range(nh):
-                RC[nv + j] = rr[j]
-            nv += nh
-            nr += 1
-            continue
         n_runs = 0  # run starts: an allowed heading after an excluded one (circularly), and their index sum
         start_sum = 0
         for j in range(nh):
             f = ok[nh + j] & (1 - ok[nh + j - 1])
             n_runs += f
             start_sum += j * f
-        if n_runs == 1:  # one run (the usual δ-likely cone): it starts at start_sum and holds every allowed heading
+        if n_runs <= 1:  # one run (the usual δ-likely cone) from start_sum, or none: every heading is allowed, or
+            length = n_allowed if n_runs == 1 else nh  # none is δ-likely and then nothing can be excluded
             if nr + 1 > cap:
                 return -1
             RS[nr] = start_sum
-            RL[nr] = n_allowed
+            RL[nr] = length
             RO[nr] = nv
-            for t in range(n_allowed):
+            for t in range(length):
                 RC[nv + t] = rr[start_sum + t]
-            nv += n_allowed
+            nv += length
             nr += 1
             continue
         first_excluded = 0
