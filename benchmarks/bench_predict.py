@@ -2,7 +2,9 @@
 
 Two goals (2, 2), (2, -2), sigma pi/4, speed 0.6 m/s, prior (0.5, 0.5), delta 0.1, horizon 1.5 s,
 16 output times; on the paper's grid 81 x 81 x 41 over [-4, 4]^2 x [0, 1] and on the default window
-that follows the person. In the same run, on one Numba thread:
+that follows the person, every BA-FRS case with 41 belief cells and the worst-model belief allowance (the
+predictor's default for two hypotheses is now 61 cells with the halved estimate: benchmarks/bench_bafrs_defaults.py
+measures it against this one). In the same run, on one Numba thread:
 
 - `box`: the active box with margin 8 (the default before the narrow band, `Settings(band=None)`);
 - `band6-kernel-before`: the narrow band of 6 cells with extrapolated edges (the default before issue 11) and
@@ -24,6 +26,10 @@ that follows the person. In the same run, on one Numba thread:
   `MixtureTables.reuse_buffers = False`), the occupancy's minimum over the belief axis by NumPy and the contours
   through `contourpy.contour_generator` (`reach.contours.DIRECT_GENERATOR = False`), and the full values of
   every output time kept (as `-outputs-before`);
+- `default-step4-before`: the predictor's default settings with the solver step's kernels of before: the
+  stencils' runs of cells taken as array views (`reach.solver._Stepper.indexed_rows = False`; now indexed
+  directly) and the one-pass heading tables of every heading with a mask (`MixtureTables.runs = False`; now only
+  the allowed headings' ratios, as runs, `reach.bafrs_tables.RunTables`); the same numbers bit for bit;
 - `default-outputs-before`: the predictor's default settings, its solve keeping the full values of every output
   time (`reach.solve(..., outputs="full")`, 16 grid-sized arrays) and the occupancy and the edge check reading
   them, instead of only their minimum over the belief axis (`outputs="projection"`, what `predict` asks for);
@@ -72,10 +78,17 @@ PAPER_GRID = {"lo": (-4.0, -4.0, 0.0), "hi": (4.0, 4.0, 1.0), "shape": (81, 81, 
 
 CASES = ("bafrs-paper-grid-box", "bafrs-paper-grid-band6-kernel-before", "bafrs-paper-grid-band6",
          "bafrs-paper-grid-default-no-tables", "bafrs-paper-grid-default-tables-before",
-         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-setup-before",
-         "bafrs-paper-grid-default-outputs-before", "bafrs-paper-grid-default-level-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
+         "bafrs-paper-grid-default-step-before", "bafrs-paper-grid-default-step4-before",
+         "bafrs-paper-grid-default-setup-before", "bafrs-paper-grid-default-outputs-before",
+         "bafrs-paper-grid-default-level-before", "bafrs-paper-grid-default", "bafrs-paper-grid-uniform10",
          "bafrs-window-box", "bafrs-window-band6", "bafrs-window-default-tables-before", "bafrs-window-default-step-before",
          "bafrs-window-default-outputs-before", "bafrs-window-default-level-before", "bafrs-window-default", "bafrs-window-uniform10", "frs-window")
+
+
+#: the belief grid and allowance every case keeps (the paper's 41 belief points and the worst-model bound): the
+#: predictor's default for two hypotheses is now 61 cells with `belief_estimate="least"`, measured against this one
+#: by benchmarks/bench_bafrs_defaults.py
+ISSUE_BELIEF = {"belief_cells": 41, "belief_estimate": "bound"}
 
 
 def settings_for(case: str):
@@ -108,9 +121,9 @@ def make(case: str, settings=None):
     settings = settings or settings_for(case)
     cls = FullOutputPredictor if case.endswith(("-outputs-before", "-setup-before")) else reach.BAFRSPredictor
     if case.startswith("bafrs-paper-grid"):
-        return cls(human, delta=0.1, grid=reach.Grid(**PAPER_GRID), settings=settings)
+        return cls(human, delta=0.1, grid=reach.Grid(**PAPER_GRID), settings=settings, **ISSUE_BELIEF)
     if case.startswith("bafrs-window"):
-        return cls(human, delta=0.1, settings=settings)
+        return cls(human, delta=0.1, settings=settings, **ISSUE_BELIEF)
     if case == "frs-window":
         return reach.FullFRSPredictor(speed=0.6)
     raise ValueError(case)
@@ -129,6 +142,8 @@ def make_for_timing(case: str):
         system._tables.fused = system._tables.incremental = False
     if case.endswith("-setup-before"):
         system._tables.merge = system._tables.reuse_buffers = False
+    if case.endswith("-step4-before"):
+        system._tables.runs = False
     return pred
 
 
@@ -169,13 +184,28 @@ def box_level_before():
         reach.solver.BOX_LEVEL_CELLS = old
 
 
+@contextlib.contextmanager
+def sliced_rows():
+    """The stencils' runs of cells taken as array views (`reach.stencils._lf_row_sliced`, the body before
+    `_lf_row_indexed`)."""
+    old = reach.solver._Stepper.indexed_rows
+    reach.solver._Stepper.indexed_rows = False
+    try:
+        yield
+    finally:
+        reach.solver._Stepper.indexed_rows = old
+
+
 def kernel_context(case: str):
     """The kernels a case runs with: the Hamiltonian of before issue 11 for `-kernel-before`, WENO5 per cell for
-    `-step-before`, the NumPy set-up and read-out for `-setup-before`, the current ones otherwise."""
+    `-step-before`, the stencils' rows as views for `-step4-before`, the NumPy set-up and read-out for
+    `-setup-before`, the current ones otherwise."""
     if case.endswith("-kernel-before"):
         return use_kernel_before()
     if case.endswith("-step-before"):
         return weno_per_cell()
+    if case.endswith("-step4-before"):
+        return sliced_rows()
     if case.endswith("-setup-before"):
         return setup_before()
     if case.endswith("-level-before"):
