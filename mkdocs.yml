@@ -88,6 +88,7 @@ nav:
       - Level-set solver: results/bench_reach.md
       - hj_reachability comparison: results/peer_hj_reachability.md
       - BA-FRS prediction: results/bench_predict.md
+      - BA-FRS default belief grid: results/bench_bafrs_defaults.md
       - BA-FRS symmetry cache: results/bench_cache.md
       - BA-FRS resolution study: results/study_bafrs_resolution.md
       - BA-FRS xy margin study: results/study_bafrs_xy_margin.md
