@@ -41,8 +41,9 @@ class Settings:
     dissipation : {"local", "global"}
         Lax-Friedrichs bounds per cell from the system, or their maximum over the grid.
     active_box : bool
-        Update only a box around {V <= 0} widened by `box_margin` cells. The front moves less than a cell
-        per step, so it never leaves the box.
+        Update only a box around {V <= 0} widened by `box_margin` cells, joined with the box around
+        {V <= `reach.solver.BOX_LEVEL_CELLS` cells} (a part of the set thinner than a cell, which can grow back).
+        The front moves less than a cell per step, so it never leaves the box.
     box_margin : int
         Widening of the active box, in cells, at least 2 GHOST = 6. The frozen values outside the box still
         leak in through the stencils: with 12 cells the growing disk's front moved by 0.02 cells at 201^2;
