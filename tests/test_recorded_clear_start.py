@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from safeplan import recorded
-from safeplan.recorded.clear_start import CLEAR_SECONDS, min_distance_from_point
+from safeplan.recorded.clear_start import CLEAR_SECONDS, closest_to_start, early_segments, min_distance_from_point
 from safeplan.recorded.ethucy import Recording, Track
 
 LEAD_IN = 1.5
@@ -75,6 +75,22 @@ def test_min_distance_from_point_of_a_straight_walk_is_its_perpendicular_distanc
     assert min_distance_from_point((0.0, 0.0), t, p, 0.0, 0.25) == pytest.approx(math.hypot(0.5, 0.7), abs=1e-12)
     assert min_distance_from_point((0.0, 0.0), t, p, 1.5, 2.0) == math.inf
     assert min_distance_from_point((0.0, 0.0), t[:1], p[:1], 0.0, 1.0) == pytest.approx(math.hypot(1.0, 0.7))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), people=st.integers(0, 4))
+def test_the_closest_person_is_the_least_distance_of_any_track(seed, people):
+    """closest_to_start over a window's stacked segments equals the least `min_distance_from_point` over its
+    tracks during [0, CLEAR_SECONDS], exactly (inf for nobody present)."""
+    rng = np.random.default_rng(seed)
+    samples = []
+    for k in range(people):
+        n = int(rng.integers(1, 7))
+        t = np.cumsum(rng.uniform(0.05, 0.6, n)) + rng.uniform(-1.5, 1.2)
+        samples.append((k, t, rng.uniform(-3, 3, (n, 2))))
+    c = rng.uniform(-2, 2, 2)
+    want = min((min_distance_from_point(c, t, p, 0.0, CLEAR_SECONDS) for _, t, p in samples), default=math.inf)
+    assert closest_to_start(c, early_segments(samples)) == want
 
 
 @settings(max_examples=60, deadline=None)

@@ -57,6 +57,58 @@ def window_samples(times, positions, t0: float, duration: float, step: float, le
     return t, p, None
 
 
+def clipped_polyline(times, positions, t_lo: float, t_hi: float):
+    """The part of a track, linear between its samples, during [t_lo, t_hi].
+
+    Parameters
+    ----------
+    times : array of float, shape (n,)
+        Sample times, s, increasing.
+    positions : array of float, shape (n, 2)
+        Positions, m.
+    t_lo, t_hi : float
+        The time interval, s.
+
+    Returns
+    -------
+    numpy.ndarray of shape (m, 2), m >= 2, or None
+        The positions (m) at the start of the interval, at the samples inside it and at its end; None when the
+        track is not present during the interval (n = 0 included).
+    """
+    t, p = np.asarray(times, dtype=float), np.asarray(positions, dtype=float).reshape(-1, 2)
+    if len(t) == 0:
+        return None
+    a, b = max(t_lo, float(t[0])), min(t_hi, float(t[-1]))
+    if a > b:
+        return None
+    inside = (t > a) & (t < b)
+    ends = np.array([a, b])
+    at = np.column_stack([np.interp(ends, t, p[:, k]) for k in range(2)])
+    return np.vstack([at[:1], p[inside], at[1:]])
+
+
+def polyline_segments(polylines) -> tuple:
+    """The segments of polylines, stacked: (starts (m, 2), steps (m, 2), squared lengths (m,)), m."""
+    polylines = [q for q in polylines if q is not None]
+    if not polylines:
+        return np.empty((0, 2)), np.empty((0, 2)), np.empty(0)
+    seg0 = np.vstack([q[:-1] for q in polylines])
+    seg = np.vstack([np.diff(q, axis=0) for q in polylines])
+    return seg0, seg, np.einsum("ij,ij->i", seg, seg)
+
+
+def distance_to_segments(point, segments) -> float:
+    """The exact smallest distance (m) of a point from the segments of `polyline_segments` (inf for none)."""
+    seg0, seg, length2 = segments
+    if len(seg0) == 0:
+        return float("inf")
+    c = np.asarray(point, dtype=float)
+    s = np.clip(np.einsum("ij,ij->i", c - seg0, seg) / np.maximum(length2, 1e-300), 0.0, 1.0)
+    s[length2 == 0] = 0.0
+    nearest = seg0 + s[:, None] * seg
+    return float(np.min(np.hypot(*(nearest - c).T)))
+
+
 def min_distance_from_point(point, times, positions, t_lo: float, t_hi: float) -> float:
     """The smallest distance of a track, linear between its samples, from a fixed point during [t_lo, t_hi].
 
@@ -76,23 +128,7 @@ def min_distance_from_point(point, times, positions, t_lo: float, t_hi: float) -
     float
         The exact minimum distance, m; inf when the track is not present during the interval (n = 0 included).
     """
-    t, p = np.asarray(times, dtype=float), np.asarray(positions, dtype=float).reshape(-1, 2)
-    if len(t) == 0:
-        return float("inf")
-    a, b = max(t_lo, float(t[0])), min(t_hi, float(t[-1]))
-    if a > b:
-        return float("inf")
-    inside = (t > a) & (t < b)
-    ends = np.array([a, b])
-    at = np.column_stack([np.interp(ends, t, p[:, k]) for k in range(2)])
-    poly = np.vstack([at[:1], p[inside], at[1:]])
-    c = np.asarray(point, dtype=float)
-    seg0, seg = poly[:-1], np.diff(poly, axis=0)
-    length2 = np.einsum("ij,ij->i", seg, seg)
-    s = np.clip(np.einsum("ij,ij->i", c - seg0, seg) / np.maximum(length2, 1e-300), 0.0, 1.0)
-    s[length2 == 0] = 0.0
-    nearest = seg0 + s[:, None] * seg
-    return float(np.min(np.hypot(*(nearest - c).T)))
+    return distance_to_segments(point, polyline_segments([clipped_polyline(times, positions, t_lo, t_hi)]))
 
 
 def early_samples(tracks, t0: float, duration: float, step: float, lead_in: float = 0.0) -> list:
@@ -118,8 +154,13 @@ def early_samples(tracks, t0: float, duration: float, step: float, lead_in: floa
     return out
 
 
-def closest_to_start(start, samples) -> float:
-    """The smallest distance of any of `samples` (`early_samples`) from the start during [0, CLEAR_SECONDS], m
-    (inf for none)."""
-    return min((min_distance_from_point(start, t, p, 0.0, CLEAR_SECONDS) for _, t, p in samples),
-               default=float("inf"))
+def early_segments(samples) -> tuple:
+    """The segments (`polyline_segments`) of every one of `samples` (`early_samples`) during [0, CLEAR_SECONDS]:
+    computed once per window, for every start `closest_to_start` checks."""
+    return polyline_segments([clipped_polyline(t, p, 0.0, CLEAR_SECONDS) for _, t, p in samples])
+
+
+def closest_to_start(start, segments) -> float:
+    """The smallest distance of the people of a window (their `early_segments`) from the start during
+    [0, CLEAR_SECONDS], m (inf for none)."""
+    return distance_to_segments(start, segments)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .clear_start import CLEAR_SECONDS, closest_to_start, early_samples, window_samples
+from .clear_start import CLEAR_SECONDS, closest_to_start, early_samples, early_segments, window_samples
 from .ethucy import SCENES, Recording, RecordingError, load_recording
 
 #: The BA-FRS grid of the windows' scenarios (besides δ): xy cell (m) and belief cells. 41 belief cells cut the
@@ -139,7 +139,7 @@ def find_windows(rec: Recording, windows: int = 2, duration: float = 12.0, path_
         times = np.arange(t0, t1 + 1e-9, dt)
         tracks = [(tr.pid, on, tr.position_at(times)) for tr in near for on in [tr.present(times)] if on.any()]
         early = (times - t0) <= CLEAR_SECONDS
-        replayed_early = early_samples(near, float(t0), duration, rec.step, lead_in)
+        replayed_early = early_segments(early_samples(near, float(t0), duration, rec.step, lead_in))
         best = None
         for k in range(2 * n_angles):
             th = math.pi * k / n_angles
