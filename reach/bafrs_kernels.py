@@ -111,25 +111,9 @@ def _bafrs_hamiltonian(p, shape, start, cells, gshape, baxes, Lc, Lm, ev, evlo, 
             else:
                 g = _box_cell(c, shape, start, gshape)
                 jrow = c % shape[nd - 1]
-            if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
-                idx[nd - 1] += 1
-            else:
-                rem = g
-                for d in range(nd - 1, -1, -1):
-                    idx[d] = rem % gshape[d]
-                    rem //= gshape[d]
+            _next_index(g, prev, gshape, idx)
             prev = g
-            s = 0.0
-            for k in range(K - 1):
-                v = min(max(baxes[k, idx[2 + k]], 0.0), 1.0)
-                P[k] = v
-                s += v
-            if s > 1.0:
-                for k in range(K - 1):
-                    P[k] /= s
-                s = 1.0
-            P[K - 1] = 1.0 - s
-            q = idx[0] * gshape[1] + idx[1]
+            q = _belief_at(idx, gshape, baxes, K, P)
             Lq = Lc[q]
             Mq = Lm[q]
             px = np.float32(p[0, c])
@@ -268,27 +252,11 @@ def _run_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_PB, old_RP, old_
                 nr += 1
             prev = -2
             continue
-        if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
-            idx[nd - 1] += 1
-        else:
-            rem = g
-            for d in range(nd - 1, -1, -1):
-                idx[d] = rem % gshape[d]
-                rem //= gshape[d]
+        _next_index(g, prev, gshape, idx)
         prev = g
-        s = 0.0
-        for k in range(K - 1):
-            v = min(max(baxes[k, idx[2 + k]], 0.0), 1.0)
-            P[k] = v
-            s += v
-        if s > 1.0:
-            for k in range(K - 1):
-                P[k] /= s
-            s = 1.0
-        P[K - 1] = 1.0 - s
+        q = _belief_at(idx, gshape, baxes, K, P)
         for k in range(K):
             PB[c, k] = P[k]
-        q = idx[0] * gshape[1] + idx[1]
         Lq = Lc[q]
         Mq = Lm[q]
         p0 = np.float32(P[0])

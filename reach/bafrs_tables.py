@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .bafrs_kernels import run_hamiltonian, run_hamiltonian_parallel, run_tables
+from .bafrs_kernels import _belief_at, _next_index, run_hamiltonian, run_hamiltonian_parallel, run_tables
 from .schemes import maxnum32
 
 _CHUNK = 64  # cells per parallel task
@@ -53,27 +53,11 @@ def _mixture_tables(cells, match, gshape, baxes, Lc, Lm, delta, old_R, old_OK, o
                     PB[c, k] = old_PB[o, k]
                 prev = -2
                 continue
-            if g == prev + 1 and idx[nd - 1] + 1 < gshape[nd - 1]:
-                idx[nd - 1] += 1
-            else:
-                rem = g
-                for d in range(nd - 1, -1, -1):
-                    idx[d] = rem % gshape[d]
-                    rem //= gshape[d]
+            _next_index(g, prev, gshape, idx)
             prev = g
-            s = 0.0
-            for k in range(K - 1):
-                v = min(max(baxes[k, idx[2 + k]], 0.0), 1.0)
-                P[k] = v
-                s += v
-            if s > 1.0:
-                for k in range(K - 1):
-                    P[k] /= s
-                s = 1.0
-            P[K - 1] = 1.0 - s
+            q = _belief_at(idx, gshape, baxes, K, P)
             for k in range(K):
                 PB[c, k] = P[k]
-            q = idx[0] * gshape[1] + idx[1]
             Lq = Lc[q]
             Mq = Lm[q]
             p0 = np.float32(P[0])
